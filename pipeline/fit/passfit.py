@@ -51,7 +51,7 @@ EXTRA_COLUMNS = (
     "k1_contact_n_per_m", "k1_linear_n_per_m", "k1_rel_std", "k1_sdof_n_per_m",
     "lag_correction_s", "liftoff_fraction", "low_modes_in_band", "n_effective",
     "n_frames_used", "omega_max_rad_s", "omega_peak_rad_s", "operating_ratio", "pickup_lag_s",
-    "post_resonance_ok", "recommended_rpm", "rmv", "zeta1",
+    "post_resonance_ok", "recommended_rpm", "rmv", "sensors", "zeta1",
 )
 
 
@@ -62,6 +62,16 @@ def _empty_row(source: str, window) -> dict[str, object]:
     row["t_start_s"] = float(window.t_start_s)
     row["t_end_s"] = float(window.t_end_s)
     return row
+
+
+def _sensors(quality) -> str:
+    """``full``, ``reduced`` (one frame sensor missing or unusable: chassis heave
+    and pitch are not resolved) or ``drum_only`` (no chassis motion, no isolation)."""
+    if quality is None:
+        return "full"
+    if getattr(quality, "drum_only", False):
+        return "drum_only"
+    return "reduced" if getattr(quality, "reduced", False) else "full"
 
 
 def peak_omega_rad_s(curves) -> float:
@@ -155,6 +165,13 @@ def fit_pass(recording, window, quality, excitation, orders, chassis, indicators
         row.update(cmv=float(indicators.cmv_steady), rmv=float(indicators.rmv_steady),
                    ccv=float(indicators.ccv_steady))
     row["pickup_lag_s"] = float(excitation.pickup_lag_s) if excitation is not None else math.nan
+    row["sensors"] = _sensors(quality)
+    if quality is not None and getattr(quality, "reduced", False):
+        # the contract's message says why a status is not ok; a reduced pass can
+        # be ok, so its reason goes with the warnings and the sensors column
+        notes = [n for n in getattr(quality, "notes", ()) if "accel" in n]
+        warnings.append(f"{source}: pass {window.index}: {row['sensors']} analysis"
+                        + (f" ({'; '.join(notes)})" if notes else ""))
     op = operating_point(excitation, chassis, window.steady) if excitation is not None else None
     if op is not None:
         row.update(omega_op_rad_s=op.omega_op_rad_s, a1_op_mm=op.a1_op_m * 1e3,

@@ -1,25 +1,36 @@
-"""Kalman filter and RTS smoother of the excitation, one step per frame.
+"""Kalman filter and RTS smoother of the excitation.
 
 State ``[theta, omega, domega/dt]`` (rad, rad/s, rad/s^2) under a white-jerk
-model; measurements are scalar speed readings, each with its own ``H`` and
-``R``: the lag-corrected pickup (``H = [0, 1, -delta]``, the sample's time
-offset ``delta`` from the frame folded in through ``domega/dt``) and the drum
-phase rate (``H = [0, 1, 0]``). Built on filterpy 2.0 with ``F`` and ``H`` by
-hand and column-vector measurements (see the project's library notes).
+model. The filter steps every ``step_frames`` frames (25 Hz for the tracker's
+100 Hz frames): the speed's own bandwidth is a few hertz (a 3 s run-up), so a
+finer step adds Python work, not information. Per step one vector
+measurement: the lag-corrected pickup sample attached to the step
+(``H = [0, 1, -delta]``, the sample's time offset ``delta`` from the step
+folded in through ``domega/dt``) and the information-weighted mean of the drum
+phase-rate readings of the step's frames (``H = [0, 1, -delta_mean]``, with
+variance ``1 / sum(1 / var)``: the same information as stepping frame by
+frame). The smoothed states are brought back onto the frames by cubic Hermite
+interpolation (``theta`` with ``omega`` as its derivative, ``omega`` with
+``domega/dt``), whose error for a 3 s run-up is below 1e-5 rad/s. Built on
+filterpy 2.0 with ``F`` and ``H`` by hand and column-vector measurements (see
+the project's library notes).
 """
 
 from __future__ import annotations
 
 import numpy as np
 from filterpy.kalman import KalmanFilter
+from scipy.interpolate import CubicHermiteSpline
 
 #: White-jerk spectral density ((rad/s^3)^2 / Hz): a raised-cosine run-up of
 #: 264 rad/s in 3 s has jerk up to 150 rad/s^3 changing over ~1 s.
 Q_JERK = 2.0e4
+#: Frames per filter step.
+STEP_FRAMES = 4
 
 
 def transition(dt_s: float) -> tuple[np.ndarray, np.ndarray]:
-    """``F`` and the white-jerk ``Q / q`` for one frame step."""
+    """``F`` and the white-jerk ``Q / q`` for one filter step."""
     dt = float(dt_s)
     F = np.array([[1.0, dt, 0.5 * dt * dt], [0.0, 1.0, dt], [0.0, 0.0, 1.0]])
     Q = np.array([
@@ -28,6 +39,29 @@ def transition(dt_s: float) -> tuple[np.ndarray, np.ndarray]:
         [dt**3 / 6, dt**2 / 2, dt],
     ])
     return F, Q
+
+
+def _drum_per_step(drum_omega, drum_var, n_frames, n_steps, step, dt_s):
+    """Information-weighted drum reading, its variance and time offset per step."""
+    w_step = np.full(n_steps, np.nan)
+    v_step = np.full(n_steps, np.inf)
+    d_step = np.zeros(n_steps)
+    if drum_omega is None:
+        return w_step, v_step, d_step
+    ok = np.isfinite(drum_omega) & np.isfinite(drum_var) & (drum_var > 0)
+    info = np.where(ok, 1.0 / np.where(ok, drum_var, 1.0), 0.0)
+    frame = np.arange(n_frames)
+    k = np.clip(np.rint(frame / step).astype(np.int64), 0, n_steps - 1)
+    # reading at frame f precedes its step's time by (k step - f) dt
+    delta = (k * step - frame) * dt_s
+    s_info = np.bincount(k, info, n_steps)
+    s_w = np.bincount(k, info * np.where(ok, drum_omega, 0.0), n_steps)
+    s_d = np.bincount(k, info * delta, n_steps)
+    have = s_info > 0
+    w_step[have] = s_w[have] / s_info[have]
+    v_step[have] = 1.0 / s_info[have]
+    d_step[have] = s_d[have] / s_info[have]
+    return w_step, v_step, d_step
 
 
 def smooth_speed(
@@ -41,8 +75,9 @@ def smooth_speed(
     drum_var: np.ndarray | None,
     omega0: float,
     q_jerk: float = Q_JERK,
+    step_frames: int = STEP_FRAMES,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Forward filter and RTS smoother over the frames.
+    """Forward filter and RTS smoother, results on the frames.
 
     Parameters
     ----------
@@ -56,42 +91,75 @@ def smooth_speed(
         Drum phase-rate readings (rad/s; NaN where none) and variances.
     omega0 : float
         Initial speed guess (rad/s).
+    q_jerk : float
+        White-jerk spectral density ((rad/s^3)^2/Hz).
+    step_frames : int
+        Frames per filter step.
 
     Returns
     -------
     x : ndarray (n_frames, 3)
         Smoothed ``[theta, omega, domega/dt]``; ``theta`` starts near 0.
     P : ndarray (n_frames, 3, 3)
-        Smoothed covariances.
+        Smoothed covariances (linear between filter steps).
+
+    Examples
+    --------
+    A speed ramp of 10 rad/s^2 read by a noiseless 20 Hz pickup:
+
+    >>> import numpy as np
+    >>> t = np.arange(0, 4, 0.05)
+    >>> frame = np.rint(t / 0.01).astype(int)
+    >>> x, P = smooth_speed(401, 0.01, frame, np.zeros(t.size), 100 + 10 * t,
+    ...                     np.full(t.size, 1e-4), None, None, 100.0)
+    >>> round(float(x[200, 1]), 3), round(float(x[200, 2]), 2)
+    (120.0, 10.0)
     """
-    F, Q1 = transition(dt_s)
+    step = max(1, int(step_frames))
+    n_steps = (n_frames - 1 + step - 1) // step + 1 if n_frames > 1 else 1
+    h = step * dt_s
+    F, Q1 = transition(h)
     Q = q_jerk * Q1
     kf = KalmanFilter(dim_x=3, dim_z=1)
     kf.F = F
     kf.Q = Q
     kf.x = np.array([[0.0], [float(omega0)], [0.0]])
     kf.P = np.diag([1e-12, 50.0**2, 200.0**2])
-    order = np.argsort(pickup_frame, kind="stable")
-    pf, pdl = pickup_frame[order], pickup_delta_s[order]
-    pw, pv = pickup_omega[order], pickup_var[order]
-    starts = np.searchsorted(pf, np.arange(n_frames + 1))
-    Xs = np.empty((n_frames, 3, 1))
-    Ps = np.empty((n_frames, 3, 3))
-    H = np.zeros((1, 3))
-    R = np.zeros((1, 1))
-    z = np.zeros((1, 1))
-    for m in range(n_frames):
+    # each pickup sample to its nearest step, its offset re-measured from it
+    pk_step = np.clip(np.rint(np.asarray(pickup_frame) / step).astype(np.int64), 0, n_steps - 1)
+    pk_delta = np.asarray(pickup_delta_s, float) + (pk_step * step - pickup_frame) * dt_s
+    order = np.argsort(pk_step, kind="stable")
+    ps, pdl = pk_step[order], pk_delta[order]
+    pw, pv = np.asarray(pickup_omega, float)[order], np.asarray(pickup_var, float)[order]
+    starts = np.searchsorted(ps, np.arange(n_steps + 1))
+    dw, dv, dd = _drum_per_step(drum_omega, drum_var, n_frames, n_steps, step, dt_s)
+    Xs = np.empty((n_steps, 3, 1))
+    Ps = np.empty((n_steps, 3, 3))
+    for m in range(n_steps):
         if m:
             kf.predict()
-        for j in range(starts[m], starts[m + 1]):
-            H[0, 1], H[0, 2] = 1.0, -pdl[j]
-            z[0, 0], R[0, 0] = pw[j], pv[j]
-            kf.update(z, R=R, H=H)
-        if drum_omega is not None and np.isfinite(drum_omega[m]) and np.isfinite(drum_var[m]):
-            H[0, 1], H[0, 2] = 1.0, 0.0
-            z[0, 0], R[0, 0] = drum_omega[m], drum_var[m]
-            kf.update(z, R=R, H=H)
+        rows = [(pw[j], pv[j], pdl[j]) for j in range(starts[m], starts[m + 1])]
+        if np.isfinite(dw[m]) and np.isfinite(dv[m]):
+            rows.append((dw[m], dv[m], dd[m]))
+        if rows:
+            r = np.asarray(rows)
+            H = np.zeros((r.shape[0], 3))
+            H[:, 1], H[:, 2] = 1.0, -r[:, 2]
+            kf.update(r[:, :1], R=np.diag(r[:, 1]), H=H)
         Xs[m] = kf.x
         Ps[m] = kf.P
-    xs, ps, _, _ = kf.rts_smoother(Xs, Ps, Fs=[F] * n_frames, Qs=[Q] * n_frames)
-    return xs[:, :, 0], ps
+    xs, ps_, _, _ = kf.rts_smoother(Xs, Ps, Fs=[F] * n_steps, Qs=[Q] * n_steps)
+    xs = xs[:, :, 0]
+    if step == 1 or n_steps < 2:
+        return xs[:n_frames], ps_[:n_frames]
+    t_step = np.arange(n_steps) * h
+    t_frame = np.arange(n_frames) * dt_s
+    x = np.empty((n_frames, 3))
+    x[:, 0] = CubicHermiteSpline(t_step, xs[:, 0], xs[:, 1])(t_frame)
+    x[:, 1] = CubicHermiteSpline(t_step, xs[:, 1], xs[:, 2])(t_frame)
+    x[:, 2] = np.interp(t_frame, t_step, xs[:, 2])
+    P = np.empty((n_frames, 3, 3))
+    for i in range(3):
+        for j in range(3):
+            P[:, i, j] = np.interp(t_frame, t_step, ps_[:, i, j])
+    return x, P

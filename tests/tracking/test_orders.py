@@ -68,7 +68,13 @@ def test_convention_and_harmonic_phase():
     a1_true = sim.steady_truth(w_true).accel("drum")
     A1 = tr.orders.drum_mps2[st, tr.orders.order_index(1.0)]
     A2 = tr.orders.drum_mps2[st, tr.orders.order_index(2.0)]
-    assert np.allclose(np.abs(A2), 3.0, rtol=0.01)
+    # the accelerometer's white noise alone reads ~0.035 m/s^2 (1.2 % of the
+    # tone) at order 2 in this bandwidth: by linearity, the tone is what the
+    # same excitation reads with it minus without it
+    base = order_amplitudes(sim.recording, sim.window, tr.excitation)
+    A2_tone = A2 - base.drum_mps2[st, base.order_index(2.0)]
+    assert np.allclose(np.abs(A2_tone), 3.0, rtol=0.01)
+    assert np.median(np.abs(np.abs(A2) / 3.0 - 1.0)) < 0.01
     rel = np.angle(A2 / A1**2 * (a1_true**2 / a2))
     assert np.max(np.abs(rel)) < np.radians(1.0)
 
