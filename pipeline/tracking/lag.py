@@ -25,6 +25,8 @@ from .drum_frequency import DrumFrequency, PickupSamples
 
 #: Lags searched (s).
 LAG_GRID_S = np.arange(0.0, 0.2005, 0.0005)
+#: Coarse step of the lag search, in grid steps (2 ms).
+COARSE = 4
 #: Damping ratios searched for the resonance tail's phase slope.
 ZETA_GRID = np.arange(0.0, 0.6001, 0.005)
 #: Frames used only above this multiple of the drum-displacement peak frequency.
@@ -156,18 +158,9 @@ def _fit(sets, zeta_grid: np.ndarray) -> tuple[float, float, float]:
     keep = [np.ones(s[3].size, bool) for s in sets]
     lag, zeta, sigma, j = 0.05, 0.1, float("nan"), 0
     for _ in range(3):  # least squares, then twice with 4-sigma outliers dropped
-        sse = np.zeros((LAG_GRID_S.size, zeta_grid.size))
-        for (tf, wf, af, tp, wp, wn), k in zip(sets, keep, strict=True):
-            tk = tp[k] - lag
-            tail = (-phase_slope_s(np.interp(tk, tf, wf)[None, :], wn, zeta_grid[:, None])
-                    * np.interp(tk, tf, af)[None, :])  # (n_zeta, n)
-            res = wp[k][None, :] - np.interp(tp[k][None, :] - LAG_GRID_S[:, None], tf, wf)
-            sse += (np.sum(res**2, axis=1)[:, None] - 2.0 * res @ tail.T
-                    + np.sum(tail**2, axis=1)[None, :])
-        i, j = np.unravel_index(int(np.argmin(sse)), sse.shape)
+        i, j, col = _grid_minimum(sets, keep, lag, zeta_grid)
         lag, zeta = float(LAG_GRID_S[i]), float(zeta_grid[j])
-        col = sse[:, j]
-        if 0 < i < col.size - 1 and (den := col[i - 1] - 2 * col[i] + col[i + 1]) > 0:
+        if 0 < i < LAG_GRID_S.size - 1 and (den := col[i - 1] - 2 * col[i] + col[i + 1]) > 0:
             lag += float(0.5 * (LAG_GRID_S[1] - LAG_GRID_S[0]) * (col[i - 1] - col[i + 1]) / den)
         res_all, jac = [], []
         for (tf, wf, af, tp, wp, wn) in sets:
@@ -193,6 +186,43 @@ def _fit(sets, zeta_grid: np.ndarray) -> tuple[float, float, float]:
         # too little sweep, or the tail model ran to its bound: not a measurement
         return 0.0, float("nan"), float("nan")
     return lag, lag_std, zeta
+
+
+def _sse(sets, keep, lag_prev: float, lags: np.ndarray, zeta_grid: np.ndarray) -> np.ndarray:
+    """Sum of squared pickup residuals over ``lags`` x ``zeta_grid``, the tail
+    evaluated at the previous lag estimate ``lag_prev``."""
+    sse = np.zeros((lags.size, zeta_grid.size))
+    for (tf, wf, af, tp, wp, wn), k in zip(sets, keep, strict=True):
+        tk = tp[k] - lag_prev
+        tail = (-phase_slope_s(np.interp(tk, tf, wf)[None, :], wn, zeta_grid[:, None])
+                * np.interp(tk, tf, af)[None, :])  # (n_zeta, n)
+        res = wp[k][None, :] - np.interp(tp[k][None, :] - lags[:, None], tf, wf)
+        sse += (np.sum(res**2, axis=1)[:, None] - 2.0 * res @ tail.T
+                + np.sum(tail**2, axis=1)[None, :])
+    return sse
+
+
+def _grid_minimum(sets, keep, lag_prev: float, zeta_grid: np.ndarray):
+    """Grid minimum ``(i, j)`` of :func:`_sse` over ``LAG_GRID_S`` x ``zeta_grid``
+    and the lag column at ``j`` (NaN where not computed), coarse to fine: every
+    ``COARSE`` th lag, then the full grid within ``2 COARSE`` steps of the coarse
+    minimum. The whole grid is searched when the fine minimum lands on the fine
+    window's edge (a second valley), so the result is the full grid's."""
+    n = LAG_GRID_S.size
+    coarse = np.arange(0, n, COARSE)
+    ic = coarse[np.unravel_index(int(np.argmin(_sse(sets, keep, lag_prev, LAG_GRID_S[coarse],
+                                                         zeta_grid))), (coarse.size,
+                                                                         zeta_grid.size))[0]]
+    fine = np.arange(max(0, ic - 2 * COARSE), min(n, ic + 2 * COARSE + 1))
+    sse = _sse(sets, keep, lag_prev, LAG_GRID_S[fine], zeta_grid)
+    i_f, j = np.unravel_index(int(np.argmin(sse)), sse.shape)
+    if (i_f == 0 and fine[0] > 0) or (i_f == fine.size - 1 and fine[-1] < n - 1):
+        fine = np.arange(n)
+        sse = _sse(sets, keep, lag_prev, LAG_GRID_S, zeta_grid)
+        i_f, j = np.unravel_index(int(np.argmin(sse)), sse.shape)
+    col = np.full(n, np.nan)
+    col[fine] = sse[:, j]
+    return int(fine[i_f]), int(j), col
 
 
 def _below_sets(drum: DrumFrequency, pickup: PickupSamples, omega_min_rad_s: float):
