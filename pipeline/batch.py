@@ -142,8 +142,11 @@ def _machine_mapping(machine) -> dict[str, object] | None:
         return {"repr": repr(machine)}
 
 
-def _analyze_pass(rec, window, excitation, machine):
-    """One pass through the per-pass stages (any of them may raise)."""
+def _analyze_pass(rec, window, excitation, machine, keep_orders: bool = False):
+    """One pass through the per-pass stages (any of them may raise). The order
+    amplitudes (1.2 MB per minute of pass; 0.7 GB for a 10-hour log) are dropped
+    unless ``keep_orders``: the outputs draw the chassis motion and indicators
+    made from them."""
     from . import fit, segment, spectral, tracking
 
     quality = segment.pass_quality(rec, window)
@@ -153,15 +156,16 @@ def _analyze_pass(rec, window, excitation, machine):
     peaks = tuple(pk for c in curves for pk in spectral.find_peaks(c))
     indic = spectral.indicators(orders, excitation, window, machine)
     result = fit.fit_pass(rec, window, quality, excitation, orders, chassis, indic, list(curves))
-    return PassAnalysis(window, result, quality, excitation, orders, chassis, curves, peaks,
-                        indic)
+    return PassAnalysis(window, result, quality, excitation, orders if keep_orders else None,
+                        chassis, curves, peaks, indic)
 
 
 def _issues(rec) -> list[Issue]:
     return [Issue(w.t_s, "WARN", str(w)) for w in rec.warnings]
 
 
-def analyze_file(path: str, machine_file: str | None = None) -> FileResult:
+def analyze_file(path: str, machine_file: str | None = None,
+                 keep_orders: bool = False) -> FileResult:
     """Run the pipeline on one input file.
 
     Parameters
@@ -171,6 +175,9 @@ def analyze_file(path: str, machine_file: str | None = None) -> FileResult:
     machine_file : str or None
         ``--machine FILE`` (or ``paper``); wins over the file beside the log
         and the log's metadata.
+    keep_orders : bool
+        Keep each pass's order amplitudes in its :class:`PassAnalysis`
+        (dropped by default to bound memory).
 
     Returns
     -------
@@ -206,7 +213,7 @@ def analyze_file(path: str, machine_file: str | None = None) -> FileResult:
     issues = _issues(rec)
     for window, exc in zip(windows, excitations, strict=True):
         try:
-            pa = _analyze_pass(rec, window, exc, rec.machine)
+            pa = _analyze_pass(rec, window, exc, rec.machine, keep_orders)
         except Exception as err:  # noqa: BLE001 - one pass must not sink the file
             result, warning = failed_pass(source, window, err)
             pa = PassAnalysis(window, result, excitation=exc)

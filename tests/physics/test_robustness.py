@@ -244,7 +244,7 @@ def run_case(case: Case, folder) -> tuple[Outcome, object]:
     path = folder / (case.name.replace(" ", "_").replace("/", "").replace("%", "pct")
                      .replace("^", "") + ".mcap")
     write_mcap(path, rec, **case.write)
-    fr = analyze_file(str(path))
+    fr = analyze_file(str(path), keep_orders=True)
     assert fr.status == "read", fr.reason
     if not fr.passes:
         return Outcome(case.name, "none", math.nan, None, math.nan, "no pass found", 0), fr
