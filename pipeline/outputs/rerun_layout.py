@@ -145,10 +145,12 @@ def compaction_plot(fr: FileResult) -> list[tuple[str, object]]:
 
 
 def _series(origin: str, name: str, duration_s: float = 0.0) -> rrb.TimeSeriesView:
-    """A time-series view showing the whole log, its time axis linked to the others.
+    """A time-series view that opens on the whole log.
 
-    Absolute bounds: with infinite ones the web viewer opens on the minute
-    around the time cursor, not on the log.
+    Absolute bounds on an independent axis: a time axis linked to the global
+    one ignores its own ``view_range`` (rerun's ``TimeAxis``), and the web
+    viewer then opens on the minute around the time cursor, not on the log. The
+    time cursor is still shared by every view.
     """
     if duration_s > 0:
         whole = rre.TimeRange(start=rrb.TimeRangeBoundary.absolute(seconds=0.0),
@@ -157,7 +159,8 @@ def _series(origin: str, name: str, duration_s: float = 0.0) -> rrb.TimeSeriesVi
         whole = rre.TimeRange(start=rrb.TimeRangeBoundary.infinite(),
                               end=rrb.TimeRangeBoundary.infinite())
     return rrb.TimeSeriesView(origin=origin, name=name,
-                              axis_x=rrb.TimeAxis(link="LinkToGlobal", view_range=whole))
+                              axis_x=rrb.TimeAxis(link="Independent" if duration_s > 0
+                                                  else "LinkToGlobal", view_range=whole))
 
 
 def roller_bounds(fr: FileResult) -> rrb.VisualBounds2D:
