@@ -5,17 +5,30 @@ The only module that imports ``rerun``. Everything is logged column-wise
 sample), except the static pictures (spectrogram images, response-curve
 plots). The file is saved with an embedded blueprint (:mod:`.rerun_layout`)
 so it opens on the overview, and written atomically.
+
+Every byte of the file is written by this module, not by Rerun: Rerun's file
+sink streams into a pipe and a thread here copies the pipe into the file.
+Rerun's own sink, given a file on a full disk, only logs the failure on its
+writer thread and leaves a cut file; here a failed write (no space, file too
+large, read-only) is an ``OSError`` from :func:`stream_rrd`. The stream stays
+one Rerun stream with its footer, and memory stays what Rerun's streaming file
+sink needs (the whole recording is never held: an hour's ``.rrd`` is about
+110 MB).
 """
 
 from __future__ import annotations
 
+import contextlib
+import errno
 import os
+import threading
+from typing import BinaryIO
 
 import numpy as np
 import rerun as rr
 
+from ..io.atomic import atomic_open
 from .file_result import FileResult, PassAnalysis
-from .files import atomic_path
 from .rerun_layout import ACCEL_ENTITIES, blueprint, compaction_plot, response_plot_strips
 from .viewer_data import nice_factor, order1_motion, roller_drawing, spectrogram_image, to_pixels
 
@@ -242,8 +255,125 @@ def _log_text(rec: rr.RecordingStream, fr: FileResult) -> None:
                                                 level=[LEVEL.get(x[1], "INFO") for x in items]))
 
 
+#: Bytes per read from the pipe Rerun writes into (and the pipe's buffer, where settable).
+PIPE_CHUNK_BYTES = 1 << 20
+#: Once Rerun has closed its end, at most one pipe buffer is left to copy (s);
+#: a bound against a hang, never reached by a working disk.
+PIPE_DRAIN_S = 120.0
+
+
+def _fd_dir() -> str | None:
+    """The folder whose entries open this process's file descriptors again
+    (Linux, macOS; none on Windows)."""
+    for d in ("/dev/fd", "/proc/self/fd"):
+        if os.path.isdir(d):
+            return d
+    return None
+
+
+class _PipeCopy:
+    """A pipe whose read end a thread copies into ``fh``.
+
+    After a failed write the pipe is still read to its end (the bytes dropped),
+    so Rerun's writer never blocks on a full pipe; :meth:`close` then raises
+    the write's ``OSError``.
+    """
+
+    def __init__(self, fh: BinaryIO) -> None:
+        self._fh = fh
+        self.error: Exception | None = None
+        self._read_fd, self.write_fd = os.pipe()
+        with contextlib.suppress(ImportError, AttributeError, OSError):
+            import fcntl  # Linux: a larger pipe means fewer, larger reads
+
+            fcntl.fcntl(self.write_fd, fcntl.F_SETPIPE_SZ, PIPE_CHUNK_BYTES)
+        self._thread = threading.Thread(target=self._copy, name="rrd-copy", daemon=True)
+        self._thread.start()
+
+    def _copy(self) -> None:
+        try:
+            while data := os.read(self._read_fd, PIPE_CHUNK_BYTES):
+                if self.error is None:
+                    try:
+                        self._fh.write(data)
+                    except (OSError, ValueError) as err:  # ValueError: fh closed after a stall
+                        self.error = err
+        except OSError as err:  # pragma: no cover - reading our own pipe
+            self.error = self.error or err
+        finally:
+            os.close(self._read_fd)
+
+    def close(self) -> None:
+        """End of the stream (Rerun's end already closed); waits for the copy.
+
+        Raises
+        ------
+        OSError
+            A write to ``fh`` failed, or the copy did not finish in ``PIPE_DRAIN_S``.
+        """
+        os.close(self.write_fd)
+        self._thread.join(PIPE_DRAIN_S)
+        if self._thread.is_alive():
+            raise OSError(errno.ETIMEDOUT, "the recording's bytes stopped reaching the file")
+        if self.error is not None:
+            raise self.error
+
+
+def _log_all(rec: rr.RecordingStream, fr: FileResult) -> None:
+    rec.log("/", rr.TextDocument(f"{fr.source} (sha256 {fr.sha256})"), static=True)
+    _log_signals(rec, fr)
+    _log_orders(rec, fr)
+    _log_response(rec, fr)
+    _log_compaction(rec, fr)
+    _log_spectrograms(rec, fr)
+    _log_animation(rec, fr)
+    _log_text(rec, fr)
+
+
+def stream_rrd(fh: BinaryIO, fr: FileResult) -> None:
+    """Write the recording of one input into the open binary file ``fh``.
+
+    Parameters
+    ----------
+    fh : binary file
+        Open for writing at its start; left open (the caller flushes it).
+    fr : FileResult
+        The analysis of the input; a failed input gets a recording holding its
+        reason as a text-log line.
+
+    Raises
+    ------
+    OSError
+        Writing to ``fh`` failed (full disk, file size limit, read-only).
+    RuntimeError
+        Rerun could not open its sink.
+    """
+    rec = rr.RecordingStream("roller_pipeline", recording_id=f"{fr.sha256 or fr.source}")
+    fd_dir = _fd_dir()
+    if fd_dir is None:  # the pipe has no name: the recording in memory, written at the end
+        mem = rec.memory_recording()
+        # what save() does with a default blueprint: the default, not forced active
+        rec.send_blueprint(blueprint(fr), make_active=False, make_default=True)
+        try:
+            _log_all(rec, fr)
+            fh.write(mem.drain_as_bytes())
+        finally:
+            rec.disconnect()
+        return
+    pipe = _PipeCopy(fh)
+    try:
+        # Rerun opens its own write end of the pipe by this name
+        rec.save(f"{fd_dir}/{pipe.write_fd}", default_blueprint=blueprint(fr))
+        try:
+            _log_all(rec, fr)
+        finally:
+            rec.disconnect()  # writes the footer and closes Rerun's end of the pipe
+    finally:
+        pipe.close()
+
+
 def write_rrd(path: str | os.PathLike, fr: FileResult) -> None:
-    """Write the recording of one input to ``path`` (atomically).
+    """Write the recording of one input to ``path`` (atomically, fsynced).
 
     Parameters
     ----------
@@ -252,18 +382,11 @@ def write_rrd(path: str | os.PathLike, fr: FileResult) -> None:
     fr : FileResult
         The analysis of the input; a failed input gets a recording holding its
         reason as a text-log line.
+
+    Raises
+    ------
+    OSError
+        The file cannot be written (naming ``path``); ``path`` is then as it was.
     """
-    rec = rr.RecordingStream("roller_pipeline", recording_id=f"{fr.sha256 or fr.source}")
-    with atomic_path(path) as tmp:
-        rec.save(tmp, default_blueprint=blueprint(fr))
-        try:
-            rec.log("/", rr.TextDocument(f"{fr.source} (sha256 {fr.sha256})"), static=True)
-            _log_signals(rec, fr)
-            _log_orders(rec, fr)
-            _log_response(rec, fr)
-            _log_compaction(rec, fr)
-            _log_spectrograms(rec, fr)
-            _log_animation(rec, fr)
-            _log_text(rec, fr)
-        finally:
-            rec.disconnect()  # writes the footer; flush() alone does not
+    with atomic_open(path, "wb") as fh:
+        stream_rrd(fh, fr)

@@ -70,9 +70,9 @@ def prepare_out_dir(out_dir: str | os.PathLike) -> Path:
 def _rrd_complete(path: Path) -> bool:
     """Whether the recording at ``path`` is whole: it opens and has its footer.
 
-    The Rerun file sink reports a failed write (a full disk) on its own thread
-    only, leaving a cut file; a cut file has no footer, which Rerun's reader
-    warns about.
+    Every byte is written by :mod:`.rerun_log` itself, so a failed write is an
+    ``OSError`` before this check; the check guards against a stream Rerun did
+    not finish (a cut file has no footer, which Rerun's reader warns about).
     """
     import rerun as rr
 
@@ -85,17 +85,24 @@ def _rrd_complete(path: Path) -> bool:
 
 
 def _write_rrd(path: Path, fr: FileResult) -> None:
-    """The ``.rrd`` into a hidden staging file, checked whole, then renamed into place."""
+    """The ``.rrd`` into a hidden staging file, checked whole, then renamed into place.
+
+    Raises
+    ------
+    OutputError
+        Naming ``path`` with the system's reason (``No space left on device``,
+        ``File too large``, ``Read-only file system``); no file is left behind.
+    """
     from .rerun_log import write_rrd  # rerun only where recordings are written
 
     try:
         with atomic_path(path) as stage:
             try:
                 write_rrd(stage, fr)
-            except RuntimeError as err:  # the Rerun sink failing to open or write
+            except RuntimeError as err:  # Rerun failing to open its sink
                 raise OutputError(path, str(err)) from None
             if not _rrd_complete(stage):
-                raise OutputError(path, "the recording was cut short (is the disk full?)")
+                raise OutputError(path, "the recording is incomplete (no footer)")
     except OSError as err:
         raise OutputError.from_os_error(err, path) from None
 

@@ -2,20 +2,28 @@
 
 from __future__ import annotations
 
+import errno
+import io
+import os
 import subprocess
 import sys
+import threading
 from pathlib import Path
 
 import numpy as np
 import pytest
 import rerun as rr
 
+from pipeline.outputs import rerun_log
 from pipeline.outputs.file_result import FileResult
-from pipeline.outputs.rerun_log import write_rrd
+from pipeline.outputs.rerun_log import stream_rrd, write_rrd
 from pipeline.outputs.viewer_data import CHASSIS_HEIGHT_M, DRUM_RADIUS_M
 from tests.outputs import synthetic
 
 RERUN = Path(sys.executable).with_name("rerun")
+TABS = {"Overview", "Spectrograms", "Response curves", "Compaction"}
+#: Bound against a hang of one write (s); never a speed assertion.
+HANG_BOUND_S = 120.0
 
 
 def read_entity(path, entity, static=False):
@@ -47,11 +55,35 @@ def _seconds(col):
                      for v in col])
 
 
-def test_verify_and_layout(rrd):
-    r = subprocess.run([str(RERUN), "rrd", "verify", str(rrd)], capture_output=True, text=True,
+def blueprint_names(path) -> set[str]:
+    """Display names of the embedded blueprint's views and containers (tabs)."""
+    reader = rr.chunk.RrdReader(str(path))
+    names: set[str] = set()
+    for store in reader.blueprints():
+        for c in reader.stream(store=store).to_chunks():
+            for k, v in c.to_record_batch().to_pydict().items():
+                if k.endswith(":display_name"):
+                    names.update(x[0] for x in v if x)
+    return names
+
+
+def check_whole_with_default_blueprint(path) -> None:
+    """One recording the CLI verifies, opening on the project's blueprint as its default."""
+    r = subprocess.run([str(RERUN), "rrd", "verify", str(path)], capture_output=True, text=True,
                        timeout=120)
     assert r.returncode == 0, r.stderr
-    assert rr.chunk.RrdReader(str(rrd)).blueprints(), "no embedded blueprint"
+    reader = rr.chunk.RrdReader(str(path))
+    assert len(reader.recordings()) == 1 and len(reader.blueprints()) == 1
+    assert TABS <= blueprint_names(path), blueprint_names(path)
+    shown = subprocess.run([str(RERUN), "rrd", "print", str(path)], capture_output=True,
+                           text=True, timeout=120).stdout
+    commands = [ln for ln in shown.splitlines() if ln.startswith("BlueprintActivationCommand")]
+    # the default (a user's own layout is not overridden), as Rerun's save() sends it
+    assert len(commands) == 1 and "make_default: true" in commands[0], commands
+
+
+def test_verify_and_layout(rrd):
+    check_whole_with_default_blueprint(rrd)
     assert list(Path(rrd).parent.glob(".*tmp")) == []  # no temporary file left behind
 
 
@@ -153,3 +185,94 @@ def test_long_channels_are_enveloped(tmp_path):
     assert tr.decimation > 1
     assert len(d["Scalars:scalars"]) == tr.values.size <= 400_000
     assert max(v[0] for v in d["Scalars:scalars"]) == pytest.approx(1.0, abs=1e-6)
+
+
+def _no_pipe_name(monkeypatch):
+    monkeypatch.setattr(rerun_log, "_fd_dir", lambda: None)
+
+
+def test_without_a_pipe_name_the_recording_comes_from_memory(tmp_path, file_result,
+                                                            monkeypatch):
+    """Where the pipe cannot be named (no /dev/fd) the same recording is written at the end."""
+    _no_pipe_name(monkeypatch)
+    p = tmp_path / "mem.rrd"
+    write_rrd(p, file_result)
+    check_whole_with_default_blueprint(p)
+    trace = file_result.trace("drum_accel")
+    d = read_entity(p, "/accel/drum")
+    np.testing.assert_allclose([v[0] for v in d["Scalars:scalars"]], trace.values)
+    assert "/roller/drum" in entity_paths(p)
+
+
+class FillingFile(io.RawIOBase):
+    """A file on a disk that fills up after ``room`` bytes: the rest fails with ``code``."""
+
+    def __init__(self, room: int, code: int = errno.ENOSPC):
+        self.room, self.code, self.kept, self.refused = room, code, bytearray(), 0
+
+    def writable(self) -> bool:
+        return True
+
+    def write(self, data) -> int:
+        free = self.room - len(self.kept)
+        if len(data) > free:
+            self.kept += bytes(data[:max(free, 0)])
+            self.refused += 1
+            raise OSError(self.code, os.strerror(self.code))
+        self.kept += bytes(data)
+        return len(data)
+
+
+def run_bounded(fn, *args):
+    """Run ``fn(*args)`` in a thread; returns what it raised (None if nothing), fails on a hang."""
+    raised: list[BaseException | None] = [None]
+
+    def run():
+        try:
+            fn(*args)
+        except BaseException as err:  # noqa: BLE001 - handed to the test
+            raised[0] = err
+
+    t = threading.Thread(target=run, daemon=True)
+    t.start()
+    t.join(HANG_BOUND_S)
+    assert not t.is_alive(), f"no answer within {HANG_BOUND_S:g} s (a hang)"
+    return raised[0]
+
+
+@pytest.mark.parametrize("pipe", [True, False], ids=["pipe", "memory"])
+@pytest.mark.parametrize("room", [0, 200_000])
+def test_a_failed_write_raises_the_system_error(file_result, monkeypatch, pipe, room):
+    """The disk filling up at the start or part-way: our write raises, Rerun does not block."""
+    if not pipe:
+        _no_pipe_name(monkeypatch)
+    fh = FillingFile(room)
+    err = run_bounded(stream_rrd, fh, file_result)
+    assert isinstance(err, OSError) and err.errno == errno.ENOSPC, err
+    assert len(fh.kept) == room and fh.refused == 1  # nothing written after the failure
+
+
+class FailingWrites:
+    """``fh`` whose writes fail with ``code`` once 100 kB went through."""
+
+    def __init__(self, fh, code: int):
+        self.fh, self.code, self.n = fh, code, 0
+
+    def write(self, data) -> int:
+        if self.n + len(data) > 100_000:
+            raise OSError(self.code, os.strerror(self.code))
+        self.n += len(data)
+        return self.fh.write(data)
+
+
+def test_a_failed_write_leaves_the_file_as_it_was(tmp_path, file_result, monkeypatch):
+    p = tmp_path / "synthetic.rrd"
+    p.write_bytes(b"earlier recording")
+    monkeypatch.setattr(rerun_log, "stream_rrd",
+                        lambda fh, fr: stream_rrd(FailingWrites(fh, errno.EFBIG), fr))
+    err = run_bounded(write_rrd, p, file_result)
+    assert isinstance(err, OSError) and err.errno == errno.EFBIG, err
+    assert err.filename == str(p)  # the file asked for, not the hidden temporary one
+    assert p.read_bytes() == b"earlier recording"
+    assert sorted(x.name for x in tmp_path.iterdir()) == ["synthetic.rrd"]
+

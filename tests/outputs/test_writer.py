@@ -2,10 +2,16 @@
 
 from __future__ import annotations
 
+import errno
 import json
+import os
 
+import pytest
+
+from pipeline.io import atomic
 from pipeline.outputs import writer
 from pipeline.outputs.file_result import FileResult
+from tests.outputs.test_rerun_log import run_bounded
 
 
 def test_finish_input_and_run(tmp_path, file_result):
@@ -31,3 +37,59 @@ def test_resume_needs_same_options_and_rrd(tmp_path, file_result):
     assert writer.resumed(tmp_path, sha, {"machine": "other.machine.toml"}) is None
     (tmp_path / "synthetic.rrd").unlink()
     assert writer.resumed(tmp_path, sha, {"machine": None}) is None
+
+
+class FullDisk:
+    """A real file on a disk with ``room`` bytes left: later writes fail with ``code``."""
+
+    def __init__(self, fh, room: int, code: int):
+        self.fh, self.room, self.code, self.n = fh, room, code, 0
+        self.name = fh.name
+
+    def write(self, data) -> int:
+        if self.n + len(data) > self.room:
+            self.fh.write(data[:self.room - self.n])  # what fitted stays in the temporary file
+            self.n = self.room
+            raise OSError(self.code, os.strerror(self.code))
+        self.n += len(data)
+        return self.fh.write(data)
+
+    def __getattr__(self, name):
+        return getattr(self.fh, name)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.fh.close()
+
+
+def _rrd_disk_full(monkeypatch, code: int, room: int = 100_000) -> None:
+    """The output disk fills up part-way through writing any ``.rrd``."""
+    real = open
+
+    def fake_open(path, mode="r", *args, **kwargs):
+        fh = real(path, mode, *args, **kwargs)
+        return FullDisk(fh, room, code) if ".rrd." in os.fspath(path) and "w" in mode else fh
+
+    monkeypatch.setattr(atomic, "open", fake_open, raising=False)
+
+
+@pytest.mark.parametrize("code", [errno.ENOSPC, errno.EFBIG, errno.EROFS])
+def test_rrd_write_failure_is_one_output_error(tmp_path, file_result, monkeypatch, code):
+    """A full disk (or size limit, read-only disk) while the .rrd is written: an
+    OutputError naming the .rrd with the system's reason, and no file left."""
+    _rrd_disk_full(monkeypatch, code)
+    err = run_bounded(writer.finish_input, tmp_path, file_result, "synthetic")
+    assert isinstance(err, writer.OutputError), err
+    assert str(err) == f"cannot write {tmp_path / 'synthetic.rrd'}: {os.strerror(code)}"
+    assert list(tmp_path.rglob("*")) == []  # no .rrd, no staging file, no record
+
+
+def test_rrd_rewrite_failure_keeps_the_earlier_files(tmp_path, file_result, monkeypatch):
+    writer.finish_input(tmp_path, file_result, "synthetic")
+    before = {p: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()}
+    _rrd_disk_full(monkeypatch, errno.ENOSPC)
+    err = run_bounded(writer.finish_input, tmp_path, file_result, "synthetic")
+    assert isinstance(err, writer.OutputError) and "No space left on device" in str(err)
+    assert {p: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()} == before

@@ -13,10 +13,12 @@ import json
 import os
 import random
 import re
+import resource
 import shutil
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -258,6 +260,83 @@ def test_full_disk_partway(two_logs, previous, tmp_path, monkeypatch, capsys, nt
     # the file that could not be written is as it was
     rel = str(Path(named).relative_to(out))
     assert after[rel] == before[rel]
+
+
+def _file_size_limit(limit_bytes: int):
+    """For the child: files may not grow beyond ``limit_bytes`` (the kernel then fails the
+    write with EFBIG, SIGXFSZ ignored so the process is not killed), as on a full disk."""
+
+    def apply() -> None:
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+        resource.setrlimit(resource.RLIMIT_FSIZE, (limit_bytes, limit_bytes))
+
+    return apply
+
+
+@pytest.mark.parametrize("limit_bytes", [0, 1 << 20], ids=["at_once", "part_way"])
+def test_rrd_beyond_the_file_size_limit(tmp_path, limit_bytes):
+    """A real write failure from the kernel while the .rrd is written: exit 3, one line
+    naming the .rrd with the system's reason, nothing left, no hang."""
+    out = tmp_path / "out"
+    log = SAMPLES / "low_speed.mcap"  # its .rrd is about 2.5 MB, beyond both limits
+    proc = subprocess.run(_cmd(log, out, "--quiet"), cwd=REPO, capture_output=True, text=True,
+                          timeout=120, preexec_fn=_file_size_limit(limit_bytes))
+    assert proc.returncode == batch.EXIT_WRITE_FAILED, proc.stderr
+    # one line: no traceback and no log lines of the Rerun SDK
+    assert proc.stderr.splitlines() == [
+        f"error: cannot write {out / 'low_speed.rrd'}: {os.strerror(errno.EFBIG)}"], proc.stderr
+    assert out.is_dir() and list(out.rglob("*")) == []  # no .rrd, staging file or record
+
+
+class _FullDisk:
+    """A real file with ``room`` bytes left on its disk; later writes fail with ENOSPC."""
+
+    def __init__(self, fh, room: int):
+        self.fh, self.room, self.n = fh, room, 0
+
+    def write(self, data) -> int:
+        if self.n + len(data) > self.room:
+            self.fh.write(data[:self.room - self.n])  # what fitted stays in the temporary file
+            self.n = self.room
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        self.n += len(data)
+        return self.fh.write(data)
+
+    def __getattr__(self, name):
+        return getattr(self.fh, name)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.fh.close()
+
+
+def test_full_disk_while_writing_the_rrd(two_logs, previous, tmp_path, monkeypatch, capsys):
+    """The disk fills up in the middle of the first .rrd's bytes (a rerun over an earlier
+    run's outputs): exit 3, one line naming the .rrd, every earlier file as it was."""
+    out = tmp_path / "out"
+    shutil.copytree(previous, out)
+    before = _snapshot(out)
+    real = open
+
+    def fake_open(path, mode="r", *args, **kwargs):
+        fh = real(path, mode, *args, **kwargs)
+        return _FullDisk(fh, 300_000) if ".rrd." in os.fspath(path) and "w" in mode else fh
+
+    monkeypatch.setattr(atomic, "open", fake_open, raising=False)
+    result: list[int] = []
+    worker = threading.Thread(target=lambda: result.append(batch.run_analyze(_args(two_logs, out))),
+                              daemon=True)
+    worker.start()
+    worker.join(120)
+    assert not worker.is_alive(), "analyze did not finish within 120 s (a hang)"
+    err = capsys.readouterr().err
+    assert result == [batch.EXIT_WRITE_FAILED], err
+    assert err.splitlines() == [
+        f"error: cannot write {out / 'low_speed.rrd'}: No space left on device"], err
+    assert _check_only_whole_files(out) == []
+    assert _snapshot(out) == before
 
 
 def test_unwritable_folder(two_logs, tmp_path, monkeypatch, capsys):
