@@ -36,6 +36,9 @@ TIMELINE = "log_time"
 ANIMATION_RATE_HZ = 60.0
 #: Upper bound on animation frames per file (lower rate for long logs).
 MAX_ANIMATION_FRAMES = 40_000
+#: Buckets per second of the per-pass series (speed, amplitudes, indicators),
+#: each drawn by its minimum and maximum.
+SERIES_BUCKETS_HZ = 10.0
 #: Orders drawn over the spectrograms.
 OVERLAY_ORDERS = (0.5, 1.0, 2.0, 3.0)
 #: Rerun's 2D views draw y downwards; the roller sketch is drawn y up.
@@ -67,14 +70,44 @@ def _series(rec: rr.RecordingStream, path: str, t_s: np.ndarray, values: np.ndar
                      columns=rr.Scalars.columns(scalars=np.asarray(values, dtype=np.float64)))
 
 
+def thin_minmax(t_s: np.ndarray, values: np.ndarray,
+                buckets_hz: float = SERIES_BUCKETS_HZ) -> tuple[np.ndarray, np.ndarray]:
+    """A frame-rate series cut into ``1 / buckets_hz`` buckets, each kept as its
+    smallest and largest value (at their own times), in time order.
+
+    Smooth series (speed, amplitudes, indicators) draw the same line, and no
+    short event (a lift-off frame, a spike) is lost; a bucket of NaN keeps one
+    NaN, so gaps stay gaps. At 100 Hz frames and 10 buckets/s this is a
+    fifth of the points (and of the ``.rrd`` and the memory to log it).
+    """
+    t = np.asarray(t_s, float)
+    v = np.asarray(values, float)
+    n = t.size
+    if n < 3:
+        return t, v
+    step = int(round(1.0 / (buckets_hz * float(np.median(np.diff(t))))))
+    if step <= 2 or n < 2 * step:
+        return t, v
+    m = n // step * step
+    vb = v[:m].reshape(-1, step)
+    finite = np.isfinite(vb)
+    base = np.arange(vb.shape[0]) * step
+    lo = base + np.argmin(np.where(finite, vb, np.inf), axis=1)
+    hi = base + np.argmax(np.where(finite, vb, -np.inf), axis=1)
+    idx = np.unique(np.concatenate([lo, hi, np.arange(m, n), [n - 1]]))  # the end kept
+    return t[idx], v[idx]
+
+
 def _concat(parts: list[tuple[np.ndarray, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
-    """Concatenate per-pass (t, v) pieces with a NaN between passes (a gap in the line)."""
+    """Concatenate per-pass (t, v) pieces, each thinned (:func:`thin_minmax`),
+    with a NaN between passes (a gap in the line)."""
     ts, vs = [], []
     for t, v in parts:
         if np.asarray(t).size == 0:
             continue
-        ts += [np.asarray(t, float), np.array([t[-1] + 1e-6])]
-        vs += [np.asarray(v, float), np.array([np.nan])]
+        t, v = thin_minmax(t, v)
+        ts += [t, np.array([t[-1] + 1e-6])]
+        vs += [v, np.array([np.nan])]
     if not ts:
         return np.empty(0), np.empty(0)
     return np.concatenate(ts), np.concatenate(vs)

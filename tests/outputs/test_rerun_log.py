@@ -276,3 +276,22 @@ def test_a_failed_write_leaves_the_file_as_it_was(tmp_path, file_result, monkeyp
     assert p.read_bytes() == b"earlier recording"
     assert sorted(x.name for x in tmp_path.iterdir()) == ["synthetic.rrd"]
 
+
+
+def test_thinned_series_keep_extremes_events_and_gaps():
+    from pipeline.outputs.rerun_log import thin_minmax
+
+    t = np.arange(0.0, 60.0, 0.01)  # 100 Hz frames
+    v = 264.0 * np.clip(t / 3.0, 0.0, 1.0)  # a 3 s run-up, then steady
+    v[2000:2300] = np.nan  # 3 s gap (vibration off)
+    v[4321] = 300.0  # one-frame event
+    tt, vv = thin_minmax(t, v)
+    assert vv.size < t.size / 4  # 20 points per second instead of 100
+    assert np.all(np.diff(tt) > 0)
+    assert 300.0 in vv and np.nanmax(vv) == 300.0
+    gap = (tt >= 20.0) & (tt < 23.0)
+    assert gap.any() and np.all(np.isnan(vv[gap]))  # the gap is still a gap
+    ok = np.isfinite(vv) & (vv != 300.0)
+    # every kept point lies on the original line, at its own time
+    assert np.allclose(vv[ok], np.interp(tt[ok], t, np.nan_to_num(v)))
+    assert vv[0] == 0.0 and tt[-1] == t[-1]
