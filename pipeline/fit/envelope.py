@@ -11,6 +11,7 @@ signals.
 from __future__ import annotations
 
 import numpy as np
+import scipy.sparse
 
 from pipeline.recording import Channel
 from pipeline.tracking.demod import demodulate, gaussian_bandwidth_hz, gaussian_kernel
@@ -82,12 +83,14 @@ def variance_inflation(frame_step_s: float, sigma_s: float = SIGMA_S) -> float:
 class FrameEnvelope:
     """:func:`envelope` of one span at fixed frames, for many signals alike.
 
-    The fit evaluates the envelope of the simulated drum over the same span,
-    mask, demodulation phase and frames at every model evaluation; the mask's
-    normalization, the mixer ``exp(-i theta)`` and the kernel are fixed, and
-    the low-pass is needed only at the frames, so it is summed there directly
-    (the frames lie a kernel's reach inside the span, where the convolution
-    and this sum agree to rounding).
+    The fit takes the envelope of the measured and of every simulated drum
+    signal over the same span, mask, demodulation phase and frames. All of it
+    but the signal is fixed, and the low-pass is needed only at the frames, so
+    the operator is built once as a sparse matrix (frames x samples: kernel
+    weight times mixer ``exp(-i theta)`` over the mask's normalization, zero at
+    invalid samples) and each signal costs one sparse product. It is the
+    normalized convolution of :func:`envelope` summed at the frames, the same
+    to rounding (zero padding beyond the span, as ``mode="same"``).
 
     Parameters
     ----------
@@ -107,19 +110,35 @@ class FrameEnvelope:
                  frame_index: np.ndarray, sigma_s: float = SIGMA_S) -> None:
         g, _ = gaussian_kernel(sigma_s, rate_hz)
         half = g.size // 2
-        self._valid = np.asarray(valid, bool)
-        self._half = half
-        self._g = g
-        # rows of padded-span indices under each frame's kernel
-        self._taps = np.asarray(frame_index, np.int64)[:, None] + np.arange(g.size)[None, :]
-        mask = np.pad(self._valid.astype(float), half)
-        den = np.clip(mask[self._taps] @ g, 0.0, None)
-        self._inv_den = np.where(den > 1e-6, 2.0 / np.where(den > 1e-6, den, 1.0), np.nan)
-        self._mixer = np.exp(-1j * np.asarray(theta_rad, float))
+        v = np.asarray(valid, bool)
+        n = v.size
+        idx = np.asarray(frame_index, np.int64)
+        cols = idx[:, None] + np.arange(-half, half + 1)[None, :]
+        used = (cols >= 0) & (cols < n)
+        used[used] = v[cols[used]]
+        weight = np.where(used, g[None, :], 0.0)
+        den = np.clip(weight.sum(axis=1), 0.0, None)
+        ok = den > 1e-6
+        # A = 2i z (convention a = Im(A exp(i theta))), the normalization folded in
+        scale = np.where(ok, 2j / np.where(ok, den, 1.0), 0.0)
+        rows = np.broadcast_to(np.arange(idx.size)[:, None], cols.shape)
+        mixer = np.exp(-1j * np.asarray(theta_rad, float))
+        data = weight[used] * mixer[cols[used]] * scale[rows[used]]
+        self._op = scipy.sparse.csr_matrix((data, (rows[used], cols[used])),
+                                           shape=(idx.size, n))
+        self._valid = v
+        self._n_valid = max(int(v.sum()), 1)
+        self._of_ones = self._op @ v.astype(float)
+        self._nan = ~ok
+
+    def complex(self, values: np.ndarray) -> np.ndarray:
+        """``A`` (m/s^2, complex) of ``values`` (n,) after removing their valid
+        mean; NaN at frames without valid samples."""
+        x = np.where(self._valid, values, 0.0)
+        out = self._op @ x - (float(np.sum(x)) / self._n_valid) * self._of_ones
+        out[self._nan] = np.nan
+        return out
 
     def magnitude(self, values: np.ndarray) -> np.ndarray:
         """``|A|`` (m/s^2) of ``values`` (n,) after removing their valid mean."""
-        v = self._valid
-        x = np.where(v, values - np.mean(values[v]), 0.0)
-        y = np.pad(x * self._mixer, self._half)
-        return np.abs(y[self._taps] @ self._g) * self._inv_den
+        return np.abs(self.complex(values))

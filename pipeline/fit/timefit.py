@@ -25,7 +25,7 @@ from scipy.ndimage import gaussian_filter1d
 from pipeline.model import Machine, modal_state_space, omega_n3, steady_response
 from pipeline.model.time_response import drum_accel_response
 
-from .envelope import SIGMA_S, FrameEnvelope, edge_s, envelope, variance_inflation
+from .envelope import SIGMA_S, FrameEnvelope, edge_s, variance_inflation
 from .phase import corrected_drive, phase_correction
 from .types import K1Fit
 
@@ -64,6 +64,10 @@ MAX_OMEGA_H = 0.3
 #: (about 0.1 %), so tighter ones buy model evaluations and no accuracy.
 XTOL = 1e-7
 FTOL = 1e-10
+#: Step tolerance of the first solve when a second, reweighted one follows
+#: (with a lag prior): that solve only gives the noise level and the start of
+#: the second, which ends at ``XTOL``.
+XTOL_FIRST = 1e-5
 
 
 @dataclass(frozen=True)
@@ -82,10 +86,19 @@ def drum_force_n(machine: Machine, theta_rad: np.ndarray, omega_rad_s: np.ndarra
 
 
 def _steady_state0(machine: Machine, k1: float, c1: float, theta0: float,
-                   omega0: float) -> np.ndarray | None:
-    """State ``[q, qdot]`` of the steady response at one instant, or None at rest."""
+                   omega0: float, ss=None) -> np.ndarray | None:
+    """State ``[q, qdot]`` of the steady response at one instant, or None at rest.
+
+    With the modal decomposition ``ss`` of the same model at hand it is summed
+    over the modes, ``Z = V (V^-1 B) / (i omega - lambda) m0r omega^2`` (the
+    same phasor as :func:`pipeline.model.steady_response`, without assembling
+    and solving the 3x3 system again).
+    """
     if omega0 <= 1.0:
         return None
+    if ss is not None:
+        Z = ss.vectors @ (ss.input_gains / (1j * omega0 - ss.eigenvalues))
+        return (Z * (machine.m0r_kgm * omega0**2 * np.exp(1j * theta0))).imag
     X = steady_response(machine, k1, np.array([omega0]), c1).q[0]
     e = np.exp(1j * theta0)
     return np.concatenate([(X * e).imag, (1j * omega0 * X * e).imag])
@@ -98,9 +111,24 @@ def oversampling(omega_max_rad_s: float, dt_s: float) -> int:
     return max(1, int(np.ceil(omega_max_rad_s * dt_s / MAX_OMEGA_H - 1e-9)))
 
 
+def drive_force(machine: Machine, theta_rad: np.ndarray, omega_rad_s: np.ndarray,
+                domega_rad_s2: np.ndarray, dt_s: float) -> tuple[np.ndarray, int]:
+    """The drum force (N) on the model's internal time grid, and the internal
+    steps per sample (see :func:`simulate_drum_accel`)."""
+    sub = oversampling(float(np.max(omega_rad_s)) if omega_rad_s.size else 0.0, dt_s)
+    if sub > 1 and theta_rad.size > 1:
+        t = np.arange(theta_rad.size) * dt_s
+        tf = np.arange((theta_rad.size - 1) * sub + 1) * (dt_s / sub)
+        th = CubicHermiteSpline(t, theta_rad, omega_rad_s)(tf)
+        w = CubicHermiteSpline(t, omega_rad_s, domega_rad_s2)(tf)
+        dw = np.interp(tf, t, domega_rad_s2)
+        return drum_force_n(machine, th, w, dw), sub
+    return drum_force_n(machine, theta_rad, omega_rad_s, domega_rad_s2), 1
+
+
 def simulate_drum_accel(machine: Machine, k1: float, c1: float, theta_rad: np.ndarray,
                         omega_rad_s: np.ndarray, domega_rad_s2: np.ndarray,
-                        dt_s: float, ss=None) -> np.ndarray:
+                        dt_s: float, ss=None, force=None) -> np.ndarray:
     """Drum acceleration (m/s^2) of the model driven by the excitation, started
     from the steady state at the first sample.
 
@@ -109,21 +137,17 @@ def simulate_drum_accel(machine: Machine, k1: float, c1: float, theta_rad: np.nd
     interpolated onto a finer grid (``theta`` by cubic Hermite with ``omega`` as
     its slope, ``omega`` with ``domega/dt`` as its slope) and the response
     taken back at the samples. ``ss``: the model's modal decomposition at
-    ``k1``, ``c1`` when the caller already has it.
+    ``k1``, ``c1`` when the caller already has it; ``force``: the result of
+    :func:`drive_force` for this drive, likewise (it does not depend on the
+    model).
     """
     ss = modal_state_space(machine, k1, c1) if ss is None else ss
-    z0 = _steady_state0(machine, k1, c1, float(theta_rad[0]), float(omega_rad_s[0]))
-    sub = oversampling(float(np.max(omega_rad_s)) if omega_rad_s.size else 0.0, dt_s)
-    if sub > 1 and theta_rad.size > 1:
-        t = np.arange(theta_rad.size) * dt_s
-        tf = np.arange((theta_rad.size - 1) * sub + 1) * (dt_s / sub)
-        th = CubicHermiteSpline(t, theta_rad, omega_rad_s)(tf)
-        w = CubicHermiteSpline(t, omega_rad_s, domega_rad_s2)(tf)
-        dw = np.interp(tf, t, domega_rad_s2)
-        force = drum_force_n(machine, th, w, dw)
-        return drum_accel_response(ss, force, dt_s / sub, z0=z0, every=sub)
-    force = drum_force_n(machine, theta_rad, omega_rad_s, domega_rad_s2)
-    return drum_accel_response(ss, force, dt_s, z0=z0)
+    z0 = _steady_state0(machine, k1, c1, float(theta_rad[0]), float(omega_rad_s[0]), ss)
+    f, sub = (drive_force(machine, theta_rad, omega_rad_s, domega_rad_s2, dt_s)
+              if force is None else force)
+    if sub > 1:
+        return drum_accel_response(ss, f, dt_s / sub, z0=z0, every=sub)
+    return drum_accel_response(ss, f, dt_s, z0=z0)
 
 
 def _segments(t_s, valid, omega, segments, omega_min, rate_hz, sigma_s) -> list[_Segment]:
@@ -211,18 +235,12 @@ def fit_k1(
     if not segs:
         return None
 
-    def env(values: np.ndarray, s: _Segment) -> np.ndarray:
-        # the span's mean goes first: a sensor bias would leak into the lowest
-        # fitted frequencies, which lie close to the low-pass corner
-        sl = slice(s.i0, s.i1)
-        v = valid[sl]
-        x = np.where(v, values - np.mean(values[v]), 0.0)
-        return np.abs(envelope(x, v, t_s[s.i0], rate, theta[sl], s.idx, sigma_s))
-
-    z_meas = [env(meas[s.i0:s.i1], s) for s in segs]
-    # the same envelope of every simulated span, its fixed parts computed once
+    # one envelope operator per span, for the measured drum and every simulated
+    # one alike; it removes the span's mean first: a sensor bias would leak into
+    # the lowest fitted frequencies, which lie close to the low-pass corner
     sim_envelope = {id(s): FrameEnvelope(valid[s.i0:s.i1], rate, theta[s.i0:s.i1], s.idx,
                                          sigma_s) for s in segs}
+    z_meas = [sim_envelope[id(s)].magnitude(meas[s.i0:s.i1]) for s in segs]
     fit_lag = lag_std_s > 0
     # the drive of each segment's span: the tracked excitation, or, with the
     # phase rebuilt from the drum, the corrected one
@@ -239,20 +257,31 @@ def fit_k1(
             modal_cache[key] = modal_state_space(machine, k1, c1)
         return modal_cache[key]
 
+    force_cache: dict[tuple[int, float], tuple[np.ndarray, int]] = {}
+
     def sim_env(p: np.ndarray, s: _Segment, bump: np.ndarray | None = None) -> np.ndarray:
         k1, c1 = np.exp(p[0]), np.exp(p[1])
-        tau = p[2] if fit_lag else 0.0
+        tau = float(p[2]) if fit_lag else 0.0
         th, w, dw = drive[id(s)]
         if tau:
             th, w = th + w * tau + 0.5 * dw * tau**2, w + dw * tau
+        force = None
         if bump is not None:
             # a relative frequency error eps*bump(t), the phase its integral
             dw = dw * (1.0 + bump) + w * np.gradient(bump, dt)
             th = th + np.concatenate([[0.0], np.cumsum(0.5 * (w[1:] * bump[1:]
                                                               + w[:-1] * bump[:-1]) * dt)])
             w = w * (1.0 + bump)
-        return sim_envelope[id(s)].magnitude(simulate_drum_accel(machine, k1, c1, th, w, dw,
-                                                                  dt, modal(k1, c1)))
+        else:
+            # the grid and the k1, c1 columns of the Jacobian share the drive
+            key = (id(s), tau)
+            if key not in force_cache:
+                if len(force_cache) > 16:
+                    force_cache.clear()
+                force_cache[key] = drive_force(machine, th, w, dw, dt)
+            force = force_cache[key]
+        return sim_envelope[id(s)].magnitude(simulate_drum_accel(
+            machine, k1, c1, th, w, dw, dt, modal(k1, c1), force))
 
     def envelopes(p: np.ndarray) -> list[np.ndarray]:
         return [sim_env(p, s) for s in segs]
@@ -264,16 +293,45 @@ def fit_k1(
         r = r / weight[0]
         return np.append(r, p[2] / lag_std_s) if fit_lag else r
 
-    def grid_best(k1_values: np.ndarray) -> tuple[float, np.ndarray, int]:
-        best = (np.inf, None, -1)
-        for i, k1 in enumerate(k1_values):
-            for zeta in ZETA_GRID:
-                c1 = 2.0 * zeta * np.sqrt(k1 * machine.m1_kg)
-                p = np.array([np.log(k1), np.log(c1)] + ([0.0] if fit_lag else []))
-                cost = float(np.sum(residuals(p) ** 2))
-                if cost < best[0]:
-                    best = (cost, p, i)
-        return best
+    def grid_best(k1_values: np.ndarray) -> tuple[float, np.ndarray | None, int]:
+        """Best point of the (k1, zeta) grid, searched along k1 at the middle
+        zeta and then along zeta and k1 around that, each line until its best
+        lies between evaluated neighbours (or on the grid's edge); the start
+        refined between the grid points."""
+        costs = np.full((k1_values.size, len(ZETA_GRID)), np.nan)
+
+        def cost(i: int, j: int) -> float:
+            if np.isnan(costs[i, j]):
+                c = float(np.sum(residuals(start_point(k1_values[i], ZETA_GRID[j])) ** 2))
+                costs[i, j] = c if np.isfinite(c) else np.inf
+            return float(costs[i, j])
+
+        j = len(ZETA_GRID) // 2
+        for i in range(k1_values.size):
+            cost(i, j)
+        best = None
+        while best != _grid_argmin(costs):
+            best = _grid_argmin(costs)
+            i, j = best
+            # both neighbours of the best along each line, so it is a minimum of
+            # the lines through it, and the vertices below have their points
+            for di in (-1, 1):
+                if 0 <= i + di < k1_values.size:
+                    cost(i + di, j)
+            for jj in range(len(ZETA_GRID)):
+                cost(i, jj)
+        i, j = best
+        if not np.isfinite(costs[i, j]):
+            return (np.inf, None, -1)
+        # the start between the grid points: the vertex of the parabola through
+        # the best point and its neighbours, along k1 and along zeta
+        log_k1 = _vertex(np.log(k1_values), costs[:, j], i)
+        log_zeta = _vertex(np.log(ZETA_GRID), costs[i, :], j)
+        return (float(costs[i, j]), start_point(np.exp(log_k1), np.exp(log_zeta)), int(i))
+
+    def start_point(k1: float, zeta: float) -> np.ndarray:
+        c1 = 2.0 * zeta * np.sqrt(k1 * machine.m1_kg)
+        return np.array([np.log(k1), np.log(c1)] + ([0.0] if fit_lag else []))
 
     # coarse grid: the envelope misfit has side minima when a guess is far off;
     # around a first guess first, the broad grid when the best lies on its edge
@@ -283,22 +341,25 @@ def fit_k1(
     if best is None or best[2] in (0, local.size - 1):
         b2 = grid_best(broad)
         best = b2 if best is None or b2[0] < best[0] else best
+    if best[1] is None:
+        return None
     lo = [np.log(K1_BOUNDS_N_PER_M[0]), 0.0] + ([-0.2] if fit_lag else [])
     hi = [np.log(K1_BOUNDS_N_PER_M[1]), np.log(1e8)] + ([0.2] if fit_lag else [])
     scale = [0.01, 0.1] + ([1e-3] if fit_lag else [])
 
-    def solve(p_start):
+    def solve(p_start, xtol=XTOL):
         return scipy.optimize.least_squares(
             residuals, p_start, bounds=(lo, hi), x_scale=scale, diff_step=1e-6,
-            method="trf", xtol=XTOL, ftol=FTOL, max_nfev=200)
+            method="trf", xtol=xtol, ftol=FTOL, max_nfev=200)
 
     n = sum(s.idx.size for s in segs)
     npar = best[1].size
-    sol = solve(best[1])
+    sol = solve(best[1], XTOL_FIRST if fit_lag and not phase_from_drum else XTOL)
     if phase_from_drum:
         for _ in range(PHASE_ROUNDS):
             k1_before = sol.x[0]
             _rebuild_drive(drive, segs, sol.x, machine, meas, valid, dt, sigma_s)
+            force_cache.clear()
             sol = solve(sol.x)
             if abs(sol.x[0] - k1_before) < 1e-4:
                 break
@@ -306,9 +367,11 @@ def fit_k1(
     s2 = float(np.sum(e**2) / max(n - npar, 1))
     inflation = max(variance_inflation(FRAME_S, sigma_s), _empirical_inflation(e, segs))
     if fit_lag:
-        # the data's weight against the lag prior: noise level and correlation
+        # the data's weight against the lag prior: noise level and correlation;
+        # the reweighted solve starts from the Gauss-Newton step that the new
+        # weight asks of the first solve's Jacobian
         weight[0] = np.sqrt(s2 * inflation)
-        sol = solve(sol.x)
+        sol = solve(_reweighted_start(sol, n, weight[0], lo, hi))
         e = sol.fun[:n] * weight[0]
         J = sol.jac
     else:
@@ -349,6 +412,47 @@ def fit_k1(
                        for s in segs),
         omega_max_rad_s=float(max(np.max(omega[s.i0 + s.idx]) for s in segs)),
     )
+
+
+def _grid_argmin(costs: np.ndarray) -> tuple[int, int]:
+    """Index of the smallest evaluated cost (NaN: not evaluated)."""
+    filled = np.where(np.isnan(costs), np.inf, costs)
+    i, j = np.unravel_index(int(np.argmin(filled)), costs.shape)
+    return int(i), int(j)
+
+
+def _vertex(x: np.ndarray, cost: np.ndarray, i: int) -> float:
+    """Abscissa of the minimum of the parabola through ``(x, cost)`` at ``i - 1``,
+    ``i``, ``i + 1``, kept between those neighbours; ``x[i]`` at an edge, for a
+    non-convex triple or a non-finite cost."""
+    if i <= 0 or i >= x.size - 1:
+        return float(x[i])
+    (x0, x1, x2), (c0, c1, c2) = x[i - 1:i + 2], cost[i - 1:i + 2]
+    if not np.all(np.isfinite([c0, c1, c2])):
+        return float(x[i])
+    d01, d12 = (c1 - c0) / (x1 - x0), (c2 - c1) / (x2 - x1)
+    curvature = (d12 - d01) / (x2 - x0)
+    if curvature <= 0:
+        return float(x1)
+    # the slope halfway between x0 and x1 is d01; it falls to zero at the vertex
+    v = 0.5 * (x0 + x1) - d01 / (2.0 * curvature)
+    return float(np.clip(v, x0, x2))
+
+
+def _reweighted_start(sol, n: int, weight: float, lo, hi) -> np.ndarray:
+    """One Gauss-Newton step from a solve with unit data weight to the optimum
+    with the data rows divided by ``weight`` (the prior rows after them kept),
+    held inside the bounds; the solve's own point if the step is not finite."""
+    J = np.array(sol.jac, dtype=float)
+    r = np.array(sol.fun, dtype=float)
+    J[:n] /= weight
+    r[:n] /= weight
+    step = np.linalg.lstsq(J, -r, rcond=None)[0]
+    if not np.all(np.isfinite(step)):
+        return sol.x
+    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
+    margin = 1e-9 * np.maximum(1.0, np.abs(hi - lo))
+    return np.clip(sol.x + step, lo + margin, hi - margin)
 
 
 def _rebuild_drive(drive: dict, segs, p, machine, meas, valid, dt, sigma_s) -> None:

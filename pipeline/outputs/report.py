@@ -2,8 +2,8 @@
 
 The pass table, the compaction curve with its intervals, per pass the
 measured response curves with the fitted model, and the operating advice.
-Figures are matplotlib PNGs embedded as base64; the page loads nothing from
-the network.
+Figures are matplotlib PNGs (Agg canvases, no pyplot) embedded as base64; the
+page loads nothing from the network.
 """
 
 from __future__ import annotations
@@ -15,15 +15,15 @@ import math
 import os
 from collections.abc import Mapping, Sequence
 
-import matplotlib
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
+from PIL import Image
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-
-from .. import __version__  # noqa: E402
-from ..fit.types import CONTRACT_COLUMNS  # noqa: E402
-from .file_result import FileResult, PassAnalysis  # noqa: E402
-from .files import atomic_write_text  # noqa: E402
+from .. import __version__
+from ..fit.types import CONTRACT_COLUMNS
+from .file_result import FileResult, PassAnalysis
+from .files import atomic_write_text
 
 STATUS_COLORS = {"ok": "#2a7d2a", "not_identifiable": "#c08a00", "loss_of_contact": "#b03030",
                  "bad_data": "#777777", "incomplete": "#4060a0"}
@@ -40,16 +40,33 @@ img{max-width:100%}h2{border-bottom:2px solid #ccc}"""
 #: Axes margins (figure fractions) of the response figures: fixed, so a figure
 #: is drawn once (a tight bounding box draws it twice).
 RESPONSE_MARGINS = {"left": 0.11, "right": 0.98, "bottom": 0.15, "top": 0.91}
+#: Resolution of the embedded figures (dots per inch); the figures are made at
+#: it, so saving them never re-lays out the text for another one.
+DPI = 90
+#: zlib level of the PNGs: these are small line plots, and zlib's default
+#: level costs more time than it saves bytes.
+PNG_COMPRESS_LEVEL = 1
+#: Above this many passes the compaction curve's pass axis gets integer ticks
+#: chosen by the locator instead of one per pass (they would overlap).
+MAX_PASS_TICKS = 20
 
 
-def _png(fig, close: bool = True) -> str:
+def _new_figure(figsize: tuple[float, float]) -> Figure:
+    """A figure on its own Agg canvas (no pyplot state to close)."""
+    fig = Figure(figsize=figsize, dpi=DPI)
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def _png(fig: Figure) -> str:
+    """The figure as a base64 PNG data URL: drawn once on its Agg canvas and
+    encoded by Pillow straight from the canvas buffer."""
+    canvas = fig.canvas
+    canvas.draw()
+    w, h = canvas.get_width_height(physical=True)
+    image = Image.frombuffer("RGBA", (w, h), canvas.buffer_rgba(), "raw", "RGBA", 0, 1)
     buf = io.BytesIO()
-    # light compression: these are small line plots, and zlib's default level
-    # costs more time than it saves bytes
-    fig.savefig(buf, format="png", dpi=90, metadata={"Software": None},
-                pil_kwargs={"compress_level": 3})
-    if close:
-        plt.close(fig)
+    image.save(buf, format="png", compress_level=PNG_COMPRESS_LEVEL)
     return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode("ascii")
 
 
@@ -75,72 +92,128 @@ def _fmt(key: str, v: object) -> str:
 
 def compaction_figure(fr: FileResult) -> str:
     """k1 per pass with its 95 % interval, coloured by status; empty k1 marked at 0."""
-    fig, ax = plt.subplots(figsize=(7, 3.2))
+    return _png(compaction_plot(fr))
+
+
+def compaction_plot(fr: FileResult) -> Figure:
+    """The figure of :func:`compaction_figure`, not yet drawn."""
+    fig = _new_figure((7, 3.2))
     fig.subplots_adjust(left=0.09, right=0.98, bottom=0.15, top=0.91)
+    ax = fig.add_subplot()
+    fitted: dict[str, list[tuple[int, float, float, float]]] = {}
     for p in fr.passes:
         r = p.result.row
         n, k1 = p.result.pass_no, _num(r.get("k1_n_per_m")) / 1e6
         lo, hi = _num(r.get("k1_low_n_per_m")) / 1e6, _num(r.get("k1_high_n_per_m")) / 1e6
         color = STATUS_COLORS.get(p.result.status, "k")
         if math.isfinite(k1):
-            err = [[k1 - lo if math.isfinite(lo) else 0], [hi - k1 if math.isfinite(hi) else 0]]
-            ax.errorbar([n], [k1], yerr=err, fmt="o", color=color, capsize=4)
+            fitted.setdefault(p.result.status, []).append(
+                (n, k1, k1 - lo if math.isfinite(lo) else 0.0,
+                 hi - k1 if math.isfinite(hi) else 0.0))
         else:
             ax.plot([n], [0], "x", color=color)
             ax.annotate(p.result.status, (n, 0), textcoords="offset points", xytext=(0, 6),
                         ha="center", fontsize=7, color=color)
+    # one errorbar artist per status, not per pass
+    for status, pts in fitted.items():
+        n, k1, down, up = (list(c) for c in zip(*pts, strict=True))
+        ax.errorbar(n, k1, yerr=[down, up], fmt="o", color=STATUS_COLORS.get(status, "k"),
+                    capsize=4, ls="none")
     for status, color in STATUS_COLORS.items():
         if any(p.result.status == status for p in fr.passes):
             ax.plot([], [], "o", color=color, label=status)
-    ax.set_xticks([p.result.pass_no for p in fr.passes])
+    numbers = [p.result.pass_no for p in fr.passes]
+    if len(numbers) <= MAX_PASS_TICKS:
+        ax.set_xticks(numbers)
+    else:
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     ax.set_xlabel("pass")
     ax.set_ylabel("k1 (MN/m), 95 % interval")
     ax.set_title(f"{fr.source}: compaction curve")
     ax.set_ylim(bottom=0)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, loc="best")
-    return _png(fig)
+    return fig
 
 
-def response_figure(p: PassAnalysis, fig=None) -> str | None:
+class ResponseCanvas:
+    """One response figure redrawn for each pass of a file.
+
+    The axes, labels, grid, ticks and the natural-frequency markers are made
+    once; each pass only sets the lines' data, the markers' places, the title
+    and the limits, so a file's figures cost one drawing each and no artist
+    building.
+    """
+
+    def __init__(self) -> None:
+        self.fig = _new_figure((6, 3.2))
+        self.fig.subplots_adjust(**RESPONSE_MARGINS)
+        ax = self.ax = self.fig.add_subplot()
+        ax.set_xlabel("ω (rad/s)")
+        ax.set_ylabel("drum amplitude a1 (mm)")
+        ax.grid(alpha=0.3)
+        self._measured: list = []
+        (self._fitted,) = ax.plot([], [], "k-", lw=1.5, label="fitted model")
+        self._wn = []
+        for j in (1, 2, 3):
+            line = ax.axvline(0.0, color="#8040a0", ls="--", lw=0.8)
+            note = ax.annotate(f"ω_n{j}", (0.0, 1), xycoords=("data", "axes fraction"),
+                               xytext=(2, -10), textcoords="offset points", fontsize=7,
+                               color="#8040a0")
+            self._wn.append((line, note))
+        self._legend_key: tuple | None = None
+
+    def _measured_line(self, i: int):
+        while len(self._measured) <= i:
+            # matplotlib's colour cycle, as for successive ax.plot calls
+            (line,) = self.ax.plot([], [], ".", ms=2, alpha=0.6)
+            self._measured.append(line)
+        return self._measured[i]
+
+    def draw(self, p: PassAnalysis) -> str | None:
+        """The pass's figure as a PNG data URL, or None with nothing to show."""
+        fc = p.result.fitted_curve
+        if not p.curves and fc is None:
+            return None
+        shown = []
+        for i, line in enumerate(self._measured):
+            line.set_visible(i < len(p.curves))
+        for i, c in enumerate(p.curves):
+            line = self._measured_line(i)
+            line.set_data(c.omega_rad_s, c.a1_m * 1e3)
+            line.set_label(f"{c.direction.replace('_', '-')} measured")
+            line.set_visible(True)
+            shown.append(line)
+        self._fitted.set_visible(fc is not None)
+        if fc is not None:
+            self._fitted.set_data(fc.omega_rad_s, fc.a1_m * 1e3)
+            shown.append(self._fitted)
+        for j, (line, note) in enumerate(self._wn, start=1):
+            wn = _num(p.result.row.get(f"omega_n{j}_rad_s"))
+            ok = math.isfinite(wn)
+            line.set_visible(ok)
+            note.set_visible(ok)
+            if ok:
+                line.set_xdata([wn, wn])
+                note.xy = (wn, 1)
+        ax = self.ax
+        ax.set_title(f"pass {p.result.pass_no}: {p.result.status}", fontsize=10)
+        ax.relim(visible_only=True)
+        ax.autoscale_view()
+        key = tuple((id(h), h.get_label()) for h in shown)
+        if key != self._legend_key:
+            ax.legend(handles=shown, fontsize=7)
+            self._legend_key = key
+        return _png(self.fig)
+
+
+def response_figure(p: PassAnalysis, canvas: ResponseCanvas | None = None) -> str | None:
     """Measured a1 against omega (run-up, run-down), fitted model, natural frequencies.
 
-    ``fig``: a figure from :func:`response_canvas` to draw into (cleared first;
-    left open), so a file's passes share one; by default a new one, closed.
+    ``canvas``: a :class:`ResponseCanvas` to draw on, so a file's passes share
+    one figure; by default a new one.
     """
-    fc = p.result.fitted_curve
-    if not p.curves and fc is None:
-        return None
-    own = fig is None
-    fig = response_canvas() if own else fig
-    fig.clear()  # also resets the margins
-    fig.subplots_adjust(**RESPONSE_MARGINS)
-    ax = fig.add_subplot()
-    for c in p.curves:
-        ax.plot(c.omega_rad_s, c.a1_m * 1e3, ".", ms=2, alpha=0.6,
-                label=f"{c.direction.replace('_', '-')} measured")
-    if fc is not None:
-        ax.plot(fc.omega_rad_s, fc.a1_m * 1e3, "k-", lw=1.5, label="fitted model")
-    for j in (1, 2, 3):
-        wn = _num(p.result.row.get(f"omega_n{j}_rad_s"))
-        if math.isfinite(wn):
-            ax.axvline(wn, color="#8040a0", ls="--", lw=0.8)
-            ax.annotate(f"ω_n{j}", (wn, 1), xycoords=("data", "axes fraction"),
-                        xytext=(2, -10), textcoords="offset points", fontsize=7,
-                        color="#8040a0")
-    ax.set_xlabel("ω (rad/s)")
-    ax.set_ylabel("drum amplitude a1 (mm)")
-    ax.set_title(f"pass {p.result.pass_no}: {p.result.status}", fontsize=10)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
-    return _png(fig, close=own)
-
-
-def response_canvas():
-    """An empty response figure with its fixed margins."""
-    fig = plt.figure(figsize=(6, 3.2))
-    fig.subplots_adjust(**RESPONSE_MARGINS)
-    return fig
+    return (canvas or ResponseCanvas()).draw(p)
 
 
 def _table(rows: Sequence[Mapping[str, object]]) -> str:
@@ -186,14 +259,11 @@ def file_section(fr: FileResult, rows: Sequence[Mapping[str, object]]) -> str:
     out.append("<ul>" + "".join(f"<li>{html.escape(a)}</li>" for a in advice) + "</ul>"
                if advice else "<p>No advice: no pass was fitted.</p>")
     out.append("<h3>Response curves</h3>")
-    fig = response_canvas()
-    try:
-        for p in fr.passes:
-            src = response_figure(p, fig)
-            if src:
-                out.append(f'<img alt="pass {p.result.pass_no} response" src="{src}">')
-    finally:
-        plt.close(fig)
+    canvas = ResponseCanvas()
+    for p in fr.passes:
+        src = canvas.draw(p)
+        if src:
+            out.append(f'<img alt="pass {p.result.pass_no} response" src="{src}">')
     if fr.warnings:
         out.append("<h3>Warnings</h3><ul>" + "".join(
             f'<li class="warn">{html.escape(w)}</li>' for w in fr.warnings) + "</ul>")

@@ -6,6 +6,10 @@ divided, so invalid samples (flags != 0) carry no weight and the output says
 how much of the kernel's weight was valid (``support``). A Gaussian kernel is
 positive (the division never meets a near-zero denominator, unlike a filter
 with negative lobes) and has no side lobes in frequency.
+
+:func:`demodulate` convolves at the full sample rate (FFT);
+:func:`demodulate_decimated` gives the same low-pass at frames a few samples
+apart as a cascade of two Gaussians, the second at the frame rate.
 """
 
 from __future__ import annotations
@@ -13,7 +17,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.signal import oaconvolve
+from scipy.signal import oaconvolve, upfirdn
 
 from ..recording import Channel
 
@@ -130,3 +134,138 @@ def demodulate(
         dz[~inside] = np.nan
     return Demodulated(z, dz, den)
 
+
+
+
+#: Width of the first (full-rate) stage of :func:`demodulate_decimated`, in
+#: frame intervals: its response at the frame rate is ``exp(-2 pi^2 c^2)`` =
+#: 3e-9 for ``c = 1``, so nothing aliases into the band.
+_STAGE1_WIDTH = 1.0
+#: The second stage needs this many frames per standard deviation for its
+#: sampled kernel to act as the continuous Gaussian.
+_MIN_STAGE2_SAMPLES = 3.0
+#: Truncation of the two stages' kernels (standard deviations): wider than the
+#: single kernel's, so the cascade's own truncation leaks less (tails 4e-6).
+_CASCADE_TRUNCATE = 5.0
+
+
+def decimation_factor(rate_hz: float, sigma_s: float, frame_index: np.ndarray) -> int:
+    """Samples per frame for :func:`demodulate_decimated`, or 1 when it does not apply.
+
+    It applies when the frames fall on evenly spaced samples ``D > 1`` apart
+    and the Gaussian spans at least ``_STAGE1_WIDTH + _MIN_STAGE2_SAMPLES``
+    frame intervals per standard deviation.
+    """
+    idx = np.asarray(frame_index)
+    if idx.size < 2:
+        return 1
+    d = np.diff(idx)
+    step = int(d[0])
+    if step < 2 or np.any(d != step):
+        return 1
+    if sigma_s * rate_hz < (_STAGE1_WIDTH + _MIN_STAGE2_SAMPLES) * step:
+        return 1
+    return step
+
+
+def _kernel(sigma_s: float, rate_hz: float, truncate: float) -> np.ndarray:
+    """Unit-sum Gaussian sampled at ``rate_hz``, cut at ``truncate`` widths."""
+    half = max(1, int(np.ceil(truncate * sigma_s * rate_hz)))
+    g = np.exp(-0.5 * (np.arange(-half, half + 1) / (sigma_s * rate_hz)) ** 2)
+    return g / g.sum()
+
+
+def _mix_into(out: np.ndarray, values: np.ndarray, theta: np.ndarray,
+              orders: tuple[float, ...]) -> None:
+    """``out[j] = values exp(-i k_j theta)``; orders that are multiples of 0.5
+    as successive products with one ``exp(-i theta / 2)`` (one complex
+    exponential for all orders)."""
+    halves = [2.0 * float(k) for k in orders]
+    if not all(h == round(h) and h > 0 for h in halves):
+        for j, k in enumerate(orders):
+            np.multiply(values, np.exp(-1j * float(k) * theta), out=out[j])
+        return
+    base = np.exp(-0.5j * theta)
+    power = values * base  # values exp(-i m theta / 2), m = 1, 2, ...
+    wanted = {int(round(h)): j for j, h in enumerate(halves)}
+    for m in range(1, max(wanted) + 1):
+        if m > 1:
+            power *= base
+        if m in wanted:
+            out[wanted[m]] = power
+
+
+def demodulate_decimated(
+    channel: Channel,
+    theta_of_t,
+    t_range_s: tuple[float, float],
+    orders: tuple[float, ...],
+    sigma_s: float,
+    t_frames_s: np.ndarray,
+) -> Demodulated:
+    """:func:`demodulate` (without the derivative) computed at the frame rate.
+
+    The Gaussian of width ``sigma`` is split into two Gaussians whose widths
+    add in quadrature: a short one (``sigma_1`` = one frame interval) applied
+    to the mixed samples and evaluated only every ``D`` samples (at the
+    frames' sample phase), then the rest (``sigma_2 = sqrt(sigma^2 -
+    sigma_1^2)``) at the frame rate. The first stage's response at the frame
+    rate is 3e-9, so the cascade is the same low-pass as the single kernel,
+    nearer the untruncated Gaussian (each stage is cut at 5 of its widths, the
+    single kernel at 4), for a fraction of the arithmetic. Mask and signal pass
+    the same cascade, so the normalized convolution and ``support`` keep their
+    meaning.
+
+    Parameters and result as for :func:`demodulate` (``dz_dt`` is None); where
+    the frames are not evenly spaced samples apart (see
+    :func:`decimation_factor`) it is :func:`demodulate` itself.
+    """
+    fs = channel.rate_hz
+    t_frames_s = np.asarray(t_frames_s, dtype=float)
+    n_frames = t_frames_s.size
+    margin = (_CASCADE_TRUNCATE + 1.0) * sigma_s
+    lo = max(t_range_s[0], t_frames_s[0] - margin) if n_frames else t_range_s[0]
+    hi = min(t_range_s[1], t_frames_s[-1] + margin) if n_frames else t_range_s[1]
+    piece = channel.window(lo, hi)
+    n_ord = len(orders)
+    if n_frames == 0 or piece.values.size < 3:
+        return Demodulated(np.full((n_frames, n_ord), np.nan + 0j), None, np.zeros(n_frames))
+    idx = np.rint((t_frames_s - piece.t0_s) * fs).astype(np.int64)
+    step = decimation_factor(fs, sigma_s, idx)
+    if step == 1:
+        return demodulate(channel, theta_of_t, t_range_s, orders, sigma_s, t_frames_s)
+    sigma1 = _STAGE1_WIDTH * step / fs
+    g1 = _kernel(sigma1, fs, _CASCADE_TRUNCATE)
+    g2 = _kernel(float(np.sqrt(sigma_s**2 - sigma1**2)), fs / step, _CASCADE_TRUNCATE)
+    h1, h2 = g1.size // 2, g2.size // 2
+    # Stage 1 at the centres c_m = idx[0] + (m - h2) step, m < n_out. On the
+    # span x[i] = sample[i + base] it is sum_u g1[u] x[m step + u], which is
+    # upfirdn's (g1 * x)[m step + 2 h1] (g1 is symmetric); r leading zeros put
+    # 2 h1 + r = k0 step on upfirdn's output grid. Samples beyond the piece
+    # are zeros with zero mask, as in the single-kernel convolution.
+    n = piece.values.size
+    n_out = n_frames + 2 * h2
+    base = int(idx[0]) - h2 * step - h1
+    r = (-2 * h1) % step
+    span = (n_out - 1) * step + 2 * h1 + 1
+    a, b = max(0, base), min(n, base + span)
+    rows = np.zeros((n_ord + 1, r + span), dtype=complex)  # orders, then the mask
+    if b > a:
+        v = piece.values[a:b].astype(float)
+        mask = (piece.flags[a:b] == 0) & np.isfinite(v)
+        sl = slice(r + a - base, r + b - base)
+        theta = theta_of_t(piece.t0_s + np.arange(a, b) / fs)
+        _mix_into(rows[:n_ord, sl], np.where(mask, v, 0.0), theta, orders)
+        rows[n_ord, sl] = mask
+    k0 = (2 * h1 + r) // step
+    # complex rows as (re, im) pairs: upfirdn's real path is the fast one
+    pairs = rows.view(float).reshape(n_ord + 1, r + span, 2)
+    s1 = upfirdn(g1, pairs, down=step, axis=1)[:, k0:k0 + n_out, :]
+    s2 = oaconvolve(s1, g2[None, :, None], mode="valid", axes=1)
+    inside = (idx >= 0) & (idx < n)
+    den = np.where(inside, np.clip(s2[n_ord, :, 0], 0.0, None), 0.0)
+    safe = np.where(den > 1e-6, den, np.nan)
+    with np.errstate(invalid="ignore"):
+        z = (s2[:n_ord, :, 0] + 1j * s2[:n_ord, :, 1]).T / safe[:, None]
+    z[~inside] = np.nan
+    return Demodulated(z, None, den)

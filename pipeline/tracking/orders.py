@@ -3,7 +3,10 @@
 For each accelerometer and order ``k``, ``A_k(t) = 2i LPF(a(t) exp(-i k theta(t)))``
 (convention ``a(t) = Im(A exp(i k theta))``), the low-pass a Gaussian applied by
 normalized convolution so that invalid samples carry no weight
-(:mod:`.demod`).
+(:mod:`.demod`). The frames are 10 samples apart at 1 kHz and the kernel is
+about a hundred frames wide, so the low-pass runs as a two-stage cascade at the
+frame rate (:func:`.demod.demodulate_decimated`), the same Gaussian for a
+fraction of the arithmetic of a full-rate convolution.
 
 Bandwidth. Two demands meet:
 
@@ -32,7 +35,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..recording import Channel, PassWindow, Recording
-from .demod import demodulate, gaussian_bandwidth_hz, gaussian_sigma_for_rejection
+from .demod import demodulate_decimated, gaussian_bandwidth_hz, gaussian_sigma_for_rejection
 from .types import ORDERS, Excitation, OrderAmplitudes
 
 #: Lowest speed the bandwidth is designed for (rad/s; 10 Hz).
@@ -66,11 +69,31 @@ def below_nyquist(orders, omega_rad_s: np.ndarray, rate_hz: float,
         return (k * f + 0.5 * f_stop) < 0.5 * float(rate_hz)
 
 
+class _PhaseAtSamples:
+    """``excitation.theta_at`` with its spline built once and the last result
+    kept: the accelerometers usually share their sample times."""
+
+    def __init__(self, excitation: Excitation) -> None:
+        from scipy.interpolate import CubicHermiteSpline
+
+        self._spline = CubicHermiteSpline(excitation.t_s, excitation.theta_rad,
+                                          excitation.omega_rad_s)
+        self._last: tuple[np.ndarray, np.ndarray] | None = None
+
+    def __call__(self, t_s: np.ndarray) -> np.ndarray:
+        if self._last is not None and np.array_equal(self._last[0], t_s):
+            return self._last[1]
+        theta = self._spline(t_s)
+        self._last = (np.array(t_s, copy=True), theta)
+        return theta
+
+
 def _channel_orders(channel: Channel, excitation: Excitation, orders, sigma_s,
-                    omega_min_rad_s: float = OMEGA_MIN_RAD_S):
+                    omega_min_rad_s: float = OMEGA_MIN_RAD_S, theta_of_t=None):
     t = excitation.t_s
-    dem = demodulate(channel, excitation.theta_at, (float(t[0]), float(t[-1])), orders,
-                     sigma_s, t)
+    theta_of_t = excitation.theta_at if theta_of_t is None else theta_of_t
+    dem = demodulate_decimated(channel, theta_of_t, (float(t[0]), float(t[-1])), orders,
+                               sigma_s, t)
     amp = 2j * dem.z
     ok = dem.support >= MIN_SUPPORT
     amp[~ok] = np.nan
@@ -117,6 +140,7 @@ def order_amplitudes(
     n = excitation.t_s.size
     out: dict[str, np.ndarray | None] = {}
     valid = excitation.vibrating.copy()
+    theta_of_t = _PhaseAtSamples(excitation)
     for field, name in _CHANNELS:
         ch = recording.channels.get(name)
         if ch is None:
@@ -125,7 +149,7 @@ def order_amplitudes(
                 valid[:] = False
             continue
         amp, ok = _channel_orders(ch, excitation, tuple(float(k) for k in orders), sigma,
-                                  omega_min_rad_s)
+                                  omega_min_rad_s, theta_of_t)
         amp[~excitation.vibrating] = np.nan
         out[field] = amp
         if field == "drum_mps2":

@@ -124,3 +124,55 @@ def test_tracking_error_widens_the_interval_by_its_propagated_share(sim_pass):
     expected = 2 * rel * np.sqrt(TRACK_CORRELATION_S / t_near) / np.sqrt(2)
     assert 0.5 * expected < extra < 2.0 * expected
     assert "tracking error" in tracked.interval_method
+
+
+def test_grid_vertex_is_the_minimum_of_a_parabola():
+    from pipeline.fit.timefit import _vertex
+
+    x = np.log(np.array([0.06, 0.15, 0.3]))  # unevenly spaced, as the zeta grid
+    cost = 3.0 * (x - np.log(0.12)) ** 2 + 1.0
+    assert _vertex(x, cost, 1) == pytest.approx(np.log(0.12), abs=1e-12)
+    assert _vertex(x, cost, 0) == x[0]  # an edge stays put
+    assert _vertex(x, -cost, 1) == x[1]  # a maximum is no start
+    far = 3.0 * (x - 5.0) ** 2
+    assert _vertex(x, far, 1) == x[2]  # kept between the neighbours
+
+
+def test_reweighted_start_is_the_exact_optimum_of_a_linear_problem():
+    """For residuals linear in p, one Gauss-Newton step from the unit-weight
+    optimum lands on the optimum with the data rows divided by the weight."""
+    from types import SimpleNamespace
+
+    from pipeline.fit.timefit import _reweighted_start
+
+    rng = np.random.default_rng(5)
+    A = rng.standard_normal((40, 3))
+    y = rng.standard_normal(40)
+    prior = np.array([[0.0, 0.0, 1.0 / 0.01]])  # the lag prior row
+
+    def solution(w):
+        J = np.vstack([A / w, prior])
+        r0 = np.append(-y / w, 0.0)
+        p = np.linalg.lstsq(J, -r0, rcond=None)[0]
+        return p, J, J @ p + r0
+
+    p1, J1, r1 = solution(1.0)
+    sol = SimpleNamespace(x=p1, jac=J1, fun=r1)
+    start = _reweighted_start(sol, 40, 3.7, [-10.0] * 3, [10.0] * 3)
+    np.testing.assert_allclose(start, solution(3.7)[0], rtol=1e-10, atol=1e-12)
+
+
+def test_steady_start_from_the_modes_is_the_phasor_solution():
+    """The simulation's starting state summed over the modes equals the steady
+    phasor ``(K - w^2 M + i w C) X = [m0r w^2, 0, 0]`` solved directly."""
+    from pipeline.fit.timefit import _steady_state0
+    from pipeline.model import Machine, modal_state_space
+
+    m = Machine.paper()
+    m = Machine(**{**m.__dict__, "c2_ns_per_m": 1e4, "c3_ns_per_m": 1e4})
+    for k1, c1, theta0, omega0 in ((2e7, 3e4, 0.3, 120.0), (6e7, 1e5, 2.0, 40.0),
+                                   (1e7, 1e4, -1.0, 264.0)):
+        direct = _steady_state0(m, k1, c1, theta0, omega0)
+        modal = _steady_state0(m, k1, c1, theta0, omega0, modal_state_space(m, k1, c1))
+        np.testing.assert_allclose(modal, direct, rtol=0, atol=1e-12 * np.max(np.abs(direct)))
+    assert _steady_state0(m, 2e7, 3e4, 0.0, 0.5, modal_state_space(m, 2e7, 3e4)) is None

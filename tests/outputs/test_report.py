@@ -26,3 +26,41 @@ def test_report_is_self_contained(tmp_path, file_result):
     assert "20.00" in text  # k1 of pass 1 in MN/m
     assert "keep compacting" in text  # the advice column
     assert "Cannot be read: bad.mcap: not an MCAP file" in text
+
+
+def test_a_reused_response_canvas_leaves_no_trace_of_the_previous_pass(file_result):
+    """Each pass's figure drawn on the file's shared canvas is the figure a fresh
+    canvas draws for it alone."""
+    from pipeline.outputs.report import ResponseCanvas
+
+    passes = [p for p in file_result.passes if p.curves or p.result.fitted_curve is not None]
+    assert len(passes) >= 2
+    shared = ResponseCanvas()
+    for order in (passes, passes[::-1]):
+        for p in order:
+            assert shared.draw(p) == ResponseCanvas().draw(p)
+
+
+def test_compaction_figure_of_many_passes(file_result):
+    """Sixty passes: one image, the pass axis thinned to readable integer ticks."""
+    import dataclasses
+
+    from pipeline.outputs.report import MAX_PASS_TICKS, compaction_figure, compaction_plot
+
+    many = []
+    for n in range(1, 61):
+        p = file_result.passes[(n - 1) % len(file_result.passes)]
+        many.append(dataclasses.replace(p, result=dataclasses.replace(p.result, pass_no=n)))
+    fr = dataclasses.replace(file_result, passes=tuple(many))
+    png = base64.b64decode(compaction_figure(fr).split(",", 1)[1])
+    assert png[:8] == b"\x89PNG\r\n\x1a\n"
+    fig = compaction_plot(fr)
+    fig.canvas.draw()
+    ax = fig.axes[0]
+    lo, hi = ax.get_xlim()
+    ticks = [t for t in ax.get_xticks() if lo <= t <= hi]
+    assert 3 <= len(ticks) <= MAX_PASS_TICKS
+    assert all(float(t).is_integer() for t in ticks)
+    # every pass is drawn: one point (or cross) per pass
+    assert sum(len(line.get_xdata()) for line in ax.lines if line.get_xdata() is not None
+               and len(line.get_xdata())) >= 60
