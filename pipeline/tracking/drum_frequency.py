@@ -17,7 +17,7 @@ from scipy.integrate import cumulative_trapezoid
 from scipy.ndimage import gaussian_filter1d
 
 from ..recording import Channel, SpeedSeries
-from .demod import demodulate
+from .demod import demodulate, demodulate_decimated
 
 #: Demodulation width for the frequency reading (s): passes a reference error of
 #: a few rad/s (the uncorrected pickup lag times the run-up rate) with < 3 % loss.
@@ -161,7 +161,8 @@ def drum_frequency(
     grid = np.arange(t0, t1 + 1.0 / drum.rate_hz, 1.0 / drum.rate_hz)
     theta_of_t = reference_theta(grid, pickup.reference(grid, lag_s))
     dem = demodulate(drum, theta_of_t, (t0, t1), (1.0,), sigma_s, t_frames_s, derivative=True)
-    dem_noise = demodulate(drum, theta_of_t, (t0, t1), (NOISE_ORDER,), NOISE_SIGMA_S, t_frames_s)
+    dem_noise = demodulate_decimated(drum, theta_of_t, (t0, t1), (NOISE_ORDER,), NOISE_SIGMA_S,
+                                     t_frames_s)
     z, dz = dem.z[:, 0], dem.dz_dt[:, 0]
     abs2 = np.abs(z) ** 2
     omega_ref = pickup.reference(t_frames_s, lag_s)
