@@ -16,6 +16,7 @@ method) cancels that to fourth order in ``omega h``: about ``(omega h)^4 / 100``
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import scipy.signal
@@ -35,6 +36,25 @@ class ModalStateSpace:
     k: np.ndarray  # (3, 3)
     c: np.ndarray  # (3, 3)
     sensors: np.ndarray  # (3, 3): q -> [u_I1, u_I2, u_I3]
+
+    # Derived once per decomposition (a fit simulates the same one many times).
+    @cached_property
+    def drum_output(self) -> tuple[np.ndarray, np.ndarray, float]:
+        """Modes to run, their weights in the drum acceleration, and the force's
+        direct term: ``drum = f d - Re(w . eta[modes])``."""
+        modes, weight = _conjugate_halves(self.eigenvalues)
+        # qddot = M^-1 (e1 F - K q - C qdot); drum = sensors[0] . qddot
+        row = self.sensors[0] @ self.m_inv
+        w = (np.concatenate([row @ self.k, row @ self.c]) @ self.vectors)[modes] * weight
+        return modes, w, float(row[0])
+
+    def foh(self, dt_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:func:`_foh_coefficients` of the eigenvalues, kept per step."""
+        cache = self.__dict__.setdefault("_foh_cache", {})
+        key = float(dt_s)
+        if key not in cache:
+            cache[key] = _foh_coefficients(self.eigenvalues, key)
+        return cache[key]
 
 
 def modal_state_space(
@@ -145,7 +165,7 @@ def _modal_coordinates(ss: ModalStateSpace, f_raw: np.ndarray, dt_s: float,
     """Modal coordinates ``eta`` (len(modes), n) at the force's instants
     (all six modes by default)."""
     f = _held_force(f_raw, smooth_force)
-    E, g0, g1 = _foh_coefficients(ss.eigenvalues, dt_s)
+    E, g0, g1 = ss.foh(dt_s)
     n = f.size
     modes = np.arange(6) if modes is None else modes
     eta = np.empty((modes.size, n), dtype=complex)
@@ -202,9 +222,6 @@ def drum_accel_response(
         its log's rate).
     """
     f_raw = np.asarray(force_n, dtype=float)
-    modes, weight = _conjugate_halves(ss.eigenvalues)
+    modes, w, direct = ss.drum_output
     eta = _modal_coordinates(ss, f_raw, dt_s, z0, smooth_force, modes)[:, ::every]
-    # qddot = M^-1 (e1 F - K q - C qdot); drum = sensors[0] . qddot
-    row = ss.sensors[0] @ ss.m_inv
-    w = (np.concatenate([row @ ss.k, row @ ss.c]) @ ss.vectors)[modes] * weight
-    return f_raw[::every] * float(row[0]) - (w @ eta).real
+    return f_raw[::every] * direct - (w @ eta).real
