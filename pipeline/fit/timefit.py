@@ -19,14 +19,14 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.optimize
 import scipy.stats
-from scipy.interpolate import CubicHermiteSpline
 from scipy.ndimage import gaussian_filter1d
 
-from pipeline.model import Machine, modal_state_space, omega_n3, steady_response
-from pipeline.model.time_response import drum_accel_response
+from pipeline.model import Machine, modal_state_space, omega_n3
 
+from .drum_model import drive_force, simulate_drum_accel
 from .envelope import SIGMA_S, FrameEnvelope, edge_s, variance_inflation
 from .phase import corrected_drive, phase_correction
+from .search import grid_argmin, parabola_vertex, reweighted_start
 from .types import K1Fit
 
 #: Simulation lead before each segment (s), started from the steady state:
@@ -54,10 +54,6 @@ NEAR_BAND = 0.2
 #: Refits with the drive's phase rebuilt from the drum (excitation from the
 #: drum alone); each round moves ``k1`` by a fraction of the previous one.
 PHASE_ROUNDS = 4
-#: Largest ``omega h`` of the model's internal time step: the first-order hold
-#: with its smooth-force correction errs by about ``(omega h)^4 / 100`` in
-#: amplitude, 8e-5 at 0.3 (264 rad/s at 1 kHz is 0.26, left as it is).
-MAX_OMEGA_H = 0.3
 
 #: Solver tolerances on the step (relative to ``|log p|``) and the cost: a few
 #: 1e-6 in ``log k1``, some hundred times inside the narrowest stated interval
@@ -75,79 +71,6 @@ class _Segment:
     i0: int  # simulation span [i0, i1) in samples
     i1: int
     idx: np.ndarray  # fitted samples, indices into the span
-
-
-def drum_force_n(machine: Machine, theta_rad: np.ndarray, omega_rad_s: np.ndarray,
-                 domega_rad_s2: np.ndarray) -> np.ndarray:
-    """``F = m0r (omega^2 sin theta - domega/dt cos theta)`` (N), the force of a
-    rotating unbalance whose speed changes (second term: tangential inertia)."""
-    return machine.m0r_kgm * (omega_rad_s**2 * np.sin(theta_rad)
-                              - domega_rad_s2 * np.cos(theta_rad))
-
-
-def _steady_state0(machine: Machine, k1: float, c1: float, theta0: float,
-                   omega0: float, ss=None) -> np.ndarray | None:
-    """State ``[q, qdot]`` of the steady response at one instant, or None at rest.
-
-    With the modal decomposition ``ss`` of the same model at hand it is summed
-    over the modes, ``Z = V (V^-1 B) / (i omega - lambda) m0r omega^2`` (the
-    same phasor as :func:`pipeline.model.steady_response`, without assembling
-    and solving the 3x3 system again).
-    """
-    if omega0 <= 1.0:
-        return None
-    if ss is not None:
-        Z = ss.vectors @ (ss.input_gains / (1j * omega0 - ss.eigenvalues))
-        return (Z * (machine.m0r_kgm * omega0**2 * np.exp(1j * theta0))).imag
-    X = steady_response(machine, k1, np.array([omega0]), c1).q[0]
-    e = np.exp(1j * theta0)
-    return np.concatenate([(X * e).imag, (1j * omega0 * X * e).imag])
-
-
-def oversampling(omega_max_rad_s: float, dt_s: float) -> int:
-    """Internal steps per sample that keep ``omega h`` at most ``MAX_OMEGA_H``."""
-    if not (np.isfinite(omega_max_rad_s) and omega_max_rad_s > 0):
-        return 1
-    return max(1, int(np.ceil(omega_max_rad_s * dt_s / MAX_OMEGA_H - 1e-9)))
-
-
-def drive_force(machine: Machine, theta_rad: np.ndarray, omega_rad_s: np.ndarray,
-                domega_rad_s2: np.ndarray, dt_s: float) -> tuple[np.ndarray, int]:
-    """The drum force (N) on the model's internal time grid, and the internal
-    steps per sample (see :func:`simulate_drum_accel`)."""
-    sub = oversampling(float(np.max(omega_rad_s)) if omega_rad_s.size else 0.0, dt_s)
-    if sub > 1 and theta_rad.size > 1:
-        t = np.arange(theta_rad.size) * dt_s
-        tf = np.arange((theta_rad.size - 1) * sub + 1) * (dt_s / sub)
-        th = CubicHermiteSpline(t, theta_rad, omega_rad_s)(tf)
-        w = CubicHermiteSpline(t, omega_rad_s, domega_rad_s2)(tf)
-        dw = np.interp(tf, t, domega_rad_s2)
-        return drum_force_n(machine, th, w, dw), sub
-    return drum_force_n(machine, theta_rad, omega_rad_s, domega_rad_s2), 1
-
-
-def simulate_drum_accel(machine: Machine, k1: float, c1: float, theta_rad: np.ndarray,
-                        omega_rad_s: np.ndarray, domega_rad_s2: np.ndarray,
-                        dt_s: float, ss=None, force=None) -> np.ndarray:
-    """Drum acceleration (m/s^2) of the model driven by the excitation, started
-    from the steady state at the first sample.
-
-    The hold's amplitude error grows as ``(omega dt)^4``: for a log sampled
-    coarsely against the excitation (200 Hz at 42 Hz) the force is
-    interpolated onto a finer grid (``theta`` by cubic Hermite with ``omega`` as
-    its slope, ``omega`` with ``domega/dt`` as its slope) and the response
-    taken back at the samples. ``ss``: the model's modal decomposition at
-    ``k1``, ``c1`` when the caller already has it; ``force``: the result of
-    :func:`drive_force` for this drive, likewise (it does not depend on the
-    model).
-    """
-    ss = modal_state_space(machine, k1, c1) if ss is None else ss
-    z0 = _steady_state0(machine, k1, c1, float(theta_rad[0]), float(omega_rad_s[0]), ss)
-    f, sub = (drive_force(machine, theta_rad, omega_rad_s, domega_rad_s2, dt_s)
-              if force is None else force)
-    if sub > 1:
-        return drum_accel_response(ss, f, dt_s / sub, z0=z0, every=sub)
-    return drum_accel_response(ss, f, dt_s, z0=z0)
 
 
 def _segments(t_s, valid, omega, segments, omega_min, rate_hz, sigma_s) -> list[_Segment]:
@@ -310,8 +233,8 @@ def fit_k1(
         for i in range(k1_values.size):
             cost(i, j)
         best = None
-        while best != _grid_argmin(costs):
-            best = _grid_argmin(costs)
+        while best != grid_argmin(costs):
+            best = grid_argmin(costs)
             i, j = best
             # both neighbours of the best along each line, so it is a minimum of
             # the lines through it, and the vertices below have their points
@@ -325,8 +248,8 @@ def fit_k1(
             return (np.inf, None, -1)
         # the start between the grid points: the vertex of the parabola through
         # the best point and its neighbours, along k1 and along zeta
-        log_k1 = _vertex(np.log(k1_values), costs[:, j], i)
-        log_zeta = _vertex(np.log(ZETA_GRID), costs[i, :], j)
+        log_k1 = parabola_vertex(np.log(k1_values), costs[:, j], i)
+        log_zeta = parabola_vertex(np.log(ZETA_GRID), costs[i, :], j)
         return (float(costs[i, j]), start_point(np.exp(log_k1), np.exp(log_zeta)), int(i))
 
     def start_point(k1: float, zeta: float) -> np.ndarray:
@@ -371,7 +294,7 @@ def fit_k1(
         # the reweighted solve starts from the Gauss-Newton step that the new
         # weight asks of the first solve's Jacobian
         weight[0] = np.sqrt(s2 * inflation)
-        sol = solve(_reweighted_start(sol, n, weight[0], lo, hi))
+        sol = solve(reweighted_start(sol, n, weight[0], lo, hi))
         e = sol.fun[:n] * weight[0]
         J = sol.jac
     else:
@@ -412,47 +335,6 @@ def fit_k1(
                        for s in segs),
         omega_max_rad_s=float(max(np.max(omega[s.i0 + s.idx]) for s in segs)),
     )
-
-
-def _grid_argmin(costs: np.ndarray) -> tuple[int, int]:
-    """Index of the smallest evaluated cost (NaN: not evaluated)."""
-    filled = np.where(np.isnan(costs), np.inf, costs)
-    i, j = np.unravel_index(int(np.argmin(filled)), costs.shape)
-    return int(i), int(j)
-
-
-def _vertex(x: np.ndarray, cost: np.ndarray, i: int) -> float:
-    """Abscissa of the minimum of the parabola through ``(x, cost)`` at ``i - 1``,
-    ``i``, ``i + 1``, kept between those neighbours; ``x[i]`` at an edge, for a
-    non-convex triple or a non-finite cost."""
-    if i <= 0 or i >= x.size - 1:
-        return float(x[i])
-    (x0, x1, x2), (c0, c1, c2) = x[i - 1:i + 2], cost[i - 1:i + 2]
-    if not np.all(np.isfinite([c0, c1, c2])):
-        return float(x[i])
-    d01, d12 = (c1 - c0) / (x1 - x0), (c2 - c1) / (x2 - x1)
-    curvature = (d12 - d01) / (x2 - x0)
-    if curvature <= 0:
-        return float(x1)
-    # the slope halfway between x0 and x1 is d01; it falls to zero at the vertex
-    v = 0.5 * (x0 + x1) - d01 / (2.0 * curvature)
-    return float(np.clip(v, x0, x2))
-
-
-def _reweighted_start(sol, n: int, weight: float, lo, hi) -> np.ndarray:
-    """One Gauss-Newton step from a solve with unit data weight to the optimum
-    with the data rows divided by ``weight`` (the prior rows after them kept),
-    held inside the bounds; the solve's own point if the step is not finite."""
-    J = np.array(sol.jac, dtype=float)
-    r = np.array(sol.fun, dtype=float)
-    J[:n] /= weight
-    r[:n] /= weight
-    step = np.linalg.lstsq(J, -r, rcond=None)[0]
-    if not np.all(np.isfinite(step)):
-        return sol.x
-    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
-    margin = 1e-9 * np.maximum(1.0, np.abs(hi - lo))
-    return np.clip(sol.x + step, lo + margin, hi - margin)
 
 
 def _rebuild_drive(drive: dict, segs, p, machine, meas, valid, dt, sigma_s) -> None:

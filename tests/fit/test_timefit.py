@@ -127,7 +127,7 @@ def test_tracking_error_widens_the_interval_by_its_propagated_share(sim_pass):
 
 
 def test_grid_vertex_is_the_minimum_of_a_parabola():
-    from pipeline.fit.timefit import _vertex
+    from pipeline.fit.search import parabola_vertex as _vertex
 
     x = np.log(np.array([0.06, 0.15, 0.3]))  # unevenly spaced, as the zeta grid
     cost = 3.0 * (x - np.log(0.12)) ** 2 + 1.0
@@ -143,7 +143,7 @@ def test_reweighted_start_is_the_exact_optimum_of_a_linear_problem():
     optimum lands on the optimum with the data rows divided by the weight."""
     from types import SimpleNamespace
 
-    from pipeline.fit.timefit import _reweighted_start
+    from pipeline.fit.search import reweighted_start as _reweighted_start
 
     rng = np.random.default_rng(5)
     A = rng.standard_normal((40, 3))
@@ -165,7 +165,7 @@ def test_reweighted_start_is_the_exact_optimum_of_a_linear_problem():
 def test_steady_start_from_the_modes_is_the_phasor_solution():
     """The simulation's starting state summed over the modes equals the steady
     phasor ``(K - w^2 M + i w C) X = [m0r w^2, 0, 0]`` solved directly."""
-    from pipeline.fit.timefit import _steady_state0
+    from pipeline.fit.drum_model import steady_state0 as _steady_state0
     from pipeline.model import Machine, modal_state_space
 
     m = Machine.paper()
