@@ -20,14 +20,21 @@ timestamp:
 - NaN samples are flagged ``FLAG_NAN``; runs of 3 or more samples at the
   channel's extreme value (its rail) are flagged ``FLAG_CLIPPED``.
 
-Every case is counted and reported through ``warn(message, t_ns)``.
+Every case is counted and reported through ``warn(message, t_ns)``, always
+with an epoch time.
+
+Memory: a channel's samples wait in a :class:`BlockLog` (float32 chunks); the
+channel's arrays are written front to back while the chunks already copied are
+freed, and NaN, gaps and clipping are found a piece at a time, so assembling
+holds little more than the channel's own arrays.
 """
 
 from __future__ import annotations
 
 from array import array
+from bisect import bisect_right
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -51,49 +58,145 @@ ORIGIN_BLOCKS = 21
 CLIP_RUN = 3
 #: Gaps reported one by one before only the total is given.
 GAPS_LISTED = 5
+#: Samples per storage chunk of a :class:`BlockLog`: the first, and the most.
+#: 32 MB of float32 is the largest size below which the C allocator may serve
+#: memory from its heap: a chunk this large is mapped on its own, so freeing it
+#: gives the memory back to the system at once.
+CHUNK_MIN = 1 << 16
+CHUNK_MAX = 1 << 23
+#: Samples scanned at once for NaN and clipping (bounds the temporaries).
+SCAN_SAMPLES = 1 << 20
 
 Warn = Callable[[str, int | None], None]  # (message, epoch ns or None)
 
 
-@dataclass
 class BlockLog:
     """The blocks of one channel as read, in file order.
 
-    Kept compact: all samples in one growing float32 buffer, per block only its
-    offset, length, time, rate and counter (no Python object per block).
+    Kept compact: per block only its time, rate, counter, length and the
+    offset of its first sample in the channel's sample sequence (``array``
+    buffers, no Python object per block); the float32 samples in chunks of up
+    to ``CHUNK_MAX`` samples, each chunk allocated as it is needed (a chunk's
+    pages are taken as they are written). :func:`assemble_channel` frees the
+    chunks as it places their samples, so a channel's blocks and its
+    assembled arrays are not held in full at once.
     """
 
-    t0_ns: array = field(default_factory=lambda: array("q"))
-    rate_hz: array = field(default_factory=lambda: array("d"))
-    seq: array = field(default_factory=lambda: array("Q"))
-    start: array = field(default_factory=lambda: array("q"))
-    size: array = field(default_factory=lambda: array("q"))
-    buffer: array = field(default_factory=lambda: array("f"))
-    sensor: str = ""
+    def __init__(self) -> None:
+        self.t0_ns = array("q")
+        self.rate_hz = array("d")
+        self.seq = array("Q")
+        self.start = array("q")
+        self.size = array("q")
+        self.sensor = ""
+        self.n_samples = 0  # samples held: the offset of the next block's first
+        self._chunks: list[np.ndarray | None] = []
+        self._chunk_at: list[int] = []  # offset of each chunk's first sample
+        self._released = 0  # chunks freed, from the front
 
     def add(self, t0_ns: int, rate_hz: float, seq: int, samples: np.ndarray,
             sensor: str = "") -> None:
+        """Append one block."""
         s = np.asarray(samples, dtype=np.float32).ravel()
         self.t0_ns.append(int(t0_ns))
         self.rate_hz.append(float(rate_hz))
         self.seq.append(int(seq) & 0xFFFFFFFFFFFFFFFF)
-        self.start.append(len(self.buffer))
+        self.start.append(self.n_samples)
         self.size.append(s.size)
-        self.buffer.frombytes(s.tobytes())
+        self._store(s)
         if sensor and not self.sensor:
             self.sensor = str(sensor)
+
+    def add_many(self, t0_ns: np.ndarray, rate_hz: np.ndarray, seq: np.ndarray,
+                 sizes: np.ndarray, samples: np.ndarray, sensor: str = "") -> None:
+        """Append blocks given as arrays (as :meth:`add` one by one would).
+
+        ``samples`` holds the blocks' samples back to back, ``sizes[i]`` of block ``i``.
+        """
+        sizes = np.asarray(sizes, dtype=np.int64)
+        starts = np.zeros(sizes.size, dtype=np.int64)
+        if sizes.size > 1:
+            np.cumsum(sizes[:-1], out=starts[1:])
+        self.t0_ns.frombytes(np.asarray(t0_ns, dtype=np.int64).tobytes())
+        self.rate_hz.frombytes(np.asarray(rate_hz, dtype=np.float64).tobytes())
+        self.seq.frombytes(np.asarray(seq, dtype=np.uint64).tobytes())
+        self.start.frombytes((starts + self.n_samples).tobytes())
+        self.size.frombytes(sizes.tobytes())
+        self._store(np.asarray(samples, dtype=np.float32).ravel())
+        if sensor and not self.sensor:
+            self.sensor = str(sensor)
+
+    def _store(self, s: np.ndarray) -> None:
+        done = 0
+        while done < s.size:
+            if not self._chunks or self._free() == 0:
+                # doubling from CHUNK_MIN: a short log takes little, a long one
+                # soon gets chunks large enough to go back to the system when freed
+                cap = min(CHUNK_MAX, max(CHUNK_MIN, self.n_samples))
+                self._chunks.append(np.empty(cap, dtype=np.float32))
+                self._chunk_at.append(self.n_samples)
+            chunk = self._chunks[-1]
+            at = self.n_samples - self._chunk_at[-1]
+            n = min(s.size - done, chunk.size - at)
+            chunk[at:at + n] = s[done:done + n]
+            done += n
+            self.n_samples += n
+
+    def _free(self) -> int:
+        return self._chunk_at[-1] + self._chunks[-1].size - self.n_samples
 
     def __len__(self) -> int:
         return len(self.size)
 
+    def pieces(self, a: int, b: int, piece: int | None = None):
+        """Samples ``a`` to ``b`` (offsets) as views ``(offset, view)``, in order.
+
+        A view never spans two chunks, nor more than ``piece`` samples.
+
+        Raises
+        ------
+        ValueError
+            The range reaches samples already released.
+        """
+        c = max(0, bisect_right(self._chunk_at, a) - 1)
+        while a < b:
+            chunk = self._chunks[c]
+            if chunk is None:
+                raise ValueError("samples already released")
+            lo = a - self._chunk_at[c]
+            n = min(b - a, chunk.size - lo, piece or b - a)
+            yield a, chunk[lo:lo + n]
+            a += n
+            if lo + n == chunk.size:
+                c += 1
+
     def samples(self, k: int) -> np.ndarray:
-        """Samples of block ``k`` (a view into the buffer)."""
-        a = self.start[k]
-        return np.frombuffer(self.buffer, dtype=np.float32, count=self.size[k],
-                             offset=4 * a)
+        """Samples of block ``k`` (a view, or a copy when it spans two chunks)."""
+        a, n = self.start[k], self.size[k]
+        parts = [v for _, v in self.pieces(a, a + n)]
+        if len(parts) == 1:
+            return parts[0]
+        return np.concatenate(parts) if parts else np.zeros(0, dtype=np.float32)
+
+    def all_samples(self) -> np.ndarray:
+        """Every sample held, in file order (a copy)."""
+        return np.concatenate([np.zeros(0, np.float32)]
+                              + [v for _, v in self.pieces(0, self.n_samples)])
+
+    def release(self, before: int | None = None) -> None:
+        """Free the chunks holding only samples before offset ``before`` (all if None).
+
+        Chunks go front to back: a chunk after one still needed stays.
+        """
+        c = self._released
+        while c < len(self._chunks) and (
+                before is None or self._chunk_at[c] + self._chunks[c].size <= before):
+            self._chunks[c] = None
+            c += 1
+        self._released = c
 
 
-def _good_blocks(log: BlockLog, name: str, warn: Warn) -> tuple[list[int], float]:
+def _good_blocks(log: BlockLog, name: str, warn: Warn) -> tuple[array, float]:
     """Indices of blocks with the channel's rate; the rate (Hz)."""
     rate = np.frombuffer(log.rate_hz, dtype=np.float64) if len(log) else np.zeros(0)
     ok = np.isfinite(rate) & (rate >= MIN_RATE_HZ) & (rate <= MAX_RATE_HZ)
@@ -110,33 +213,39 @@ def _good_blocks(log: BlockLog, name: str, warn: Warn) -> tuple[list[int], float
     if other.size:
         warn(f"sample rate changes from {ref!r} Hz to {log.rate_hz[other[0]]!r} Hz: "
              f"{other.size} block(s) at another rate dropped", log.t0_ns[other[0]])
-    empty = [k for k in np.flatnonzero(same) if log.size[k] == 0]
-    keep = [int(k) for k in np.flatnonzero(same) if log.size[k]]
-    if empty:
-        warn(f"{len(empty)} empty block(s) ignored", log.t0_ns[empty[0]])
-    return keep, ref
+    sizes = np.frombuffer(log.size, dtype=np.int64)
+    empty = np.flatnonzero(same & (sizes == 0))
+    if empty.size:
+        warn(f"{empty.size} empty block(s) ignored", log.t0_ns[empty[0]])
+    return _indices(np.flatnonzero(same & (sizes > 0))), ref
 
 
-def _in_counter_order(log: BlockLog, keep: list[int], warn: Warn) -> list[int]:
+def _indices(idx: np.ndarray) -> array:
+    """Block indices as an ``array('q')``: compact, and indexing gives Python ints."""
+    return array("q", np.asarray(idx, dtype=np.int64).tobytes())
+
+
+def _in_counter_order(log: BlockLog, keep: array, warn: Warn) -> array:
     """Blocks sorted by their counter when they arrived out of order.
 
     Only when the counter and the timestamps agree on that order (a late
     block, not a counter reset), so a restarted logger keeps its file order.
     """
-    seq = np.array([log.seq[k] for k in keep], dtype=np.uint64)
+    kept = np.frombuffer(keep, dtype=np.int64)
+    seq = np.frombuffer(log.seq, dtype=np.uint64)[kept]
     if seq.size < 2 or np.all(seq[1:] >= seq[:-1]):
         return keep
     order = np.argsort(seq, kind="stable")
-    t = np.array([log.t0_ns[k] for k in keep], dtype=np.int64)[order]
+    t = np.frombuffer(log.t0_ns, dtype=np.int64)[kept][order]
     if np.all(np.diff(t) >= 0):
         moved = int(np.count_nonzero(order != np.arange(order.size)))
         warn(f"{moved} block(s) arrived out of order; put back in counter order",
              log.t0_ns[keep[int(np.flatnonzero(order != np.arange(order.size))[0])]])
-        return [keep[i] for i in order]
+        return _indices(kept[order])
     return keep
 
 
-def _origin(log: BlockLog, keep: list[int], ns_per_sample: float, seq_known: bool,
+def _origin(log: BlockLog, keep: array, ns_per_sample: float, seq_known: bool,
             nominal: int, tol: int) -> tuple[int, bool]:
     """Epoch time of grid sample 0, and whether the first block's own time is off.
 
@@ -166,7 +275,7 @@ def _origin(log: BlockLog, keep: list[int], ns_per_sample: float, seq_known: boo
     return own + round(float(np.median(np.array(implied[1:]) - own))), True
 
 
-def _disagreement(log: BlockLog, keep: list[int], j: int, pk: int, nxt: int, si: int, ti: int,
+def _disagreement(log: BlockLog, keep: array, j: int, pk: int, nxt: int, si: int, ti: int,
                   dseq: int, offset: int, nominal: int, tol: int, max_gap: int,
                   t_idx: Callable[[int], int]) -> tuple[str, int | None]:
     """Where block ``keep[j]`` goes when its counter and its timestamp disagree.
@@ -206,12 +315,14 @@ def _by_counter(seq: int, ref_seq: int, ref_end: int, ti: int, nxt: int, nominal
     return None
 
 
-def _place(log: BlockLog, keep: list[int],
-           rate: float, warn: Warn) -> tuple[list[int], list[int], int]:
+def _place(log: BlockLog, keep: array, rate: float, warn: Warn) -> tuple[array, array, int]:
     """Grid index of each kept block (duplicates removed), and the grid origin (ns)."""
-    seqs = [log.seq[k] for k in keep]
-    seq_known = len(set(seqs)) > 1  # proto3 leaves a missing counter at 0
-    lengths = np.array([log.size[k] for k in keep])
+    kept = np.frombuffer(keep, dtype=np.int64)
+    seqs = np.sort(np.frombuffer(log.seq, dtype=np.uint64)[kept])
+    seq_known = bool(seqs[0] != seqs[-1])  # proto3 leaves a missing counter at 0
+    # only a counter value met more than once can mark a duplicate
+    repeated = {int(q) for q in np.unique(seqs[1:][seqs[1:] == seqs[:-1]])}
+    lengths = np.frombuffer(log.size, dtype=np.int64)[kept]
     # A logger's block length: the most common one, the longer on a tie (a short
     # last block must not set it when there are only a few blocks).
     sizes, counts = np.unique(lengths, return_counts=True)
@@ -227,13 +338,14 @@ def _place(log: BlockLog, keep: list[int],
     def t_idx(k: int) -> int:
         return round((log.t0_ns[k] - origin) / ns_per_sample)
 
-    placed_k: list[int] = [keep[0]]
-    placed_i: list[int] = [0]
-    seen: dict[int, int] = {log.seq[keep[0]]: log.t0_ns[keep[0]]}
+    placed_k = array("q", [keep[0]])
+    placed_i = array("q", [0])
+    seen: dict[int, int] = ({log.seq[keep[0]]: log.t0_ns[keep[0]]}
+                            if log.seq[keep[0]] in repeated else {})
     trusted = (keep[0], 0)  # last block whose counter agreed with the timeline
     last_trusted = True
     counts = dict.fromkeys(("dup", "glitch", "seq", "step", "back", "reset", "huge", "fill"), 0)
-    fill_left = max(FILL_FACTOR * sum(log.size[k] for k in keep), MAX_FILL_SAMPLES)
+    fill_left = max(FILL_FACTOR * int(lengths.sum()), MAX_FILL_SAMPLES)
     first: dict[str, int] = {}
 
     def note(kind: str, k: int) -> None:
@@ -291,7 +403,8 @@ def _place(log: BlockLog, keep: list[int],
         fill_left -= max(0, idx - nxt)
         placed_k.append(k)
         placed_i.append(idx)
-        seen[seq] = log.t0_ns[k]
+        if seq in repeated:
+            seen[seq] = log.t0_ns[k]
         last_trusted = ok
         if ok:
             trusted = (k, idx)
@@ -324,20 +437,73 @@ def runs(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.flatnonzero(d == 1), np.flatnonzero(d == -1)
 
 
+def _rail_runs(values: np.ndarray, valid_of: Callable[[int, int], np.ndarray], rail: float,
+               piece: int | None = None) -> list[tuple[int, int]]:
+    """Runs of >= ``CLIP_RUN`` valid samples equal to ``rail``, scanned a piece at a time.
+
+    ``valid_of(a, b)`` gives the validity of samples ``a:b``. A run crossing
+    a piece boundary is joined, so the runs are those of the whole channel.
+    """
+    out: list[tuple[int, int]] = []
+    open_at: int | None = None  # start of a run reaching the end of the last piece
+    n = values.size
+    piece = piece or SCAN_SAMPLES
+    for a in range(0, n, piece):
+        b = min(n, a + piece)
+        starts, ends = runs(valid_of(a, b) & (values[a:b] == rail))
+        starts, ends = list(starts + a), list(ends + a)
+        if open_at is not None:
+            if starts and starts[0] == a:
+                starts[0] = open_at
+            else:
+                starts.insert(0, open_at)
+                ends.insert(0, a)
+            open_at = None
+        if ends and ends[-1] == b and b < n:
+            open_at = starts.pop()
+            ends.pop()
+        out.extend((s, e) for s, e in zip(starts, ends, strict=True) if e - s >= CLIP_RUN)
+    return out
+
+
+def _rails(values: np.ndarray, valid_of: Callable[[int, int], np.ndarray],
+           piece: int | None = None) -> tuple[float, float]:
+    """Largest and smallest valid value (-inf, inf when none)."""
+    hi, lo = -np.inf, np.inf
+    piece = piece or SCAN_SAMPLES
+    for a in range(0, values.size, piece):
+        ok = valid_of(a, min(values.size, a + piece))
+        v = values[a:a + piece]
+        hi = max(hi, float(np.max(v, where=ok, initial=-np.inf)))
+        lo = min(lo, float(np.min(v, where=ok, initial=np.inf)))
+    return hi, lo
+
+
+def clip_runs(values: np.ndarray, flags: np.ndarray,
+              rails: tuple[float, float] | None = None) -> list[tuple[int, int]]:
+    """Runs ``(start, end)`` of >= ``CLIP_RUN`` valid samples at the channel's
+    largest or smallest valid value (its rails; a rail at 0 is not one), in order.
+
+    Valid samples are those with ``flags == 0``; ``rails`` (largest, smallest)
+    when already known. Scanned a piece at a time: no temporaries of the
+    channel's length.
+    """
+    def valid_of(a: int, b: int) -> np.ndarray:
+        return flags[a:b] == 0
+
+    hi, lo = rails if rails is not None else _rails(values, valid_of)
+    out: list[tuple[int, int]] = []
+    for rail in sorted({hi, lo}):
+        if np.isfinite(rail) and rail != 0.0:
+            out.extend(_rail_runs(values, valid_of, rail))
+    return sorted(out)
+
+
 def clip_mask(values: np.ndarray, valid: np.ndarray) -> np.ndarray:
     """Samples in runs of >= ``CLIP_RUN`` at the channel's largest or smallest value."""
     out = np.zeros(values.size, dtype=bool)
-    if not valid.any():
-        return out
-    hi = float(np.max(values, where=valid, initial=-np.inf))
-    lo = float(np.min(values, where=valid, initial=np.inf))
-    for rail in (hi, lo):
-        if rail == 0.0:
-            continue
-        starts, ends = runs(valid & (values == rail))
-        for s, e in zip(starts, ends, strict=True):
-            if e - s >= CLIP_RUN:
-                out[s:e] = True
+    for s, e in clip_runs(values, np.where(valid, 0, 1).astype(np.uint8)):
+        out[s:e] = True
     return out
 
 
@@ -361,6 +527,10 @@ class Assembled:
 def assemble_channel(name: str, log: BlockLog, warn: Warn) -> Assembled | None:
     """One uniform channel from the blocks of one accelerometer topic.
 
+    The blocks' samples are freed as they are placed (``log`` holds none
+    afterwards), so the channel's blocks and its arrays are never held in full
+    together.
+
     Parameters
     ----------
     name : str
@@ -379,44 +549,89 @@ def assemble_channel(name: str, log: BlockLog, warn: Warn) -> Assembled | None:
         return None
     keep, rate = _good_blocks(log, name, warn)
     if not keep:
-        warn("no block with a usable sample rate: channel left out", None)
+        warn("no block with a usable sample rate: channel left out", log.t0_ns[0])
+        log.release()
         return None
     keep = _in_counter_order(log, keep, warn)
     placed_k, placed_i, origin = _place(log, keep, rate, warn)
-    n_total = placed_i[-1] + log.size[placed_k[-1]]
-    values = np.full(n_total, np.nan, dtype=np.float32)
-    flags = np.full(n_total, FLAG_DROPPED, dtype=np.uint8)
-    for k, i in zip(placed_k, placed_i, strict=True):
-        s = log.samples(k)
-        values[i:i + s.size] = s
-        flags[i:i + s.size] = 0
 
     def at(i: int) -> int:
         return origin + round(i * 1e9 / rate)
 
-    _report_gaps(flags, at, warn)
-    nan = (flags == 0) & ~np.isfinite(values)
-    flags[nan] |= FLAG_NAN
-    values[nan] = np.nan
-    if nan.any():
-        warn(f"{int(nan.sum())} NaN/null sample(s) masked", at(int(np.argmax(nan))))
-    clip = clip_mask(values, flags == 0)
-    if clip.any():
-        flags[clip] |= FLAG_CLIPPED
-        rails = sorted({float(values[i]) for i in np.flatnonzero(clip)})
-        warn(f"{int(clip.sum())} sample(s) clipped at the rail "
-             f"({', '.join(f'{r:g}' for r in rails)} m/s^2) masked", at(int(np.argmax(clip))))
+    values, flags, gaps, nan_count, nan_first, rails = _fill(log, placed_k, placed_i)
+    _report_gaps(gaps, at, warn)
+    if nan_count:
+        warn(f"{nan_count} NaN/null sample(s) masked", at(nan_first))
+    clip = clip_runs(values, flags, rails)
+    if clip:
+        for s, e in clip:
+            flags[s:e] |= FLAG_CLIPPED
+        hit = sorted({float(values[s]) for s, _ in clip})
+        warn(f"{sum(e - s for s, e in clip)} sample(s) clipped at the rail "
+             f"({', '.join(f'{r:g}' for r in hit)} m/s^2) masked", at(clip[0][0]))
     return Assembled(name, origin, rate, values, flags, log.sensor)
 
 
-def _report_gaps(flags: np.ndarray, at: Callable[[int], int], warn: Warn) -> None:
-    dropped = flags == FLAG_DROPPED
-    if not dropped.any():
-        return
-    starts, ends = runs(dropped)
-    for s, e in list(zip(starts, ends, strict=True))[:GAPS_LISTED]:
+def _fill(log: BlockLog, placed_k: array, placed_i: array):
+    """The channel's values and flags from the placed blocks, freeing the blocks.
+
+    Written front to back (the arrays are taken page by page as the blocks'
+    chunks are freed); gaps are NaN and ``FLAG_DROPPED``, non-finite samples
+    NaN and ``FLAG_NAN``. Returns ``(values, flags, gaps, nan_count,
+    nan_first, (largest, smallest) valid value)``, ``gaps`` as (start, end) runs.
+    """
+    k = np.frombuffer(placed_k, dtype=np.int64)
+    dst = np.frombuffer(placed_i, dtype=np.int64)
+    size = np.frombuffer(log.size, dtype=np.int64)[k]
+    src = np.frombuffer(log.start, dtype=np.int64)[k]
+    n_total = int(dst[-1] + size[-1])
+    values = np.empty(n_total, dtype=np.float32)
+    flags = np.empty(n_total, dtype=np.uint8)
+    # runs of blocks back to back both in the log and on the grid: one copy each
+    first = np.flatnonzero(np.r_[True, (src[1:] != src[:-1] + size[:-1])
+                                 | (dst[1:] != dst[:-1] + size[:-1])])
+    last = np.r_[first[1:], k.size] - 1
+    run_src, run_dst = src[first], dst[first]
+    run_len = dst[last] + size[last] - run_dst
+    # a chunk may go once no later run reads from it
+    still_needed = np.minimum.accumulate(run_src[::-1])[::-1]
+    gaps: list[tuple[int, int]] = []
+    nan_count, nan_first = 0, -1
+    hi, lo = -np.inf, np.inf
+    end = 0
+    for r in range(first.size):
+        later = int(still_needed[r + 1]) if r + 1 < first.size else n_total + log.n_samples
+        d0 = int(run_dst[r])
+        if d0 > end:
+            values[end:d0] = np.nan
+            flags[end:d0] = FLAG_DROPPED
+            gaps.append((end, d0))
+        s0 = int(run_src[r])
+        for off, v in log.pieces(s0, s0 + int(run_len[r]), SCAN_SAMPLES):
+            d = d0 + off - s0
+            values[d:d + v.size] = v
+            flags[d:d + v.size] = 0
+            ok = np.isfinite(v)
+            if not ok.all():
+                bad = np.flatnonzero(~ok) + d
+                values[bad] = np.nan
+                flags[bad] = FLAG_NAN
+                if not nan_count:
+                    nan_first = int(bad[0])
+                nan_count += bad.size
+            hi = max(hi, float(np.max(v, where=ok, initial=-np.inf)))
+            lo = min(lo, float(np.min(v, where=ok, initial=np.inf)))
+            log.release(min(later, off + v.size))
+        end = d0 + int(run_len[r])
+    log.release()
+    return values, flags, gaps, nan_count, nan_first, (hi, lo)
+
+
+def _report_gaps(gaps: list[tuple[int, int]], at: Callable[[int], int], warn: Warn) -> None:
+    """The dropped stretches: the first ``GAPS_LISTED`` one by one, then the total."""
+    for s, e in gaps[:GAPS_LISTED]:
         warn(f"{e - s} sample(s) ({(at(e) - at(s)) / 1e9:.3f} s) dropped (gap in the block "
              "counter or in time), masked", at(s))
-    if starts.size > GAPS_LISTED:
-        warn(f"{starts.size} gaps in all, {int(dropped.sum())} sample(s) dropped, masked",
-             at(int(starts[0])))
+    if len(gaps) > GAPS_LISTED:
+        warn(f"{len(gaps)} gaps in all, {sum(e - s for s, e in gaps)} sample(s) dropped, "
+             "masked", at(gaps[0][0]))

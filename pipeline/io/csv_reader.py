@@ -39,7 +39,7 @@ from ..recording import (
     Recording,
     SpeedSeries,
 )
-from .assemble import clip_mask
+from .assemble import clip_runs
 from .machine_file import resolve_machine
 
 NAME = "csv"
@@ -217,15 +217,24 @@ def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None)
                     channels={}, speed=None)
     rec.record(f"read {source} ({t.size} rows) with pipeline.io.csv_reader")
     if t_cut is not None:
-        rec.warn("last row has no line break (file cut short?): dropped", TIME_COLUMN,
-                 t_cut - t_first if np.isfinite(t_cut) else None)
+        timed = np.isfinite(t_cut)
+        rec.warn("last row has no line break (file cut short?): dropped"
+                 + ("" if timed else f" (t unknown: its time_s is not a number; data row "
+                    f"{t.size + 1})"), TIME_COLUMN, t_cut - t_first if timed else None)
     for column, (count, row, text) in bad.items():
         t_row = float(t[row] - t_first) if row < t.size and np.isfinite(t[row]) else None
-        rec.warn(f"{count} field(s) not a number (first at data row {row + 1}: {text!r}); "
+        rec.warn(f"{count} field(s) not a number (first at data row {row + 1}: {text!r}"
+                 f"{'' if t_row is not None else '; t unknown: its time_s is not a number'}); "
                  "masked as invalid", column, t_row)
     if not good_t.all():
-        rec.warn(f"{int((~good_t).sum())} row(s) without a valid time_s dropped", TIME_COLUMN,
-                 None)
+        first_bad = int(np.argmin(good_t))
+        before = np.flatnonzero(good_t[:first_bad])
+        t_near = float(t[before[-1]] - t_first) if before.size else None
+        where = (f"first at data row {first_bad + 1}, after the row at this time"
+                 if t_near is not None else
+                 f"t unknown: first at data row {first_bad + 1}, before any timed row")
+        rec.warn(f"{int((~good_t).sum())} row(s) without a valid time_s dropped ({where})",
+                 TIME_COLUMN, t_near)
         data = {c: v[good_t] for c, v in data.items()}
         t = data[TIME_COLUMN]
     t_rel = t - t_first
@@ -235,7 +244,8 @@ def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None)
     for name in ACCEL_CHANNELS:
         column = CSV_COLUMNS[name]
         if column not in data:
-            rec.warn(f"missing channel: no {column!r} column", name)
+            rec.warn(f"missing channel: no {column!r} column (the whole export, from its "
+                     "start)", name, 0.0)
             continue
         rec.channels[name] = _accel_channel(name, data[column], rows, at, n_grid, rate, rec)
 
@@ -298,17 +308,19 @@ def _accel_channel(name: str, column: np.ndarray, rows: np.ndarray, at: np.ndarr
     if nan.any():
         rec.warn(f"{int(nan.sum())} empty or invalid sample(s) masked", name,
                  float(np.argmax(nan) / rate))
-    clip = clip_mask(values, flags == 0)
-    if clip.any():
-        flags[clip] |= FLAG_CLIPPED
-        rec.warn(f"{int(clip.sum())} sample(s) clipped at the rail masked", name,
-                 float(np.argmax(clip) / rate))
+    clip = clip_runs(values, flags)
+    for s, e in clip:
+        flags[s:e] |= FLAG_CLIPPED
+    if clip:
+        rec.warn(f"{sum(e - s for s, e in clip)} sample(s) clipped at the rail masked", name,
+                 float(clip[0][0] / rate))
     return Channel(name, 0.0, rate, values, flags)
 
 
 def _speed(data: dict, t_rel: np.ndarray, rec: Recording) -> SpeedSeries | None:
     if RPM_COLUMN not in data:
-        rec.warn(f"missing channel: no {RPM_COLUMN!r} column", RPM_COLUMN)
+        rec.warn(f"missing channel: no {RPM_COLUMN!r} column (the whole export, from its "
+                 "start)", RPM_COLUMN, 0.0)
         return None
     rpm = data[RPM_COLUMN]
     # A blank is "no new pickup sample", not a zero. Text cells were warned about

@@ -437,15 +437,9 @@ class BatchCollector:
 
 def _append_blocks(log: Any, b: Batch) -> None:
     """Add decoded blocks to a ``BlockLog`` as its ``add`` would, one by one."""
-    base = len(log.buffer)
-    log.t0_ns.frombytes(b.fields["t0_ns"].tobytes())
-    log.rate_hz.frombytes(b.fields["rate_hz"].tobytes())
-    log.seq.frombytes(b.fields["seq"].tobytes())
-    log.start.frombytes((b.offsets + base).tobytes())
-    log.size.frombytes(b.sizes.tobytes())
-    log.buffer.frombytes(b.samples.astype(np.float32, copy=False).tobytes())
-    if not log.sensor and b.strings:
-        log.sensor = next((s for s in b.strings if s), "")
+    sensor = next((s for s in b.strings if s), "") if b.strings else ""
+    log.add_many(b.fields["t0_ns"], b.fields["rate_hz"], b.fields["seq"], b.sizes, b.samples,
+                 sensor)
 
 
 __all__ = ["BATCH", "Batch", "BatchCollector", "FastProtobufDecoderFactory", "NeedsGeneric",

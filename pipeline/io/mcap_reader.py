@@ -114,7 +114,8 @@ class _Collector:
         self.speed_rpm = array("d")
         self.passes: list[tuple[int, int, str]] = []
         self.metadata: dict[str, str] | None = None
-        self.metadata_conflict = False
+        #: (byte offset, log time of the last message before) of a differing copy
+        self.metadata_conflict: tuple[int, int | None] | None = None
 
     def add(self, topic: str, obj: Any) -> None:
         if topic in self.blocks:
@@ -202,7 +203,7 @@ def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None)
         rec.warn(msg, name, rel(t_ns))
     for topic, name in ACCEL_TOPICS.items():
         if name not in built:
-            rec.warn("missing channel: no messages", topic)
+            _missing(rec, topic)
         elif built[name] is not None:
             rec.channels[name] = built[name].channel(t0_ns)
             if built[name].sensor:
@@ -219,8 +220,10 @@ def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None)
         rec.warn(f"data end early, at byte {issue.offset} of {size} ({issue.message}; "
                  "file cut short?): every complete message before kept; data complete until "
                  f"t={rec.complete_until_s:.3f} s", None, rec.complete_until_s)
-    if col.metadata_conflict:
-        rec.warn("several differing 'roller' metadata records; the first is used")
+    if col.metadata_conflict is not None:
+        offset, t_ns = col.metadata_conflict
+        rec.warn("several differing 'roller' metadata records; the first is used "
+                 f"({_position(offset, rel(t_ns))})", None, rel(t_ns))
     rec.record("assembled " + ", ".join(f"{c.name} ({c.rate_hz:g} Hz, {len(c)} samples)"
                                         for c in rec.channels.values()))
     _machine(rec, p, machine_file, col.metadata)
@@ -236,11 +239,33 @@ def _report_scan(rec: Recording, state: ScanState, info: dict,
                      f"t={rel(issue.end_ns):.3f} s lost (masked as dropped)", None,
                      rel(issue.start_ns))
         elif issue.kind not in ("truncated",):
-            rec.warn(issue.message)
+            t_s = rel(issue.after_ns)
+            rec.warn(f"{issue.message} ({_position(issue.offset, t_s, issue.message)})", None,
+                     t_s)
     for topic, (count, t_ns, err) in info["bad"].items():
         rec.warn(f"{count} undecodable message(s) skipped: {err}", topic, rel(t_ns))
-    for topic, why in info["unusable"].items():
-        rec.warn(f"channel not decodable, left out: {why}", topic)
+    for topic, (why, offset) in info["unusable"].items():
+        count, t_ns = info["skipped"].get(topic, (0, None))
+        if t_ns is None:
+            rec.warn(f"channel not decodable, left out: {why} (no message of it read; t "
+                     f"unknown, channel record at byte {offset})", topic)
+        else:
+            rec.warn(f"channel not decodable, left out: {why} ({count} message(s) skipped, "
+                     "the first at this time)", topic, rel(t_ns))
+
+
+def _position(offset: int, t_s: float | None, message: str = "") -> str:
+    """Where a problem without a time of its own sits: its byte (unless ``message``
+    names it), and the time of the last message read before it, or ``t unknown``."""
+    if t_s is None:
+        return f"t unknown: no message read before byte {offset}"
+    at = "" if f"byte {offset}" in message else f"at byte {offset}; "
+    return f"{at}the time is that of the last message read before it"
+
+
+def _missing(rec: Recording, topic: str) -> None:
+    """A contract channel with no message: missing over the whole log, from t = 0."""
+    rec.warn("missing channel: no messages in the whole log (from its start)", topic, 0.0)
 
 
 def _collect(fh, state: ScanState) -> tuple[_Collector, dict]:
@@ -248,7 +273,8 @@ def _collect(fh, state: ScanState) -> tuple[_Collector, dict]:
     schemas: dict[int, Schema] = {}
     chans: dict[int, tuple[str, Callable | None]] = {}
     bad: dict[str, list] = {}
-    unusable: dict[str, str] = {}
+    unusable: dict[str, Any] = {}  # topic -> (why, byte offset of its channel record)
+    skipped: dict[str, list] = {}  # topic -> [messages, first log time] of unusable channels
     encodings: set[str] = set()
     # The batched decoder reads the contract's own protobuf schemas with numpy;
     # any other schema, and any payload it is unsure of, takes the generic path.
@@ -267,6 +293,8 @@ def _collect(fh, state: ScanState) -> tuple[_Collector, dict]:
         if isinstance(rec, Message):
             topic, decode = chans.get(rec.channel_id, (None, None))
             if decode is None:
+                if topic is not None:  # a contract topic left out: its first message's time
+                    skipped.setdefault(topic, [0, rec.log_time])[0] += 1
                 continue
             if not batch.offer(topic, decode, rec):
                 slow(topic, decode, rec)
@@ -276,18 +304,20 @@ def _collect(fh, state: ScanState) -> tuple[_Collector, dict]:
             if rec.id in chans or rec.topic not in EXPECTED_SCHEMA:
                 continue  # repeated in the summary, or a topic the contract does not name
             chans[rec.id] = (rec.topic, _decoder(rec, schemas, factories, unusable))
+            if isinstance(unusable.get(rec.topic), str):
+                unusable[rec.topic] = (unusable[rec.topic], state.offset)
             encodings.add(rec.message_encoding)
         elif isinstance(rec, Metadata) and rec.name == METADATA_NAME:
             if col.metadata is None:
                 col.metadata = dict(rec.metadata)
-            elif dict(rec.metadata) != col.metadata:
-                col.metadata_conflict = True
+            elif dict(rec.metadata) != col.metadata and col.metadata_conflict is None:
+                col.metadata_conflict = (state.offset, state.last_ns)
     batch.flush()
     layout = [f"message encoding {', '.join(sorted(encodings)) or 'none'}",
               (f"{state.chunks} chunk(s), compression {', '.join(sorted(state.compressions))}"
                if state.chunks else "unchunked"),
               "footer present" if state.footer else "no footer"]
-    return col, {"bad": bad, "unusable": unusable, "layout": layout}
+    return col, {"bad": bad, "unusable": unusable, "skipped": skipped, "layout": layout}
 
 
 def _decoder(ch: McapChannel, schemas: dict[int, Schema], factories: list[DecoderFactory],
@@ -357,7 +387,7 @@ def _drop_stray_speed(col: _Collector, spans: list[tuple[int, int]],
 
 def _speed(col: _Collector, t0_ns: int, rec: Recording) -> SpeedSeries | None:
     if not len(col.speed_t_ns):
-        rec.warn("missing channel: no messages", SPEED_TOPIC)
+        _missing(rec, SPEED_TOPIC)
         return None
     t_ns = np.frombuffer(col.speed_t_ns, dtype=np.int64)
     rpm = np.frombuffer(col.speed_rpm, dtype=np.float64).copy()

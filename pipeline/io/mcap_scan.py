@@ -59,7 +59,9 @@ class ScanIssue:
 
     ``kind`` is ``truncated`` (data section cut short), ``summary_cut`` (cut
     after the data), ``corrupt_chunk``, ``bad_record`` or ``bad_tail``.
-    ``start_ns``/``end_ns`` give the log-time range lost, when known.
+    ``start_ns``/``end_ns`` give the log-time range lost, when known;
+    ``after_ns`` the log time of the last message read before the problem
+    (None when there was none), for problems that carry no time of their own.
     """
 
     kind: str
@@ -67,11 +69,17 @@ class ScanIssue:
     offset: int
     start_ns: int | None = None
     end_ns: int | None = None
+    after_ns: int | None = None
 
 
 @dataclass
 class ScanState:
-    """What the scan learned besides the records."""
+    """What the scan learned besides the records.
+
+    ``offset`` is the byte offset of the record last yielded (of its chunk, for
+    a record inside a chunk); ``last_ns`` the log time of the last message
+    yielded (of a chunk's last message once the chunk's records are out).
+    """
 
     size: int
     issues: list[ScanIssue]
@@ -79,6 +87,12 @@ class ScanState:
     footer: bool = False
     chunks: int = 0
     compressions: set[str] = field(default_factory=set)
+    offset: int = 0
+    last_ns: int | None = None
+
+    def issue(self, kind: str, message: str, offset: int, **times: int | None) -> None:
+        """Record a problem; it carries the time of the last message read before it."""
+        self.issues.append(ScanIssue(kind, message, offset, after_ns=self.last_ns, **times))
 
 
 def _summary(fh: BinaryIO, size: int) -> list[tuple[int, bytes]]:
@@ -232,16 +246,16 @@ def scan_records(fh: BinaryIO, state: ScanState) -> Iterator[object]:
         prefix = fh.read(9)
         if len(prefix) < 9:
             if not state.data_end:
-                state.issues.append(ScanIssue("truncated", "file ends inside the data "
-                                              "section (cut short)", pos))
+                state.issue("truncated", "file ends inside the data section (cut short)", pos)
             elif not state.footer:
-                state.issues.append(ScanIssue("summary_cut", "file ends after the data, "
-                                              "inside the summary", pos))
+                state.issue("summary_cut", f"file ends after the data, inside the summary, "
+                            f"at byte {pos}", pos)
             return
         opcode, length = _PREFIX.unpack(prefix)
         if length > size - pos - 9:
             if state.data_end:
-                state.issues.append(ScanIssue("summary_cut", "summary section cut short", pos))
+                state.issue("summary_cut", f"summary section cut short at byte {pos}",
+                            pos)
                 return
             if resync is None:
                 resync = _chunk_offsets(fh, size)
@@ -250,11 +264,10 @@ def scan_records(fh: BinaryIO, state: ScanState) -> Iterator[object]:
             what = (f"record at byte {pos} declares {length} bytes, only {size - pos - 9} left"
                     + ("" if not whole else " in a file that ends properly: a damaged record"))
             if nxt is None:
-                state.issues.append(ScanIssue(
-                    "truncated", what + ("; the rest cannot be read" if whole else ""), pos))
+                state.issue("truncated", what + ("; the rest cannot be read" if whole else ""),
+                            pos)
                 return
-            state.issues.append(ScanIssue(
-                "bad_record", f"{what}; resuming at the next chunk (byte {nxt})", pos))
+            state.issue("bad_record", f"{what}; resuming at the next chunk (byte {nxt})", pos)
             fh.seek(nxt)
             pos = nxt
             continue
@@ -263,8 +276,8 @@ def scan_records(fh: BinaryIO, state: ScanState) -> Iterator[object]:
         try:
             rec = _parse(opcode, body)
         except PARSE_ERRORS as err:
-            state.issues.append(ScanIssue("bad_record", f"unreadable record (opcode "
-                                          f"{opcode:#x}) at byte {rec_pos}: {err}", rec_pos))
+            state.issue("bad_record", f"unreadable record (opcode {opcode:#x}) at byte "
+                        f"{rec_pos}: {err}", rec_pos)
             continue
         if rec is None:
             continue
@@ -274,18 +287,25 @@ def scan_records(fh: BinaryIO, state: ScanState) -> Iterator[object]:
             try:
                 records = _chunk_records(_decompress(rec))
             except PARSE_ERRORS as err:
-                state.issues.append(ScanIssue(
-                    "corrupt_chunk", f"chunk at byte {rec_pos} skipped: {err}", rec_pos,
-                    rec.message_start_time, rec.message_end_time))
+                state.issue("corrupt_chunk", f"chunk at byte {rec_pos} skipped: {err}", rec_pos,
+                            start_ns=rec.message_start_time, end_ns=rec.message_end_time)
                 continue
+            state.offset = rec_pos
             yield from records
+            for r in reversed(records):  # the chunk's last message: usually its last record
+                if isinstance(r, Message):
+                    state.last_ns = r.log_time
+                    break
         elif isinstance(rec, DataEnd):
             state.data_end = True
         elif isinstance(rec, Footer):
             state.footer = True
             if fh.read(len(MAGIC)) != MAGIC:
-                state.issues.append(ScanIssue("bad_tail", "no closing magic after the footer",
-                                              pos))
+                state.issue("bad_tail", f"no closing magic after the footer at byte {pos}",
+                            pos)
             return
         else:
+            state.offset = rec_pos
             yield rec
+            if isinstance(rec, Message):
+                state.last_ns = rec.log_time

@@ -5,6 +5,13 @@ A 1 s Hann window gives 1 Hz bins and a -3 dB main-lobe width of 1.44 Hz
 the engine tone stand apart); a hop of 0.5 s (50 % overlap, where the Hann
 window's overlap correlation is 17 %) gives 2 frames per second, so an hour of
 1 kHz log up to 250 Hz is 7200 x 251 float32 values, 7 MB per channel.
+
+The frames are computed a piece at a time (``PIECE_SAMPLES`` samples of
+frames per piece, each piece taking the ``window - hop`` samples it shares with
+the next), so the float64 work arrays stay a few MB whatever the log's length;
+each frame sees exactly the samples it would see in a whole-channel
+computation, so the result is that of ``scipy.signal.spectrogram`` on the whole
+channel.
 """
 
 from __future__ import annotations
@@ -20,6 +27,24 @@ HOP_S = 0.5
 F_MAX_HZ = 250.0
 #: Frames with less valid data than this are NaN.
 MIN_VALID = 0.9
+#: Samples of frames (frames x window length) computed together: 8 MB of
+#: float64 per work array.
+PIECE_SAMPLES = 1 << 20
+
+
+def _valid(values: np.ndarray, flags: np.ndarray) -> np.ndarray:
+    return (flags == 0) & np.isfinite(values)
+
+
+def _valid_mean(values: np.ndarray, flags: np.ndarray, piece: int) -> float:
+    """Mean of the valid samples, summed in float64 a piece at a time."""
+    total, count = 0.0, 0
+    for a in range(0, values.size, piece):
+        v = values[a:a + piece]
+        ok = _valid(v, flags[a:a + piece])
+        total += float(np.sum(v[ok], dtype=np.float64))
+        count += int(np.count_nonzero(ok))
+    return total / count if count else 0.0
 
 
 def spectrogram(
@@ -27,6 +52,7 @@ def spectrogram(
     window_s: float = WINDOW_S,
     hop_s: float = HOP_S,
     f_max_hz: float = F_MAX_HZ,
+    piece_samples: int = PIECE_SAMPLES,
 ) -> Spectrogram:
     """Power spectral density over time of one accelerometer, in dB.
 
@@ -35,11 +61,14 @@ def spectrogram(
     channel : Channel
         Accelerometer (m/s^2). Invalid samples are zeroed and each frame's
         density is scaled by its valid fraction; frames below ``MIN_VALID``
-        valid are NaN.
+        valid are NaN. The channel's valid mean is removed first.
     window_s, hop_s : float
         Hann window length and hop (s).
     f_max_hz : float
         Highest frequency kept (Hz).
+    piece_samples : int
+        Frames are computed in pieces of about this many frame samples
+        (bounds the working memory; the result does not depend on it).
 
     Returns
     -------
@@ -50,22 +79,37 @@ def spectrogram(
     fs = channel.rate_hz
     nper = max(8, int(round(window_s * fs)))
     hop = max(1, int(round(hop_s * fs)))
-    v = np.asarray(channel.values, dtype=float)
-    ok = (channel.flags == 0) & np.isfinite(v)
-    if v.size < nper:
+    values, flags = channel.values, channel.flags
+    n = values.size
+    if n < nper:
         return Spectrogram(channel.name, np.zeros(0), np.zeros(0), np.zeros((0, 0), np.float32))
-    mean = float(v[ok].mean()) if ok.any() else 0.0
-    x = np.where(ok, v - mean, 0.0)
-    f, t, sxx = _scipy_spectrogram(x, fs=fs, window="hann", nperseg=nper, noverlap=nper - hop,
-                                   detrend=False, scaling="density", mode="psd")
-    keep = f <= f_max_hz
-    f, sxx = f[keep], sxx[keep]
-    # valid fraction of each frame (frames start at k hop, as scipy's)
-    cum = np.concatenate([[0], np.cumsum(ok)])
-    starts = np.arange(t.size) * hop
-    frac = (cum[starts + nper] - cum[starts]) / nper
-    with np.errstate(divide="ignore", invalid="ignore"):
-        psd = sxx / np.where(frac > 0, frac, np.nan)[None, :]
-        db = 10.0 * np.log10(np.maximum(psd, 1e-30))
-    db[:, frac < MIN_VALID] = np.nan
-    return Spectrogram(channel.name, channel.t0_s + t, f, db.T.astype(np.float32))
+    mean = _valid_mean(values, flags, max(piece_samples, nper))
+    n_frames = 1 + (n - nper) // hop  # frames start at k hop, as scipy's
+    # scipy's own frame-centre formula, so the times are bit for bit its own
+    t = np.arange(nper / 2, n - nper / 2 + 1, hop) / float(fs)
+    per_piece = max(1, piece_samples // nper)
+    db = None
+    f = np.zeros(0)
+    for k0 in range(0, n_frames, per_piece):
+        k1 = min(n_frames, k0 + per_piece)
+        a, b = k0 * hop, (k1 - 1) * hop + nper  # the samples frames k0..k1-1 cover
+        v = values[a:b].astype(np.float64)
+        ok = _valid(v, flags[a:b])
+        x = np.where(ok, v - mean, 0.0)
+        f, _, sxx = _scipy_spectrogram(x, fs=fs, window="hann", nperseg=nper,
+                                       noverlap=nper - hop, detrend=False,
+                                       scaling="density", mode="psd")
+        keep = f <= f_max_hz
+        f, sxx = f[keep], sxx[keep]
+        if db is None:
+            db = np.empty((n_frames, f.size), dtype=np.float32)
+        # valid fraction of each frame of the piece
+        cum = np.concatenate([[0], np.cumsum(ok)])
+        starts = np.arange(k1 - k0) * hop
+        frac = (cum[starts + nper] - cum[starts]) / nper
+        with np.errstate(divide="ignore", invalid="ignore"):
+            psd = sxx / np.where(frac > 0, frac, np.nan)[None, :]
+            piece_db = 10.0 * np.log10(np.maximum(psd, 1e-30))
+        piece_db[:, frac < MIN_VALID] = np.nan
+        db[k0:k1] = piece_db.T
+    return Spectrogram(channel.name, channel.t0_s + t, f, db)

@@ -129,7 +129,7 @@ def _state(col: _Collector, topic: str) -> tuple:
         return (bytes(col.speed_t_ns), bytes(col.speed_rpm))
     log = col.blocks[topic]
     return (bytes(log.t0_ns), bytes(log.rate_hz), bytes(log.seq), bytes(log.start),
-            bytes(log.size), bytes(log.buffer), log.sensor)
+            bytes(log.size), log.all_samples().tobytes(), log.sensor)
 
 
 def assert_same(payloads: list[bytes], name: str = ACCEL, batches=(1, 3, 4096)) -> None:
