@@ -89,14 +89,18 @@ def render(r: dict) -> str:
               f"{st['rtf']:.0f}x real time, load {st['load']})", "",
               "Stage functions timed inside one `run_analyze` call "
               "(the outermost timed stage gets the time).", "",
-              "| stage | seconds | share | calls | peak memory rise (MB) |",
-              "|---|---|---|---|---|"]
+              "| stage | seconds | share | CPU seconds | calls | peak memory rise (MB) |",
+              "|---|---|---|---|---|---|"]
+    cpu = st.get("stages_cpu_s", {})
     for name, sec in st["stages_s"].items():
+        c = f"{cpu[name]:.2f}" if name in cpu else ""
         lines.append(f"| {STAGE_LABELS.get(name, name)} | {sec:.2f} | "
-                     f"{100 * sec / st['total_s']:.1f} % | {st['calls'][name]} | "
+                     f"{100 * sec / st['total_s']:.1f} % | {c} | {st['calls'][name]} | "
                      f"{st['peak_rise_mb'][name]:.0f} |")
+    other_cpu = (f"{st['total_cpu_s'] - sum(cpu.values()):.2f}"
+                 if "total_cpu_s" in st and cpu else "")
     lines.append(f"| other (hashing, result assembly) | {st['other_s']:.2f} | "
-                 f"{100 * st['other_s'] / st['total_s']:.1f} % | |")
+                 f"{100 * st['other_s'] / st['total_s']:.1f} % | {other_cpu} | | |")
     prof = st.get("profile")
     if prof:
         lines += ["", f"### Profile of the slowest stage: {prof['stage']} "

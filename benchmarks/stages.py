@@ -49,6 +49,7 @@ STAGES = ("ingest", "segment", "tracking", "orders", "spectral", "spectrogram", 
 class _Timers:
     def __init__(self) -> None:
         self.seconds: dict[str, float] = defaultdict(float)
+        self.cpu_s: dict[str, float] = defaultdict(float)
         self.calls: dict[str, int] = defaultdict(int)
         self.saved: dict[str, list[tuple[Callable, tuple, dict]]] = defaultdict(list)
         self.peak_rise_mb: dict[str, float] = defaultdict(float)
@@ -60,24 +61,28 @@ class _Timers:
             if self.active is not None:
                 if self.active == "tables" and stage == "Rerun":
                     # write_rrd runs inside finish_input: charge it to Rerun, not tables
-                    t = time.perf_counter()
+                    t, c = time.perf_counter(), time.process_time()
                     try:
                         return fn(*args, **kwargs)
                     finally:
                         dt = time.perf_counter() - t
+                        dc = time.process_time() - c
                         self.seconds["Rerun"] += dt
                         self.seconds["tables"] -= dt
+                        self.cpu_s["Rerun"] += dc
+                        self.cpu_s["tables"] -= dc
                         self.calls["Rerun"] += 1
                         if self.keep_args:
                             self.saved["Rerun"].append((fn, args, kwargs))
                 return fn(*args, **kwargs)
             self.active = stage
             peak0 = _peak_mb()
-            t = time.perf_counter()
+            t, c = time.perf_counter(), time.process_time()
             try:
                 return fn(*args, **kwargs)
             finally:
                 self.seconds[stage] += time.perf_counter() - t
+                self.cpu_s[stage] += time.process_time() - c
                 self.peak_rise_mb[stage] += _peak_mb() - peak0
                 self.calls[stage] += 1
                 self.active = None
@@ -114,7 +119,9 @@ def staged_run(path: str, out_dir: str, keep_args: bool = True) -> dict:
     Returns
     -------
     dict
-        ``total_s`` (the ``run_analyze`` call), ``stages_s``, ``calls`` and
+        ``total_s`` (the ``run_analyze`` call) and ``total_cpu_s``,
+        ``stages_s`` (wall), ``stages_cpu_s`` (this process's CPU time: what a
+        busy shared machine does not inflate), ``calls`` and
         ``peak_rise_mb`` (how much the process's peak memory rose during the
         stage) per stage, ``other_s`` (what no stage accounts for: hashing,
         result assembly), ``peak_mb``, and a private ``_timers`` for
@@ -127,11 +134,12 @@ def staged_run(path: str, out_dir: str, keep_args: bool = True) -> dict:
     args = argparse.Namespace(paths=[path], out=out_dir, machine=None, workers=1,
                               scheduler=None, quiet=True, resume=False)
     with _patched(timers):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         rc = run_analyze(args)
-        total = time.perf_counter() - t
+        total, total_cpu = time.perf_counter() - t, time.process_time() - c
     stages = {s: timers.seconds.get(s, 0.0) for s in STAGES}
-    return {"rc": rc, "total_s": total, "stages_s": stages,
+    return {"rc": rc, "total_s": total, "total_cpu_s": total_cpu, "stages_s": stages,
+            "stages_cpu_s": {s: timers.cpu_s.get(s, 0.0) for s in STAGES},
             "calls": {s: timers.calls.get(s, 0) for s in STAGES},
             "peak_rise_mb": {s: timers.peak_rise_mb.get(s, 0.0) for s in STAGES},
             "peak_mb": _peak_mb(), "other_s": total - sum(stages.values()), "_timers": timers}
