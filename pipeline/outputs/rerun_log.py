@@ -39,6 +39,8 @@ MAX_ANIMATION_FRAMES = 40_000
 #: Buckets per second of the per-pass series (speed, amplitudes, indicators),
 #: each drawn by its minimum and maximum.
 SERIES_BUCKETS_HZ = 10.0
+#: Rows per ``send_columns`` call of a scalar series.
+SEND_ROWS = 1 << 16
 #: Orders drawn over the spectrograms.
 OVERLAY_ORDERS = (0.5, 1.0, 2.0, 3.0)
 #: Rerun's 2D views draw y downwards; the roller sketch is drawn y up.
@@ -66,8 +68,14 @@ def _series(rec: rr.RecordingStream, path: str, t_s: np.ndarray, values: np.ndar
     # min/max aggregation: the viewer's default (average) flattens a vibration to zero
     rec.log(path, rr.SeriesLines(names=name, colors=[color], widths=width,
                                  aggregation_policy="minmax"), static=True)
-    rec.send_columns(path, indexes=_times(t_s),
-                     columns=rr.Scalars.columns(scalars=np.asarray(values, dtype=np.float64)))
+    t_s, values = np.asarray(t_s), np.asarray(values)
+    for i in range(0, t_s.size, SEND_ROWS):
+        # in pieces, each flushed: Rerun's arrow copies of a whole 10-hour
+        # series would be hundreds of MB at once
+        rec.send_columns(path, indexes=_times(t_s[i:i + SEND_ROWS]),
+                         columns=rr.Scalars.columns(
+                             scalars=np.asarray(values[i:i + SEND_ROWS], dtype=np.float64)))
+        rec.flush()
 
 
 def thin_minmax(t_s: np.ndarray, values: np.ndarray,
@@ -206,18 +214,25 @@ def _log_spectrograms(rec: rr.RecordingStream, fr: FileResult) -> None:
         base = f"/spectrogram/{sp.channel}"
         rec.log(f"{base}/image", rr.Image(img), static=True)
         n_cols, radius = img.shape[1], max(0.5, img.shape[0] / 250)
+        col_s = float(sp.t_s[-1] - sp.t_s[0]) / n_cols
         strips, labels = [], []
         for _, e in ex:
+            # two points per image column are all a line over the image can show
+            frame_s = float(e.t_s[1] - e.t_s[0]) if e.t_s.size > 1 else col_s
+            step = max(1, int(col_s / (2.0 * frame_s)))
+            sub = np.unique(np.r_[np.arange(0, e.t_s.size, step), e.t_s.size - 1])
+            t_e, w_e, on_e = e.t_s[sub], e.omega_rad_s[sub], e.vibrating[sub]
             for k in OVERLAY_ORDERS:
-                f = np.where(e.vibrating, k * e.omega_rad_s / (2 * np.pi), np.nan)
+                f = np.where(on_e, k * w_e / (2 * np.pi), np.nan)
                 keep = np.isfinite(f) & (f <= f_rows[-1])
                 if np.count_nonzero(keep) > 1:
-                    strips.append(to_pixels(e.t_s[keep], f[keep], sp.t_s, f_rows, n_cols))
+                    strips.append(to_pixels(t_e[keep], f[keep], sp.t_s, f_rows, n_cols))
                     labels.append(f"order {k:g}")
         if strips:
             rec.log(f"{base}/orders", rr.LineStrips2D(strips, labels=labels,
                                                        colors=[(255, 255, 255, 150)],
                                                        radii=radius), static=True)
+            rec.flush()
         marks = [to_pixels([w.t_start_s] * 2, [f_rows[0], f_rows[-1]], sp.t_s, f_rows, n_cols)
                  for w, _ in ex]
         if marks:

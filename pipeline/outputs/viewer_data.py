@@ -25,12 +25,16 @@ DRAWN_AMPLITUDE_M = 0.2
 
 
 def envelope(t0_s: float, rate_hz: float, values: np.ndarray,
-             max_points: int = MAX_RAW_POINTS) -> tuple[np.ndarray, np.ndarray, int]:
+             max_points: int = MAX_RAW_POINTS, valid: np.ndarray | None = None,
+             piece_samples: int = 1 << 20) -> tuple[np.ndarray, np.ndarray, int]:
     """Raw samples, or a min/max envelope of at most ``max_points`` points.
 
     The envelope interleaves each bin's minimum and maximum at the bin's
     start and middle, so one line drawn through it fills the signal's band.
-    NaN samples are ignored; an all-NaN bin gives NaN (a gap).
+    NaN samples, and samples where ``valid`` is False, are ignored; a bin with
+    none left gives NaN (a gap). Bins are reduced ``piece_samples`` at a time
+    in the values' own precision (a minimum or maximum is exact in it), so no
+    copy of the whole channel is made.
 
     Returns
     -------
@@ -38,19 +42,28 @@ def envelope(t0_s: float, rate_hz: float, values: np.ndarray,
     decimation : int
         Raw samples per bin (1 when not decimated).
     """
+    import warnings
+
     v = np.asarray(values)
     n = v.size
     if n <= max_points:
-        return t0_s + np.arange(n) / rate_hz, v.astype(np.float64), 1
+        out = v.astype(np.float64)
+        if valid is not None:
+            out[~np.asarray(valid, bool)] = np.nan
+        return t0_s + np.arange(n) / rate_hz, out, 1
     per_bin = math.ceil(2 * n / max_points)
     n_bins = n // per_bin
-    body = v[: n_bins * per_bin].astype(np.float64).reshape(n_bins, per_bin)
-    with np.errstate(all="ignore"):
-        import warnings
-
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN bins
-            lo, hi = np.nanmin(body, axis=1), np.nanmax(body, axis=1)
+    lo, hi = np.empty(n_bins), np.empty(n_bins)
+    step = max(1, piece_samples // per_bin)
+    with np.errstate(all="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN bins
+        for b0 in range(0, n_bins, step):
+            b1 = min(n_bins, b0 + step)
+            body = v[b0 * per_bin:b1 * per_bin].reshape(b1 - b0, per_bin)
+            if valid is not None:
+                ok = np.asarray(valid[b0 * per_bin:b1 * per_bin], bool).reshape(b1 - b0, per_bin)
+                body = np.where(ok, body, np.nan)
+            lo[b0:b1], hi[b0:b1] = np.nanmin(body, axis=1), np.nanmax(body, axis=1)
     t_bin = t0_s + np.arange(n_bins) * per_bin / rate_hz
     t = np.empty(2 * n_bins)
     out = np.empty(2 * n_bins)
@@ -61,8 +74,8 @@ def envelope(t0_s: float, rate_hz: float, values: np.ndarray,
 
 def channel_trace(channel: Channel, max_points: int = MAX_RAW_POINTS) -> Trace:
     """A channel as drawn: raw or enveloped; invalid samples as NaN."""
-    vals = np.where(channel.valid, channel.values, np.nan)
-    t, v, dec = envelope(channel.t0_s, channel.rate_hz, vals, max_points)
+    t, v, dec = envelope(channel.t0_s, channel.rate_hz, channel.values, max_points,
+                         valid=channel.valid)
     return Trace(channel.name, t, v, channel.unit, dec)
 
 
@@ -90,7 +103,7 @@ def spectrogram_image(psd_db: np.ndarray, f_hz: np.ndarray, f_max_hz: float | No
     """
     from matplotlib import colormaps
 
-    p = np.asarray(psd_db, dtype=np.float64)
+    p = np.asarray(psd_db)  # cut and pooled in its own precision, then widened
     f = np.asarray(f_hz, dtype=np.float64)
     if f_max_hz is not None:
         keep = f <= f_max_hz
@@ -100,6 +113,7 @@ def spectrogram_image(psd_db: np.ndarray, f_hz: np.ndarray, f_max_hz: float | No
     if pool > 1:
         n = p.shape[0] // pool
         p = p[: n * pool].reshape(n, pool, p.shape[1]).max(axis=1)
+    p = p.astype(np.float64)
     finite = p[np.isfinite(p)]
     top = float(finite.max()) if finite.size else 0.0
     scaled = np.clip((p - (top - dynamic_range_db)) / dynamic_range_db, 0.0, 1.0)

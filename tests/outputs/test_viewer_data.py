@@ -17,6 +17,27 @@ from pipeline.outputs.viewer_data import (
 )
 
 
+def test_envelope_in_pieces_with_a_valid_mask_is_exact():
+    rng = np.random.default_rng(2)
+    v = rng.normal(size=250_003).astype(np.float32)
+    valid = np.ones(v.size, bool)
+    valid[1000:9000] = False  # a dropped stretch: its bins become gaps
+    v[777] = 50.0  # an invalid (clipped) sample must not show
+    valid[777] = False
+    v[123_456] = -7.5
+    whole = envelope(0.0, 1000.0, np.where(valid, v, np.nan), max_points=2000,
+                     piece_samples=1 << 30)
+    for piece in (997, 4096, 1 << 20):
+        t, out, dec = envelope(0.0, 1000.0, v, max_points=2000, valid=valid, piece_samples=piece)
+        np.testing.assert_array_equal(t, whole[0])
+        np.testing.assert_array_equal(out, whole[1])
+    assert np.nanmax(out) < 50.0 and np.nanmin(out) == np.float32(-7.5)
+    gap = (t >= 1.25) & (t < 8.75)
+    assert gap.any() and np.all(np.isnan(out[gap]))
+    t, out, dec = envelope(0.0, 1000.0, v[:50], max_points=2000, valid=valid[:50])
+    assert dec == 1 and np.array_equal(out, v[:50].astype(float))
+
+
 def test_small_signal_is_kept_raw():
     v = np.arange(10.0)
     t, out, dec = envelope(2.0, 100.0, v, max_points=10)
