@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from pipeline.io import assemble as A
+from pipeline.io import blocklog
 from pipeline.io.assemble import BlockLog, assemble_channel
 from pipeline.recording import FLAG_CLIPPED, FLAG_DROPPED, FLAG_NAN
 
@@ -24,8 +25,8 @@ def chunking(request, monkeypatch):
     """Default chunk sizes, and chunks far smaller than a block (blocks span chunks,
     runs span scan pieces)."""
     if request.param == "tiny":
-        monkeypatch.setattr(A, "CHUNK_MIN", 7)
-        monkeypatch.setattr(A, "CHUNK_MAX", 23)
+        monkeypatch.setattr(blocklog, "CHUNK_MIN", 7)
+        monkeypatch.setattr(blocklog, "CHUNK_MAX", 23)
         monkeypatch.setattr(A, "SCAN_SAMPLES", 5)
     return request.param
 
