@@ -38,7 +38,7 @@ from .outputs.file_result import (
     Trace,
 )
 from .outputs.files import file_sha256
-from .outputs.viewer_data import channel_trace, speed_trace
+from .outputs.viewer_data import MAX_IMAGE_COLUMNS, channel_trace, speed_trace
 
 #: Inputs the folders are searched for (contract section 3).
 INPUT_SUFFIXES = (".mcap", ".csv")
@@ -224,7 +224,9 @@ def analyze_file(path: str, machine_file: str | None = None,
     spectrograms = []
     for name in sorted(rec.channels):
         try:
-            spectrograms.append(spectral.spectrogram(rec.channels[name]))
+            # no more frames than the viewer's image has columns: bounded memory
+            spectrograms.append(spectral.spectrogram(rec.channels[name],
+                                                     max_frames=MAX_IMAGE_COLUMNS))
         except Exception as err:  # noqa: BLE001 - the viewer picture is not worth the file
             w = f"{source}: {name}: spectrogram failed: {type(err).__name__}: {err}"
             pass_warnings.append(w)

@@ -16,6 +16,8 @@ from .file_result import Trace
 
 #: Above this many samples a channel is drawn as a min/max envelope.
 MAX_RAW_POINTS = 400_000
+#: Widest spectrogram image (columns): the analysis keeps no more frames than this.
+MAX_IMAGE_COLUMNS = 4000
 #: Drawing dimensions of the roller sketch (m); the drawing, not the machine.
 DRUM_RADIUS_M = 0.75
 CHASSIS_HEIGHT_M = 2.0
@@ -85,7 +87,7 @@ def speed_trace(speed: SpeedSeries) -> Trace:
 
 
 def spectrogram_image(psd_db: np.ndarray, f_hz: np.ndarray, f_max_hz: float | None = None,
-                      dynamic_range_db: float = 80.0, max_columns: int = 4000,
+                      dynamic_range_db: float = 80.0, max_columns: int = MAX_IMAGE_COLUMNS,
                       min_aspect: float = 2.5) -> tuple[np.ndarray, np.ndarray]:
     """RGB image (rows = frequency, highest at the top; columns = time).
 

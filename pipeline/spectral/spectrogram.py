@@ -53,6 +53,7 @@ def spectrogram(
     hop_s: float = HOP_S,
     f_max_hz: float = F_MAX_HZ,
     piece_samples: int = PIECE_SAMPLES,
+    max_frames: int | None = None,
 ) -> Spectrogram:
     """Power spectral density over time of one accelerometer, in dB.
 
@@ -69,6 +70,12 @@ def spectrogram(
     piece_samples : int
         Frames are computed in pieces of about this many frame samples
         (bounds the working memory; the result does not depend on it).
+    max_frames : int or None
+        At most this many frames are returned: consecutive groups of
+        ``ceil(n / max_frames)`` frames are max-pooled (in dB; a group holding
+        a NaN frame is NaN, as a viewer image pools it), at the mean of their
+        centres. What a viewer of that width shows, in bounded memory for any
+        log length.
 
     Returns
     -------
@@ -87,7 +94,10 @@ def spectrogram(
     n_frames = 1 + (n - nper) // hop  # frames start at k hop, as scipy's
     # scipy's own frame-centre formula, so the times are bit for bit its own
     t = np.arange(nper / 2, n - nper / 2 + 1, hop) / float(fs)
-    per_piece = max(1, piece_samples // nper)
+    pool = 1 if not max_frames or n_frames <= max_frames else -(-n_frames // int(max_frames))
+    # whole groups per piece, so no group straddles two pieces
+    per_piece = max(1, piece_samples // nper // pool) * pool
+    n_out = -(-n_frames // pool)
     db = None
     f = np.zeros(0)
     for k0 in range(0, n_frames, per_piece):
@@ -102,7 +112,7 @@ def spectrogram(
         keep = f <= f_max_hz
         f, sxx = f[keep], sxx[keep]
         if db is None:
-            db = np.empty((n_frames, f.size), dtype=np.float32)
+            db = np.empty((n_out, f.size), dtype=np.float32)
         # valid fraction of each frame of the piece
         cum = np.concatenate([[0], np.cumsum(ok)])
         starts = np.arange(k1 - k0) * hop
@@ -111,5 +121,13 @@ def spectrogram(
             psd = sxx / np.where(frac > 0, frac, np.nan)[None, :]
             piece_db = 10.0 * np.log10(np.maximum(psd, 1e-30))
         piece_db[:, frac < MIN_VALID] = np.nan
-        db[k0:k1] = piece_db.T
+        if pool == 1:
+            db[k0:k1] = piece_db.T
+        else:
+            g0, g1 = k0 // pool, -(-k1 // pool)
+            for g in range(g0, g1):  # a few hundred groups per piece at most
+                db[g] = piece_db[:, g * pool - k0:min(k1, (g + 1) * pool) - k0].max(axis=1)
+    if pool > 1:
+        edges = np.minimum(np.arange(n_out + 1) * pool, n_frames)
+        t = np.add.reduceat(t, edges[:-1]) / np.diff(edges)
     return Spectrogram(channel.name, channel.t0_s + t, f, db)

@@ -94,3 +94,21 @@ def test_all_invalid_channel_is_all_nan():
                  np.full(n, FLAG_DROPPED, np.uint8))
     sg = spectrogram(ch, piece_samples=1_500)
     assert sg.psd_db.shape[0] == 7 and np.isnan(sg.psd_db).all()
+
+
+@pytest.mark.parametrize("max_frames, piece", [(7, 1 << 20), (7, 3000), (10, 2500), (1000, 4096)])
+def test_max_frames_is_a_max_pool_of_the_whole_spectrogram(max_frames, piece):
+    ch = damaged_channel()
+    t, f, db = whole_channel(ch)
+    sp = spectrogram(ch, max_frames=max_frames, piece_samples=piece)
+    pool = max(1, -(-t.size // max_frames))
+    n_out = -(-t.size // pool)
+    assert sp.psd_db.shape == (n_out, f.size) and sp.t_s.size == n_out <= max_frames
+    for g in range(n_out):
+        grp = slice(g * pool, min(t.size, (g + 1) * pool))
+        want = db[grp].max(axis=0)  # a NaN frame makes its group NaN, as the image pools it
+        np.testing.assert_allclose(sp.psd_db[g], want, atol=1e-3, equal_nan=True)
+        assert sp.t_s[g] == pytest.approx(t[grp].mean())
+    # the tone at 31 Hz is still the strongest line of every valid group
+    ok = np.isfinite(sp.psd_db).all(axis=1)
+    assert ok.any() and np.all(f[np.argmax(sp.psd_db[ok], axis=1)] == 31.0)
