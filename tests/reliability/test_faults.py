@@ -29,6 +29,8 @@ from pipeline import batch
 from pipeline.io import atomic
 from pipeline.outputs.files import _TEMP_NAME
 
+from ..outputs.test_writer import FullDisk
+
 REPO = Path(__file__).resolve().parents[2]
 RERUN = Path(sys.executable).with_name("rerun")
 SAMPLES = REPO / "data_samples"
@@ -288,30 +290,6 @@ def test_rrd_beyond_the_file_size_limit(tmp_path, limit_bytes):
     assert out.is_dir() and list(out.rglob("*")) == []  # no .rrd, staging file or record
 
 
-class _FullDisk:
-    """A real file with ``room`` bytes left on its disk; later writes fail with ENOSPC."""
-
-    def __init__(self, fh, room: int):
-        self.fh, self.room, self.n = fh, room, 0
-
-    def write(self, data) -> int:
-        if self.n + len(data) > self.room:
-            self.fh.write(data[:self.room - self.n])  # what fitted stays in the temporary file
-            self.n = self.room
-            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
-        self.n += len(data)
-        return self.fh.write(data)
-
-    def __getattr__(self, name):
-        return getattr(self.fh, name)
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.fh.close()
-
-
 def test_full_disk_while_writing_the_rrd(two_logs, previous, tmp_path, monkeypatch, capsys):
     """The disk fills up in the middle of the first .rrd's bytes (a rerun over an earlier
     run's outputs): exit 3, one line naming the .rrd, every earlier file as it was."""
@@ -322,7 +300,7 @@ def test_full_disk_while_writing_the_rrd(two_logs, previous, tmp_path, monkeypat
 
     def fake_open(path, mode="r", *args, **kwargs):
         fh = real(path, mode, *args, **kwargs)
-        return _FullDisk(fh, 300_000) if ".rrd." in os.fspath(path) and "w" in mode else fh
+        return FullDisk(fh, 300_000, errno.ENOSPC) if ".rrd." in os.fspath(path) and "w" in mode else fh
 
     monkeypatch.setattr(atomic, "open", fake_open, raising=False)
     result: list[int] = []
