@@ -1,82 +1,38 @@
-"""The batched protobuf fast path inside the MCAP reader, measured on a local copy.
+"""The batched protobuf fast path inside the MCAP reader, against the generic path.
 
-``HOOK`` is the change to ``pipeline.io.mcap_reader._collect`` that calls
-:mod:`pipeline.io.fast_protobuf`, as (old text, new text) pairs. The benchmark
-applies it to a copy of the current ``_collect`` source, runs ``read`` with
-the copy patched in, checks the recording equals the generic one, and
-times both. When the reader's source no longer holds the old text, the
-measurement says so instead of guessing.
+The reader asks :class:`pipeline.io.fast_protobuf.FastProtobufDecoderFactory`
+first; :func:`generic_reader` swaps in a factory that declines every schema, so
+the same ``read`` runs through the ``mcap_protobuf`` decoders alone. The
+benchmark times both and checks that the recordings are identical.
 """
 
 from __future__ import annotations
 
 import contextlib
-import inspect
-import textwrap
 import time
 from collections.abc import Iterator
 
 import numpy as np
 
-HOOK = (
-    ("    factories = decoder_factories()\n",
-     "    factories = [FastProtobufDecoderFactory(), *decoder_factories()]\n"
-     "\n"
-     "    def slow(topic, decode, rec):\n"
-     "        try:\n"
-     "            col.add(topic, decode(rec.data))\n"
-     "        except _DECODE_ERRORS as err:\n"
-     "            entry = bad.setdefault(topic, [0, rec.log_time, f\"{type(err).__name__}: {err}\"])\n"
-     "            entry[0] += 1\n"
-     "\n"
-     "    batch = BatchCollector(col, slow, SPEED_TOPIC)\n"),
-    ("            try:\n"
-     "                col.add(topic, decode(rec.data))\n"
-     "            except _DECODE_ERRORS as err:\n"
-     "                entry = bad.setdefault(topic, [0, rec.log_time, f\"{type(err).__name__}: {err}\"])\n"
-     "                entry[0] += 1\n",
-     "            if not batch.offer(topic, decode, rec):\n"
-     "                slow(topic, decode, rec)\n"),
-    ("    layout = [f\"message encoding",
-     "    batch.flush()\n    layout = [f\"message encoding"),
-)
-IMPORT_LINE = "from .fast_protobuf import BatchCollector, FastProtobufDecoderFactory"
 
+class _Declining:
+    """A decoder factory that decodes nothing (the generic factories are asked next)."""
 
-def hooked_collect():
-    """``_collect`` with :data:`HOOK` applied, or None when the source has moved on."""
-    from pipeline.io import fast_protobuf, mcap_reader
-
-    src = textwrap.dedent(inspect.getsource(mcap_reader._collect))
-    for old, new in HOOK:
-        if src.count(old) != 1:
-            return None
-        src = src.replace(old, new)
-    namespace = dict(vars(mcap_reader))
-    namespace["BatchCollector"] = fast_protobuf.BatchCollector
-    namespace["FastProtobufDecoderFactory"] = fast_protobuf.FastProtobufDecoderFactory
-    exec(compile(src, mcap_reader.__file__, "exec"), namespace)  # noqa: S102 - our own source
-    return namespace["_collect"]
+    def decoder_for(self, message_encoding, schema):  # noqa: ARG002 - the factory protocol
+        return None
 
 
 @contextlib.contextmanager
-def fast_reader() -> Iterator[bool]:
-    """``pipeline.io.mcap_reader`` reading through the fast path while inside.
-
-    Yields False (and changes nothing) when the hook cannot be applied.
-    """
+def generic_reader() -> Iterator[None]:
+    """``pipeline.io.mcap_reader`` without its fast path while inside."""
     from pipeline.io import mcap_reader
 
-    fast = hooked_collect()
-    if fast is None:
-        yield False
-        return
-    orig = mcap_reader._collect
-    mcap_reader._collect = fast
+    orig = mcap_reader.FastProtobufDecoderFactory
+    mcap_reader.FastProtobufDecoderFactory = _Declining
     try:
-        yield True
+        yield
     finally:
-        mcap_reader._collect = orig
+        mcap_reader.FastProtobufDecoderFactory = orig
 
 
 def recordings_equal(a, b) -> bool:
@@ -109,15 +65,11 @@ def measure(path: str, repeats: int = 3) -> dict:
 
     generic_t, fast_t = [], []
     rec_generic = rec_fast = None
-    with fast_reader() as applied:
-        if not applied:
-            return {"applied": False, "why": "mcap_reader._collect no longer holds the hook's "
-                    "old text"}
     for _ in range(repeats):
-        dt, rec_generic = timed()
+        with generic_reader():
+            dt, rec_generic = timed()
         generic_t.append(dt)
-        with fast_reader():
-            dt, rec_fast = timed()
+        dt, rec_fast = timed()
         fast_t.append(dt)
     g, f = float(np.median(generic_t)), float(np.median(fast_t))
     return {"applied": True, "generic_read_s": g, "fast_read_s": f, "speedup": g / f,

@@ -132,8 +132,8 @@ def render(r: dict) -> str:
         lines += [f"`pipeline.io.read` of the protobuf hour: generic {fpth['generic_read_s']:.2f} s, "
                   f"fast path {fpth['fast_read_s']:.2f} s: {fpth['speedup']:.2f}x "
                   f"(medians of {len(fpth['generic_times_s'])}); recording identical: "
-                  f"{fpth['identical_recording']}. Measured with the hook of "
-                  "`benchmarks/fastpath.py` applied to a copy of the reader's `_collect`."]
+                  f"{fpth['identical_recording']}. The generic path: the same `read` with the "
+                  "fast decoder factory declining every schema (`benchmarks/fastpath.py`)."]
     else:
         lines.append(f"Not measured: {fpth.get('why', '')}")
     mem = r["memory"]

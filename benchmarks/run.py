@@ -187,7 +187,7 @@ def main(argv: list[str] | None = None) -> int:
         fpth["load"] = machine.load_average()
         results["fast_path"] = fpth
         f_pb = fl["hour_protobuf"]["floor_s"]
-        read_s = fpth.get("generic_read_s")
+        read_s = fpth.get("fast_read_s")  # the pipeline's reader as it runs
         results["ratios"] = {
             "end_to_end_over_floor": e2e["hour_protobuf"]["wall_s"] / f_pb,
             "in_process_over_floor": staged["total_s"] / f_pb,
@@ -273,12 +273,12 @@ def main(argv: list[str] | None = None) -> int:
 
 #: Why a stage's peak rises with the log's length (as of this code; checked by reading it).
 WHY_MEMORY = {
-    "spectrogram": "`pipeline.spectral.spectrogram` works on a whole channel at once: it is "
-                   "made float64 twice (the values, then the mean-removed copy) with an int64 "
-                   "running count, and scipy's full-resolution PSD of the whole channel is "
-                   "taken before the cut at f_max; computing it in pieces of frames would bound it.",
-    "ingest": "Reading holds the blocks' sample buffer and the assembled channel (values, "
-              "flags, full-length masks) at the same time.",
+    "ingest": "Reading holds the decoded blocks (float32 chunks, freed as they are copied) "
+              "and the assembled channels (values and flags) while it assembles them.",
+    "segment": "Segmenting takes whole-channel validity masks (one byte per sample, made "
+               "afresh by each `Channel.valid`) for the drum energy and the pass quality.",
+    "tracking": "The tracker holds every pass's drum frequency readings until the pickup lag, "
+                "estimated from all passes at once, is known.",
 }
 
 
@@ -301,8 +301,8 @@ def _bounds(r: dict, hour_s: float) -> list[str]:
                if f_pb > budget else "within the 1500x budget")
     out.append(f"The `mcap` library alone needs {f_pb:.2f} s to decode the protobuf hour into "
                f"arrays ({hour_s / f_pb:.0f}x real time), {verdict}; the pipeline's own reader "
-               f"(`pipeline.io.read`) takes {r['fast_path'].get('generic_read_s', float('nan')):.2f} s"
-               + (f", {r['fast_path']['fast_read_s']:.2f} s with the fast path"
+               f"(`pipeline.io.read`) takes {r['fast_path'].get('fast_read_s', float('nan')):.2f} s"
+               + (f" ({r['fast_path']['generic_read_s']:.2f} s without its fast path)"
                   if r["fast_path"].get("applied") else "") + ".")
     out.append(f"Starting Python and importing the pipeline's dependencies (Rerun, pandas, "
                f"pyarrow, scipy) costs {r['startup_s']:.2f} s of every `analyze` command.")
