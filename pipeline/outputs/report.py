@@ -15,6 +15,7 @@ import math
 import os
 from collections.abc import Mapping, Sequence
 
+import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator
@@ -61,8 +62,12 @@ def _new_figure(figsize: tuple[float, float]) -> Figure:
 def _png(fig: Figure) -> str:
     """The figure as a base64 PNG data URL: drawn once on its Agg canvas and
     encoded by Pillow straight from the canvas buffer."""
-    canvas = fig.canvas
-    canvas.draw()
+    fig.canvas.draw()
+    return _encode(fig.canvas)
+
+
+def _encode(canvas: FigureCanvasAgg) -> str:
+    """What the Agg canvas holds, as a base64 PNG data URL."""
     w, h = canvas.get_width_height(physical=True)
     image = Image.frombuffer("RGBA", (w, h), canvas.buffer_rgba(), "raw", "RGBA", 0, 1)
     buf = io.BytesIO()
@@ -136,84 +141,110 @@ def compaction_plot(fr: FileResult) -> Figure:
     return fig
 
 
-class ResponseCanvas:
-    """One response figure redrawn for each pass of a file.
+#: Colours of the measured curves by sweep direction (matplotlib's first two).
+DIRECTION_COLORS = {"run_up": "C0", "run_down": "C1"}
 
-    The axes, labels, grid, ticks and the natural-frequency markers are made
-    once; each pass only sets the lines' data, the markers' places, the title
-    and the limits, so a file's figures cost one drawing each and no artist
-    building.
+
+def _curve_extent(passes: Sequence[PassAnalysis]) -> tuple[float, float]:
+    """Largest omega (rad/s) and a1 (mm) any pass draws (measured or fitted)."""
+    w_max = a_max = 0.0
+    for p in passes:
+        arrays = [(c.omega_rad_s, c.a1_m) for c in p.curves]
+        fc = p.result.fitted_curve
+        if fc is not None:
+            arrays.append((fc.omega_rad_s, fc.a1_m))
+        for w, a in arrays:
+            w, a = np.asarray(w, float), np.asarray(a, float) * 1e3
+            if np.isfinite(w).any():
+                w_max = max(w_max, float(np.nanmax(w)))
+            if np.isfinite(a).any():
+                a_max = max(a_max, float(np.nanmax(a)))
+    return w_max, a_max
+
+
+class ResponseCanvas:
+    """The response figures of one file, on the same axes.
+
+    Every pass of a file is drawn against the same omega and a1 scales, so the
+    passes compare at a glance. The axes, ticks, labels, grid and legend are
+    drawn once and kept as a background; each pass restores it and draws only
+    its own lines, natural-frequency markers and title (matplotlib blitting).
+
+    Parameters
+    ----------
+    passes : sequence of PassAnalysis
+        The file's passes (they set the common scales); none gives 0..1 axes.
     """
 
-    def __init__(self) -> None:
+    def __init__(self, passes: Sequence[PassAnalysis] = ()) -> None:
         self.fig = _new_figure((6, 3.2))
         self.fig.subplots_adjust(**RESPONSE_MARGINS)
         ax = self.ax = self.fig.add_subplot()
         ax.set_xlabel("ω (rad/s)")
         ax.set_ylabel("drum amplitude a1 (mm)")
         ax.grid(alpha=0.3)
-        self._measured: list = []
+        w_max, a_max = _curve_extent(passes)
+        ax.set_xlim(0.0, 1.02 * w_max if w_max > 0 else 1.0)
+        ax.set_ylim(0.0, 1.08 * a_max if a_max > 0 else 1.0)
+        self._measured = {d: ax.plot([], [], ".", ms=2, alpha=0.6, color=c,
+                                     label=f"{d.replace('_', '-')} measured")[0]
+                          for d, c in DIRECTION_COLORS.items()}
         (self._fitted,) = ax.plot([], [], "k-", lw=1.5, label="fitted model")
+        # low right stays clear: above resonance a1 tends to m0r/m1, well up the axis
+        ax.legend(handles=[*self._measured.values(), self._fitted], fontsize=7,
+                  loc="lower right")
         self._wn = []
         for j in (1, 2, 3):
             line = ax.axvline(0.0, color="#8040a0", ls="--", lw=0.8)
+            # staggered: omega_n1 and omega_n2 lie a few rad/s apart
             note = ax.annotate(f"ω_n{j}", (0.0, 1), xycoords=("data", "axes fraction"),
-                               xytext=(2, -10), textcoords="offset points", fontsize=7,
+                               xytext=(2, -20 if j == 2 else -10), textcoords="offset points",
+                               fontsize=7,
                                color="#8040a0")
             self._wn.append((line, note))
-        self._legend_key: tuple | None = None
-
-    def _measured_line(self, i: int):
-        while len(self._measured) <= i:
-            # matplotlib's colour cycle, as for successive ax.plot calls
-            (line,) = self.ax.plot([], [], ".", ms=2, alpha=0.6)
-            self._measured.append(line)
-        return self._measured[i]
+        ax.set_title("pass", fontsize=10)  # placed now; its text changes per pass
+        self._dynamic = [*self._measured.values(), self._fitted,
+                         *(a for pair in self._wn for a in pair), ax.title]
+        for a in self._dynamic:
+            a.set_animated(True)
+        self.fig.canvas.draw()
+        self._background = self.fig.canvas.copy_from_bbox(self.fig.bbox)
 
     def draw(self, p: PassAnalysis) -> str | None:
         """The pass's figure as a PNG data URL, or None with nothing to show."""
         fc = p.result.fitted_curve
         if not p.curves and fc is None:
             return None
-        shown = []
-        for i, line in enumerate(self._measured):
-            line.set_visible(i < len(p.curves))
-        for i, c in enumerate(p.curves):
-            line = self._measured_line(i)
-            line.set_data(c.omega_rad_s, c.a1_m * 1e3)
-            line.set_label(f"{c.direction.replace('_', '-')} measured")
-            line.set_visible(True)
-            shown.append(line)
-        self._fitted.set_visible(fc is not None)
+        canvas, ax = self.fig.canvas, self.ax
+        canvas.restore_region(self._background)
+        drawn = []
+        for c in p.curves:
+            line = self._measured.get(c.direction)
+            if line is not None:
+                line.set_data(c.omega_rad_s, c.a1_m * 1e3)
+                drawn.append(line)
         if fc is not None:
             self._fitted.set_data(fc.omega_rad_s, fc.a1_m * 1e3)
-            shown.append(self._fitted)
+            drawn.append(self._fitted)
         for j, (line, note) in enumerate(self._wn, start=1):
             wn = _num(p.result.row.get(f"omega_n{j}_rad_s"))
-            ok = math.isfinite(wn)
-            line.set_visible(ok)
-            note.set_visible(ok)
-            if ok:
+            if math.isfinite(wn):
                 line.set_xdata([wn, wn])
                 note.xy = (wn, 1)
-        ax = self.ax
-        ax.set_title(f"pass {p.result.pass_no}: {p.result.status}", fontsize=10)
-        ax.relim(visible_only=True)
-        ax.autoscale_view()
-        key = tuple((id(h), h.get_label()) for h in shown)
-        if key != self._legend_key:
-            ax.legend(handles=shown, fontsize=7)
-            self._legend_key = key
-        return _png(self.fig)
+                drawn += [line, note]
+        ax.title.set_text(f"pass {p.result.pass_no}: {p.result.status}")
+        for a in [*drawn, ax.title]:
+            ax.draw_artist(a)
+        return _encode(canvas)
 
 
 def response_figure(p: PassAnalysis, canvas: ResponseCanvas | None = None) -> str | None:
     """Measured a1 against omega (run-up, run-down), fitted model, natural frequencies.
 
-    ``canvas``: a :class:`ResponseCanvas` to draw on, so a file's passes share
-    one figure; by default a new one.
+    ``canvas``: the file's :class:`ResponseCanvas` (its passes share the axes);
+    by default one made for this pass alone.
     """
-    return (canvas or ResponseCanvas()).draw(p)
+    return (canvas or ResponseCanvas([p])).draw(p)
 
 
 def _table(rows: Sequence[Mapping[str, object]]) -> str:
@@ -259,7 +290,7 @@ def file_section(fr: FileResult, rows: Sequence[Mapping[str, object]]) -> str:
     out.append("<ul>" + "".join(f"<li>{html.escape(a)}</li>" for a in advice) + "</ul>"
                if advice else "<p>No advice: no pass was fitted.</p>")
     out.append("<h3>Response curves</h3>")
-    canvas = ResponseCanvas()
+    canvas = ResponseCanvas(fr.passes)
     for p in fr.passes:
         src = canvas.draw(p)
         if src:

@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import base64
+import io
 import re
+
+import numpy as np
 
 from pipeline.outputs.file_result import FileResult
 from pipeline.outputs.report import file_section, write_report
@@ -35,10 +38,31 @@ def test_a_reused_response_canvas_leaves_no_trace_of_the_previous_pass(file_resu
 
     passes = [p for p in file_result.passes if p.curves or p.result.fitted_curve is not None]
     assert len(passes) >= 2
-    shared = ResponseCanvas()
+    shared = ResponseCanvas(file_result.passes)
     for order in (passes, passes[::-1]):
         for p in order:
-            assert shared.draw(p) == ResponseCanvas().draw(p)
+            assert shared.draw(p) == ResponseCanvas(file_result.passes).draw(p)
+
+
+def test_blitted_pass_figure_shows_what_a_full_draw_shows(file_result):
+    """The kept background plus the pass's own artists is the figure matplotlib
+    draws whole with the same artists (pixels, up to antialiasing at overlaps)."""
+    from PIL import Image
+
+    from pipeline.outputs.report import ResponseCanvas
+
+    p = next(p for p in file_result.passes if p.curves and p.result.fitted_curve is not None)
+    canvas = ResponseCanvas(file_result.passes)
+    blit = np.asarray(Image.open(io.BytesIO(base64.b64decode(canvas.draw(p).split(",", 1)[1]))))
+    for a in canvas._dynamic:  # the same figure, every artist drawn by a full draw
+        a.set_animated(False)
+    canvas.fig.canvas.draw()
+    full = np.asarray(canvas.fig.canvas.buffer_rgba())
+    assert blit.shape == full.shape
+    differ = np.any(blit != full, axis=2)
+    assert differ.mean() < 0.002, differ.mean()
+    # and the pass's data are in it: the fitted line's black pixels inside the axes
+    assert np.count_nonzero(np.all(blit[..., :3] < 40, axis=2)) > 200
 
 
 def test_compaction_figure_of_many_passes(file_result):
