@@ -24,11 +24,17 @@ smoothed pickup alone is the estimate. In both cases the lag is not estimated
 from __future__ import annotations
 
 import numpy as np
-from scipy.ndimage import binary_closing, binary_opening, gaussian_filter1d, label
+from scipy.ndimage import (
+    binary_closing,
+    binary_opening,
+    gaussian_filter1d,
+    label,
+    maximum_filter1d,
+)
 
 from ..recording import PassWindow, Recording
 from .drum_frequency import DrumFrequency, PickupSamples, drum_frequency, drum_reference
-from .kalman import Q_JERK, smooth_speed
+from .kalman import Q_JERK, filter_steps, smooth_speed
 from .lag import estimate_lag, pickup_noise_var
 from .types import Excitation
 
@@ -48,6 +54,13 @@ FALLBACK_LAG_STD_S = 0.02
 #: Model error of the lag estimate (s), added in quadrature to its statistical
 #: 1-sigma: the one-mode resonance tail leaves 0-4 ms on the simulated logs.
 LAG_MODEL_STD_S = 0.002
+#: The filter steps every 0.1 s, not 40 ms, where the speed changes by less
+#: than this (rad/s^2; smoothed over ``SLOW_SMOOTH_S``: the pickup's rpm
+#: rounding alone reads ~2 rad/s^2 raw) and no faster change is within
+#: ``SLOW_MARGIN_S``. Sweeps through resonance run at 50-150 rad/s^2.
+SLOW_RATE_RAD_S2 = 3.0
+SLOW_SMOOTH_S = 0.25
+SLOW_MARGIN_S = 0.5
 #: Floor of the drum reading's standard deviation (rad/s): beyond its noise it
 #: carries the demodulation's sweep-curvature error, ~0.01-0.03 rad/s.
 DRUM_STD_FLOOR_RAD_S = 0.02
@@ -64,6 +77,17 @@ def _nan_smooth(x: np.ndarray, sigma_frames: float) -> np.ndarray:
     den = gaussian_filter1d(ok.astype(float), sigma_frames, mode="nearest")
     with np.errstate(invalid="ignore", divide="ignore"):
         return np.where(den > 0.2, num / den, np.nan)
+
+
+def _slow(ref: np.ndarray, dt_s: float) -> np.ndarray:
+    """Frames where the reference speed changes slowly (``SLOW_RATE_RAD_S2``),
+    ``SLOW_MARGIN_S`` clear of any faster change: the filter may step coarsely."""
+    if ref.size < 3:
+        return np.zeros(ref.size, bool)
+    rate = np.gradient(gaussian_filter1d(ref, SLOW_SMOOTH_S / dt_s, mode="nearest"), dt_s)
+    fast = np.abs(rate) > SLOW_RATE_RAD_S2
+    k = 2 * int(round(SLOW_MARGIN_S / dt_s)) + 1
+    return ~(maximum_filter1d(fast.astype(np.uint8), k, mode="nearest") > 0)
 
 
 def track_excitation(
@@ -152,7 +176,8 @@ def _track_one(window, t, dt, pk: PickupSamples, dr: DrumFrequency | None, lag, 
         zeros = np.zeros(n)
         return Excitation(t, zeros, np.full(n, np.nan), zeros.copy(), zeros.copy(),
                           np.zeros(n, bool), float(lag), float(lag_std))
-    x, P = smooth_speed(n, dt, m, delta, wp, var_pick, drum_w, drum_v, omega0, q_jerk)
+    x, P = smooth_speed(n, dt, m, delta, wp, var_pick, drum_w, drum_v, omega0, q_jerk,
+                        steps=filter_steps(n, _slow(ref, dt)))
     omega, domega, theta = x[:, 1].copy(), x[:, 2].copy(), x[:, 0].copy()
     std = np.sqrt(np.maximum(P[:, 1, 1], 0.0))
     on = omega > omega_on

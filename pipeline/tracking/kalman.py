@@ -25,8 +25,10 @@ from scipy.interpolate import CubicHermiteSpline
 #: White-jerk spectral density ((rad/s^3)^2 / Hz): a raised-cosine run-up of
 #: 264 rad/s in 3 s has jerk up to 150 rad/s^3 changing over ~1 s.
 Q_JERK = 2.0e4
-#: Frames per filter step.
+#: Frames per filter step, and per step where the speed changes slowly
+#: (0.1 s at 100 Hz frames: the drum reading's own bandwidth is ~3 Hz).
 STEP_FRAMES = 4
+COARSE_STEP_FRAMES = 10
 
 
 def transition(dt_s: float) -> tuple[np.ndarray, np.ndarray]:
@@ -41,8 +43,46 @@ def transition(dt_s: float) -> tuple[np.ndarray, np.ndarray]:
     return F, Q
 
 
-def _drum_per_step(drum_omega, drum_var, n_frames, n_steps, step, dt_s):
+def filter_steps(n_frames: int, slow: np.ndarray | None = None, fine: int = STEP_FRAMES,
+                 coarse: int = COARSE_STEP_FRAMES) -> np.ndarray:
+    """Frames at which the filter steps: every ``fine`` frames, every ``coarse``
+    frames across stretches where ``slow`` holds for every frame (the speed
+    barely changes, as in steady operation or with the vibrator off); the last
+    frame always.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> slow = np.r_[np.zeros(20, bool), np.ones(41, bool)]
+    >>> filter_steps(61, slow, fine=4, coarse=10).tolist()
+    [0, 4, 8, 12, 16, 20, 30, 40, 50, 60]
+    """
+    if n_frames <= 1:
+        return np.zeros(1, np.int64)
+    if slow is None:
+        steps = np.arange(0, n_frames, max(1, fine))
+        return steps if steps[-1] == n_frames - 1 else np.r_[steps, n_frames - 1]
+    fast_before = np.concatenate([[0], np.cumsum(~np.asarray(slow, bool))])
+    steps, f = [0], 0
+    while f < n_frames - 1:
+        g = f + coarse
+        if g <= n_frames - 1 and fast_before[g + 1] == fast_before[f]:
+            f = g
+        else:
+            f = min(f + fine, n_frames - 1)
+        steps.append(f)
+    return np.asarray(steps, np.int64)
+
+
+def _nearest_step(frames: np.ndarray, steps: np.ndarray) -> np.ndarray:
+    """Index of the filter step nearest to each frame."""
+    mid = 0.5 * (steps[1:] + steps[:-1])
+    return np.searchsorted(mid, frames, side="right")
+
+
+def _drum_per_step(drum_omega, drum_var, n_frames, steps, dt_s):
     """Information-weighted drum reading, its variance and time offset per step."""
+    n_steps = steps.size
     w_step = np.full(n_steps, np.nan)
     v_step = np.full(n_steps, np.inf)
     d_step = np.zeros(n_steps)
@@ -51,9 +91,9 @@ def _drum_per_step(drum_omega, drum_var, n_frames, n_steps, step, dt_s):
     ok = np.isfinite(drum_omega) & np.isfinite(drum_var) & (drum_var > 0)
     info = np.where(ok, 1.0 / np.where(ok, drum_var, 1.0), 0.0)
     frame = np.arange(n_frames)
-    k = np.clip(np.rint(frame / step).astype(np.int64), 0, n_steps - 1)
-    # reading at frame f precedes its step's time by (k step - f) dt
-    delta = (k * step - frame) * dt_s
+    k = _nearest_step(frame, steps)
+    # reading at frame f precedes its step's time by (step - f) dt
+    delta = (steps[k] - frame) * dt_s
     s_info = np.bincount(k, info, n_steps)
     s_w = np.bincount(k, info * np.where(ok, drum_omega, 0.0), n_steps)
     s_d = np.bincount(k, info * delta, n_steps)
@@ -76,6 +116,7 @@ def smooth_speed(
     omega0: float,
     q_jerk: float = Q_JERK,
     step_frames: int = STEP_FRAMES,
+    steps: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Forward filter and RTS smoother, results on the frames.
 
@@ -94,7 +135,10 @@ def smooth_speed(
     q_jerk : float
         White-jerk spectral density ((rad/s^3)^2/Hz).
     step_frames : int
-        Frames per filter step.
+        Frames per filter step when ``steps`` is not given.
+    steps : ndarray of int, optional
+        The frames the filter steps at (increasing, from 0 to ``n_frames - 1``;
+        :func:`filter_steps`).
 
     Returns
     -------
@@ -115,29 +159,30 @@ def smooth_speed(
     >>> round(float(x[200, 1]), 3), round(float(x[200, 2]), 2)
     (120.0, 10.0)
     """
-    step = max(1, int(step_frames))
-    n_steps = (n_frames - 1 + step - 1) // step + 1 if n_frames > 1 else 1
-    h = step * dt_s
-    F, Q1 = transition(h)
-    Q = q_jerk * Q1
+    steps = filter_steps(n_frames, None, step_frames) if steps is None else np.asarray(steps)
+    n_steps = steps.size
+    t_step = steps * dt_s
+    h_step = np.diff(t_step, prepend=0.0)
+    trans = {h: transition(h) for h in np.unique(h_step[1:])}
+    Fs = [np.eye(3)] + [trans[h][0] for h in h_step[1:]]
+    Qs = [np.zeros((3, 3))] + [q_jerk * trans[h][1] for h in h_step[1:]]
     kf = KalmanFilter(dim_x=3, dim_z=1)
-    kf.F = F
-    kf.Q = Q
     kf.x = np.array([[0.0], [float(omega0)], [0.0]])
     kf.P = np.diag([1e-12, 50.0**2, 200.0**2])
     # each pickup sample to its nearest step, its offset re-measured from it
-    pk_step = np.clip(np.rint(np.asarray(pickup_frame) / step).astype(np.int64), 0, n_steps - 1)
-    pk_delta = np.asarray(pickup_delta_s, float) + (pk_step * step - pickup_frame) * dt_s
+    pickup_frame = np.asarray(pickup_frame)
+    pk_step = _nearest_step(pickup_frame, steps)
+    pk_delta = np.asarray(pickup_delta_s, float) + (steps[pk_step] - pickup_frame) * dt_s
     order = np.argsort(pk_step, kind="stable")
     ps, pdl = pk_step[order], pk_delta[order]
     pw, pv = np.asarray(pickup_omega, float)[order], np.asarray(pickup_var, float)[order]
     starts = np.searchsorted(ps, np.arange(n_steps + 1))
-    dw, dv, dd = _drum_per_step(drum_omega, drum_var, n_frames, n_steps, step, dt_s)
+    dw, dv, dd = _drum_per_step(drum_omega, drum_var, n_frames, steps, dt_s)
     Xs = np.empty((n_steps, 3, 1))
     Ps = np.empty((n_steps, 3, 3))
     for m in range(n_steps):
         if m:
-            kf.predict()
+            kf.predict(F=Fs[m], Q=Qs[m])
         rows = [(pw[j], pv[j], pdl[j]) for j in range(starts[m], starts[m + 1])]
         if np.isfinite(dw[m]) and np.isfinite(dv[m]):
             rows.append((dw[m], dv[m], dd[m]))
@@ -148,11 +193,10 @@ def smooth_speed(
             kf.update(r[:, :1], R=np.diag(r[:, 1]), H=H)
         Xs[m] = kf.x
         Ps[m] = kf.P
-    xs, ps_, _, _ = kf.rts_smoother(Xs, Ps, Fs=[F] * n_steps, Qs=[Q] * n_steps)
+    xs, ps_, _, _ = kf.rts_smoother(Xs, Ps, Fs=Fs, Qs=Qs)
     xs = xs[:, :, 0]
-    if step == 1 or n_steps < 2:
+    if n_steps == n_frames or n_steps < 2:
         return xs[:n_frames], ps_[:n_frames]
-    t_step = np.arange(n_steps) * h
     t_frame = np.arange(n_frames) * dt_s
     x = np.empty((n_frames, 3))
     x[:, 0] = CubicHermiteSpline(t_step, xs[:, 0], xs[:, 1])(t_frame)
