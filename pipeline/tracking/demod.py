@@ -63,6 +63,16 @@ class Demodulated:
     support: np.ndarray
 
 
+def _span(channel: Channel, t_range_s: tuple[float, float], t_frames_s: np.ndarray,
+          margin_s: float) -> Channel:
+    """The part of ``channel`` the frames' kernels reach (``margin_s`` beyond the
+    first and last frame), inside ``t_range_s``."""
+    if t_frames_s.size:
+        return channel.window(max(t_range_s[0], t_frames_s[0] - margin_s),
+                              min(t_range_s[1], t_frames_s[-1] + margin_s))
+    return channel.window(*t_range_s)
+
+
 def demodulate(
     channel: Channel,
     theta_of_t,
@@ -96,10 +106,7 @@ def demodulate(
     fs = channel.rate_hz
     t_frames_s = np.asarray(t_frames_s, dtype=float)
     n_frames = t_frames_s.size
-    margin = (_TRUNCATE + 1.0) * sigma_s
-    lo = max(t_range_s[0], t_frames_s[0] - margin) if n_frames else t_range_s[0]
-    hi = min(t_range_s[1], t_frames_s[-1] + margin) if n_frames else t_range_s[1]
-    piece = channel.window(lo, hi)
+    piece = _span(channel, t_range_s, t_frames_s, (_TRUNCATE + 1.0) * sigma_s)
     n_ord = len(orders)
     if n_frames == 0 or piece.values.size < 3:
         empty = np.full((n_frames, n_ord), np.nan + 0j)
@@ -223,10 +230,7 @@ def demodulate_decimated(
     fs = channel.rate_hz
     t_frames_s = np.asarray(t_frames_s, dtype=float)
     n_frames = t_frames_s.size
-    margin = (_CASCADE_TRUNCATE + 1.0) * sigma_s
-    lo = max(t_range_s[0], t_frames_s[0] - margin) if n_frames else t_range_s[0]
-    hi = min(t_range_s[1], t_frames_s[-1] + margin) if n_frames else t_range_s[1]
-    piece = channel.window(lo, hi)
+    piece = _span(channel, t_range_s, t_frames_s, (_CASCADE_TRUNCATE + 1.0) * sigma_s)
     n_ord = len(orders)
     if n_frames == 0 or piece.values.size < 3:
         return Demodulated(np.full((n_frames, n_ord), np.nan + 0j), None, np.zeros(n_frames))
