@@ -22,11 +22,14 @@ from __future__ import annotations
 import hashlib
 import os
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 
 from ..errors import InputError
+
+if TYPE_CHECKING:
+    import pandas as pd
 from ..model.machine import MachineError
 from ..recording import (
     ACCEL_CHANNELS,
@@ -73,6 +76,8 @@ def detect(path: str | os.PathLike) -> bool:
 
 def _numeric(chunk: pd.DataFrame, column: str, bad: dict[str, list]) -> np.ndarray:
     """Column as float64; text that is not a number becomes NaN and is counted."""
+    import pandas as pd  # only CSV reading needs it: not imported for an MCAP
+
     raw = chunk[column]
     num = pd.to_numeric(raw, errors="coerce").to_numpy(dtype=np.float64, na_value=np.nan)
     text = raw.notna().to_numpy() & (raw.astype("string").str.strip() != "").to_numpy()
@@ -90,6 +95,8 @@ def _numeric(chunk: pd.DataFrame, column: str, bad: dict[str, list]) -> np.ndarr
 
 
 def _read_columns(path: Path, source: str, cols: list[str]) -> tuple[dict, dict]:
+    import pandas as pd
+
     wanted = [c for c in (TIME_COLUMN, *CSV_COLUMNS.values(), RPM_COLUMN, PASS_COLUMN)
               if c in cols]
     parts: dict[str, list[np.ndarray]] = {c: [] for c in wanted}
@@ -340,6 +347,8 @@ def _markers(data: dict, t_rel: np.ndarray, rec: Recording) -> list[PassMarker]:
     if bad.any():
         rec.warn(f"{int(bad.sum())} invalid pass value(s) (empty, negative or not whole); "
                  "the previous row's pass used", PASS_COLUMN, float(t[bad][0]))
+        import pandas as pd
+
         s = pd.Series(np.where(bad, np.nan, raw)).ffill().fillna(0.0)
         raw = s.to_numpy()
     p = raw.astype(np.int64)
