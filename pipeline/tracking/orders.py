@@ -69,25 +69,6 @@ def below_nyquist(orders, omega_rad_s: np.ndarray, rate_hz: float,
         return (k * f + 0.5 * f_stop) < 0.5 * float(rate_hz)
 
 
-class _PhaseAtSamples:
-    """``excitation.theta_at`` with its spline built once and the last result
-    kept: the accelerometers usually share their sample times."""
-
-    def __init__(self, excitation: Excitation) -> None:
-        from scipy.interpolate import CubicHermiteSpline
-
-        self._spline = CubicHermiteSpline(excitation.t_s, excitation.theta_rad,
-                                          excitation.omega_rad_s)
-        self._last: tuple[np.ndarray, np.ndarray] | None = None
-
-    def __call__(self, t_s: np.ndarray) -> np.ndarray:
-        if self._last is not None and np.array_equal(self._last[0], t_s):
-            return self._last[1]
-        theta = self._spline(t_s)
-        self._last = (np.array(t_s, copy=True), theta)
-        return theta
-
-
 def _channel_orders(channel: Channel, excitation: Excitation, orders, sigma_s,
                     omega_min_rad_s: float = OMEGA_MIN_RAD_S, theta_of_t=None):
     t = excitation.t_s
@@ -140,7 +121,7 @@ def order_amplitudes(
     n = excitation.t_s.size
     out: dict[str, np.ndarray | None] = {}
     valid = excitation.vibrating.copy()
-    theta_of_t = _PhaseAtSamples(excitation)
+    theta_of_t = excitation.phase_spline()  # built once for the three channels
     for field, name in _CHANNELS:
         ch = recording.channels.get(name)
         if ch is None:

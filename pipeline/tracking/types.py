@@ -45,12 +45,16 @@ class Excitation:
     pickup_lag_std_s: float
     drum_referenced: bool = False
 
-    def theta_at(self, t_s: np.ndarray) -> np.ndarray:
-        """Phase at arbitrary times (e.g. sample times), by cubic Hermite
-        interpolation with ``omega`` as the derivative."""
+    def phase_spline(self):
+        """The phase as a callable of time: cubic Hermite interpolation with
+        ``omega`` as the derivative (build it once to evaluate it often)."""
         from scipy.interpolate import CubicHermiteSpline
 
-        return CubicHermiteSpline(self.t_s, self.theta_rad, self.omega_rad_s)(t_s)
+        return CubicHermiteSpline(self.t_s, self.theta_rad, self.omega_rad_s)
+
+    def theta_at(self, t_s: np.ndarray) -> np.ndarray:
+        """Phase at arbitrary times (e.g. sample times), by :meth:`phase_spline`."""
+        return self.phase_spline()(t_s)
 
     def omega_at(self, t_s: np.ndarray) -> np.ndarray:
         return np.interp(t_s, self.t_s, self.omega_rad_s)
