@@ -15,7 +15,7 @@ from pathlib import Path
 import tomli_w
 
 from ..errors import InputError
-from ..model.machine import CONTRACT_KEYS, Machine
+from ..model.machine import Machine
 from .atomic import atomic_open, read_text
 
 #: The word ``--machine paper`` stands for the paper's case-study machine.
@@ -79,8 +79,9 @@ def machine_toml_text(machine: Machine, header: str = "") -> str:
     table: dict[str, object] = {}
     if machine.machine_id:
         table["machine_id"] = machine.machine_id
-    for key in CONTRACT_KEYS:
-        table[key] = float(getattr(machine, key))
+    for key, value in machine.to_mapping().items():
+        if key != "machine_id":
+            table[key] = float(value)
     lines = [f"# {line}".rstrip() for line in header.splitlines()]
     head = "\n".join(lines) + ("\n\n" if lines else "")
     return head + tomli_w.dumps({"machine": table})

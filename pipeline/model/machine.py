@@ -12,6 +12,8 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass, fields
 
+from .tolerances import default_tolerance
+
 G_MPS2 = 9.80665
 
 #: Contract metadata key for each field (``roller`` MCAP metadata record,
@@ -31,6 +33,27 @@ CONTRACT_KEYS = {
 }
 REQUIRED_KEYS = tuple(k for k in CONTRACT_KEYS if not k.startswith(("c2", "c3")))
 OPTIONAL_KEYS = ("c2_ns_per_m", "c3_ns_per_m")
+#: Optional v2 keys and their value when absent: sensor ranges and the vibrator's
+#: top speed (NaN: not declared), the phase pulse's reference angle and delay,
+#: the drum centre relative to the GNSS antenna, the drum's footprint.
+V2_KEYS = {
+    "drum_range_mps2": math.nan,
+    "frame_range_mps2": math.nan,
+    "rpm_max": math.nan,
+    "phase_ref_rad": 0.0,
+    "phase_pulse_delay_s": 0.0,
+    "antenna_forward_m": 0.0,
+    "antenna_left_m": 0.0,
+    "drum_width_m": math.nan,
+    "drum_radius_m": math.nan,
+}
+#: v2 keys of the accelerometers' relative sensitivity uncertainty.
+SENSOR_TOL_KEYS = ("drum_gain_tol", "frame_gain_tol")
+#: Suffix of a declared standard uncertainty (``m1_kg_tol``).
+TOL_SUFFIX = "_tol"
+#: Every key a ``roller`` record or ``[machine]`` table may hold.
+KNOWN_KEYS = (("machine_id",) + tuple(CONTRACT_KEYS) + tuple(V2_KEYS) + SENSOR_TOL_KEYS
+              + tuple(k + TOL_SUFFIX for k in (*CONTRACT_KEYS, *V2_KEYS)))
 
 
 class MachineError(ValueError):
@@ -85,6 +108,20 @@ class Machine:
         Eccentric moment ``m0 r`` of the vibrator (kg m).
     c2_ns_per_m, c3_ns_per_m : float, optional
         Viscous damping of mounts and tyres (N s/m), default 0.
+    drum_range_mps2, frame_range_mps2, rpm_max : float, optional
+        Sensor ranges (m/s^2) and the vibrator's top speed (rpm); NaN when not
+        declared.
+    phase_ref_rad, phase_pulse_delay_s : float, optional
+        Eccentric angle at which the phase pulse fires (rad) and the pulse's
+        delay behind it (s); default 0.
+    antenna_forward_m, antenna_left_m : float, optional
+        Drum centre ahead of and left of the GNSS antenna (m); default 0.
+    drum_width_m, drum_radius_m : float, optional
+        The drum's footprint (m); NaN when not declared.
+    tolerances : tuple of (str, float), optional
+        Declared standard uncertainties, ``(key, value)`` with ``key`` a
+        ``<key>_tol`` or sensor-gain key; see :mod:`pipeline.model.tolerances`
+        for their meaning and the defaults of undeclared ones.
     machine_id : str, optional
         Free text; never used as a file name.
 
@@ -109,12 +146,23 @@ class Machine:
     m0r_kgm: float
     c2_ns_per_m: float = 0.0
     c3_ns_per_m: float = 0.0
+    drum_range_mps2: float = math.nan
+    frame_range_mps2: float = math.nan
+    rpm_max: float = math.nan
+    phase_ref_rad: float = 0.0
+    phase_pulse_delay_s: float = 0.0
+    antenna_forward_m: float = 0.0
+    antenna_left_m: float = 0.0
+    drum_width_m: float = math.nan
+    drum_radius_m: float = math.nan
+    tolerances: tuple[tuple[str, float], ...] = ()
     machine_id: str = ""
 
     def __post_init__(self) -> None:
         where = f"machine {self.machine_id!r}" if self.machine_id else ""
+        self._check_v2(where)
         for f in fields(self):
-            if f.name == "machine_id":
+            if f.name in ("machine_id", "tolerances") or f.name in V2_KEYS:
                 continue
             v = _number(f.name, getattr(self, f.name), where)
             object.__setattr__(self, f.name, v)
@@ -133,6 +181,32 @@ class Machine:
                 where,
             )
 
+    def _check_v2(self, where: str) -> None:
+        for key, absent in V2_KEYS.items():
+            v = getattr(self, key)
+            if isinstance(v, float) and math.isnan(v) and math.isnan(absent):
+                continue
+            v = _number(key, v, where)
+            object.__setattr__(self, key, v)
+            if key.endswith(("_range_mps2", "_max", "_width_m", "_radius_m")) and v <= 0:
+                raise MachineError(key, v, "must be > 0", where)
+        tols = []
+        for key, value in self.tolerances:
+            v = _number(key, value, where)
+            if v < 0:
+                raise MachineError(key, v, "a standard uncertainty must be >= 0", where)
+            tols.append((str(key), v))
+        object.__setattr__(self, "tolerances", tuple(sorted(tols)))
+
+    def tolerance(self, key: str) -> float:
+        """The standard uncertainty of ``key`` (``m1_kg``, ``drum_gain``, ...):
+        declared, else the documented default (:mod:`pipeline.model.tolerances`)."""
+        name = key if key in SENSOR_TOL_KEYS else key + TOL_SUFFIX
+        for k, v in self.tolerances:
+            if k == name:
+                return v
+        return default_tolerance(key)
+
     # -- constructors ---------------------------------------------------------
     @classmethod
     def from_mapping(cls, values: Mapping[str, object], where: str = "") -> Machine:
@@ -146,9 +220,13 @@ class Machine:
             if key not in values or values[key] is None or values[key] == "":
                 raise MachineError(key, values.get(key), "missing", where)
             kwargs[key] = _number(key, values[key], where)
-        for key in OPTIONAL_KEYS:
+        for key in OPTIONAL_KEYS + tuple(V2_KEYS):
             if key in values and values[key] not in (None, ""):
                 kwargs[key] = _number(key, values[key], where)
+        tol_keys = [k for k in KNOWN_KEYS if k.endswith(TOL_SUFFIX)]
+        kwargs["tolerances"] = tuple(
+            (k, _number(k, values[k], where)) for k in tol_keys
+            if k in values and values[k] not in (None, ""))
         mid = values.get("machine_id", "")
         kwargs["machine_id"] = "" if mid is None else str(mid)
         try:
@@ -215,6 +293,12 @@ class Machine:
         out = {"machine_id": self.machine_id}
         for key in CONTRACT_KEYS:
             out[key] = repr(float(getattr(self, key)))
+        for key, absent in V2_KEYS.items():
+            v = float(getattr(self, key))
+            if not (v == absent or (math.isnan(v) and math.isnan(absent))):
+                out[key] = repr(v)
+        for key, v in self.tolerances:
+            out[key] = repr(float(v))
         return out
 
     @property

@@ -1,0 +1,77 @@
+"""Standard uncertainties of the machine file and the sensors: their meaning
+and the defaults used where a machine file declares none.
+
+Contract v2 lets a machine file (or ``roller`` record) declare ``<key>_tol``
+for any key, and ``drum_gain_tol`` / ``frame_gain_tol`` for the
+accelerometers' sensitivity. Their kind follows the key:
+
+- ``relative``: masses, stiffnesses, ``m0r`` and gains; ``0.02`` is a 1-sigma
+  of 2 % of the value.
+- ``log``: damping, a factor's natural-log standard deviation; ``0.5`` means
+  the true value lies within x/÷ 1.65 of the stated one at 1 sigma.
+- ``absolute``: lengths, angles, delays and offsets, in the key's own unit.
+
+The defaults are what a manufacturer's spec sheet and a field-mounted
+accelerometer give (``docs/method.md`` justifies each); a calibrated machine
+file declares smaller ones and narrows every ``k1`` interval accordingly.
+"""
+
+from __future__ import annotations
+
+#: Kind of each key's tolerance.
+RELATIVE = "relative"
+LOG = "log"
+ABSOLUTE = "absolute"
+
+#: key -> (kind, default 1-sigma). Keys without a physical tolerance (ranges,
+#: top speed) default to 0.
+DEFAULTS: dict[str, tuple[str, float]] = {
+    # the drum's mass from the spec sheet's axle loads: weighed, +-2 % (1 sigma)
+    "m1_kg": (RELATIVE, 0.02),
+    # chassis plus traction group, from operating weight minus the drum
+    "m2_kg": (RELATIVE, 0.03),
+    # pitch inertia and coupling: from a CAD model or an estimate, seldom weighed
+    "m3_kgm2": (RELATIVE, 0.10),
+    "m23_kgm": (RELATIVE, 0.10),
+    # rubber mounts: +-5 Shore of hardness and temperature give +-15-20 %
+    "k2_n_per_m": (RELATIVE, 0.10),
+    # tyres: inflation pressure and load
+    "k3_n_per_m": (RELATIVE, 0.10),
+    # the eccentric's static moment: machined, spec sheets quote it to a few %
+    "m0r_kgm": (RELATIVE, 0.02),
+    # rubber and tyre damping are known to a factor of about 1.6
+    "c2_ns_per_m": (LOG, 0.5),
+    "c3_ns_per_m": (LOG, 0.5),
+    # geometry from the general-arrangement drawing
+    "a_m": (ABSOLUTE, 0.02),
+    "b_m": (ABSOLUTE, 0.02),
+    # a field-mounted piezoelectric accelerometer: calibration, mounting,
+    # temperature and cable together, about 2 % (1 sigma)
+    "drum_gain": (RELATIVE, 0.02),
+    "frame_gain": (RELATIVE, 0.02),
+    # the phase pulse: a proximity switch's trigger angle and the logger's
+    # time stamp
+    "phase_ref_rad": (ABSOLUTE, 0.01),
+    "phase_pulse_delay_s": (ABSOLUTE, 20e-6),
+    # the antenna's offset, measured on the machine with a tape
+    "antenna_forward_m": (ABSOLUTE, 0.05),
+    "antenna_left_m": (ABSOLUTE, 0.05),
+    "drum_width_m": (ABSOLUTE, 0.01),
+    "drum_radius_m": (ABSOLUTE, 0.01),
+}
+
+
+def tolerance_kind(key: str) -> str:
+    """``relative``, ``log`` or ``absolute`` for a machine or sensor key."""
+    return DEFAULTS.get(key, (ABSOLUTE, 0.0))[0]
+
+
+def default_tolerance(key: str) -> float:
+    """The default 1-sigma of ``key`` (0 for keys without one).
+
+    Examples
+    --------
+    >>> default_tolerance("m1_kg"), default_tolerance("c2_ns_per_m")
+    (0.02, 0.5)
+    """
+    return DEFAULTS.get(key, (ABSOLUTE, 0.0))[1]
