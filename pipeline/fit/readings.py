@@ -68,7 +68,7 @@ def k1_sdof_n_per_m(machine: Machine, omega_peak_rad_s: float) -> float:
     return float(machine.m1_kg * omega_peak_rad_s**2)
 
 
-def k1_contact_n_per_m(machine: Machine, omega_rad_s: float, a1_m: float,
+def k1_kb_n_per_m(machine: Machine, omega_rad_s: float, a1_m: float,
                        k1_n_per_m: float, c1_ns_per_m: float) -> float:
     """Contact-force stiffness in the style of Anderegg and Kaufmann's ``k_B``.
 

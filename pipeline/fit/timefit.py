@@ -9,86 +9,51 @@ measurement the same way carries that lag, and the filter's, on both sides.
 Envelope magnitudes are fitted, which a constant or slowly drifting error of the
 tracked phase does not touch. A pickup-lag error shifts run-up and run-down
 the opposite way, so the fit carries a small time-base correction with the
-tracker's lag uncertainty as its prior.
+tracker's lag uncertainty as its prior; a sensor-gain or ``m0r`` error scales
+the whole envelope, so the fit carries an amplitude scale under the prior
+their tolerances give (:mod:`.problem`). The interval then adds the machine
+file's tolerances (:mod:`.budget`), and the pass is tested for whether the
+model reproduces it at all (:mod:`.adequacy`).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import replace
 
 import numpy as np
 import scipy.optimize
-import scipy.stats
-from scipy.ndimage import gaussian_filter1d
 
-from pipeline.model import Machine, modal_state_space, omega_n3
+from pipeline.model import Machine, omega_n3
 
-from .drum_model import drive_force, simulate_drum_accel
-from .envelope import SIGMA_S, FrameEnvelope, edge_s, variance_inflation
+from .adequacy import ends_agreement, envelope_noise_var, segment_fit
+from .drum_model import simulate_drum_accel
+from .envelope import SIGMA_S, variance_inflation
 from .phase import corrected_drive, phase_correction
+from .problem import FRAME_S, EnvelopeProblem, sweep_segments
 from .search import grid_argmin, parabola_vertex, reweighted_start
+from .summary import NEAR_BAND, TRACK_CORRELATION_S, summarize_fit  # noqa: F401 (re-export)
 from .types import K1Fit
 
-#: Simulation lead before each segment (s), started from the steady state:
-#: several time constants of the drum-soil mode even at 5 % damping.
-LEAD_S = 1.5
 #: Lowest frequency fitted, as a fraction of the initial ``omega_n3``: below it
 #: the drum barely responds and the image at ``2 theta`` nears the baseband.
 MIN_OMEGA_FRACTION = 0.5
 MIN_OMEGA_RAD_S = 40.0
-#: Spacing of the fitted envelope samples (s); the interval accounts for their
-#: correlation.
-FRAME_S = 0.02
 K1_BOUNDS_N_PER_M = (1e5, 1e10)
 #: Span of the coarse starting grid (N/m): soils from loose fill to rock.
 BROAD_GRID_N_PER_M = (3e6, 3e8)
 #: Starting damping ratios of the coarse grid.
 ZETA_GRID = (0.06, 0.15, 0.3)
-#: Correlation time assumed for the tracker's frequency error (s): a crossing
-#: of the resonance band longer than this averages part of it out. Set against
-#: the end-to-end calibration batch (errors over stated sigma: rms 0.85 at
-#: 0.05 s, 0.70 at 0.15 s, with 95 % coverage either way).
-TRACK_CORRELATION_S = 0.05
-#: Band around ``omega_n3`` whose frequency error moves ``k1`` (fraction).
-NEAR_BAND = 0.2
 #: Refits with the drive's phase rebuilt from the drum (excitation from the
 #: drum alone); each round moves ``k1`` by a fraction of the previous one.
 PHASE_ROUNDS = 4
-
 #: Solver tolerances on the step (relative to ``|log p|``) and the cost: a few
 #: 1e-6 in ``log k1``, some hundred times inside the narrowest stated interval
 #: (about 0.1 %), so tighter ones buy model evaluations and no accuracy.
 XTOL = 1e-7
 FTOL = 1e-10
-#: Step tolerance of the first solve when a second, reweighted one follows
-#: (with a lag prior): that solve only gives the noise level and the start of
-#: the second, which ends at ``XTOL``.
+#: Step tolerance of the first solve, which only gives the noise level and the
+#: start of the reweighted one.
 XTOL_FIRST = 1e-5
-
-
-@dataclass(frozen=True)
-class _Segment:
-    i0: int  # simulation span [i0, i1) in samples
-    i1: int
-    idx: np.ndarray  # fitted samples, indices into the span
-
-
-def _segments(t_s, valid, omega, segments, omega_min, rate_hz, sigma_s) -> list[_Segment]:
-    n = t_s.size
-    edge = int(np.ceil(edge_s(sigma_s) * rate_hz))
-    step = max(1, int(round(FRAME_S * rate_hz)))
-    lead = int(round(LEAD_S * rate_hz))
-    out = []
-    for t0, t1 in segments:
-        j0, j1 = int(np.searchsorted(t_s, t0)), int(np.searchsorted(t_s, t1))
-        i0, i1 = max(0, j0 - lead), min(n, j1 + edge)
-        cand = np.arange(j0, j1, step)
-        # clear of the span's edges, where the kernel is cut
-        cand = cand[(cand >= i0 + edge) & (cand < i1 - edge)]
-        cand = cand[(omega[cand] >= omega_min) & valid[cand]]
-        if cand.size >= 8:
-            out.append(_Segment(i0, i1, cand - i0))
-    return out
 
 
 def fit_k1(
@@ -105,13 +70,16 @@ def fit_k1(
     omega_std_rad_s: np.ndarray | None = None,
     sigma_s: float = SIGMA_S,
     phase_from_drum: bool = False,
+    scale_std: float | None = None,
+    segment_names: tuple[str, ...] | None = None,
 ) -> K1Fit | None:
-    """Fit ``k1``, ``c1`` (and a time-base correction) to the drum envelope.
+    """Fit ``k1``, ``c1``, the amplitude scale (and a time-base correction) to
+    the drum envelope, with the interval and the model-adequacy figures.
 
     Parameters
     ----------
     machine : Machine
-        Roller parameters; ``c2``, ``c3`` from it.
+        Roller parameters and their tolerances (declared or default).
     t_s : ndarray (n,)
         Uniform sample times of the drum accelerometer (s).
     drum_accel_mps2 : ndarray (n,)
@@ -128,266 +96,179 @@ def fit_k1(
     lag_std_s : float, optional
         1-sigma uncertainty of the tracker's pickup lag (s); 0 fixes the time base.
     omega_std_rad_s : ndarray (n,), optional
-        1-sigma of the tracked frequency (rad/s); propagated into the interval as
-        a frequency-scale error of each segment.
+        1-sigma of the tracked frequency (rad/s); propagated into the interval.
     sigma_s : float, optional
         Width of the envelope's Gaussian low-pass (s).
     phase_from_drum : bool, optional
         The excitation was tracked from the drum alone (no pickup): its phase
-        carries the drum's response phase, which is taken out of the drive by
-        :mod:`.phase` in ``PHASE_ROUNDS`` refits.
+        is rebuilt by :mod:`.phase` in ``PHASE_ROUNDS`` refits.
+    scale_std : float, optional
+        Prior 1-sigma of the log amplitude scale; default from the machine's
+        ``drum_gain`` and ``m0r_kgm`` tolerances; 0 fixes the scale at 1.
+    segment_names : tuple of str, optional
+        Names of ``segments`` (``up``, ``down``) for the per-end fits.
 
     Returns
     -------
     K1Fit or None
         None when no segment holds enough usable samples.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from pipeline.model import Machine
+    >>> fit_k1(Machine.paper(), np.arange(100) / 1e3, np.zeros(100), np.ones(100, bool),
+    ...        np.zeros(100), np.zeros(100), np.zeros(100), [(0.0, 0.1)], None) is None
+    True
     """
     t_s = np.asarray(t_s, float)
     rate = 1.0 / float(np.median(np.diff(t_s)))
-    dt = 1.0 / rate
     valid = np.asarray(valid, bool) & np.isfinite(drum_accel_mps2)
     meas = np.where(valid, drum_accel_mps2, 0.0)
     theta = np.asarray(theta_rad, float)
     omega = np.asarray(omega_rad_s, float)
-    domega = np.asarray(domega_rad_s2, float)
+    if scale_std is None:
+        scale_std = float(np.hypot(machine.tolerance("drum_gain"),
+                                   machine.tolerance("m0r_kgm")))
     broad = np.geomspace(*BROAD_GRID_N_PER_M, 13)
     local = None if k1_init_n_per_m is None else k1_init_n_per_m * np.geomspace(0.7, 1.4, 7)
     k1_low = broad[0] if local is None else local[0]
     omega_min = max(MIN_OMEGA_FRACTION * omega_n3(machine, float(k1_low)), MIN_OMEGA_RAD_S)
-    segs = _segments(t_s, valid, omega, segments, omega_min, rate, sigma_s)
+    names = segment_names or ("up", "down")[:len(segments)]
+    segs = sweep_segments(t_s, valid, omega, segments, omega_min, rate, sigma_s, names)
     if not segs:
         return None
-
-    # one envelope operator per span, for the measured drum and every simulated
-    # one alike; it removes the span's mean first: a sensor bias would leak into
-    # the lowest fitted frequencies, which lie close to the low-pass corner
-    sim_envelope = {id(s): FrameEnvelope(valid[s.i0:s.i1], rate, theta[s.i0:s.i1], s.idx,
-                                         sigma_s) for s in segs}
-    z_meas = [sim_envelope[id(s)].magnitude(meas[s.i0:s.i1]) for s in segs]
-    fit_lag = lag_std_s > 0
-    # the drive of each segment's span: the tracked excitation, or, with the
-    # phase rebuilt from the drum, the corrected one
-    drive = {id(s): (theta[s.i0:s.i1], omega[s.i0:s.i1], domega[s.i0:s.i1]) for s in segs}
-
-    modal_cache: dict[tuple[float, float], object] = {}
-
-    def modal(k1: float, c1: float):
-        # the segments (and the time-base step of the Jacobian) share k1, c1
-        key = (k1, c1)
-        if key not in modal_cache:
-            if len(modal_cache) > 64:
-                modal_cache.clear()
-            modal_cache[key] = modal_state_space(machine, k1, c1)
-        return modal_cache[key]
-
-    force_cache: dict[tuple[int, float], tuple[np.ndarray, int]] = {}
-
-    def sim_env(p: np.ndarray, s: _Segment, bump: np.ndarray | None = None) -> np.ndarray:
-        k1, c1 = np.exp(p[0]), np.exp(p[1])
-        tau = float(p[2]) if fit_lag else 0.0
-        th, w, dw = drive[id(s)]
-        if tau:
-            th, w = th + w * tau + 0.5 * dw * tau**2, w + dw * tau
-        force = None
-        if bump is not None:
-            # a relative frequency error eps*bump(t), the phase its integral
-            dw = dw * (1.0 + bump) + w * np.gradient(bump, dt)
-            th = th + np.concatenate([[0.0], np.cumsum(0.5 * (w[1:] * bump[1:]
-                                                              + w[:-1] * bump[:-1]) * dt)])
-            w = w * (1.0 + bump)
-        else:
-            # the grid and the k1, c1 columns of the Jacobian share the drive
-            key = (id(s), tau)
-            if key not in force_cache:
-                if len(force_cache) > 16:
-                    force_cache.clear()
-                force_cache[key] = drive_force(machine, th, w, dw, dt)
-            force = force_cache[key]
-        return sim_envelope[id(s)].magnitude(simulate_drum_accel(
-            machine, k1, c1, th, w, dw, dt, modal(k1, c1), force))
-
-    def envelopes(p: np.ndarray) -> list[np.ndarray]:
-        return [sim_env(p, s) for s in segs]
-
-    weight = [1.0]
-
-    def residuals(p: np.ndarray) -> np.ndarray:
-        r = np.concatenate([zm - zs for zm, zs in zip(z_meas, envelopes(p), strict=True)])
-        r = r / weight[0]
-        return np.append(r, p[2] / lag_std_s) if fit_lag else r
-
-    def grid_best(k1_values: np.ndarray) -> tuple[float, np.ndarray | None, int]:
-        """Best point of the (k1, zeta) grid, searched along k1 at the middle
-        zeta and then along zeta and k1 around that, each line until its best
-        lies between evaluated neighbours (or on the grid's edge); the start
-        refined between the grid points."""
-        costs = np.full((k1_values.size, len(ZETA_GRID)), np.nan)
-
-        def cost(i: int, j: int) -> float:
-            if np.isnan(costs[i, j]):
-                c = float(np.sum(residuals(start_point(k1_values[i], ZETA_GRID[j])) ** 2))
-                costs[i, j] = c if np.isfinite(c) else np.inf
-            return float(costs[i, j])
-
-        j = len(ZETA_GRID) // 2
-        for i in range(k1_values.size):
-            cost(i, j)
-        best = None
-        while best != grid_argmin(costs):
-            best = grid_argmin(costs)
-            i, j = best
-            # both neighbours of the best along each line, so it is a minimum of
-            # the lines through it, and the vertices below have their points
-            for di in (-1, 1):
-                if 0 <= i + di < k1_values.size:
-                    cost(i + di, j)
-            for jj in range(len(ZETA_GRID)):
-                cost(i, jj)
-        i, j = best
-        if not np.isfinite(costs[i, j]):
-            return (np.inf, None, -1)
-        # the start between the grid points: the vertex of the parabola through
-        # the best point and its neighbours, along k1 and along zeta
-        log_k1 = parabola_vertex(np.log(k1_values), costs[:, j], i)
-        log_zeta = parabola_vertex(np.log(ZETA_GRID), costs[i, :], j)
-        return (float(costs[i, j]), start_point(np.exp(log_k1), np.exp(log_zeta)), int(i))
-
-    def start_point(k1: float, zeta: float) -> np.ndarray:
-        c1 = 2.0 * zeta * np.sqrt(k1 * machine.m1_kg)
-        return np.array([np.log(k1), np.log(c1)] + ([0.0] if fit_lag else []))
-
-    # coarse grid: the envelope misfit has side minima when a guess is far off;
-    # around a first guess first, the broad grid when the best lies on its edge
-    best = None
-    if local is not None:
-        best = grid_best(local)
-    if best is None or best[2] in (0, local.size - 1):
-        b2 = grid_best(broad)
-        best = b2 if best is None or b2[0] < best[0] else best
-    if best[1] is None:
+    prob = EnvelopeProblem(machine, meas, valid, theta, omega,
+                           np.asarray(domega_rad_s2, float), segs, rate, sigma_s,
+                           scale_std, lag_std_s)
+    best = _grid_start(prob, local, broad)
+    if best is None:
         return None
-    lo = [np.log(K1_BOUNDS_N_PER_M[0]), 0.0] + ([-0.2] if fit_lag else [])
-    hi = [np.log(K1_BOUNDS_N_PER_M[1]), np.log(1e8)] + ([0.2] if fit_lag else [])
-    scale = [0.01, 0.1] + ([1e-3] if fit_lag else [])
-
-    def solve(p_start, xtol=XTOL):
-        return scipy.optimize.least_squares(
-            residuals, p_start, bounds=(lo, hi), x_scale=scale, diff_step=1e-6,
-            method="trf", xtol=xtol, ftol=FTOL, max_nfev=200)
-
-    n = sum(s.idx.size for s in segs)
-    npar = best[1].size
-    sol = solve(best[1], XTOL_FIRST if fit_lag and not phase_from_drum else XTOL)
+    bounds = prob.bounds(K1_BOUNDS_N_PER_M)
+    n = prob.n_data()
+    inflation0 = variance_inflation(FRAME_S, sigma_s)
+    # the grid's misfit gives a first noise level, so the priors weigh right
+    prob.weight = float(np.sqrt(max(best[0], 1e-30) / max(n - prob.npar, 1) * inflation0))
+    sol = _solve(prob, best[1], bounds, XTOL_FIRST)
     if phase_from_drum:
         for _ in range(PHASE_ROUNDS):
             k1_before = sol.x[0]
-            _rebuild_drive(drive, segs, sol.x, machine, meas, valid, dt, sigma_s)
-            force_cache.clear()
-            sol = solve(sol.x)
+            _rebuild_drive(prob, sol.x)
+            sol = _solve(prob, sol.x, bounds, XTOL_FIRST)
             if abs(sol.x[0] - k1_before) < 1e-4:
                 break
-    e = sol.fun[:n] * weight[0]
-    s2 = float(np.sum(e**2) / max(n - npar, 1))
-    inflation = max(variance_inflation(FRAME_S, sigma_s), _empirical_inflation(e, segs))
-    if fit_lag:
-        # the data's weight against the lag prior: noise level and correlation;
-        # the reweighted solve starts from the Gauss-Newton step that the new
-        # weight asks of the first solve's Jacobian
-        weight[0] = np.sqrt(s2 * inflation)
-        sol = solve(reweighted_start(sol, n, weight[0], lo, hi))
-        e = sol.fun[:n] * weight[0]
-        J = sol.jac
-    else:
-        # a common weight does not move the optimum: rescale the Jacobian
-        J = sol.jac / np.sqrt(s2 * inflation)
-    try:
-        cov = np.linalg.inv(J.T @ J)
-        full_rank = bool(np.linalg.matrix_rank(J) == npar)
-    except np.linalg.LinAlgError:
-        cov, full_rank = np.full((npar, npar), np.inf), False
-    track_var = 0.0
-    if omega_std_rad_s is not None and full_rank:
-        track_var = _tracking_variance(sol.x, segs, J, cov, sim_env, weight[0] if fit_lag else
-                                       np.sqrt(s2 * inflation), omega, omega_std_rad_s,
-                                       omega_n3(machine, float(np.exp(sol.x[0]))), dt)
-        cov = cov.copy()
-        cov[0, 0] += track_var
-    n_eff = n / inflation
-    std = float(np.sqrt(max(cov[0, 0], 0.0)))
-    tq = float(scipy.stats.t.ppf(0.975, max(n_eff - npar, 1.0)))
-    k1, c1 = float(np.exp(sol.x[0])), float(np.exp(sol.x[1]))
-    return K1Fit(
-        k1_n_per_m=k1, c1_ns_per_m=c1,
-        k1_low_n_per_m=float(np.exp(sol.x[0] - tq * std)),
-        k1_high_n_per_m=float(np.exp(sol.x[0] + tq * std)),
-        k1_rel_std=std,
-        lag_correction_s=float(sol.x[2]) if fit_lag else 0.0,
-        zeta1=float(c1 / (2.0 * np.sqrt(k1 * machine.m1_kg))),
-        n_frames_used=int(n), n_effective=float(n_eff),
-        residual_rms_mps2=float(np.sqrt(np.mean(e**2))),
-        # an optimum on a bound is no minimum of the data's misfit
-        converged=bool(sol.success and full_rank and np.isfinite(std)
-                       and not np.any(sol.active_mask[:2])),
-        interval_method="jacobian, autocorrelation-corrected, t" + (", lag prior" if fit_lag
-                                                                    else "")
-        + (", tracking error" if track_var > 0 else ""),
-        segments=tuple((float(t_s[s.i0 + s.idx[0]]), float(t_s[s.i0 + s.idx[-1]]))
-                       for s in segs),
-        omega_max_rad_s=float(max(np.max(omega[s.i0 + s.idx]) for s in segs)),
-    )
+    e = sol.fun[:n] * prob.weight
+    s2 = float(np.sum(e**2) / max(n - prob.npar, 1))
+    inflation = max(inflation0, _empirical_inflation(e, prob))
+    w_new = float(np.sqrt(s2 * inflation))
+    start = reweighted_start(sol, n, w_new / prob.weight, bounds[0], bounds[1])
+    prob.weight = w_new
+    sol = _solve(prob, start, bounds, XTOL)
+    noise_var = envelope_noise_var(t_s, meas, valid, theta, omega, sigma_s)
+    omega_std = None if omega_std_rad_s is None else np.asarray(omega_std_rad_s, float)
+    fit = summarize_fit(prob, sol, inflation, omega_std, noise_var, phase_from_drum, t_s)
+    if fit is not None and len(segs) == 2 and not phase_from_drum:
+        fit = _with_ends(prob, sol.x, bounds, fit)
+    return fit
 
 
-def _rebuild_drive(drive: dict, segs, p, machine, meas, valid, dt, sigma_s) -> None:
+def _grid_start(prob: EnvelopeProblem, local, broad):
+    """Coarse grid around the first guess (the broad one when the best lies on
+    its edge): the envelope misfit has side minima when a guess is far off."""
+    best = None
+    if local is not None:
+        best = _grid_best(prob, local)
+    if best is None or best[2] in (0, local.size - 1):
+        b2 = _grid_best(prob, broad)
+        best = b2 if best is None or b2[0] < best[0] else best
+    return None if best[1] is None else best
+
+
+def _grid_best(prob: EnvelopeProblem, k1_values: np.ndarray):
+    """Best point of the (k1, zeta) grid, searched along k1 at the middle zeta
+    and then along zeta and k1 around that, each line until its best lies
+    between evaluated neighbours; the start refined between the grid points."""
+    costs = np.full((k1_values.size, len(ZETA_GRID)), np.nan)
+    points: dict[tuple[int, int], np.ndarray] = {}
+
+    def cost(i: int, j: int) -> float:
+        if np.isnan(costs[i, j]):
+            costs[i, j], points[(i, j)] = prob.grid_cost(float(k1_values[i]), ZETA_GRID[j])
+        return float(costs[i, j])
+
+    j = len(ZETA_GRID) // 2
+    for i in range(k1_values.size):
+        cost(i, j)
+    best = None
+    while best != grid_argmin(costs):
+        best = grid_argmin(costs)
+        i, j = best
+        for di in (-1, 1):
+            if 0 <= i + di < k1_values.size:
+                cost(i + di, j)
+        for jj in range(len(ZETA_GRID)):
+            cost(i, jj)
+    i, j = best
+    if not np.isfinite(costs[i, j]):
+        return (np.inf, None, -1)
+    log_k1 = parabola_vertex(np.log(k1_values), costs[:, j], i)
+    log_zeta = parabola_vertex(np.log(ZETA_GRID), costs[i, :], j)
+    start = prob.point(float(np.exp(log_k1)), float(np.exp(log_zeta)),
+                       prob.scale(points[(i, j)]))
+    return (float(costs[i, j]), start, int(i))
+
+
+def _solve(prob: EnvelopeProblem, p_start, bounds, xtol):
+    lo, hi, xs = bounds
+    p_start = np.clip(p_start, np.add(lo, 1e-9), np.subtract(hi, 1e-9))
+    return scipy.optimize.least_squares(
+        prob.residuals, p_start, bounds=(lo, hi), x_scale=xs, diff_step=1e-6,
+        method="trf", xtol=xtol, ftol=FTOL, max_nfev=200)
+
+
+def _with_ends(prob: EnvelopeProblem, p, bounds, fit: K1Fit) -> K1Fit:
+    """The run-up and run-down fitted apart, and their agreement."""
+    fits = {}
+    for j, seg in enumerate(prob.segs):
+        f = segment_fit(prob, p, j, bounds, fit.budget.get("_d_theta", {}))
+        if f is not None:
+            fits[seg.name] = f
+    ends: dict[str, object] = {}
+    shared = fit.budget.get("shared", 0.0)
+    for name, f in fits.items():
+        half = 1.96 * float(np.hypot(f.log_std, shared))
+        ends[name] = (f.k1_n_per_m, f.k1_n_per_m * np.exp(-half), f.k1_n_per_m * np.exp(half))
+    if "up" in fits and "down" in fits:
+        ends["z"] = ends_agreement(fits["up"], fits["down"])
+    return replace(fit, ends=ends)
+
+
+def _rebuild_drive(prob: EnvelopeProblem, p) -> None:
     """Replace each span's drive by the tracked one plus the phase correction
     that makes the model's response phase match the measured drum's (:mod:`.phase`)."""
     k1, c1 = float(np.exp(p[0])), float(np.exp(p[1]))
-    for s in segs:
+    dt = prob.dt
+    for j, s in enumerate(prob.segs):
         sl = slice(s.i0, s.i1)
-        th, w, dw = drive[id(s)]
-        sim = simulate_drum_accel(machine, k1, c1, th, w, dw, dt)
-        c = phase_correction(meas[sl], sim, valid[sl], th, 1.0 / dt, sigma_s)
-        drive[id(s)] = corrected_drive(th, w, dw, c, dt)
+        th, w, dw = prob.drive[j]
+        sim = simulate_drum_accel(prob.machine, k1, c1, th, w, dw, dt)
+        c = phase_correction(prob.meas[sl], sim, prob.valid[sl], th, 1.0 / dt, prob.sigma_s)
+        prob.drive[j] = corrected_drive(th, w, dw, c, dt)
+    prob._force.clear()
+    prob._env_cache.clear()
 
 
-def _tracking_variance(p, segs, J, cov, sim_env, weight, omega, omega_std, wn3, dt) -> float:
-    """Variance of ``log k1`` from the tracker's frequency error, to first order.
-
-    In each segment the frequency within the band around ``omega_n3`` is taken
-    as off by a common relative ``eps`` (a smooth bump over the band): its
-    1-sigma is the tracker's relative ``omega_std`` there, reduced by
-    ``sqrt(T_corr / T_near)`` for a crossing longer than the error's
-    correlation time. ``dp/deps = -(J^T J)^-1 J^T J_eps`` is the optimum's shift.
-    """
-    h = 1e-4
-    var = 0.0
-    start = 0
-    for s in segs:
-        w = omega[s.i0:s.i1]
-        band = (np.abs(w / wn3 - 1.0) <= NEAR_BAND).astype(float)
-        m = s.idx.size
-        if band.any():
-            bump = gaussian_filter1d(band, 0.05 / dt, mode="nearest")
-            rel = np.asarray(omega_std)[s.i0:s.i1][band > 0] / w[band > 0]
-            eps = float(np.median(rel)) * min(1.0, np.sqrt(TRACK_CORRELATION_S
-                                                            / (band.sum() * dt)))
-            j_eps = np.zeros(J.shape[0])
-            j_eps[start:start + m] = -(sim_env(p, s, h * bump) - sim_env(p, s)) / h / weight
-            dp = -cov @ (J.T @ j_eps)
-            var += float(dp[0] ** 2) * eps**2
-        start += m
-    return var
-
-
-def _empirical_inflation(e: np.ndarray, segs: list[_Segment]) -> float:
+def _empirical_inflation(e: np.ndarray, prob: EnvelopeProblem) -> float:
     """``1 + 2 sum w_l rho_l`` from the residuals themselves (Bartlett taper over
     a few kernel widths): catches correlated misfit beyond the low-passed noise."""
     max_lag = int(np.ceil(6.0 * SIGMA_S / FRAME_S))
     num = np.zeros(max_lag + 1)
     den = 0.0
     start = 0
-    for s in segs:
-        x = e[start:start + s.idx.size]
-        start += s.idx.size
+    for j in prob.active:
+        m = prob.segs[j].idx.size
+        x = e[start:start + m]
+        start += m
         x = x - x.mean()
         for lag in range(min(max_lag, x.size - 1) + 1):
             num[lag] += float(np.dot(x[:x.size - lag], x[lag:]))

@@ -13,7 +13,8 @@ CONTRACT_COLUMNS = (
     "omega_n2_rad_s", "omega_n3_rad_s", "omega_op_rad_s", "a1_op_mm", "ax_op_mm",
     "aphi_op_rad", "isolation_pct", "message",
 )
-STATUSES = ("ok", "not_identifiable", "loss_of_contact", "bad_data", "incomplete")
+STATUSES = ("ok", "not_identifiable", "loss_of_contact", "model_misfit", "bad_data",
+            "incomplete")
 
 
 @dataclass(frozen=True)
@@ -75,6 +76,24 @@ class K1Fit:
         The sweep segments used (s).
     omega_max_rad_s : float
         Highest excitation frequency inside the segments (rad/s).
+    budget : dict
+        1-sigma of ``log k1`` by source: ``noise``, ``tracking`` (tracker and
+        time base), ``sensors`` (the amplitude scale's prior: drum gain, m0r),
+        ``machine`` (the machine file's tolerances, ``m1`` among them), and
+        ``pass`` (noise and tracking: what differs from pass to pass) and
+        ``shared`` (sensors and machine: common to the passes of a file).
+    scale, scale_rel_std : float
+        Fitted drum amplitude scale against the machine file
+        (``gain m0r / m1`` relative) and its 1-sigma (relative).
+    gof_ratio, gof_limit : float
+        Goodness of fit: residuals over what noise and tolerances explain, and
+        the limit beyond which the model does not reproduce the pass.
+    noise_rms_mps2 : float
+        The envelope's noise level measured in the pass (m/s^2).
+    ends : dict
+        ``up`` / ``down`` -> (k1, low, high) of each sweep fitted alone, and
+        ``z``, their disagreement in standard deviations (absent with one
+        segment).
     """
 
     k1_n_per_m: float
@@ -91,6 +110,13 @@ class K1Fit:
     interval_method: str
     segments: tuple[tuple[float, float], ...]
     omega_max_rad_s: float
+    budget: dict = field(default_factory=dict)
+    scale: float = 1.0
+    scale_rel_std: float = 0.0
+    gof_ratio: float = float("nan")
+    gof_limit: float = float("nan")
+    noise_rms_mps2: float = float("nan")
+    ends: dict = field(default_factory=dict)
 
 
 @dataclass(frozen=True)

@@ -18,6 +18,8 @@ file declares smaller ones and narrows every ``k1`` interval accordingly.
 
 from __future__ import annotations
 
+import dataclasses
+
 #: Kind of each key's tolerance.
 RELATIVE = "relative"
 LOG = "log"
@@ -75,3 +77,21 @@ def default_tolerance(key: str) -> float:
     (0.02, 0.5)
     """
     return DEFAULTS.get(key, (ABSOLUTE, 0.0))[1]
+
+
+def calibrated(machine, **sigmas: float):
+    """``machine`` with every tolerance declared 0 (a calibrated machine file
+    and sensors), or ``sigmas`` where given (``m1_kg=0.005``).
+
+    Examples
+    --------
+    >>> from pipeline.model import Machine
+    >>> calibrated(Machine.paper()).tolerance("m1_kg")
+    0.0
+    """
+    keys = [k for k in DEFAULTS if k not in ("drum_gain", "frame_gain")]
+    tols = {k + "_tol": 0.0 for k in keys}
+    tols.update(drum_gain_tol=0.0, frame_gain_tol=0.0)
+    for k, v in sigmas.items():
+        tols[k if k.endswith("_tol") else k + "_tol"] = float(v)
+    return dataclasses.replace(machine, tolerances=tuple(sorted(tols.items())))

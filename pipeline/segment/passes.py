@@ -187,7 +187,7 @@ def _marker_windows(markers: list[PassMarker], t_end: float
                                   f"t={m.t_s:.3f} s ignored")
     if cur is not None:
         out.append((cur.t_s, t_end, True, [f"incomplete: start marker of pass {cur.pass_no} "
-                                           "has no end marker before the end of the data"]))
+                                           + _OPEN_END]))
     final = []
     for t0, t1, inc, notes in out:
         if t1 > t_end:
@@ -196,6 +196,19 @@ def _marker_windows(markers: list[PassMarker], t_end: float
         if t1 > t0:
             final.append((t0, t1, inc, notes))
     return final
+
+
+#: Idle time after the vibration stops that makes a pass complete (s).
+MIN_IDLE_AFTER_S = 0.5
+_OPEN_END = "has no end marker before the end of the data"
+
+
+def _open_end_note(notes) -> bool:
+    return any(_OPEN_END in n for n in notes)
+
+
+def _stopped_before(prof, t_end: float) -> bool:
+    return prof.run_down is not None and prof.t_fall_s <= t_end - MIN_IDLE_AFTER_S
 
 
 def _from_markers(recording: Recording, level: _Level | None, t_end: float) -> list[PassWindow]:
@@ -220,6 +233,14 @@ def _from_markers(recording: Recording, level: _Level | None, t_end: float) -> l
             else:
                 sub = (prof.run_up, prof.steady, prof.run_down)
                 notes[:0] = [_source_note(level), *prof.notes]
+                if inc and _open_end_note(notes) and _stopped_before(prof, t1):
+                    # the logger left the last pass open, but its vibration ran
+                    # down and stopped inside the data: the whole pass is here
+                    notes = [n for n in notes if not _open_end_note([n])]
+                    notes.append(f"markers: no end marker; the pass closed at the end of the "
+                                 f"data, its vibration having stopped at t="
+                                 f"{prof.t_fall_s:.3f} s")
+                    inc = False
                 if len(ivs) > 1:
                     notes.append(f"vibration stopped and restarted {len(ivs) - 1} time(s) "
                                  "inside the marked window")

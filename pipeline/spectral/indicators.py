@@ -58,8 +58,24 @@ MIN_LIFTOFF_S = 0.2
 _N_PHASE = 128
 
 
+#: Noise power removed from each order before it counts as distortion, in
+#: multiples of the measured noise power: pure noise exceeds 4 times its mean
+#: power in 1.8 % of the frames (exponential), and the 0.2 s run the decision
+#: needs makes a noise-made lift-off vanishingly rare.
+NOISE_FACTOR = 4.0
+
+
 def _mag(orders: OrderAmplitudes, k: float) -> np.ndarray:
     return np.abs(orders.drum_mps2[:, orders.order_index(k)])
+
+
+def _excess(orders: OrderAmplitudes, k: float) -> np.ndarray:
+    """``|A_k|`` with the sensor noise's share of its band taken out (m/s^2)."""
+    a = _mag(orders, k)
+    p = orders.drum_noise_power
+    if not np.isfinite(p):
+        return a
+    return np.sqrt(np.maximum(a**2 - NOISE_FACTOR * p, 0.0))
 
 
 def peak_downward_accel(orders: OrderAmplitudes) -> np.ndarray:
@@ -82,7 +98,7 @@ def contact_distortion(orders: OrderAmplitudes, machine) -> np.ndarray:
     frequency) are left out of the sum, which is then a lower bound.
     """
     others = [k for k in orders.orders if k != 1.0]
-    s = np.nansum(np.stack([_mag(orders, k) for k in others]), axis=0)
+    s = np.nansum(np.stack([_excess(orders, k) for k in others]), axis=0)
     s = np.where(np.isfinite(_mag(orders, 1.0)), s, np.nan)
     return machine.m1_kg * s / machine.static_drum_load_n
 

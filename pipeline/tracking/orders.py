@@ -45,6 +45,14 @@ OMEGA_MIN_RAD_S = 2.0 * np.pi * 10.0
 #: amplitude at distance d, so little missing weight is tolerated.
 MIN_SUPPORT = 0.95
 
+#: Orders between the harmonics and half-orders, where the drum carries only
+#: its sensor's noise: the floor the lift-off indicator must not mistake for
+#: distortion.
+NOISE_ORDERS = (1.25, 1.75, 2.25)
+#: The noise orders reject order 1 and 1.5 (a quarter order away) by > 60 dB
+#: above this speed with the order kernel (rad/s; 25 Hz).
+NOISE_OMEGA_MIN_RAD_S = 2.0 * np.pi * 25.0
+
 _CHANNELS = (("drum_mps2", "drum_accel"), ("front_mps2", "frame_front_accel"),
              ("rear_mps2", "frame_rear_accel"))
 
@@ -121,6 +129,7 @@ def order_amplitudes(
     n = excitation.t_s.size
     out: dict[str, np.ndarray | None] = {}
     valid = excitation.vibrating.copy()
+    noise = float("nan")
     theta_of_t = excitation.phase_spline()  # built once for the three channels
     for field, name in _CHANNELS:
         ch = recording.channels.get(name)
@@ -135,6 +144,22 @@ def order_amplitudes(
         out[field] = amp
         if field == "drum_mps2":
             valid &= ok
+            noise = _noise_power(ch, excitation, sigma, omega_min_rad_s, theta_of_t, valid)
     return OrderAmplitudes(excitation.t_s, tuple(float(k) for k in orders), out["drum_mps2"],
                            out["front_mps2"], out["rear_mps2"], valid,
-                           gaussian_bandwidth_hz(sigma))
+                           gaussian_bandwidth_hz(sigma), noise)
+
+
+def _noise_power(channel: Channel, excitation: Excitation, sigma, omega_min_rad_s, theta_of_t,
+                 valid) -> float:
+    """``E|A_n|^2`` of the channel's noise in an order's band: the median over
+    frames fast enough (``NOISE_OMEGA_MIN_RAD_S``) of the noise orders' power,
+    over ``ln 2`` (complex Gaussian noise), robust to a tone crossing one of them."""
+    fast = valid & (excitation.omega_rad_s >= NOISE_OMEGA_MIN_RAD_S)
+    if np.count_nonzero(fast) < 10:
+        return float("nan")
+    amp, _ = _channel_orders(channel, excitation, NOISE_ORDERS, sigma, omega_min_rad_s,
+                             theta_of_t)
+    p = np.abs(amp[fast]) ** 2
+    p = p[np.isfinite(p)]
+    return float(np.median(p) / np.log(2.0)) if p.size >= 10 else float("nan")

@@ -78,6 +78,9 @@ class OrderAmplitudes:
     rear_mps2: np.ndarray | None
     valid: np.ndarray
     bandwidth_hz: float
+    #: Mean power of the drum's sensor noise in one order's band, ``E|A_n|^2``
+    #: ((m/s^2)^2), from orders between the harmonics; NaN when unmeasured.
+    drum_noise_power: float = float("nan")
 
     def order_index(self, order: float) -> int:
         return self.orders.index(float(order))

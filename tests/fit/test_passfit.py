@@ -53,7 +53,7 @@ def test_advice_columns(ok_result):
     assert r.row["recommended_rpm"] == pytest.approx(2 * wn3 * 60 / (2 * np.pi), rel=2e-3)
     assert r.row["low_modes_in_band"] is True
     assert r.row["isolation_ok"] is True
-    assert "rpm" in r.row["advice"]
+    assert "vpm" in r.row["advice"] and "Hz" in r.row["advice"]
 
 
 def test_one_dof_readings_show_the_multibody_correction(ok_result):

@@ -8,7 +8,7 @@ import pytest
 from pipeline.fit.passfit import peak_omega_rad_s
 from pipeline.fit.readings import (
     dynamic_soil_force_n,
-    k1_contact_n_per_m,
+    k1_kb_n_per_m,
     k1_sdof_n_per_m,
     liftoff_warning,
     operating_point,
@@ -32,7 +32,7 @@ def test_contact_stiffness_equals_k1_plus_the_mount_force_share():
     X1, X, P = r.x1_m[0], r.x_m[0], r.phi_rad[0]
     mount = (m.k2_n_per_m + 1j * w * m.c2_ns_per_m) * (X1 - X + m.a_m * P) / X1
     expected = k1 + mount.real
-    got = k1_contact_n_per_m(m, w, abs(X1), k1, c1)
+    got = k1_kb_n_per_m(m, w, abs(X1), k1, c1)
     assert got == pytest.approx(expected, rel=1e-9)
     assert got != pytest.approx(k1, rel=1e-3)
 
@@ -42,7 +42,7 @@ def test_contact_stiffness_is_k1_when_the_mounts_are_negligible():
     soft = Machine(**{**p.__dict__, "k2_n_per_m": 1.0, "c2_ns_per_m": 0.0})
     k1, c1, w = 3e7, 4e4, 250.0
     a1 = abs(steady_response(soft, k1, np.array([w]), c1).x1_m[0])
-    assert k1_contact_n_per_m(soft, w, a1, k1, c1) == pytest.approx(k1, rel=1e-6)
+    assert k1_kb_n_per_m(soft, w, a1, k1, c1) == pytest.approx(k1, rel=1e-6)
 
 
 def test_liftoff_warning_when_dynamic_soil_force_exceeds_static_load():

@@ -7,6 +7,7 @@ import pytest
 
 from pipeline.fit.timefit import NEAR_BAND, TRACK_CORRELATION_S, fit_k1
 from pipeline.model import omega_n3
+from pipeline.model.tolerances import calibrated
 
 from .conftest import sample_arrays
 from .simpass import simulate_pass
@@ -17,7 +18,9 @@ def _fit(sp, excitation=None, valid=None, segments=None, k1_init="near", **kw):
     valid = np.ones(sp.t_s.size, bool) if valid is None else valid
     init = sp.k1_n_per_m * 1.12 if k1_init == "near" else k1_init
     lag_std = excitation.pickup_lag_std_s if excitation is not None else 0.0
-    return fit_k1(sp.machine, sp.t_s, sp.drum, valid, th, w, dw,
+    # the machine file exact, the sensor's gain free under its prior: the
+    # interval is then the data's alone
+    return fit_k1(calibrated(sp.machine, drum_gain=0.02), sp.t_s, sp.drum, valid, th, w, dw,
                   segments or sp.segments, init, lag_std_s=kw.pop("lag_std_s", lag_std), **kw)
 
 
@@ -110,9 +113,10 @@ def test_tracking_error_widens_the_interval_by_its_propagated_share(sim_pass):
     sp = sim_pass
     th, w, dw = sample_arrays(sp)
     v = np.ones(sp.t_s.size, bool)
-    plain = fit_k1(sp.machine, sp.t_s, sp.drum, v, th, w, dw, sp.segments, 2.2e7)
+    m = calibrated(sp.machine, drum_gain=0.02)
+    plain = fit_k1(m, sp.t_s, sp.drum, v, th, w, dw, sp.segments, 2.2e7)
     rel = 2e-3  # 0.2 % frequency uncertainty
-    tracked = fit_k1(sp.machine, sp.t_s, sp.drum, v, th, w, dw, sp.segments, 2.2e7,
+    tracked = fit_k1(m, sp.t_s, sp.drum, v, th, w, dw, sp.segments, 2.2e7,
                      omega_std_rad_s=rel * np.maximum(w, 1.0))
     assert tracked.k1_n_per_m == plain.k1_n_per_m
     extra = np.sqrt(tracked.k1_rel_std**2 - plain.k1_rel_std**2)

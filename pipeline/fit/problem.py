@@ -1,0 +1,238 @@
+"""The least-squares problem of the ``k1`` fit: measured and simulated drum
+envelopes over the sweep segments, the parameters and their priors.
+
+Parameters, in this order (``names``):
+
+- ``log_k1``, ``log_c1``: soil stiffness and damping;
+- ``log_scale`` (when its prior is not zero): the drum amplitude's scale
+  against the machine file. Scaling ``M``, ``K``, ``C`` and ``m0r`` together
+  leaves every acceleration unchanged, so the drum's data fix only
+  ``gain m0r / m1``, ``k1 / m1`` and ``c1 / m1``; with ``m1`` from the machine
+  file the scale carries the accelerometer's gain and ``m0r``, under the prior
+  their tolerances give. A miscalibrated sensor then moves the scale, not ``k1``;
+- ``lag`` (when its prior is not zero): a correction of the excitation's time
+  base, under the tracker's lag uncertainty.
+
+Residuals are the measured minus the simulated envelope magnitudes of the
+active segments, over a common weight (the noise level), followed by one row
+per prior.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+
+from pipeline.model import Machine, modal_state_space
+
+from .drum_model import drive_force, simulate_drum_accel
+from .envelope import FrameEnvelope, edge_s
+
+#: Simulation lead before each segment (s), started from the steady state:
+#: several time constants of the drum-soil mode even at 5 % damping.
+LEAD_S = 1.5
+#: Spacing of the fitted envelope samples (s); the interval accounts for their
+#: correlation.
+FRAME_S = 0.02
+#: Bounds of the amplitude scale: a factor 20 either way still finds data in
+#: the wrong unit (g against m/s^2 is 9.81), which the pass then names.
+SCALE_BOUNDS = (0.05, 20.0)
+
+
+@dataclass(frozen=True)
+class Segment:
+    """One sweep segment: simulation span ``[i0, i1)`` in samples and the
+    fitted samples ``idx`` (indices into the span)."""
+
+    i0: int
+    i1: int
+    idx: np.ndarray
+    name: str = ""
+
+
+def sweep_segments(t_s, valid, omega, segments, omega_min, rate_hz, sigma_s,
+                   names=None) -> list[Segment]:
+    """The fitted samples of each sweep segment: every ``FRAME_S``, valid, at
+    ``omega >= omega_min``, clear of the span's edges where the kernel is cut."""
+    n = t_s.size
+    edge = int(np.ceil(edge_s(sigma_s) * rate_hz))
+    step = max(1, int(round(FRAME_S * rate_hz)))
+    lead = int(round(LEAD_S * rate_hz))
+    out = []
+    names = list(names) if names is not None else [""] * len(segments)
+    for (t0, t1), name in zip(segments, names, strict=True):
+        j0, j1 = int(np.searchsorted(t_s, t0)), int(np.searchsorted(t_s, t1))
+        i0, i1 = max(0, j0 - lead), min(n, j1 + edge)
+        cand = np.arange(j0, j1, step)
+        cand = cand[(cand >= i0 + edge) & (cand < i1 - edge)]
+        cand = cand[(omega[cand] >= omega_min) & valid[cand]]
+        if cand.size >= 8:
+            out.append(Segment(i0, i1, cand - i0, name))
+    return out
+
+
+class EnvelopeProblem:
+    """Measured envelopes, the drive and the model of one pass's sweeps.
+
+    Parameters
+    ----------
+    machine : Machine
+    meas, valid, theta, omega, domega : ndarray (n,)
+        Drum samples (m/s^2, 0 where invalid), their validity, and the tracked
+        excitation at the samples (rad, rad/s, rad/s^2).
+    segs : list of Segment
+    rate_hz, sigma_s : float
+        Sample rate (Hz) and the envelope low-pass width (s).
+    scale_std, lag_std_s : float
+        Prior 1-sigma of ``log_scale`` and of the time-base correction (s);
+        0 fixes the parameter (scale 1, no correction).
+    """
+
+    def __init__(self, machine: Machine, meas, valid, theta, omega, domega,
+                 segs: list[Segment], rate_hz: float, sigma_s: float,
+                 scale_std: float, lag_std_s: float) -> None:
+        self.machine = machine
+        self.meas, self.valid = meas, valid
+        self.segs = segs
+        self.dt = 1.0 / rate_hz
+        self.sigma_s = sigma_s
+        self.scale_std, self.lag_std_s = float(scale_std), float(lag_std_s)
+        self.names = ["log_k1", "log_c1"] + (["log_scale"] if self.scale_std > 0 else []) \
+            + (["lag"] if self.lag_std_s > 0 else [])
+        self.env = [FrameEnvelope(valid[s.i0:s.i1], rate_hz, theta[s.i0:s.i1], s.idx, sigma_s)
+                    for s in segs]
+        self.z_meas = [e.magnitude(meas[s.i0:s.i1]) for e, s in zip(self.env, segs,
+                                                                    strict=True)]
+        self.drive = [(theta[s.i0:s.i1], omega[s.i0:s.i1], domega[s.i0:s.i1]) for s in segs]
+        self.omega = omega
+        self.weight = 1.0
+        self.active = list(range(len(segs)))
+        self._modal: dict[tuple[float, float], object] = {}
+        self._force: dict[tuple[int, float], tuple[np.ndarray, int]] = {}
+        self._env_cache: dict[tuple, np.ndarray] = {}
+
+    # -- parameters ------------------------------------------------------------
+    @property
+    def npar(self) -> int:
+        return len(self.names)
+
+    def index(self, name: str) -> int | None:
+        return self.names.index(name) if name in self.names else None
+
+    def scale(self, p) -> float:
+        i = self.index("log_scale")
+        return 1.0 if i is None else float(np.exp(p[i]))
+
+    def lag(self, p) -> float:
+        i = self.index("lag")
+        return 0.0 if i is None else float(p[i])
+
+    def point(self, k1: float, zeta: float, scale: float = 1.0, lag: float = 0.0) -> np.ndarray:
+        c1 = 2.0 * zeta * np.sqrt(k1 * self.machine.m1_kg)
+        vals = {"log_k1": np.log(k1), "log_c1": np.log(c1), "log_scale": np.log(scale),
+                "lag": lag}
+        return np.array([vals[n] for n in self.names], float)
+
+    def bounds(self, k1_bounds) -> tuple[list[float], list[float], list[float]]:
+        """Lower and upper bounds and the solver's ``x_scale`` per parameter."""
+        table = {"log_k1": (np.log(k1_bounds[0]), np.log(k1_bounds[1]), 0.01),
+                 "log_c1": (0.0, np.log(1e8), 0.1),
+                 "log_scale": (np.log(SCALE_BOUNDS[0]), np.log(SCALE_BOUNDS[1]), 0.01),
+                 "lag": (-0.2, 0.2, 1e-3)}
+        lo, hi, xs = zip(*(table[n] for n in self.names), strict=True)
+        return list(lo), list(hi), list(xs)
+
+    # -- the model ---------------------------------------------------------------
+    def _modal_ss(self, machine: Machine, k1: float, c1: float):
+        if machine is not self.machine:
+            return modal_state_space(machine, k1, c1)
+        key = (k1, c1)
+        if key not in self._modal:
+            if len(self._modal) > 64:
+                self._modal.clear()
+            self._modal[key] = modal_state_space(machine, k1, c1)
+        return self._modal[key]
+
+    def unscaled(self, p, j: int, machine: Machine | None = None,
+                 bump: np.ndarray | None = None) -> np.ndarray:
+        """Simulated envelope magnitude of segment ``j`` at scale 1 (m/s^2).
+
+        ``machine`` replaces the machine file's (for tolerance sensitivities);
+        ``bump`` adds a relative frequency error ``bump(t)`` to the drive.
+        """
+        k1, c1 = float(np.exp(p[0])), float(np.exp(p[1]))
+        tau = self.lag(p)
+        plain = machine is None and bump is None
+        key = (j, k1, c1, tau)
+        if plain and key in self._env_cache:
+            return self._env_cache[key]
+        m = self.machine if machine is None else machine
+        th, w, dw = self.drive[j]
+        if tau:
+            th, w = th + w * tau + 0.5 * dw * tau**2, w + dw * tau
+        force = None
+        if bump is not None:
+            dt = self.dt
+            dw = dw * (1.0 + bump) + w * np.gradient(bump, dt)
+            th = th + np.concatenate([[0.0], np.cumsum(0.5 * (w[1:] * bump[1:]
+                                                              + w[:-1] * bump[:-1]) * dt)])
+            w = w * (1.0 + bump)
+        elif machine is None:
+            fkey = (j, tau)
+            if fkey not in self._force:
+                if len(self._force) > 16:
+                    self._force.clear()
+                self._force[fkey] = drive_force(m, th, w, dw, self.dt)
+            force = self._force[fkey]
+        z = self.env[j].magnitude(simulate_drum_accel(m, k1, c1, th, w, dw, self.dt,
+                                                      self._modal_ss(m, k1, c1), force))
+        if plain:
+            if len(self._env_cache) > 32:
+                self._env_cache.clear()
+            self._env_cache[key] = z
+        return z
+
+    def data_residuals(self, p, segments=None) -> np.ndarray:
+        """Measured minus simulated envelopes of the active (or given) segments,
+        over the weight."""
+        s = self.scale(p)
+        js = self.active if segments is None else segments
+        return np.concatenate([(self.z_meas[j] - s * self.unscaled(p, j)) / self.weight
+                               for j in js])
+
+    def prior_residuals(self, p) -> np.ndarray:
+        out = []
+        i = self.index("log_scale")
+        if i is not None:
+            out.append(p[i] / self.scale_std)
+        i = self.index("lag")
+        if i is not None:
+            out.append(p[i] / self.lag_std_s)
+        return np.array(out, float)
+
+    def residuals(self, p) -> np.ndarray:
+        return np.concatenate([self.data_residuals(p), self.prior_residuals(p)])
+
+    def n_data(self, segments=None) -> int:
+        js = self.active if segments is None else segments
+        return int(sum(self.segs[j].idx.size for j in js))
+
+    def grid_cost(self, k1: float, zeta: float) -> tuple[float, np.ndarray]:
+        """Data cost at ``(k1, zeta)`` with the scale at its least-squares value
+        (the grid has no noise level yet, so no prior), and that point."""
+        p = self.point(k1, zeta)
+        zs = [self.unscaled(p, j) for j in self.active]
+        zm = [self.z_meas[j] for j in self.active]
+        s = 1.0
+        if self.index("log_scale") is not None:
+            num = sum(float(np.dot(a, b)) for a, b in zip(zm, zs, strict=True))
+            den = sum(float(np.dot(b, b)) for b in zs)
+            s = float(np.clip(num / den, *SCALE_BOUNDS)) if den > 0 and num > 0 else 1.0
+        cost = sum(float(np.sum((a - s * b) ** 2)) for a, b in zip(zm, zs, strict=True))
+        return (cost if np.isfinite(cost) else np.inf), self.point(k1, zeta, s)
+
+    def with_machine(self, **changes) -> Machine:
+        """The machine file with some values replaced (for sensitivities)."""
+        return dataclasses.replace(self.machine, **changes)

@@ -1,0 +1,210 @@
+"""Logs from the independent simulator, written as a logger would, with the
+world departing from the machine file: sensor gains, machine parameters,
+soil varying along the lane, ramps, unilateral contact.
+
+Each log holds the passes of one machine (they share its true parameters and
+its sensors). The truth of each pass is its soil stiffness where the run-up
+and the run-down cross the resonance and its mean over steady operation.
+Generated logs are cached under pytest's cache folder by a hash of this
+module and of :mod:`independent`, so a batch is simulated once per generator.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import math
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from pipeline.io.mcap_writer import write_mcap
+from pipeline.recording import Channel, PassMarker, Recording, SpeedSeries
+from pipeline.simulate.samples import heavy_roller, paper_damped
+
+from . import independent as ind
+
+RATE_HZ = 1000.0
+PICKUP_HZ = 50.0
+T0_NS = 1_780_300_800_000_000_000
+NAMES = ("drum_accel", "frame_front_accel", "frame_rear_accel")
+
+
+@dataclass(frozen=True)
+class PassPlan:
+    k1: float
+    zeta: float
+    omega_op: float
+    t_up: float
+    t_down: float
+    t_steady: float = 6.0
+    gradient: float = 0.0
+    spot_depth: float = 0.0
+    unilateral: bool = True
+
+
+@dataclass(frozen=True)
+class LogPlan:
+    """One log: the machine file, how the real machine and sensors differ,
+    its passes and its sensors' noise."""
+
+    name: str
+    machine: str  # "paper" or "heavy"
+    factors: dict  # TrueRoller factors against the machine file
+    drum_gain: float
+    frame_gain: float
+    passes: tuple[PassPlan, ...]
+    drum_noise: float = 0.2
+    lag_s: float = 0.04
+    markers: bool = True
+    seed: int = 0
+    drum_range: float = math.inf  # the drum sensor's rail (m/s^2)
+    extra: dict = field(default_factory=dict)
+
+
+def machine_file(kind: str):
+    """``paper`` (the paper's machine, damped mounts), ``paper_low`` (the same
+    at its low amplitude, m0r halved) or ``heavy``."""
+    if kind == "heavy":
+        return heavy_roller()
+    m = paper_damped()
+    return dataclasses.replace(m, m0r_kgm=1.0, machine_id="bratu-low-amplitude") \
+        if kind == "paper_low" else m
+
+
+def generator_hash() -> str:
+    h = hashlib.sha256()
+    for f in (Path(__file__), Path(ind.__file__)):
+        h.update(f.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def _pass_truth(roller: ind.TrueRoller, soil: ind.Soil, drive: ind.PassDrive, offset: float):
+    tu, td = ind.crossing_times(roller, soil, drive)
+    t1, t2, t3, _ = drive.edges
+    ts = np.linspace(t2, t3, 50)
+    k = lambda tt: float(soil.k1_at(np.array([tt]), drive)[0])  # noqa: E731
+    return {"k1_up": k(tu) if np.isfinite(tu) else math.nan,
+            "k1_down": k(td) if np.isfinite(td) else math.nan,
+            "k1_steady": float(np.mean(soil.k1_at(ts, drive))),
+            "t_start_s": offset + t1, "t_end_s": offset + drive.edges[3]}
+
+
+def simulate_logs(plans: list[LogPlan]) -> tuple[list[Recording], list[list[dict]]]:
+    """Simulate every pass of every log in one vectorized batch; assemble the
+    logs with their sensors. Returns the recordings and the truth per pass."""
+    rollers, soils, drives, where = [], [], [], []
+    for li, lp in enumerate(plans):
+        r = ind.TrueRoller.of(machine_file(lp.machine), **lp.factors)
+        for pi, pp in enumerate(lp.passes):
+            d = ind.PassDrive(pp.omega_op, pp.t_up, pp.t_steady, pp.t_down)
+            t1, _, t3, _ = d.edges
+            soils.append(ind.Soil(pp.k1, pp.zeta, pp.gradient, pp.spot_depth,
+                                  spot_t_s=0.5 * (d.edges[1] + t3), unilateral=pp.unilateral))
+            rollers.append(r)
+            drives.append(d)
+            where.append((li, pi))
+    res = ind.simulate_batch(rollers, soils, drives, RATE_HZ)
+    recs, truths = [], []
+    for li, lp in enumerate(plans):
+        idx = [b for b, w in enumerate(where) if w[0] == li]
+        rec, truth = _assemble(lp, [rollers[b] for b in idx], [soils[b] for b in idx],
+                               [drives[b] for b in idx], res, idx)
+        recs.append(rec)
+        truths.append(truth)
+    return recs, truths
+
+
+def _assemble(lp: LogPlan, rollers, soils, drives, res: ind.BatchResult, idx):
+    rng = np.random.default_rng(lp.seed)
+    pieces, speed_t, speed_w, markers, truth = [], [], [], [], []
+    offset = 0.0
+    for k, b in enumerate(idx):
+        n = int(round(drives[k].duration_s * RATE_HZ))
+        acc = res.accel_mps2[b, :n]
+        pieces.append(acc)
+        tp = np.arange(0.0, drives[k].duration_s, 1.0 / PICKUP_HZ)
+        w = ind.drive_arrays([drives[k]], tp - lp.lag_s)[0][0]
+        speed_t.append(tp + offset)
+        speed_w.append(w)
+        t1, _, _, t4 = drives[k].edges
+        markers += [PassMarker(offset + t1 - 0.5, k + 1, "start"),
+                    PassMarker(offset + t4 + 0.5, k + 1, "end")]
+        tr = _pass_truth(rollers[k], soils[k], drives[k], offset)
+        tr.update(lifted_steady=float(res.lifted_fraction_steady[b]),
+                  lifted_sweep=float(res.lifted_fraction_sweep[b]), plan=asdict(lp.passes[k]))
+        truth.append(tr)
+        offset += drives[k].duration_s
+    acc = np.concatenate(pieces)
+    n = acc.shape[0]
+    gains = np.array([lp.drum_gain, lp.frame_gain, lp.frame_gain])
+    noise = np.array([lp.drum_noise, 0.03, 0.03])
+    bias = np.array([0.05, -0.03, 0.02])
+    acc = acc * gains + bias + noise * rng.standard_normal(acc.shape)
+    acc[:, 0] = np.clip(acc[:, 0], -lp.drum_range, lp.drum_range)
+    channels = {nm: Channel(nm, 0.0, RATE_HZ, acc[:, j].astype(np.float32),
+                            np.zeros(n, np.uint8), sensor=f"{nm}-ind")
+                for j, nm in enumerate(NAMES)}
+    rpm = np.concatenate(speed_w) * 60.0 / (2.0 * np.pi)
+    rpm = np.where(rpm > 0, np.maximum(np.round(rpm + rng.normal(0.0, 1.0, rpm.size)), 0.0),
+                   0.0)
+    rec = Recording(source=f"{lp.name}.mcap", path="", sha256="", format="mcap", t0_ns=T0_NS,
+                    machine=machine_file(lp.machine), machine_source="test",
+                    channels=channels, speed=SpeedSeries(np.concatenate(speed_t), rpm),
+                    pass_markers=markers if lp.markers else [])
+    return rec, truth
+
+
+def write_logs(folder: Path, plans: list[LogPlan]) -> list[tuple[Path, list[dict]]]:
+    """Simulate and write the logs (MCAP) into ``folder``, or reuse them when
+    the folder already holds this generator's output for these plans."""
+    folder.mkdir(parents=True, exist_ok=True)
+    key = hashlib.sha256((generator_hash() + repr(plans)).encode()).hexdigest()[:16]
+    index = folder / f"batch-{key}.json"
+    if index.is_file():
+        stored = json.loads(index.read_text())
+        if all((folder / p).is_file() for p, _ in stored):
+            return [(folder / p, t) for p, t in stored]
+    recs, truths = simulate_logs(plans)
+    out = []
+    for rec, truth in zip(recs, truths, strict=True):
+        path = folder / rec.source
+        write_mcap(path, rec)
+        out.append((path.name, truth))
+    index.write_text(json.dumps(out))
+    return [(folder / p, t) for p, t in out]
+
+
+def covered(row: dict, truth: dict) -> tuple[bool, float]:
+    """Whether the row's 95 % interval covers the pass's stiffness (either
+    crossing's or the steady mean), and the log error against the nearest."""
+    k, lo, hi = (float(row.get(c, math.nan)) for c in ("k1_n_per_m", "k1_low_n_per_m",
+                                                       "k1_high_n_per_m"))
+    truths = [v for v in (truth["k1_up"], truth["k1_down"], truth["k1_steady"])
+              if np.isfinite(v)]
+    if not np.isfinite(k):
+        return False, math.nan
+    err = min((math.log(k / v) for v in truths), key=abs)
+    return any(lo <= v <= hi for v in truths), err
+
+
+def _rows(path: str) -> list[dict]:
+    from pipeline.batch import analyze_file, single_threaded_blas
+
+    single_threaded_blas()
+    fr = analyze_file(path)
+    assert fr.status == "read", fr.reason
+    return [dict(pa.result.row) for pa in fr.passes]
+
+
+def analyze_logs(paths: list[Path], workers: int = 2) -> list[list[dict]]:
+    """Rows of every pass of every log, analyzed by ``analyze_file`` (the whole
+    chain, reader to fit) in ``workers`` processes."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    if workers <= 1:
+        return [_rows(str(p)) for p in paths]
+    with ProcessPoolExecutor(workers) as ex:
+        return list(ex.map(_rows, [str(p) for p in paths]))
