@@ -11,12 +11,15 @@ half of it (the component along the signal's phasor). The median over frames
 is used (for complex Gaussian noise, ``median |z|^2 = ln 2 E|z|^2``) so that an
 engine tone passing through order 1.25 does not inflate it.
 
-Goodness of fit. Under the model, ``sum e^2`` of the fit's envelope residuals
-is expected to be the noise's ``(n - p) sigma_e^2``, plus the misfit the
-machine file's tolerances leave (:mod:`.budget`), plus a floor for the
-tracker's and the demodulation's own approximations. The ratio of the two
-is near 1 with a spread of ``sqrt(2 / n_eff)``; the limit is set from the
-noise-only distribution (``tests/physics/test_k1_honesty.py`` prints it).
+Goodness of fit. A machine that departs from its file within the file's
+tolerances leaves residuals that are no model failure. So the residuals are
+first refitted, to first order, with the fit's parameters free and each
+tolerance (machine keys, the tracker's frequency error) under its prior;
+what is left, ``chi2 = |(e - J dp - D u) / sigma_e|^2 + |u|^2``, is expected
+to be the noise's ``n - p`` plus a floor for the tracker's and the
+demodulation's own approximations. Their ratio is near 1 with a spread of
+``sqrt(2 / n_eff)``; the limit is set from the noise-only distribution
+(``tests/physics/test_k1_honesty.py`` prints it).
 """
 
 from __future__ import annotations
@@ -36,13 +39,17 @@ NOISE_ORDERS = (0.75, 1.25, 1.75, 2.25, 2.75)
 _SIGMA_TIMES_OFFSET = 0.7
 NOISE_FRAME_S = 0.05
 #: Relative floor of the envelope residual (fraction of the envelope): the
-#: tracker's phase and the demodulation are not exact (measured on ideal logs:
-#: ratio 1 without it down to a noise of 0.05 m/s^2; see the test).
-MODEL_FLOOR = 2e-3
-#: Goodness-of-fit limit: ratio above ``1 + GOF_SIGMAS sqrt(2 / n_eff)`` and
-#: above ``GOF_MIN`` (noise-only passes stay below both; the test prints them).
+#: tracker's phase, the pickup's whole-rpm steps and the demodulation are not
+#: exact. On the robustness batch's 110 passes in contact on homogeneous soil
+#: (``tests/physics/test_k1_honesty.py``) the goodness-of-fit ratio had a
+#: median of 0.85 and a maximum of 35 with a floor of 5e-4, 0.37 and 5.7 with
+#: 3e-3; passes whose drum left the soil kept a median of 12, passes on
+#: varying soil 21.
+MODEL_FLOOR = 3e-3
+#: Goodness-of-fit limit: the ratio must exceed ``GOF_MIN`` (above the largest
+#: ratio of those sound passes, 5.7) and ``1 + GOF_SIGMAS sqrt(2 / n_eff)``.
 GOF_SIGMAS = 4.0
-GOF_MIN = 2.0
+GOF_MIN = 6.0
 
 
 def envelope_noise_var(t_s, meas, valid, theta, omega, sigma_s: float = SIGMA_S) -> float:
@@ -101,21 +108,55 @@ class GoodnessOfFit:
         return bool(np.isfinite(self.ratio) and self.ratio > self.limit)
 
 
-def goodness_of_fit(e: np.ndarray, z_meas: np.ndarray, noise_var: float, npar: int,
-                    n_eff: float, expected_extra: float) -> GoodnessOfFit:
-    """The fit's envelope residuals ``e`` (m/s^2) against the noise of the pass.
+def goodness_of_fit(e: np.ndarray, z_meas: np.ndarray, noise_var: float, J_data: np.ndarray,
+                    D: np.ndarray, n_eff: float, tracker_floor: float = 0.0) -> GoodnessOfFit:
+    """The fit's envelope residuals ``e`` (m/s^2) against the noise of the pass,
+    after the machine file's tolerances have done what they can.
 
-    ``expected_extra`` is the expected sum of squares (m/s^2)^2 the tolerances
-    and the tracker's uncertainty leave beyond the noise.
+    Parameters
+    ----------
+    e : ndarray (n,)
+        Measured minus fitted envelope (m/s^2).
+    z_meas : ndarray (n,)
+        The measured envelope (m/s^2), for the model floor.
+    noise_var : float
+        The envelope's noise variance measured in the pass ((m/s^2)^2).
+    J_data : ndarray (n, p)
+        Change of the fitted envelope per unit of each fit parameter (m/s^2).
+    D : ndarray (n, k)
+        Change of the fitted envelope per standard deviation of each tolerance
+        (machine keys, the tracker's frequency error) (m/s^2).
+    n_eff : float
+        Effective number of independent residuals.
+    tracker_floor : float
+        Expected sum of squares ((m/s^2)^2) of the envelope's change under the
+        tracker's stated frequency uncertainty, frame by frame.
+
+    Returns
+    -------
+    GoodnessOfFit
+        ``ratio`` is ``min ||(e - J dp - D u) / sigma||^2 + ||u||^2`` (the fit's
+        parameters free, the tolerances under their priors, to first order)
+        over its expectation under the model, ``n - p`` plus the model floor.
     """
-    n = e.size
-    if not np.isfinite(noise_var) or n <= npar:
+    n, p = J_data.shape
+    if not np.isfinite(noise_var) or noise_var <= 0 or n <= p:
         return GoodnessOfFit(float("nan"), float("nan"), float("nan"))
-    floor = float(np.sum((MODEL_FLOOR * np.nan_to_num(z_meas)) ** 2))
-    expect = (n - npar) * noise_var + floor + max(expected_extra, 0.0)
-    ratio = float(np.sum(e**2) / expect) if expect > 0 else float("inf")
-    limit = max(GOF_MIN, 1.0 + GOF_SIGMAS * np.sqrt(2.0 / max(n_eff - npar, 1.0)))
-    return GoodnessOfFit(ratio, float(limit), float(np.sqrt(noise_var)))
+    sig = float(np.sqrt(noise_var))
+    k = D.shape[1]
+    A = np.vstack([np.hstack([J_data, D]) / sig,
+                   np.hstack([np.zeros((k, p)), np.eye(k)])])
+    b = np.concatenate([e / sig, np.zeros(k)])
+    ok = np.all(np.isfinite(A), axis=0)
+    x = np.zeros(A.shape[1])
+    if ok.any():
+        x[ok] = np.linalg.lstsq(A[:, ok], b, rcond=None)[0]
+    chi2 = float(np.sum((b - A @ x) ** 2))
+    floor = (float(np.sum((MODEL_FLOOR * np.nan_to_num(z_meas)) ** 2)) + tracker_floor) \
+        / noise_var
+    ratio = chi2 / ((n - p) + floor)
+    limit = max(GOF_MIN, 1.0 + GOF_SIGMAS * np.sqrt(2.0 / max(n_eff - p, 1.0)))
+    return GoodnessOfFit(ratio, float(limit), sig)
 
 
 @dataclass(frozen=True)

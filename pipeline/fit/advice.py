@@ -79,9 +79,9 @@ def operating_advice(machine: Machine, k1: float, c1: float, op, lifting: bool) 
             parts.append(f"below 1.5 x the resonance: raise the vibrator to {hz_vpm(rec)} "
                          f"({why})")
         else:
+            cap_txt = " within rpm_max" if np.isfinite(machine.rpm_max) else ""
             parts.append("below 1.5 x the resonance, and no higher speed keeps the drum on the "
-                         "soil within rpm_max: lower the amplitude or accept the resonant "
-                         "operation")
+                         f"soil{cap_txt}: lower the amplitude instead")
     elif not chk.recommended_ok:
         if np.isfinite(safe) and safe > w_op * 1.01:
             rec = safe

@@ -22,13 +22,20 @@ def _log_sigma(k1: float, lo: float, hi: float) -> float:
     return (math.log(hi) - math.log(lo)) / (2.0 * Z95)
 
 
+def _pass_sigma(r: PassResult, k1: float, lo: float, hi: float) -> float:
+    s = float(r.row.get("k1_rel_std_pass", math.nan))
+    return s if np.isfinite(s) and s > 0 else _log_sigma(k1, lo, hi)
+
+
 def compaction_curve(results: list[PassResult],
                      threshold_pct: float = PLATEAU_THRESHOLD_PCT) -> CompactionCurve:
     """``k1`` against pass number with intervals, gain per pass and a plateau call.
 
     Only ``ok`` passes with a finite ``k1`` enter. The gain of a pass is
     ``k1_i / k1_prev - 1`` over the previous fitted pass; its interval combines
-    both passes' uncertainties in log space (independent fits).
+    both passes' own uncertainties (noise and tracking) in log space: the
+    machine file's and the sensors' tolerances are common to the passes of a
+    file and cancel in the ratio.
 
     Parameters
     ----------
@@ -43,7 +50,10 @@ def compaction_curve(results: list[PassResult],
     k1 = np.array([float(r.row["k1_n_per_m"]) for r in rows])
     lo = np.array([float(r.row.get("k1_low_n_per_m", math.nan)) for r in rows])
     hi = np.array([float(r.row.get("k1_high_n_per_m", math.nan)) for r in rows])
-    sig = np.array([_log_sigma(a, b, c) for a, b, c in zip(k1, lo, hi, strict=True)])
+    # passes of one file share the machine and its sensors: what they share
+    # (m1 above all) cancels in a gain, so the gain carries the per-pass part
+    sig = np.array([_pass_sigma(r, a, b, c) for r, a, b, c in zip(rows, k1, lo, hi,
+                                                                   strict=True)])
     gain = np.full(n, np.nan)
     glo = np.full(n, np.nan)
     ghi = np.full(n, np.nan)

@@ -14,6 +14,7 @@ from pipeline.spectral import find_peaks
 from .advice import operating_advice
 from .columns import EXTRA_COLUMNS, empty_row, fill_budget, fill_ends
 from .contact import contact_message, judge_contact
+from .contactfit import fit_k1_contact, lifted_window
 from .readings import fitted_curve, k1_sdof_n_per_m, liftoff_warning, operating_point
 from .timefit import fit_k1
 from .types import PassResult
@@ -237,9 +238,14 @@ def _fit_and_judge(r: _Row, recording, window, excitation, indicators, arrays, o
         return r.done("loss_of_contact", lost_msg) if lost_msg else r.done(
             "not_identifiable", "too few usable samples in the run-up and run-down")
     fill_budget(r.row, fit)
+    if not np.isfinite(fit.k1_n_per_m):
+        verdict = judge_fit(fit, scale_std, 0.0, MIN_TIME_NEAR_RESONANCE_S)
+        return r.done(verdict.status, verdict.message)
     if lost_msg:
-        # the linear model does not hold: its k1 only as a flagged extra
+        # the linear model does not hold: its k1 only as a flagged extra, and
+        # the unilateral model's where it determines one
         r.row["k1_linear_n_per_m"] = fit.k1_n_per_m
+        _contact_k1(r, machine, arrays, indicators, fit)
         return r.done("loss_of_contact", lost_msg)
     return _status_after_fit(r, machine, fit, t, omega, segments, drum_only, op, omega_peak,
                              scale_std)
@@ -279,6 +285,23 @@ def _status_after_fit(r: _Row, machine, fit, t, omega, segments, drum_only, op, 
             r.warn(w)
         r.row.update(operating_advice(machine, k1, c1, op, lifting=bool(w)))
     return r.done(verdict.status, verdict.message, curve)
+
+
+def _contact_k1(r: _Row, machine, arrays, indicators, fit) -> None:
+    """``k1_contact_*`` from the unilateral-contact model over the longest
+    lift-off stretch (:mod:`.contactfit`)."""
+    window = lifted_window(np.asarray(indicators.t_s), np.asarray(indicators.liftoff, bool))
+    if window is None or not fit.converged:
+        return
+    t, acc, valid, theta, omega, domega = arrays
+    scale_std = float(np.hypot(machine.tolerance("drum_gain"), machine.tolerance("m0r_kgm")))
+    cf = fit_k1_contact(machine, t, acc, valid, theta, omega, domega, window, fit.k1_n_per_m,
+                        fit.zeta1, 1.0, scale_std, fit.budget.get("machine", 0.0))
+    if cf is None:
+        r.warn("the unilateral-contact model does not determine k1 through the contact loss")
+        return
+    r.row.update(k1_contact_n_per_m=cf.k1_n_per_m, k1_contact_low_n_per_m=cf.k1_low_n_per_m,
+                 k1_contact_high_n_per_m=cf.k1_high_n_per_m)
 
 
 def _not_crossed(omega_max: float, wn3: float) -> str:

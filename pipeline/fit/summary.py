@@ -52,9 +52,9 @@ def summarize_fit(prob: EnvelopeProblem, sol, inflation: float, omega_std, noise
                             else (np.inf, np.zeros(J.shape[0] - n)))
     prior_names = [nm for nm in prob.names if nm in ("log_scale", "lag")]
     var_prior = dict(zip(prior_names, var_priors, strict=True))
-    track_var, track_misfit = 0.0, 0.0
+    track_var, track_cols, track_floor = 0.0, [], 0.0
     if omega_std is not None and full_rank:
-        track_var, track_misfit = _tracking(prob, sol.x, J, cov, omega_std)
+        track_var, track_cols, track_floor = _tracking(prob, sol.x, J, cov, omega_std)
     mach = machine_sensitivity(prob, sol.x, J, cov) if full_rank else None
     var_machine = mach.var_log_k1 if mach is not None else 0.0
     budget = {
@@ -75,9 +75,10 @@ def summarize_fit(prob: EnvelopeProblem, sol, inflation: float, omega_std, noise
     total = float(np.sqrt(budget["pass"] ** 2 + budget["shared"] ** 2))
     e = sol.fun[:n] * prob.weight
     z_meas = np.concatenate([prob.z_meas[j] for j in prob.active])
-    extra = ((mach.expected_misfit if mach is not None else 0.0) + track_misfit) \
-        * prob.weight**2
-    gof = goodness_of_fit(e, z_meas, noise_var, npar, n_eff, extra)
+    cols = [dr * sigma * prob.weight for sigma, dr in
+            (mach.d_theta.values() if mach is not None else ())] + list(track_cols)
+    D = np.stack(cols, axis=1) if cols else np.zeros((n, 0))
+    gof = goodness_of_fit(e, z_meas, noise_var, J[:n] * prob.weight, D, n_eff, track_floor)
     k1, c1 = float(np.exp(sol.x[0])), float(np.exp(sol.x[1]))
     i_s, i_l = prob.index("log_scale"), prob.index("lag")
     return K1Fit(
@@ -106,9 +107,11 @@ def summarize_fit(prob: EnvelopeProblem, sol, inflation: float, omega_std, noise
     )
 
 
-def _tracking(prob: EnvelopeProblem, p, J, cov, omega_std) -> tuple[float, float]:
+def _tracking(prob: EnvelopeProblem, p, J, cov, omega_std) -> tuple[float, list, float]:
     """Variance of ``log k1`` from the tracker's frequency error, to first
-    order, and the misfit it leaves (weighted sum of squares).
+    order; each segment's residual change per standard deviation of it
+    (m/s^2), and the envelope's expected change under the stated frequency
+    error frame by frame ((m/s^2)^2), for the goodness of fit.
 
     In each segment the frequency within the band around ``omega_n3`` is taken
     as off by a common relative ``eps`` (a smooth bump over the band): its
@@ -119,7 +122,8 @@ def _tracking(prob: EnvelopeProblem, p, J, cov, omega_std) -> tuple[float, float
     h = 1e-4
     wn3 = omega_n3(prob.machine, float(np.exp(p[0])))
     dt = prob.dt
-    var, misfit = 0.0, 0.0
+    var, cols, floor = 0.0, [], 0.0
+    n = prob.n_data()
     start = 0
     s = prob.scale(p)
     for j in prob.active:
@@ -127,6 +131,9 @@ def _tracking(prob: EnvelopeProblem, p, J, cov, omega_std) -> tuple[float, float
         w = prob.omega[seg.i0:seg.i1]
         band = (np.abs(w / wn3 - 1.0) <= NEAR_BAND).astype(float)
         m = seg.idx.size
+        rel_all = omega_std[seg.i0:seg.i1][seg.idx] / np.maximum(w[seg.idx], 1.0)
+        d_all = s * (prob.unscaled(p, j, bump=np.full(w.size, h)) - prob.unscaled(p, j)) / h
+        floor += float(np.nansum((d_all * rel_all) ** 2))
         if band.any():
             bump = gaussian_filter1d(band, 0.05 / dt, mode="nearest")
             rel = omega_std[seg.i0:seg.i1][band > 0] / w[band > 0]
@@ -137,7 +144,6 @@ def _tracking(prob: EnvelopeProblem, p, J, cov, omega_std) -> tuple[float, float
                                            - prob.unscaled(p, j)) / h / prob.weight
             dp = -cov @ (J.T @ j_eps)
             var += float(dp[0] ** 2) * eps**2
-            left = j_eps + J @ dp
-            misfit += float(np.dot(left, left)) * eps**2
+            cols.append(j_eps[:n] * eps * prob.weight)
         start += m
-    return var, misfit
+    return var, cols, floor

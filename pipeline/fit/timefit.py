@@ -33,6 +33,7 @@ from .problem import FRAME_S, EnvelopeProblem, sweep_segments
 from .search import grid_argmin, parabola_vertex, reweighted_start
 from .summary import NEAR_BAND, TRACK_CORRELATION_S, summarize_fit  # noqa: F401 (re-export)
 from .types import K1Fit
+from .verdict import UNIT_FACTOR
 
 #: Lowest frequency fitted, as a fraction of the initial ``omega_n3``: below it
 #: the drum barely responds and the image at ``2 theta`` nears the baseband.
@@ -144,6 +145,11 @@ def fit_k1(
     best = _grid_start(prob, local, broad)
     if best is None:
         return None
+    s_grid = prob.scale(best[1])
+    if not (1.0 / UNIT_FACTOR <= s_grid <= UNIT_FACTOR):
+        # the data's own amplitude scale, before any prior pulls it: samples in
+        # another unit, or another machine's file; the pass says so, no solve
+        return _scale_only(prob, s_grid, omega)
     bounds = prob.bounds(K1_BOUNDS_N_PER_M)
     n = prob.n_data()
     inflation0 = variance_inflation(FRAME_S, sigma_s)
@@ -170,6 +176,14 @@ def fit_k1(
     if fit is not None and len(segs) == 2 and not phase_from_drum:
         fit = _with_ends(prob, sol.x, bounds, fit)
     return fit
+
+
+def _scale_only(prob: EnvelopeProblem, scale: float, omega) -> K1Fit:
+    """A fit that stopped at its grid: only the amplitude scale is reported."""
+    nan = float("nan")
+    return K1Fit(nan, nan, nan, nan, nan, 0.0, nan, prob.n_data(), nan, nan, False,
+                 "stopped at the grid: amplitude scale far from the machine file's",
+                 (), float(max(np.max(omega[s.i0 + s.idx]) for s in prob.segs)), scale=scale)
 
 
 def _grid_start(prob: EnvelopeProblem, local, broad):

@@ -104,6 +104,7 @@ def judge_fit(fit: K1Fit, scale_std: float, near_s: float, min_near_s: float) ->
         return Verdict("model_misfit", (
             f"the model with this machine file does not reproduce the drum's response: "
             f"residuals {fit.gof_ratio:.1f} x what the measured noise and the tolerances "
-            "explain; the machine file or the sensors are wrong"), (k1, lo, hi),
+            "explain: the machine file or the sensors are wrong, or the drum left the soil in "
+            "the resonance crossing"), (k1, lo, hi),
             tuple(warnings))
     return Verdict("ok", "", full, tuple(warnings))

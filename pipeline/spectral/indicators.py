@@ -51,7 +51,7 @@ RMV_C = 300.0
 #: which the contact force is judged clipped. A contact force clipped half the
 #: time (a half-wave rectified sine of mean W) has its order 2 alone at 0.67 W;
 #: linear contact has none, so 0.3 leaves room for a stiffening soil in contact.
-DISTORTION_THRESHOLD = 0.3
+DISTORTION_THRESHOLD = 0.08
 #: Shortest lift-off episode reported (s).
 MIN_LIFTOFF_S = 0.2
 #: Phase samples over two excitation cycles for the peak acceleration.

@@ -15,12 +15,13 @@ import dataclasses
 import hashlib
 import json
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
 
 from pipeline.io.mcap_writer import write_mcap
+from pipeline.model.tolerances import calibrated
 from pipeline.recording import Channel, PassMarker, Recording, SpeedSeries
 from pipeline.simulate.samples import heavy_roller, paper_damped
 
@@ -61,7 +62,9 @@ class LogPlan:
     markers: bool = True
     seed: int = 0
     drum_range: float = math.inf  # the drum sensor's rail (m/s^2)
-    extra: dict = field(default_factory=dict)
+    #: declared tolerances of the machine file (``calibrated`` keywords); None:
+    #: the defaults
+    tolerances: dict | None = None
 
 
 def machine_file(kind: str):
@@ -150,8 +153,11 @@ def _assemble(lp: LogPlan, rollers, soils, drives, res: ind.BatchResult, idx):
     rpm = np.concatenate(speed_w) * 60.0 / (2.0 * np.pi)
     rpm = np.where(rpm > 0, np.maximum(np.round(rpm + rng.normal(0.0, 1.0, rpm.size)), 0.0),
                    0.0)
+    machine = machine_file(lp.machine)
+    if lp.tolerances is not None:
+        machine = calibrated(machine, **lp.tolerances)
     rec = Recording(source=f"{lp.name}.mcap", path="", sha256="", format="mcap", t0_ns=T0_NS,
-                    machine=machine_file(lp.machine), machine_source="test",
+                    machine=machine, machine_source="test",
                     channels=channels, speed=SpeedSeries(np.concatenate(speed_t), rpm),
                     pass_markers=markers if lp.markers else [])
     return rec, truth
