@@ -15,12 +15,17 @@ from pathlib import Path
 import tomli_w
 
 from ..errors import InputError
-from ..model.machine import Machine
+from ..model.machine import KNOWN_KEYS, Machine
 from .atomic import atomic_open, read_text
+from .strict import did_you_mean, unknown_keys
 
 #: The word ``--machine paper`` stands for the paper's case-study machine.
 PAPER_KEYWORD = "paper"
 MACHINE_SUFFIX = ".machine.toml"
+#: Tables a machine file may hold: the machine, and an input mapping
+#: (:mod:`pipeline.io.input_map`) read by the log's reader.
+KNOWN_TABLES = ("machine", "input")
+METADATA_SOURCE = "roller metadata record"
 
 
 def repo_root() -> Path:
@@ -52,23 +57,41 @@ def read_machine_toml(path: str | os.PathLike) -> Machine:
     Raises
     ------
     InputError
-        The file is missing, unreadable, not valid TOML or has no ``[machine]``
-        table; the message names the file (and line for syntax errors).
+        The file is missing, unreadable, not valid TOML, has no ``[machine]``
+        table, or holds a key or table it should not (contract v2: a machine
+        file is strict); the message names the file (and line for syntax
+        errors) and the closest known key.
     MachineError
         A value is missing, not a number or not physical; the message names the
         file, the key and the value.
     """
     p = Path(path)
-    text = read_text(p, "machine file")
-    try:
-        doc = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as err:
-        raise InputError(str(p), f"TOML syntax error: {err}") from None
+    doc = read_toml(p, "machine file")
     table = doc.get("machine")
     if not isinstance(table, Mapping):
         found = ", ".join(sorted(doc)) or "nothing"
         raise InputError(str(p), f"no [machine] table (found: {found})")
+    problems = [f"unknown table or key [{name}] at the top level{did_you_mean(name, KNOWN_TABLES)}"
+                for name in doc if name not in KNOWN_TABLES]
+    problems += unknown_keys(table, KNOWN_KEYS, "[machine]")
+    if problems:
+        raise InputError(str(p), "; ".join(problems))
     return Machine.from_mapping(table, where=str(p))
+
+
+def read_toml(path: Path, what: str) -> dict:
+    """The TOML document of ``path``; a syntax error names the file and line."""
+    text = read_text(path, what)
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise InputError(str(path), f"TOML syntax error: {err}") from None
+
+
+def unknown_metadata_keys(metadata: Mapping[str, object]) -> list[str]:
+    """Keys of a ``roller`` metadata record the contract does not know (the
+    contract ignores them, with a warning), each with the closest known key."""
+    return unknown_keys(metadata, KNOWN_KEYS, "the 'roller' metadata record")
 
 
 def machine_toml_text(machine: Machine, header: str = "") -> str:
@@ -159,7 +182,7 @@ def resolve_machine(
         return read_machine_toml(beside), f"machine file beside the log ({beside})"
     if metadata:
         where = f"{log_path}: roller metadata"
-        return Machine.from_mapping(metadata, where=where), "roller metadata record"
+        return Machine.from_mapping(metadata, where=where), METADATA_SOURCE
     raise InputError(
         str(log_path),
         "no machine parameters: no --machine FILE on the command line, no "

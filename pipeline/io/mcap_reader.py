@@ -44,7 +44,7 @@ from ..recording import (
 )
 from .assemble import BlockLog, assemble_channel
 from .fast_protobuf import BatchCollector, FastProtobufDecoderFactory
-from .machine_file import resolve_machine
+from .machine_file import METADATA_SOURCE, resolve_machine, unknown_metadata_keys
 from .mcap_scan import MAGIC, PARSE_ERRORS, ScanState, scan_records, summary_definitions
 from .schemas import ACCEL_BLOCK, PASS_EVENT, SPEED_SAMPLE
 
@@ -426,3 +426,6 @@ def _machine(rec: Recording, path: Path, machine_file, metadata: dict | None) ->
     except MachineError as err:
         raise InputError(rec.source, f"machine parameters: {err}") from None
     rec.record(f"machine from {rec.machine_source}")
+    if metadata and rec.machine_source == METADATA_SOURCE:
+        for problem in unknown_metadata_keys(metadata):
+            rec.warn(f"{problem}: ignored")

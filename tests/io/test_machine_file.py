@@ -61,11 +61,48 @@ def test_write_is_atomic_on_failure(tmp_path, monkeypatch):
     assert [f.name for f in tmp_path.iterdir()] == ["m.machine.toml"]
 
 
-def test_string_values_and_unknown_keys(tmp_path):
+def test_string_values(tmp_path):
     p = tmp_path / "s.toml"
     body = "\n".join(f'{k} = "{v}"' for k, v in PAPER_STRINGS.items())
-    p.write_text(f"[machine]\n{body}\nnote = 'ignored'\n")
+    p.write_text(f"[machine]\n{body}\n")
     assert read_machine_toml(p) == Machine(**{**Machine.paper().__dict__, "machine_id": ""})
+
+
+def test_misspelt_key_is_refused_naming_the_closest(tmp_path):
+    # the case: c2_Ns_per_m used to give c2 = 0 without a word
+    p = tmp_path / "typo.toml"
+    body = "\n".join(f'{k} = "{v}"' for k, v in PAPER_STRINGS.items() if k != "c2_ns_per_m")
+    p.write_text(f"[machine]\n{body}\nc2_Ns_per_m = 20000.0\n")
+    with pytest.raises(InputError) as err:
+        read_machine_toml(p)
+    msg = str(err.value)
+    assert str(p) in msg
+    assert "unknown key 'c2_Ns_per_m' in [machine]; did you mean 'c2_ns_per_m'?" in msg
+
+
+def test_unknown_table_is_refused_and_input_table_is_known(tmp_path):
+    body = "\n".join(f'{k} = "{v}"' for k, v in PAPER_STRINGS.items())
+    p = tmp_path / "t.toml"
+    p.write_text(f"[machine]\n{body}\n[inptu]\nx = 1\n")
+    with pytest.raises(InputError, match=r"unknown table or key \[inptu\].*did you mean 'input'"):
+        read_machine_toml(p)
+    p.write_text(f'[machine]\n{body}\n[input.drum_accel]\ncolumn = "Bandage"\n')
+    assert read_machine_toml(p).m1_kg == Machine.paper().m1_kg
+
+
+def test_every_contract_v2_key_is_known(tmp_path):
+    from pipeline.model.machine import KNOWN_KEYS
+
+    body = "\n".join(f'{k} = "{v}"' for k, v in PAPER_STRINGS.items())
+    given = set(PAPER_STRINGS)
+    extra = {"phase_ref_rad": 1.5707963, "drum_gain_tol": 0.02, "m1_kg_tol": 0.02,
+             "c2_ns_per_m_tol": 0.5, "drum_range_mps2": 800.0, "rpm_max": 3000.0,
+             "antenna_forward_m": 1.2, "drum_width_m": 2.1}
+    assert set(extra) <= set(KNOWN_KEYS)
+    lines = "\n".join(f"{k} = {v}" for k, v in extra.items() if k not in given)
+    p = tmp_path / "v2.toml"
+    p.write_text(f"[machine]\n{body}\n{lines}\n")
+    assert read_machine_toml(p).m1_kg == Machine.paper().m1_kg
 
 
 def test_syntax_error_names_file_and_line(tmp_path):
