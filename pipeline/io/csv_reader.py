@@ -43,6 +43,7 @@ from ..recording import (
     SpeedSeries,
 )
 from .assemble import clip_runs
+from .grid import MAX_GRID_FACTOR, GridError, first_of_each, fit_grid
 from .machine_file import resolve_machine
 
 NAME = "csv"
@@ -51,8 +52,6 @@ TIME_COLUMN = "time_s"
 RPM_COLUMN = "vibrator_rpm"
 PASS_COLUMN = "pass"
 CHUNK_ROWS = 200_000
-#: A grid longer than this many times the row count means time_s is broken.
-MAX_GRID_FACTOR = 4
 
 
 def _header(path: str | os.PathLike) -> list[str] | None:
@@ -133,42 +132,12 @@ def _unterminated(path: Path) -> bool:
         return False
 
 
-def _grid(t: np.ndarray, source: str) -> tuple[np.ndarray, float]:
+def _grid(t: np.ndarray, source: str, time_name: str = TIME_COLUMN) -> tuple[np.ndarray, float]:
     """Grid index of each row and the fitted sample rate (Hz)."""
-    ts = np.sort(t)
-    d = np.diff(ts)
-    d = d[d > 0]
-    if d.size == 0:
-        raise InputError(source, "time_s does not advance: no sample rate", TIME_COLUMN)
-    # The lower median: missing rows only lengthen steps, so on an even count the
-    # shorter middle step is the period (the mean of 5 ms and 10 ms is not).
-    dt = float(np.sort(d)[(d.size - 1) // 2])
-    x = ts - ts[0]
-    if x[-1] / dt > MAX_GRID_FACTOR * t.size + 1000:
-        # Checked before any grid index is made: a huge time would overflow it.
-        jump = int(np.argmax(np.diff(x)))
-        raise InputError(source, f"time_s jumps by {np.diff(x)[jump]:.6g} s: not a "
-                         f"uniformly sampled export at {1.0 / dt:g} Hz", TIME_COLUMN,
-                         float(x[jump]))
-    # Refine the period (DAQ times are written rounded, so one step can be off by
-    # a per cent): fit it on a span short enough that the current period places
-    # every row right, then on a span twice as long, up to the whole record.
-    span = 32.0 * dt
-    while True:
-        near = x <= span
-        idx_near = np.rint(x[near] / dt)
-        if idx_near.max() > 0:
-            slope = float(np.polyfit(idx_near, x[near], 1)[0])
-            if abs(slope - dt) < 0.01 * dt:
-                dt = slope
-        if near.all():
-            break
-        span *= 2.0
-    idx = np.rint((t - ts[0]) / dt).astype(np.int64)
-    rate = 1.0 / dt
-    if abs(rate - round(rate)) < 1e-6 * rate:
-        rate = float(round(rate))
-    return idx, rate
+    try:
+        return fit_grid(t, time_name, "export")
+    except GridError as err:
+        raise InputError(source, str(err), time_name, err.t_s) from None
 
 
 def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None) -> Recording:
@@ -287,9 +256,7 @@ def _place_rows(t: np.ndarray, t_rel: np.ndarray, idx: np.ndarray, rate: float,
                  f"{rate:g} Hz grid; placed at the nearest sample", TIME_COLUMN,
                  float(t_rel[off_grid][0]))
     # First row wins where two rows land on one sample.
-    order = np.argsort(idx, kind="stable")
-    uniq = np.ones(idx.size, dtype=bool)
-    uniq[order[1:]] = np.diff(idx[order]) != 0
+    uniq = first_of_each(idx)
     if not uniq.all():
         rec.warn(f"{int((~uniq).sum())} repeated row(s) (same sample time) dropped",
                  TIME_COLUMN, float(t_rel[~uniq][0]))

@@ -44,8 +44,11 @@ from ..recording import (
 )
 from .assemble import BlockLog, assemble_channel
 from .fast_protobuf import BatchCollector, FastProtobufDecoderFactory
+from .input_map import InputMap
 from .machine_file import METADATA_SOURCE, resolve_machine, unknown_metadata_keys
+from .mcap_mapped import Mapped
 from .mcap_scan import MAGIC, PARSE_ERRORS, ScanState, scan_records, summary_definitions
+from .refusals import mcap_refusal
 from .schemas import ACCEL_BLOCK, PASS_EVENT, SPEED_SAMPLE
 
 NAME = "mcap"
@@ -133,8 +136,9 @@ class _Collector:
                                 str(_field(obj, "event") or "")))
 
 
-def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None) -> Recording:
-    """Read one contract MCAP log.
+def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None,
+         input_map: InputMap | None = None) -> Recording:
+    """Read one MCAP log: the contract's topics, and those an input mapping names.
 
     Parameters
     ----------
@@ -144,6 +148,9 @@ def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None)
     machine_file : path-like, optional
         ``--machine FILE``; wins over ``<stem>.machine.toml`` beside the log,
         which wins over the ``roller`` metadata record.
+    input_map : InputMap, optional
+        Topics of per-sample messages (ROS 2 ``sensor_msgs/msg/Imu``, a
+        vendor's JSON) for contract channels (:mod:`pipeline.io.input_map`).
 
     Returns
     -------
@@ -168,7 +175,8 @@ def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None)
             if fh.read(len(MAGIC)) != MAGIC:
                 raise InputError(source, "not an MCAP file (no MCAP magic bytes at the start)")
             state = ScanState(size=size, issues=[])
-            col, info = _collect(fh, state)
+            mapped = Mapped(input_map, JsonDecoderFactory())
+            col, info = _collect(fh, state, mapped)
     except OSError as err:
         raise InputError(source, f"cannot read file: {err.strerror or err}") from None
 
@@ -179,6 +187,7 @@ def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None)
             built[name] = assemble_channel(
                 name, col.blocks[topic], lambda msg, t_ns, _n=name: pending.append((_n, msg, t_ns)))
             col.blocks[topic] = BlockLog()  # release the blocks once assembled
+    mapped.build(col, built, pending, info["topics"])
     spans = [(a.origin_ns, a.origin_ns + round(a.values.size * 1e9 / a.rate_hz))
              for a in built.values() if a is not None]
     _drop_stray_speed(col, spans, pending)
@@ -186,14 +195,14 @@ def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None)
     if len(col.speed_t_ns):
         t_first.append(min(col.speed_t_ns))
     if not t_first:
-        lost = "; ".join(i.message for i in state.issues[:3])
-        raise InputError(source, "no contract data (" + ", ".join(EXPECTED_SCHEMA) + ") in the file"
-                         + (f": {lost}" if lost else ""))
+        raise InputError(source, _refusal(state, info, mapped))
     t0_ns = int(min(t_first))
     rec = Recording(source=source, path=str(p), sha256=sha, format=NAME, t0_ns=t0_ns,
                     machine=None, machine_source="", channels={}, speed=None)
     rec.record(f"read {source} ({size} bytes) with pipeline.io.mcap_reader: "
                + ", ".join(info["layout"]))
+    if input_map is not None:
+        rec.record(mapped.describe())
 
     def rel(t_ns: int | None) -> float | None:
         return None if t_ns is None else (int(t_ns) - t0_ns) / 1e9
@@ -203,7 +212,7 @@ def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None)
         rec.warn(msg, name, rel(t_ns))
     for topic, name in ACCEL_TOPICS.items():
         if name not in built:
-            _missing(rec, topic)
+            _missing(rec, mapped.topic_of(name, topic))
         elif built[name] is not None:
             rec.channels[name] = built[name].channel(t0_ns)
             if built[name].sensor:
@@ -268,7 +277,18 @@ def _missing(rec: Recording, topic: str) -> None:
     rec.warn("missing channel: no messages in the whole log (from its start)", topic, 0.0)
 
 
-def _collect(fh, state: ScanState) -> tuple[_Collector, dict]:
+def _refusal(state: ScanState, info: dict, mapped: Mapped) -> str:
+    """The refusal of a file with no usable data: its topics, schemas and encodings."""
+    lost = "; ".join(i.message for i in state.issues[:3])
+    expected = [*mapped.by_topic, *(t for t in EXPECTED_SCHEMA if not mapped.leaves_out(t)
+                                    and t not in mapped.by_topic)]
+    wanted = {name: topic for topic, name in ACCEL_TOPICS.items()} | {"vibrator_rpm": SPEED_TOPIC}
+    unusable = {t: why for t, (why, _) in info["unusable"].items()}
+    return mcap_refusal(expected, info["topics"], unusable, lost,
+                        {} if mapped.map is not None else wanted)
+
+
+def _collect(fh, state: ScanState, mapped: Mapped) -> tuple[_Collector, dict]:
     col = _Collector()
     schemas: dict[int, Schema] = {}
     chans: dict[int, tuple[str, Callable | None]] = {}
@@ -276,6 +296,7 @@ def _collect(fh, state: ScanState) -> tuple[_Collector, dict]:
     unusable: dict[str, Any] = {}  # topic -> (why, byte offset of its channel record)
     skipped: dict[str, list] = {}  # topic -> [messages, first log time] of unusable channels
     encodings: set[str] = set()
+    topics: dict[str, tuple[str, str]] = {}  # every topic: (schema name, message encoding)
     # The batched decoder reads the contract's own protobuf schemas with numpy;
     # any other schema, and any payload it is unsure of, takes the generic path.
     factories = [FastProtobufDecoderFactory(), *decoder_factories()]
@@ -296,14 +317,28 @@ def _collect(fh, state: ScanState) -> tuple[_Collector, dict]:
                 if topic is not None:  # a contract topic left out: its first message's time
                     skipped.setdefault(topic, [0, rec.log_time])[0] += 1
                 continue
+            if mapped.takes(topic):
+                try:
+                    mapped.add(topic, decode(rec.data), rec.log_time)
+                except _DECODE_ERRORS as err:
+                    entry = bad.setdefault(topic, [0, rec.log_time, f"{type(err).__name__}: {err}"])
+                    entry[0] += 1
+                continue
             if not batch.offer(topic, decode, rec):
                 slow(topic, decode, rec)
         elif isinstance(rec, Schema):
             schemas.setdefault(rec.id, rec)
         elif isinstance(rec, McapChannel):
-            if rec.id in chans or rec.topic not in EXPECTED_SCHEMA:
-                continue  # repeated in the summary, or a topic the contract does not name
-            chans[rec.id] = (rec.topic, _decoder(rec, schemas, factories, unusable))
+            if rec.id in chans:
+                continue  # repeated in the summary
+            schema = schemas.get(rec.schema_id)
+            topics.setdefault(rec.topic, (schema.name if schema else "", rec.message_encoding))
+            if mapped.takes(rec.topic):
+                chans[rec.id] = (rec.topic, mapped.decoder(rec, schemas, unusable, _DECODE_ERRORS))
+            elif rec.topic not in EXPECTED_SCHEMA or mapped.leaves_out(rec.topic):
+                continue  # a topic neither the contract nor the mapping names
+            else:
+                chans[rec.id] = (rec.topic, _decoder(rec, schemas, factories, unusable))
             if isinstance(unusable.get(rec.topic), str):
                 unusable[rec.topic] = (unusable[rec.topic], state.offset)
             encodings.add(rec.message_encoding)
@@ -317,7 +352,8 @@ def _collect(fh, state: ScanState) -> tuple[_Collector, dict]:
               (f"{state.chunks} chunk(s), compression {', '.join(sorted(state.compressions))}"
                if state.chunks else "unchunked"),
               "footer present" if state.footer else "no footer"]
-    return col, {"bad": bad, "unusable": unusable, "skipped": skipped, "layout": layout}
+    return col, {"bad": bad, "unusable": unusable, "skipped": skipped, "layout": layout,
+                 "topics": topics}
 
 
 def _decoder(ch: McapChannel, schemas: dict[int, Schema], factories: list[DecoderFactory],

@@ -1,7 +1,7 @@
 """The registry of log formats: each a module with ``NAME``, ``detect`` and ``read``.
 
 ``detect(path) -> bool`` looks at the file's content (not only its name);
-``read(path, machine_file=None) -> Recording`` reads it. :func:`read`
+``read(path, machine_file=None, input_map=None) -> Recording`` reads it. :func:`read`
 dispatches on content, so a renamed file still reads, and a file no format
 recognizes raises :class:`~pipeline.errors.UnknownFormatError` naming the
 formats supported.
@@ -16,6 +16,7 @@ from types import ModuleType
 from ..errors import InputError, UnknownFormatError
 from ..recording import Recording
 from . import csv_reader, mcap_reader
+from .input_map import resolve_input
 
 #: Formats in the order they are tried.
 FORMATS: tuple[ModuleType, ...] = (mcap_reader, csv_reader)
@@ -34,7 +35,8 @@ def detect_format(path: str | os.PathLike) -> ModuleType | None:
     return None
 
 
-def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None) -> Recording:
+def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None,
+         input_file: str | os.PathLike | None = None) -> Recording:
     """Read one log of any registered format.
 
     Parameters
@@ -43,11 +45,15 @@ def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None)
         An MCAP log or a CSV export, recognized by content.
     machine_file : path-like, optional
         ``--machine FILE``, passed to the format's reader.
+    input_file : path-like, optional
+        ``--input FILE``: an input mapping (``[input]`` table) for logs not
+        written to the contract; it wins over an ``[input]`` table in the
+        machine file (:func:`pipeline.io.input_map.resolve_input`).
 
     Raises
     ------
     InputError
-        The file is missing or cannot be read.
+        The file is missing or cannot be read, or its mapping is bad.
     UnknownFormatError
         No registered format recognizes the file; the message names the formats.
     """
@@ -57,4 +63,5 @@ def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None)
     fmt = detect_format(p)
     if fmt is None:
         raise UnknownFormatError(p.name, f"unknown log format; supported: {supported()}")
-    return fmt.read(p, machine_file=machine_file)
+    input_map = resolve_input(p, input_file, machine_file)
+    return fmt.read(p, machine_file=machine_file, input_map=input_map)

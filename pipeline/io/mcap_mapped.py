@@ -1,0 +1,121 @@
+"""The MCAP reader's side of an input mapping: which topics it takes, their
+decoders (ROS 2 CDR through ``mcap-ros2-support``, JSON, protobuf), and the
+channels their per-sample messages become.
+
+A mapped topic is decoded with the schema found in the file, whatever its
+name; a contract topic of a channel the mapping takes from elsewhere is left
+out, so one channel never has two sources.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+from mcap.records import Channel as McapChannel
+from mcap.records import Schema
+from mcap_protobuf.decoder import DecoderFactory as ProtobufDecoderFactory
+from mcap_ros2.decoder import DecoderFactory as Ros2DecoderFactory
+
+from ..recording import ACCEL_TOPICS, PASS_TOPIC, SPEED_TOPIC
+from .input_map import LOG_TIME, PASS_NAME, RPM_NAME, InputMap
+from .per_sample import SampleCollector, assemble_samples
+
+#: The contract topic of each channel a mapping may name.
+CONTRACT_TOPIC = {**{name: topic for topic, name in ACCEL_TOPICS.items()},
+                  RPM_NAME: SPEED_TOPIC, PASS_NAME: PASS_TOPIC}
+
+
+class Mapped:
+    """The mapping as the MCAP reader uses it."""
+
+    def __init__(self, input_map: InputMap | None, json_factory) -> None:
+        self.map = input_map
+        self.by_topic = input_map.by_topic() if input_map is not None else {}
+        self.samples = SampleCollector(self.by_topic)
+        self.factories = [Ros2DecoderFactory(), json_factory, ProtobufDecoderFactory()]
+        mapped = set(input_map.channels) if input_map is not None else set()
+        self.dropped = {CONTRACT_TOPIC[c] for c in mapped} - set(self.by_topic)
+
+    def topic_of(self, channel: str, default: str) -> str:
+        """The topic a channel is read from."""
+        m = self.map.channels.get(channel) if self.map is not None else None
+        return m.topic if m is not None and m.topic else default
+
+    def takes(self, topic: str) -> bool:
+        return topic in self.by_topic
+
+    def leaves_out(self, topic: str) -> bool:
+        """A contract topic whose channel the mapping takes from another topic."""
+        return topic in self.dropped
+
+    def decoder(self, ch: McapChannel, schemas: dict[int, Schema], unusable: dict,
+                errors: tuple) -> Callable[[bytes], Any] | None:
+        """The decoder of a mapped channel, or None (the reason in ``unusable``)."""
+        schema = schemas.get(ch.schema_id) if ch.schema_id else None
+        if ch.schema_id and schema is None:
+            unusable[ch.topic] = f"schema id {ch.schema_id} not found in the file"
+            return None
+        for factory in self.factories:
+            try:
+                decode = factory.decoder_for(ch.message_encoding, schema)
+            except errors + (Exception,) as err:  # noqa: BLE001 - a bad schema text
+                unusable[ch.topic] = (f"schema {getattr(schema, 'name', None)!r} unusable: "
+                                      f"{type(err).__name__}: {err}")
+                return None
+            if decode is not None:
+                return decode
+        unusable[ch.topic] = (f"no decoder for message encoding {ch.message_encoding!r} "
+                              f"(schema encoding {getattr(schema, 'encoding', None)!r})")
+        return None
+
+    def add(self, topic: str, obj: Any, log_time_ns: int) -> None:
+        self.samples.add(topic, obj, log_time_ns)
+
+    def build(self, col, built: dict, pending: list, topics: dict) -> None:
+        """Mapped accelerations into ``built``, speed and pass numbers into ``col``."""
+        if self.map is None:
+            return
+
+        def later(channel: str) -> Callable[[str, int | None], None]:
+            return lambda msg, t_ns: pending.append((channel, msg, t_ns))
+
+        self.samples.report(topics, lambda c, msg, t: pending.append((c, msg, t)))
+        for name in self.samples.accel_channels():
+            t_ns, v = self.samples.arrays(name)
+            built[name] = assemble_samples(name, t_ns, v, later(name))
+        for name, m in self.map.channels.items():
+            if m.topic and m.time == LOG_TIME and name in self.samples.series:
+                t_ns, _ = self.samples.arrays(name)
+                if t_ns.size:
+                    pending.append((name, f"time from the messages' log_time, as the mapping "
+                                    f"says ({m.topic} carries no stamp): the logger's clock, "
+                                    "which may trail the sample", int(t_ns[0])))
+        if RPM_NAME in self.samples.series:
+            t_ns, rpm = self.samples.arrays(RPM_NAME)
+            col.speed_t_ns.frombytes(t_ns.tobytes())
+            col.speed_rpm.frombytes(rpm.tobytes())
+        if PASS_NAME in self.samples.series:
+            t_ns, p = self.samples.arrays(PASS_NAME)
+            col.passes.extend(pass_events(t_ns, p))
+
+    def describe(self) -> str:
+        assert self.map is not None
+        return (f"input mapping from {self.map.source}: "
+                + "; ".join(m.describe() for m in self.map.channels.values()))
+
+
+def pass_events(t_ns: np.ndarray, pass_no: np.ndarray) -> list[tuple[int, int, str]]:
+    """``(t_ns, pass, event)`` start/end markers from a per-sample pass number
+    (0 between passes), at each change, as a CSV ``pass`` column gives them."""
+    order = np.argsort(t_ns, kind="stable")
+    t, p = t_ns[order], np.nan_to_num(pass_no[order]).astype(np.int64)
+    prev = np.concatenate(([0], p[:-1]))
+    out = []
+    for i in np.flatnonzero(p != prev):
+        if prev[i] > 0:
+            out.append((int(t[i]), int(prev[i]), "end"))
+        if p[i] > 0:
+            out.append((int(t[i]), int(p[i]), "start"))
+    return out
