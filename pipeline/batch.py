@@ -165,7 +165,7 @@ def _issues(rec) -> list[Issue]:
 
 
 def analyze_file(path: str, machine_file: str | None = None,
-                 keep_orders: bool = False) -> FileResult:
+                 keep_orders: bool = False, input_file: str | None = None) -> FileResult:
     """Run the pipeline on one input file.
 
     Parameters
@@ -178,6 +178,8 @@ def analyze_file(path: str, machine_file: str | None = None,
     keep_orders : bool
         Keep each pass's order amplitudes in its :class:`PassAnalysis`
         (dropped by default to bound memory).
+    input_file : str or None
+        ``--input FILE``: the input mapping for logs not written to the contract.
 
     Returns
     -------
@@ -190,7 +192,7 @@ def analyze_file(path: str, machine_file: str | None = None,
 
     single_threaded_blas()
     try:
-        rec = io.read(path, machine_file=machine_file)
+        rec = io.read(path, machine_file=machine_file, input_file=input_file)
     except (PipelineError, MachineError) as err:
         return _failed(path, _sha_or_empty(path), str(err))
     except MemoryError:
@@ -266,19 +268,20 @@ def _ignore_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
-def _run_serial(tasks, machine):
+def _run_serial(tasks, machine, input_file=None):
     for i, path in tasks:
-        yield i, analyze_file(path, machine)
+        yield i, analyze_file(path, machine, input_file=input_file)
 
 
-def _run_local(tasks, machine, workers: int):
+def _run_local(tasks, machine, workers: int, input_file=None):
     """Inputs in ``workers`` local processes; yields (index, result) as they finish."""
     # fork: cheap start, the children need nothing but this module
     ctx = multiprocessing.get_context("fork")
     ex = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_ignore_sigint)
     done = False
     try:
-        futs = {ex.submit(analyze_file, path, machine): (i, path) for i, path in tasks}
+        futs = {ex.submit(analyze_file, path, machine, input_file=input_file): (i, path)
+                for i, path in tasks}
         for fut in as_completed(futs):
             i, path = futs[fut]
             try:
@@ -294,20 +297,23 @@ def _run_local(tasks, machine, workers: int):
         ex.shutdown(wait=done, cancel_futures=True)
 
 
-def _run_dask(tasks, machine, address: str):
+def _run_dask(tasks, machine, address: str, input_file=None):
     """Inputs as tasks on the Dask cluster at ``address``; the results come back here."""
     from dask.distributed import Client
     from dask.distributed import as_completed as dask_completed
 
     if machine and os.path.exists(machine):  # a file, not the word "paper"
         machine = os.path.abspath(machine)
+    if input_file:
+        input_file = os.path.abspath(input_file)
     client = Client(address, timeout="30s")
     try:
         futs = {}
         pending = []
         for i, path in tasks:
             # workers may run elsewhere: absolute paths (the inputs must be visible there)
-            fut = client.submit(analyze_file, os.path.abspath(path), machine, pure=False)
+            fut = client.submit(analyze_file, os.path.abspath(path), machine,
+                                input_file=input_file, pure=False)
             futs[fut.key] = (i, path)
             pending.append(fut)
         for fut in dask_completed(pending):
@@ -359,7 +365,8 @@ def run_analyze(args) -> int:
     ----------
     args : argparse.Namespace
         ``paths`` (list of files or folders), ``out`` (output folder),
-        ``machine`` (file, ``paper`` or None), ``workers`` (local processes),
+        ``machine`` (file, ``paper`` or None), ``input`` (mapping file or None),
+        ``workers`` (local processes),
         ``scheduler`` (Dask address or None), ``quiet``, ``resume``.
 
     Returns
@@ -388,7 +395,10 @@ def run_analyze(args) -> int:
     todo = []
     machine = getattr(args, "machine", None)
     # what else decides an input's results; a resumed record must match it
+    input_file = getattr(args, "input", None)
     options = {"machine": None if machine is None else str(machine)}
+    if input_file is not None:
+        options["input"] = str(input_file)
     for i, (path, sha) in enumerate(zip(inputs, shas, strict=True)):
         rec = writer.resumed(out_dir, sha, options) if getattr(args, "resume", False) else None
         if rec is not None:
@@ -399,11 +409,11 @@ def run_analyze(args) -> int:
     workers = int(getattr(args, "workers", 1) or 1)
     scheduler = getattr(args, "scheduler", None)
     if scheduler:
-        results = _run_dask(todo, machine, scheduler)
+        results = _run_dask(todo, machine, scheduler, input_file)
     elif workers > 1 and len(todo) > 1:
-        results = _run_local(todo, machine, workers)
+        results = _run_local(todo, machine, workers, input_file)
     else:
-        results = _run_serial(todo, machine)
+        results = _run_serial(todo, machine, input_file)
     cols, rows = shutil.get_terminal_size((100, 24))
     # a terminal reporting 0 rows would make tqdm hide the bar
     bar = tqdm(total=len(inputs), initial=len(records), unit="file", file=sys.stderr,

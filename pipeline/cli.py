@@ -226,6 +226,9 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument("paths", nargs="+", metavar="PATH", help="log files or folders")
     a.add_argument("--out", required=True, metavar="DIR", help="output folder")
     a.add_argument("--machine", default=None, help=machine_help + "; wins over all others")
+    a.add_argument("--input", default=None, metavar="FILE",
+                   help="input mapping (TOML, [input] table) for logs not written to the "
+                        "contract; wins over an [input] table in the machine file")
     a.add_argument("--workers", type=_positive_int, default=1, metavar="N",
                    help="local worker processes (default 1)")
     a.add_argument("--scheduler", default=None, metavar="ADDRESS",

@@ -44,40 +44,34 @@ from ..recording import (
 )
 from .assemble import clip_runs
 from .grid import MAX_GRID_FACTOR, GridError, first_of_each, fit_grid
+from .csv_dialect import sniff
+from .csv_layout import PASS_COLUMN, RPM_COLUMN, TIME_COLUMN, Layout, contract_header, resolve_layout
+from .input_map import InputMap
 from .machine_file import resolve_machine
 
 NAME = "csv"
 SUFFIXES = (".csv",)
-TIME_COLUMN = "time_s"
-RPM_COLUMN = "vibrator_rpm"
-PASS_COLUMN = "pass"
 CHUNK_ROWS = 200_000
 
 
-def _header(path: str | os.PathLike) -> list[str] | None:
-    try:
-        with open(path, "rb") as fh:
-            head = fh.read(4096)
-    except OSError:
-        return None
-    text = head.decode("utf-8", errors="replace").lstrip("\ufeff")
-    line = text.splitlines()[0] if text else ""
-    return [c.strip().strip('"').strip() for c in line.split(",")]
-
-
 def detect(path: str | os.PathLike) -> bool:
-    """True when the first line is a contract CSV header (``time_s`` and a channel)."""
-    cols = _header(path)
-    if not cols or TIME_COLUMN not in cols:
-        return False
-    return any(c in cols for c in (*CSV_COLUMNS.values(), RPM_COLUMN))
+    """True when the first line is a contract CSV header (``time_s`` and a channel),
+    or, for a ``.csv`` file, when a header row followed by rows of numbers is
+    found in some dialect (the reader then says what it cannot map)."""
+    p = Path(path)
+    if contract_header(p) is not None:
+        return True
+    return p.suffix.lower() in SUFFIXES and sniff(p) is not None
 
 
-def _numeric(chunk: pd.DataFrame, column: str, bad: dict[str, list]) -> np.ndarray:
+def _numeric(chunk: pd.DataFrame, column: str, bad: dict[str, list],
+             decimal: str = ".") -> np.ndarray:
     """Column as float64; text that is not a number becomes NaN and is counted."""
     import pandas as pd  # only CSV reading needs it: not imported for an MCAP
 
     raw = chunk[column]
+    if decimal != ".":
+        raw = raw.str.replace(decimal, ".", regex=False)
     num = pd.to_numeric(raw, errors="coerce").to_numpy(dtype=np.float64, na_value=np.nan)
     text = raw.notna().to_numpy() & (raw.astype("string").str.strip() != "").to_numpy()
     wrong = text & np.isnan(num)
@@ -93,23 +87,49 @@ def _numeric(chunk: pd.DataFrame, column: str, bad: dict[str, list]) -> np.ndarr
     return num
 
 
-def _read_columns(path: Path, source: str, cols: list[str]) -> tuple[dict, dict]:
+def _iso_seconds(chunk: pd.DataFrame, column: str, bad: dict[str, list]) -> np.ndarray:
+    """ISO 8601 times as seconds since the UNIX epoch (NaN where not a time)."""
     import pandas as pd
 
-    wanted = [c for c in (TIME_COLUMN, *CSV_COLUMNS.values(), RPM_COLUMN, PASS_COLUMN)
-              if c in cols]
+    raw = chunk[column]
+    ts = pd.to_datetime(raw, utc=True, format="ISO8601", errors="coerce")
+    ns = ts.dt.tz_convert(None).to_numpy(dtype="datetime64[ns]").astype(np.int64)
+    out = np.where(ts.isna().to_numpy(), np.nan, ns / 1e9)
+    wrong = np.isnan(out) & raw.notna().to_numpy()
+    if wrong.any():
+        entry = bad.setdefault(column, [0, None, None])
+        entry[0] += int(wrong.sum())
+        if entry[1] is None:
+            i = int(np.argmax(wrong))
+            entry[1], entry[2] = int(chunk.index[i]), str(raw.iloc[i])
+    return out
+
+
+def _read_columns(path: Path, source: str, layout: Layout) -> tuple[dict, dict]:
+    import pandas as pd
+
+    sn = layout.sniffed
+    by_header = {h: c for c, h in layout.columns.items()}
+    wanted = list(layout.columns)
     parts: dict[str, list[np.ndarray]] = {c: [] for c in wanted}
     bad: dict[str, list] = {}
     try:
         # index_col=False: rows with more fields than the header must not turn
         # their leading fields into a (tuple) row index.
-        reader = pd.read_csv(path, usecols=wanted, dtype=str, keep_default_na=False,
-                             na_values=[""], chunksize=CHUNK_ROWS, encoding="utf-8-sig",
-                             skipinitialspace=True, index_col=False)
+        reader = pd.read_csv(path, usecols=lambda h: h.strip().strip('"').strip() in by_header,
+                             dtype=str, keep_default_na=False, sep=sn.delimiter,
+                             skiprows=sn.header_line, na_values=[""], chunksize=CHUNK_ROWS,
+                             encoding="utf-8-sig", skipinitialspace=True, index_col=False)
         for chunk in reader:
-            chunk.columns = [c.strip() for c in chunk.columns]
+            chunk.columns = [by_header[c.strip().strip('"').strip()] for c in chunk.columns]
             for c in wanted:
-                num = _numeric(chunk, c, bad)
+                if c == TIME_COLUMN and layout.iso_time:
+                    parts[c].append(_iso_seconds(chunk, c, bad))
+                    continue
+                num = _numeric(chunk, c, bad, sn.decimal)
+                factor, offset = layout.scale.get(c, (1.0, 0.0))
+                if factor != 1.0 or offset != 0.0:
+                    num = num * factor - offset
                 # Samples and pass numbers fit float32 exactly: half the memory.
                 keep64 = c in (TIME_COLUMN, RPM_COLUMN)
                 parts[c].append(num if keep64 else num.astype(np.float32))
@@ -140,8 +160,9 @@ def _grid(t: np.ndarray, source: str, time_name: str = TIME_COLUMN) -> tuple[np.
         raise InputError(source, str(err), time_name, err.t_s) from None
 
 
-def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None) -> Recording:
-    """Read one contract CSV export.
+def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None,
+         input_map: InputMap | None = None) -> Recording:
+    """Read one CSV export: the contract's, or another dialect (sniffed or mapped).
 
     Parameters
     ----------
@@ -149,6 +170,9 @@ def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None)
         The ``.csv`` file.
     machine_file : path-like, optional
         ``--machine FILE``; otherwise ``<stem>.machine.toml`` beside the file.
+    input_map : InputMap, optional
+        Column names, units and dialect (:mod:`pipeline.io.input_map`); what
+        it leaves out is sniffed and recorded in ``recording.processing``.
 
     Returns
     -------
@@ -157,25 +181,23 @@ def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None)
     Raises
     ------
     InputError
-        No ``time_s`` or no accelerometer column, a broken time column, an
-        unreadable file, or no machine parameters.
+        No header row, no time or no accelerometer column (the message
+        names the header, the delimiter guessed and the closest match), a
+        broken time column, an unreadable file, or no machine parameters.
     """
     p = Path(path)
     source = p.name
-    cols = _header(p)
-    if cols is None:
-        raise InputError(source, "cannot read file")
-    if TIME_COLUMN not in cols:
-        raise InputError(source, f"no {TIME_COLUMN!r} column (header: {','.join(cols)})")
-    if not any(c in cols for c in CSV_COLUMNS.values()):
-        raise InputError(source, "no accelerometer column (expected one of "
-                         + ", ".join(CSV_COLUMNS.values()) + ")")
+    try:
+        p.stat()
+    except OSError as err:
+        raise InputError(source, f"cannot read file: {err.strerror or err}") from None
+    layout = resolve_layout(p, source, input_map)
     try:
         with open(p, "rb") as fh:
             sha = hashlib.file_digest(fh, "sha256").hexdigest()
     except OSError as err:
         raise InputError(source, f"cannot read file: {err.strerror or err}") from None
-    data, bad = _read_columns(p, source, cols)
+    data, bad = _read_columns(p, source, layout)
     # An export ends its rows with line breaks: a last row without one was cut
     # short (power loss) and may hold a number cut to fewer digits.
     t_cut = None
@@ -192,6 +214,10 @@ def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None)
                     t0_ns=round(t_first * 1e9), machine=None, machine_source="",
                     channels={}, speed=None)
     rec.record(f"read {source} ({t.size} rows) with pipeline.io.csv_reader")
+    if input_map is not None:
+        rec.record(f"input mapping from {input_map.source}")
+    if layout.notes:
+        rec.record("CSV layout: " + "; ".join(layout.notes))
     if t_cut is not None:
         timed = np.isfinite(t_cut)
         rec.warn("last row has no line break (file cut short?): dropped"

@@ -1,0 +1,167 @@
+"""Which CSV column is which contract channel, in which unit.
+
+The contract's header (``time_s,drum_accel_mps2,...``) reads as it is; any
+other export through its sniffed dialect (:mod:`pipeline.io.csv_dialect`)
+and the input mapping's ``column`` names, matched as written or without
+their unit (``Bandage [g]`` matches ``Bandage``). A unit in brackets is
+converted (``[g]`` -> m/s^2, ``[ms]`` -> s, ``[Hz]`` -> rpm); a mapping's
+``scale`` wins over it. A file that cannot be laid out is refused naming its
+header, the delimiter guessed and the closest match.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..errors import InputError
+from ..recording import ACCEL_CHANNELS, CSV_COLUMNS
+from .csv_dialect import DELIMITERS, Sniffed, first_line_fields, is_iso_time, sniff, split_unit
+from .input_map import ACCEL_UNITS, PASS_NAME, RPM_NAME, RPM_UNITS, TIME_UNITS, InputMap, unit_factor
+from .refusals import csv_refusal
+
+TIME_COLUMN = "time_s"
+RPM_COLUMN = "vibrator_rpm"
+PASS_COLUMN = "pass"
+#: Contract column of each channel, by channel name.
+CONTRACT_COLUMN = {**CSV_COLUMNS, RPM_NAME: RPM_COLUMN, PASS_NAME: PASS_COLUMN}
+
+
+@dataclass(frozen=True)
+class Layout:
+    """A CSV file's layout: dialect, and per contract column its header text and scale.
+
+    ``columns`` maps contract column names (``time_s``, ``drum_accel_mps2``, ...)
+    to the header text; ``scale`` to ``(factor, offset)``, the contract value
+    being ``raw * factor - offset``; ``iso_time`` is True when the time column
+    holds ISO 8601 times (absolute) instead of seconds.
+    """
+
+    sniffed: Sniffed
+    columns: dict[str, str]
+    scale: dict[str, tuple[float, float]] = field(default_factory=dict)
+    iso_time: bool = False
+    notes: list[str] = field(default_factory=list)
+
+
+def contract_header(path: Path) -> list[str] | None:
+    """The first line split at commas when it is the contract's header, else None."""
+    cols = first_line_fields(path, ",")
+    if not cols or TIME_COLUMN not in cols:
+        return None
+    return cols if any(c in cols for c in (*CSV_COLUMNS.values(), RPM_COLUMN)) else None
+
+
+def _find(header: list[str], want: str) -> str | None:
+    if want in header:
+        return want
+    base = split_unit(want)[0]
+    for h in header:
+        if split_unit(h)[0] == base:
+            return h
+    return None
+
+
+def _refuse(source: str, what: str, sn: Sniffed, wanted: dict[str, str], given: bool) -> None:
+    raise InputError(source, csv_refusal(what, sn.header, sn.delimiter, not given, wanted))
+
+
+def _unit(source: str, column: str, channel: str, input_map: InputMap | None
+          ) -> tuple[float, float, str]:
+    """``(factor, offset, how)`` for one column: the mapping's scale, else its unit."""
+    m = input_map.channels.get(channel) if input_map is not None else None
+    offset = m.offset if m is not None else 0.0
+    how = f", offset {m.offset_text}" if m is not None and m.offset_text else ""
+    if m is not None and m.scale_text:
+        return m.factor, offset, f"scale {m.scale_text} (mapping){how}"
+    unit = split_unit(column)[1]
+    if not unit:
+        return 1.0, offset, "contract unit" + how
+    factor = unit_factor(unit, channel)
+    if factor is None:
+        known = (TIME_UNITS if channel == "time" else RPM_UNITS if channel == RPM_NAME
+                 else {"": 1} if channel == PASS_NAME else ACCEL_UNITS)
+        raise InputError(source, f"column {column!r}: unit {unit!r} unknown for {channel} "
+                         f"(known: {', '.join(k for k in known if k)}); set scale in "
+                         f"[input.{channel}]", channel)
+    return factor, offset, f"unit {unit} from the header (x{factor:g}){how}"
+
+
+def _sniffed(path: Path, source: str, input_map: InputMap | None) -> Sniffed:
+    dialect = input_map.csv if input_map is not None else None
+    plain = dialect is None or (dialect.delimiter in (None, ",") and dialect.decimal in
+                                (None, ".") and dialect.header_row in (None, 1))
+    cols = contract_header(path) if plain else None
+    if cols is not None:
+        return Sniffed(",", ".", 0, cols)
+    sn = sniff(path, dialect)
+    if sn is None:
+        first = first_line_fields(path, ",")
+        raise InputError(source, "no header row followed by rows of numbers found (first "
+                         f"line: {','.join(first or [])!r}; tried delimiters "
+                         + " ".join(repr(d) for d in DELIMITERS) + ")")
+    return sn
+
+
+def resolve_layout(path: Path, source: str, input_map: InputMap | None) -> Layout:
+    """The layout of a CSV file, or a refusal naming what was found.
+
+    Raises
+    ------
+    InputError
+        No header row, no time column, no accelerometer column, a column the
+        mapping names that is not there, or a unit that is not known.
+    """
+    sn = _sniffed(path, source, input_map)
+    dialect = input_map.csv if input_map is not None else None
+    given = dialect is not None and dialect.delimiter is not None
+    want_time = (dialect.time_column if dialect is not None and dialect.time_column
+                 else TIME_COLUMN)
+    time_col = _find(sn.header, want_time) or (None if want_time != TIME_COLUMN else next(
+        (h for h in sn.header if split_unit(h) == ("time", "s")), None))
+    if time_col is None:
+        _refuse(source, f"no {want_time!r} column", sn, {"time": want_time}, given)
+    columns = {TIME_COLUMN: time_col}
+    wanted = {}
+    for name, contract in CONTRACT_COLUMN.items():
+        mapped = input_map.column_of(name) if input_map is not None else None
+        hit = _find(sn.header, mapped or contract)
+        if mapped and hit is None:
+            _refuse(source, f"no column {mapped!r} for {name}, as the mapping says", sn,
+                    {name: mapped}, given)
+        if hit is not None:
+            columns[contract] = hit
+        elif name != PASS_NAME:
+            wanted[name] = contract
+    if not any(CSV_COLUMNS[n] in columns for n in ACCEL_CHANNELS):
+        _refuse(source, "no accelerometer column (expected one of "
+                + ", ".join(CSV_COLUMNS.values()) + ")", sn, wanted, given)
+    return _with_units(source, sn, columns, input_map)
+
+
+def _with_units(source: str, sn: Sniffed, columns: dict[str, str],
+                input_map: InputMap | None) -> Layout:
+    by_contract = {v: k for k, v in CONTRACT_COLUMN.items()}
+    scale, notes = {}, list(sn.assumed)
+    time_col = columns[TIME_COLUMN]
+    t_idx = sn.header.index(time_col)
+    fmt = input_map.csv.time_format if input_map is not None else None
+    iso = fmt == "iso" or (fmt is None and len(sn.first_row) > t_idx
+                           and is_iso_time(sn.first_row[t_idx]))
+    if iso:
+        notes.append(f"time column {time_col!r}: ISO 8601 times (absolute)"
+                     + ("" if fmt else " (sniffed)"))
+    else:
+        factor, _, how = _unit(source, time_col, "time", None)
+        scale[TIME_COLUMN] = (factor, 0.0)
+        if time_col != TIME_COLUMN:
+            notes.append(f"time column {time_col!r}: seconds ({how})")
+    for contract, col in columns.items():
+        if contract == TIME_COLUMN:
+            continue
+        channel = by_contract[contract]
+        factor, offset, how = _unit(source, col, channel, input_map)
+        scale[contract] = (factor, offset)
+        if col != contract or how != "contract unit":
+            notes.append(f"{channel} <- column {col!r} ({how})")
+    return Layout(sn, columns, scale, iso, notes)
