@@ -23,6 +23,8 @@ from .refusals import csv_refusal
 TIME_COLUMN = "time_s"
 RPM_COLUMN = "vibrator_rpm"
 PASS_COLUMN = "pass"
+#: The unit in the contract's accelerometer column names.
+UNIT_SUFFIX = "_mps2"
 #: Contract column of each channel, by channel name.
 CONTRACT_COLUMN = {**CSV_COLUMNS, RPM_NAME: RPM_COLUMN, PASS_NAME: PASS_COLUMN}
 
@@ -53,11 +55,15 @@ def contract_header(path: Path) -> list[str] | None:
 
 
 def _find(header: list[str], want: str) -> str | None:
+    """The header field for ``want``: as written, or with the unit in brackets
+    instead of in the name (``drum_accel [g]`` for ``drum_accel_mps2``)."""
     if want in header:
         return want
-    base = split_unit(want)[0]
+    bases = {split_unit(want)[0]}
+    if want.endswith(UNIT_SUFFIX):
+        bases.add(want[:-len(UNIT_SUFFIX)])
     for h in header:
-        if split_unit(h)[0] == base:
+        if split_unit(h)[0] in bases:
             return h
     return None
 

@@ -84,8 +84,10 @@ def test_header_only(bounded, tmp_path):
 
 def test_no_time_column(bounded, tmp_path, good_text):
     path = write(tmp_path, "notime.csv", drop_column(good_text, "time_s"))
-    # Without time_s the file is not recognized as a CSV export at all.
-    read_error(bounded(pio.read, path), path, "unknown log format")
+    # A .csv table of numbers without time_s is a CSV the reader refuses in its
+    # own words: the header it found and the delimiter it guessed.
+    read_error(bounded(pio.read, path), path, "no 'time_s' column (header: drum_accel_mps2,")
+    read_error(bounded(pio.read, path), path, "delimiter ',' guessed")
 
 
 def test_no_accelerometer_column(bounded, tmp_path, good_text):

@@ -18,6 +18,11 @@ from mcap.writer import Writer as McapWriter
 
 from pipeline.model.machine import G_MPS2
 
+REPO = Path(__file__).resolve().parents[1]
+#: The documented profiles (docs/input_mapping.md).
+PROFILES = {name: REPO / "data_samples" / "profiles" / f"{name}.toml"
+            for name in ("ros2_imu", "vendor_json", "daq_semicolon")}
+
 IMU_SCHEMA = """\
 std_msgs/Header header
 geometry_msgs/Quaternion orientation
@@ -78,8 +83,9 @@ def _imu(t_ns: int, z_mps2: float) -> dict:
             "linear_acceleration_covariance": [0.0] * 9}
 
 
-def write_ros2(path: Path, rec, topics=None, metadata=True) -> None:
-    """A ROS 2 bag: one ``sensor_msgs/msg/Imu`` per sample, z up, gravity included."""
+def write_ros2(path: Path, rec, topics=None, metadata=True, extra_metadata=None) -> None:
+    """A ROS 2 bag: one ``sensor_msgs/msg/Imu`` per sample, z up, gravity included;
+    the machine in a ``roller`` record (with ``extra_metadata`` keys) if ``metadata``."""
     from mcap_ros2.writer import Writer
 
     topics = ROS2_TOPICS if topics is None else topics
@@ -88,7 +94,8 @@ def write_ros2(path: Path, rec, topics=None, metadata=True) -> None:
         imu = w.register_msgdef("sensor_msgs/msg/Imu", IMU_SCHEMA)
         f64 = w.register_msgdef("std_msgs/msg/Float64", FLOAT64_SCHEMA)
         if metadata:
-            w.add_metadata("roller", {k: str(v) for k, v in rec.machine.to_mapping().items()})
+            w.add_metadata("roller", {k: str(v) for k, v in rec.machine.to_mapping().items()}
+                           | (extra_metadata or {}))
         streams = []
         for name, topic in topics.items():
             t_ns, v = _samples(rec, name)
