@@ -36,6 +36,9 @@ notebooks: $(STAMP) ## Execute every notebook in place-free mode (nbclient)
 samples: $(STAMP) ## Regenerate data_samples/ bit for bit from fixed seeds
 	$(PY) -m pipeline.simulate.samples $(DATA)
 
+docs: $(STAMP) ## Regenerate docs/outputs.md from the column table (pipeline/outputs/columns.py)
+	$(PY) -m pipeline.outputs.columns --write docs/outputs.md
+
 analyze: $(STAMP) ## Analyze DATA (default data_samples) into OUT (default results)
 	$(PY) -m pipeline analyze $(DATA) --out $(OUT) --workers $(WORKERS)
 
@@ -61,4 +64,4 @@ fuzz: $(STAMP) ## Fuzz each reader with atheris for FUZZ_SECONDS s each (default
 clean: ## Remove results and caches (not the venv)
 	rm -rf $(OUT) .pytest_cache .ruff_cache
 
-.PHONY: help install test lint notebooks samples analyze view view-web bench fuzz clean
+.PHONY: help install test lint notebooks samples docs analyze view view-web bench fuzz clean

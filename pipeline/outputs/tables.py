@@ -5,12 +5,21 @@ columns (indicators, 1-DOF reading, advice...) follow in order of first
 appearance. An empty value (NaN or None) is an empty CSV field and a null in
 Parquet. Floats are printed with 10 significant digits, so a rerun over the
 same inputs gives the same bytes.
+
+Each Parquet field carries its ``unit`` and ``description`` from
+:mod:`pipeline.outputs.columns` as field metadata, and the schema carries
+pandas metadata so that ``pd.read_parquet`` gives yes/no columns as the
+nullable ``boolean`` dtype (not ``object`` when a value is empty) and
+whole-number columns that may be empty as ``Int64``. ``t_start_utc`` and
+``t_end_utc`` are ISO 8601 text in CSV and UTC timestamps in Parquet.
 """
 
 from __future__ import annotations
 
 import csv
+import datetime as dt
 import io
+import json
 import math
 import os
 from collections.abc import Iterable, Mapping, Sequence
@@ -20,22 +29,46 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from ..fit.types import CONTRACT_COLUMNS, PassResult
+from .columns import BY_NAME, UTC_COLUMNS, describe
 from .files import atomic_path, atomic_write_text
 
 FLOAT_FORMAT = "{:.10g}"
 #: Columns whose type is fixed by the contract (others are inferred).
 INT_COLUMNS = ("pass",)
 STRING_COLUMNS = ("source", "status", "message")
+#: Epoch times before this (1990-01-01) are not a clock's absolute time but a
+#: count from the start of the record (a CSV export's time_s): no UTC time.
+ABSOLUTE_AFTER_NS = 631_152_000 * 10**9
+UTC_TYPE = pa.timestamp("us", tz="UTC")
 
 
-def pass_row(result: PassResult) -> dict[str, object]:
-    """The table row of one pass: ``result.row`` with its identity columns ensured."""
+def utc_text(t0_ns: int | None, t_s: float) -> str | None:
+    """ISO 8601 UTC time of ``t_s`` seconds after ``t0_ns`` (µs), or None when the
+    log's clock is not absolute."""
+    if t0_ns is None or t0_ns < ABSOLUTE_AFTER_NS or not math.isfinite(t_s):
+        return None
+    t = dt.datetime(1970, 1, 1, tzinfo=dt.UTC) + dt.timedelta(
+        microseconds=round(t0_ns / 1e3 + t_s * 1e6))
+    return t.strftime("%Y-%m-%dT%H:%M:%S.%fZ")
+
+
+def pass_row(result: PassResult, t0_ns: int | None = None) -> dict[str, object]:
+    """The table row of one pass: ``result.row`` with its identity columns ensured.
+
+    With ``t0_ns`` (the recording's epoch time of its time zero) the row also
+    gets ``t_start_utc`` and ``t_end_utc``, right after the contract's columns.
+    """
     row = dict(result.row)
     row.setdefault("source", result.source)
     row.setdefault("pass", result.pass_no)
     row.setdefault("status", result.status)
     row.setdefault("message", result.message)
-    return row
+    if t0_ns is None:
+        return row
+    first = {c: row.pop(c) for c in CONTRACT_COLUMNS if c in row}
+    utc = {"t_start_utc": utc_text(t0_ns, float(first.get("t_start_s", math.nan))),
+           "t_end_utc": utc_text(t0_ns, float(first.get("t_end_s", math.nan)))}
+    return {**first, **utc, **row}
 
 
 def columns_of(rows: Iterable[Mapping[str, object]]) -> list[str]:
@@ -65,6 +98,8 @@ def column_type(name: str, values: Sequence[object]) -> pa.DataType:
         return pa.int64()
     if name in STRING_COLUMNS:
         return pa.string()
+    if name in UTC_COLUMNS:
+        return UTC_TYPE
     present = [_plain(v) for v in values if not _is_empty(_plain(v))]
     if not present:
         return pa.float64()
@@ -98,6 +133,8 @@ def _arrow_value(v: object, typ: pa.DataType) -> object:
         return int(v)
     if typ == pa.bool_():
         return bool(v)
+    if typ == UTC_TYPE:
+        return dt.datetime.fromisoformat(str(v))
     return str(v)
 
 
@@ -118,12 +155,34 @@ def csv_text(rows: Sequence[Mapping[str, object]]) -> str:
     return buf.getvalue()
 
 
+def _field(name: str, typ: pa.DataType) -> pa.Field:
+    unit, description = describe(name)
+    return pa.field(name, typ, nullable=True,
+                    metadata={"unit": unit, "description": description})
+
+
+def _pandas_metadata(cols: list[str], types: list[pa.DataType]) -> bytes:
+    """pandas metadata naming the nullable dtypes of the yes/no and whole-number
+    columns, so ``pd.read_parquet`` restores them (other columns as inferred)."""
+    ext = []
+    for c, t in zip(cols, types, strict=True):
+        want = BY_NAME[c].pandas if c in BY_NAME else ""
+        if t == pa.bool_() or (t == pa.int64() and want == "Int64"):
+            dtype = "boolean" if t == pa.bool_() else "Int64"
+            ext.append({"name": c, "field_name": c, "pandas_type": str(t), "numpy_type": dtype,
+                        "metadata": None})
+    return json.dumps({"index_columns": [], "column_indexes": [], "columns": ext,
+                       "creator": {"library": "pyarrow", "version": pa.__version__}}).encode()
+
+
 def arrow_table(rows: Sequence[Mapping[str, object]]) -> pa.Table:
-    """The rows as a pyarrow Table with typed, nullable columns."""
+    """The rows as a pyarrow Table with typed, nullable, described columns."""
     cols, types = table_columns(rows)
     arrays = [pa.array([_arrow_value(r.get(c), t) for r in rows], type=t)
               for c, t in zip(cols, types, strict=True)]
-    return pa.Table.from_arrays(arrays, names=cols)
+    schema = pa.schema([_field(c, t) for c, t in zip(cols, types, strict=True)],
+                       metadata={"pandas": _pandas_metadata(cols, types)})
+    return pa.Table.from_arrays(arrays, schema=schema)
 
 
 def write_tables(out_dir: str | os.PathLike, rows: Sequence[Mapping[str, object]]) -> None:

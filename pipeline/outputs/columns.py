@@ -1,0 +1,149 @@
+"""Every column of ``passes.csv`` / ``passes.parquet``: its unit and description.
+
+The one table behind the Parquet field metadata (``unit``, ``description``)
+and ``docs/outputs.md`` (``python -m pipeline.outputs.columns --write
+docs/outputs.md``, or ``make docs``). Adding a column is one line in
+``COLUMNS``; a column a row carries that is not here is still written, with
+an empty description, and ``tests/outputs/test_columns.py`` lists it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import NamedTuple
+
+
+class Column(NamedTuple):
+    """One output column: name, unit (SI; "" when it has none), description, and
+    the dtype a pandas user gets from ``pd.read_parquet`` (for the docs)."""
+
+    name: str
+    unit: str
+    description: str
+    pandas: str = "float64"
+
+
+COLUMNS: tuple[Column, ...] = (
+    # -- the contract's columns, in the contract's order ---------------------------
+    Column("source", "", "input file name", "str"),
+    Column("pass", "", "1-based pass index within the file, in time order", "int64"),
+    Column("t_start_s", "s", "start of the pass window, from the file's first sample"),
+    Column("t_end_s", "s", "end of the pass window, from the file's first sample"),
+    Column("status", "", "ok, not_identifiable, loss_of_contact, model_misfit, bad_data or "
+           "incomplete", "str"),
+    Column("k1_n_per_m", "N/m", "fitted soil stiffness; empty unless the data determine it"),
+    Column("k1_low_n_per_m", "N/m", "lower end of the 95 % interval of k1"),
+    Column("k1_high_n_per_m", "N/m", "upper end of the 95 % interval of k1"),
+    Column("c1_ns_per_m", "N s/m", "fitted viscous soil damping"),
+    Column("omega_n1_rad_s", "rad/s", "first undamped natural frequency of the model at k1"),
+    Column("omega_n2_rad_s", "rad/s", "second undamped natural frequency of the model at k1"),
+    Column("omega_n3_rad_s", "rad/s", "third undamped natural frequency (drum on soil) at k1"),
+    Column("omega_op_rad_s", "rad/s", "median excitation frequency of the pass's steady part"),
+    Column("a1_op_mm", "mm", "displacement amplitude of the drum x1 at omega_op"),
+    Column("ax_op_mm", "mm", "displacement amplitude of the chassis heave x at omega_op"),
+    Column("aphi_op_rad", "rad", "amplitude of the chassis pitch phi at omega_op"),
+    Column("isolation_pct", "%", "100 * (1 - ax_op / a1_op)"),
+    Column("message", "", "why the status is not ok, in words", "str"),
+    # -- v2 columns every version keeps, and the pass's absolute time -------------
+    Column("warnings", "", "what bears on the pass's k1 even when it is ok", "str"),
+    Column("k1_evidence", "", "what k1 stands on: sweep, pulse or empty", "str"),
+    Column("t_start_utc", "", "start of the pass window as UTC time; empty when the log's "
+           "clock is not absolute (a CSV export timed from its start)", "datetime64[us, UTC]"),
+    Column("t_end_utc", "", "end of the pass window as UTC time; empty as t_start_utc",
+           "datetime64[us, UTC]"),
+    # -- the fit's extra columns (pipeline.fit.passfit.EXTRA_COLUMNS) -------------
+    Column("advice", "", "operating advice from the design check, in words", "str"),
+    Column("ccv", "%", "continuous compaction value of the steady part (harmonics "
+           "0.5 to 3 against 0.5 and 1)"),
+    Column("cmv", "", "compaction meter value of the steady part (2nd harmonic over the "
+           "fundamental, scaled)"),
+    Column("fit_residual_rms_mps2", "m/s^2", "RMS of the fit's envelope residual"),
+    Column("interval_method", "", "how the k1 interval was built", "str"),
+    Column("isolation_ok", "", "isolation_pct >= 95; empty when isolation is unknown",
+           "boolean"),
+    Column("k1_contact_n_per_m", "N/m", "contact-force stiffness of the drum alone "
+           "(Anderegg and Kaufmann's k_B style), beside the 3-DOF k1"),
+    Column("k1_linear_n_per_m", "N/m", "the linear fit's k1 where the pass lost contact"),
+    Column("k1_rel_std", "", "1-sigma relative uncertainty of k1 behind the interval"),
+    Column("k1_sdof_n_per_m", "N/m", "the 1-DOF reading m1 * omega_peak^2"),
+    Column("lag_correction_s", "s", "fitted correction of the excitation's time base"),
+    Column("liftoff_fraction", "", "fraction of steady-operation frames judged lifted off"),
+    Column("low_modes_in_band", "", "omega_n1 and omega_n2 lie in the 10-60 rad/s band",
+           "boolean"),
+    Column("n_effective", "", "effective number of independent residuals in the fit"),
+    Column("n_frames_used", "", "decimated residuals in the fit (empty without a fit)",
+           "Int64"),
+    Column("omega_max_rad_s", "rad/s", "highest excitation frequency of the pass"),
+    Column("omega_peak_rad_s", "rad/s", "measured drum resonance peak, run-up and run-down "
+           "averaged"),
+    Column("operating_ratio", "", "omega_op / omega_n3"),
+    Column("pickup_lag_s", "s", "estimated lag of the vibrator speed pickup"),
+    Column("post_resonance_ok", "", "omega_op >= 1.5 omega_n3 (post-resonant operation)",
+           "boolean"),
+    Column("recommended_rpm", "rpm", "vibrator setting for omega = 2 omega_n3"),
+    Column("rmv", "", "resonance meter value of the steady part (half harmonic over the "
+           "fundamental, scaled)"),
+    Column("sensors", "", "full, reduced (a frame sensor missing) or drum_only", "str"),
+    Column("zeta1", "", "damping ratio of the drum-on-soil spring, c1 / (2 sqrt(k1 m1))"),
+)
+
+BY_NAME = {c.name: c for c in COLUMNS}
+#: Columns of UTC times (ISO 8601 text in CSV, timestamps in Parquet).
+UTC_COLUMNS = tuple(c.name for c in COLUMNS if c.pandas.startswith("datetime64"))
+
+
+def describe(name: str) -> tuple[str, str]:
+    """``(unit, description)`` of a column; ``("", "")`` when it is not documented."""
+    c = BY_NAME.get(name)
+    return (c.unit, c.description) if c is not None else ("", "")
+
+
+def undocumented(names) -> list[str]:
+    """The names not in ``COLUMNS``, in order."""
+    return [n for n in names if n not in BY_NAME]
+
+
+def markdown() -> str:
+    """The text of ``docs/outputs.md``."""
+    lines = [
+        "# The pass tables",
+        "",
+        "<!-- generated by `python -m pipeline.outputs.columns --write docs/outputs.md`"
+        " from pipeline/outputs/columns.py; edit that table, not this file -->",
+        "",
+        "`passes.csv` and `passes.parquet` hold one row per pass, the contract's columns "
+        "first. In Parquet each field carries its `unit` and `description` as field "
+        "metadata (`pyarrow.parquet.read_schema(path).field(name).metadata`).",
+        "",
+        "Empty values are empty CSV fields and Parquet nulls. `pandas.read_parquet` gives "
+        "the dtypes below without options: yes/no columns as pandas' nullable `boolean` "
+        "(`<NA>` where unknown), whole numbers that may be empty as `Int64`, UTC times as "
+        "`datetime64[us, UTC]`. In the CSV, yes/no is `true`/`false` and times are ISO 8601 "
+        "(`2026-12-17T09:30:00.000000Z`); read it with "
+        "`pd.read_csv(path, parse_dates=['t_start_utc', 't_end_utc'])`.",
+        "",
+        "| column | unit | pandas dtype | description |",
+        "|---|---|---|---|",
+    ]
+    lines += [f"| `{c.name}` | {c.unit or '-'} | `{c.pandas}` | {c.description} |"
+              for c in COLUMNS]
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m pipeline.outputs.columns",
+                                description="write docs/outputs.md from the column table")
+    p.add_argument("--write", metavar="FILE", help="write the Markdown to FILE (else stdout)")
+    args = p.parse_args(argv)
+    if args.write:
+        from .files import atomic_write_text
+
+        atomic_write_text(args.write, markdown())
+    else:
+        sys.stdout.write(markdown())
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
