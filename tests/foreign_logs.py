@@ -20,7 +20,7 @@ from pipeline.model.machine import G_MPS2
 
 REPO = Path(__file__).resolve().parents[1]
 #: The documented profiles (docs/input_mapping.md).
-PROFILES = {name: REPO / "data_samples" / "profiles" / f"{name}.toml"
+PROFILES = {name: REPO / "docs" / "profiles" / f"{name}.toml"
             for name in ("ros2_imu", "vendor_json", "daq_semicolon")}
 
 IMU_SCHEMA = """\
@@ -127,7 +127,7 @@ def write_vendor_json(path: Path, rec) -> None:
         streams = []
         for name, topic in VENDOR_TOPICS.items():
             t_ns, v = _samples(rec, name)
-            # the vendor logs z down, in g, with gravity: +1 g at rest
+            # the vendor logs z down, in g, with gravity: -1 g at rest
             streams += [(int(t), chans[topic], {"ts_us": int(t // 1000),
                                                 "acc": {"z": round(-(a / G_MPS2) - 1.0, 7)}})
                         for t, a in zip(t_ns, v, strict=True)]
