@@ -17,7 +17,15 @@ from pathlib import Path
 from ..errors import InputError
 from ..recording import ACCEL_CHANNELS, CSV_COLUMNS
 from .csv_dialect import DELIMITERS, Sniffed, first_line_fields, is_iso_time, sniff, split_unit
-from .input_map import ACCEL_UNITS, PASS_NAME, RPM_NAME, RPM_UNITS, TIME_UNITS, InputMap, unit_factor
+from .input_map import (
+    ACCEL_UNITS,
+    PASS_NAME,
+    RPM_NAME,
+    RPM_UNITS,
+    TIME_UNITS,
+    InputMap,
+    unit_factor,
+)
 from .refusals import csv_refusal
 
 TIME_COLUMN = "time_s"

@@ -43,9 +43,16 @@ from ..recording import (
     SpeedSeries,
 )
 from .assemble import clip_runs
-from .grid import MAX_GRID_FACTOR, GridError, first_of_each, fit_grid
 from .csv_dialect import sniff
-from .csv_layout import PASS_COLUMN, RPM_COLUMN, TIME_COLUMN, Layout, contract_header, resolve_layout
+from .csv_layout import (
+    PASS_COLUMN,
+    RPM_COLUMN,
+    TIME_COLUMN,
+    Layout,
+    contract_header,
+    resolve_layout,
+)
+from .grid import MAX_GRID_FACTOR, GridError, first_of_each, fit_grid
 from .input_map import InputMap
 from .machine_file import resolve_machine
 

@@ -14,7 +14,6 @@ arrays are kept.
 
 from __future__ import annotations
 
-import dataclasses
 import hashlib
 import itertools
 import json
@@ -35,12 +34,9 @@ from ..errors import InputError
 from ..model.machine import MachineError
 from ..recording import (
     ACCEL_TOPICS,
-    FLAG_TRUNCATED,
     PASS_TOPIC,
     SPEED_TOPIC,
-    PassMarker,
     Recording,
-    SpeedSeries,
 )
 from .assemble import BlockLog, assemble_channel
 from .fast_protobuf import BatchCollector, FastProtobufDecoderFactory
@@ -48,6 +44,13 @@ from .input_map import InputMap
 from .machine_file import METADATA_SOURCE, resolve_machine, unknown_metadata_keys
 from .mcap_mapped import Mapped
 from .mcap_scan import MAGIC, PARSE_ERRORS, ScanState, scan_records, summary_definitions
+from .mcap_series import (
+    drop_stray_speed,
+    markers,
+    missing_channel,
+    pad_truncated,
+    speed_series,
+)
 from .refusals import mcap_refusal
 from .schemas import ACCEL_BLOCK, PASS_EVENT, SPEED_SAMPLE
 
@@ -56,8 +59,6 @@ SUFFIXES = (".mcap",)
 EXPECTED_SCHEMA = {**dict.fromkeys(ACCEL_TOPICS, ACCEL_BLOCK), SPEED_TOPIC: SPEED_SAMPLE,
                    PASS_TOPIC: PASS_EVENT}
 METADATA_NAME = "roller"
-#: Speed samples timed this far outside the accelerometer data are not believed (s).
-STRAY_S = 60.0
 # What decoding and field extraction of one damaged message can raise.
 _DECODE_ERRORS = PARSE_ERRORS + (DecodeError, TypeError, AttributeError, KeyError)
 
@@ -190,7 +191,7 @@ def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None,
     mapped.build(col, built, pending, info["topics"])
     spans = [(a.origin_ns, a.origin_ns + round(a.values.size * 1e9 / a.rate_hz))
              for a in built.values() if a is not None]
-    _drop_stray_speed(col, spans, pending)
+    drop_stray_speed(col, spans, pending)
     t_first = [a for a, _ in spans]
     if len(col.speed_t_ns):
         t_first.append(min(col.speed_t_ns))
@@ -212,19 +213,19 @@ def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None,
         rec.warn(msg, name, rel(t_ns))
     for topic, name in ACCEL_TOPICS.items():
         if name not in built:
-            _missing(rec, mapped.topic_of(name, topic))
+            missing_channel(rec, mapped.topic_of(name, topic))
         elif built[name] is not None:
             rec.channels[name] = built[name].channel(t0_ns)
             if built[name].sensor:
                 rec.sensors[name] = built[name].sensor
-    rec.speed = _speed(col, t0_ns, rec)
-    rec.pass_markers = _markers(col, t0_ns, rec)
+    rec.speed = speed_series(col, t0_ns, rec)
+    rec.pass_markers = markers(col, t0_ns, rec)
     if any(i.kind == "truncated" for i in state.issues):
         ends = [c.t_end_s for c in rec.channels.values()]
         if not ends and rec.speed is not None and rec.speed.t_s.size:
             ends = [float(rec.speed.t_s[-1])]
         rec.complete_until_s = min(ends) if ends else 0.0
-        _pad_truncated(rec)
+        pad_truncated(rec)
         issue = next(i for i in state.issues if i.kind == "truncated")
         rec.warn(f"data end early, at byte {issue.offset} of {size} ({issue.message}; "
                  "file cut short?): every complete message before kept; data complete until "
@@ -270,11 +271,6 @@ def _position(offset: int, t_s: float | None, message: str = "") -> str:
         return f"t unknown: no message read before byte {offset}"
     at = "" if f"byte {offset}" in message else f"at byte {offset}; "
     return f"{at}the time is that of the last message read before it"
-
-
-def _missing(rec: Recording, topic: str) -> None:
-    """A contract channel with no message: missing over the whole log, from t = 0."""
-    rec.warn("missing channel: no messages in the whole log (from its start)", topic, 0.0)
 
 
 def _refusal(state: ScanState, info: dict, mapped: Mapped) -> str:
@@ -377,81 +373,6 @@ def _decoder(ch: McapChannel, schemas: dict[int, Schema], factories: list[Decode
     unusable[ch.topic] = (f"no decoder for message encoding {ch.message_encoding!r} "
                           f"(schema encoding {getattr(schema, 'encoding', None)!r})")
     return None
-
-
-def _pad_truncated(rec: Recording) -> None:
-    """Extend the channels cut earliest to the end of the longest one, flagged
-    ``FLAG_TRUNCATED`` (NaN), so all channels cover the same span after a cut.
-
-    A channel ending more than ``STRAY_S`` before the others did not stop at the
-    cut, and padding never holds more samples than were read (damaged times or
-    rates must not allocate): such a channel is left as it is, with a warning.
-    """
-    if not rec.channels:
-        return
-    end = max(c.t_end_s for c in rec.channels.values())
-    budget = sum(len(c) for c in rec.channels.values())
-    for name, ch in rec.channels.items():
-        n_more = int(round((end - ch.t_end_s) * ch.rate_hz))
-        if n_more > budget or end - ch.t_end_s > STRAY_S:
-            rec.warn(f"channel ends {end - ch.t_end_s:.3f} s before the others: not "
-                     "padded to the cut", name, ch.t_end_s)
-            continue
-        if n_more > 0:
-            rec.channels[name] = dataclasses.replace(
-                ch, values=np.concatenate([ch.values, np.full(n_more, np.nan, np.float32)]),
-                flags=np.concatenate([ch.flags, np.full(n_more, FLAG_TRUNCATED, np.uint8)]))
-
-
-def _drop_stray_speed(col: _Collector, spans: list[tuple[int, int]],
-                      pending: list) -> None:
-    """Leave out speed samples timed far outside the accelerometer data (a bad clock)."""
-    if not spans or not len(col.speed_t_ns):
-        return
-    t = np.frombuffer(col.speed_t_ns, dtype=np.int64)
-    lo = min(a for a, _ in spans) - STRAY_S * 1e9
-    hi = max(b for _, b in spans) + STRAY_S * 1e9
-    stray = (t < lo) | (t > hi)
-    if stray.any():
-        pending.append((SPEED_TOPIC, f"{int(stray.sum())} speed sample(s) timed more than "
-                        f"{STRAY_S:g} s outside the accelerometer data left out",
-                        int(t[stray][0])))
-        keep = ~stray
-        col.speed_t_ns = array("q", t[keep].tobytes())
-        col.speed_rpm = array("d", np.frombuffer(col.speed_rpm, dtype=np.float64)[keep].tobytes())
-
-
-def _speed(col: _Collector, t0_ns: int, rec: Recording) -> SpeedSeries | None:
-    if not len(col.speed_t_ns):
-        _missing(rec, SPEED_TOPIC)
-        return None
-    t_ns = np.frombuffer(col.speed_t_ns, dtype=np.int64)
-    rpm = np.frombuffer(col.speed_rpm, dtype=np.float64).copy()
-    t_s = (t_ns - t0_ns) / 1e9
-    if np.any(np.diff(t_s) < 0):
-        n_back = int(np.count_nonzero(np.diff(t_s) < 0))
-        rec.warn(f"{n_back} speed sample(s) out of time order; sorted", SPEED_TOPIC,
-                 float(t_s[1:][np.diff(t_s) < 0][0]))
-        order = np.argsort(t_s, kind="stable")
-        t_s, rpm = t_s[order], rpm[order]
-    bad = ~np.isfinite(rpm)
-    rpm[bad] = np.nan
-    if bad.any():
-        rec.warn(f"{int(bad.sum())} invalid speed sample(s) (NaN/null)", SPEED_TOPIC,
-                 float(t_s[bad][0]))
-    return SpeedSeries(t_s, rpm)
-
-
-def _markers(col: _Collector, t0_ns: int, rec: Recording) -> list[PassMarker]:
-    out = []
-    for t_ns, pass_no, event in sorted(col.passes):
-        t_s = (t_ns - t0_ns) / 1e9
-        if event not in ("start", "end") or pass_no < 1:
-            rec.warn(f"pass event {event!r} for pass {pass_no} ignored (expected 'start' or "
-                     "'end', pass >= 1)", PASS_TOPIC, t_s)
-            continue
-        out.append(PassMarker(t_s, pass_no, event))
-    return out
 
 
 def _machine(rec: Recording, path: Path, machine_file, metadata: dict | None) -> None:

@@ -13,7 +13,6 @@ from pipeline.model.machine import G_MPS2
 
 from ..foreign_logs import (
     PROFILES,
-    ROS2_TOPICS,
     write_daq_csv,
     write_ros2,
     write_vendor_json,
