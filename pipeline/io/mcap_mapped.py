@@ -50,25 +50,10 @@ class Mapped:
         """A contract topic whose channel the mapping takes from another topic."""
         return topic in self.dropped
 
-    def decoder(self, ch: McapChannel, schemas: dict[int, Schema], unusable: dict,
-                errors: tuple) -> Callable[[bytes], Any] | None:
-        """The decoder of a mapped channel, or None (the reason in ``unusable``)."""
-        schema = schemas.get(ch.schema_id) if ch.schema_id else None
-        if ch.schema_id and schema is None:
-            unusable[ch.topic] = f"schema id {ch.schema_id} not found in the file"
-            return None
-        for factory in self.factories:
-            try:
-                decode = factory.decoder_for(ch.message_encoding, schema)
-            except errors + (Exception,) as err:  # noqa: BLE001 - a bad schema text
-                unusable[ch.topic] = (f"schema {getattr(schema, 'name', None)!r} unusable: "
-                                      f"{type(err).__name__}: {err}")
-                return None
-            if decode is not None:
-                return decode
-        unusable[ch.topic] = (f"no decoder for message encoding {ch.message_encoding!r} "
-                              f"(schema encoding {getattr(schema, 'encoding', None)!r})")
-        return None
+    def decoder(self, ch: McapChannel, schemas: dict[int, Schema], unusable: dict
+                ) -> Callable[[bytes], Any] | None:
+        """The decoder of a mapped channel, whatever its schema's name."""
+        return find_decoder(ch, schemas, self.factories, unusable)
 
     def add(self, topic: str, obj: Any, log_time_ns: int) -> None:
         self.samples.add(topic, obj, log_time_ns)
@@ -104,6 +89,31 @@ class Mapped:
         assert self.map is not None
         return (f"input mapping from {self.map.source}: "
                 + "; ".join(m.describe() for m in self.map.channels.values()))
+
+
+def find_decoder(ch: McapChannel, schemas: dict[int, Schema], factories: list,
+                 unusable: dict, expected: str | None = None) -> Callable[[bytes], Any] | None:
+    """The first factory's decoder for a channel, or None with the reason in
+    ``unusable[topic]``: its schema missing, not the ``expected`` name, or unusable."""
+    schema = schemas.get(ch.schema_id) if ch.schema_id else None
+    if ch.schema_id and schema is None:
+        unusable[ch.topic] = f"schema id {ch.schema_id} not found in the file"
+        return None
+    if expected is not None and schema is not None and schema.name != expected:
+        unusable[ch.topic] = f"unknown schema {schema.name!r} (expected {expected!r})"
+        return None
+    for factory in factories:
+        try:
+            decode = factory.decoder_for(ch.message_encoding, schema)
+        except Exception as err:  # noqa: BLE001 - a damaged or unparsable schema text
+            name = expected or getattr(schema, "name", None)
+            unusable[ch.topic] = f"schema {name!r} unusable: {err}"
+            return None
+        if decode is not None:
+            return decode
+    unusable[ch.topic] = (f"no decoder for message encoding {ch.message_encoding!r} "
+                          f"(schema encoding {getattr(schema, 'encoding', None)!r})")
+    return None
 
 
 def pass_events(t_ns: np.ndarray, pass_no: np.ndarray) -> list[tuple[int, int, str]]:

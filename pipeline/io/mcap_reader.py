@@ -42,7 +42,7 @@ from .assemble import BlockLog, assemble_channel
 from .fast_protobuf import BatchCollector, FastProtobufDecoderFactory
 from .input_map import InputMap
 from .machine_file import METADATA_SOURCE, resolve_machine, unknown_metadata_keys
-from .mcap_mapped import Mapped
+from .mcap_mapped import Mapped, find_decoder
 from .mcap_scan import MAGIC, PARSE_ERRORS, ScanState, scan_records, summary_definitions
 from .mcap_series import (
     drop_stray_speed,
@@ -330,11 +330,12 @@ def _collect(fh, state: ScanState, mapped: Mapped) -> tuple[_Collector, dict]:
             schema = schemas.get(rec.schema_id)
             topics.setdefault(rec.topic, (schema.name if schema else "", rec.message_encoding))
             if mapped.takes(rec.topic):
-                chans[rec.id] = (rec.topic, mapped.decoder(rec, schemas, unusable, _DECODE_ERRORS))
+                chans[rec.id] = (rec.topic, mapped.decoder(rec, schemas, unusable))
             elif rec.topic not in EXPECTED_SCHEMA or mapped.leaves_out(rec.topic):
                 continue  # a topic neither the contract nor the mapping names
             else:
-                chans[rec.id] = (rec.topic, _decoder(rec, schemas, factories, unusable))
+                chans[rec.id] = (rec.topic, find_decoder(rec, schemas, factories, unusable,
+                                                         EXPECTED_SCHEMA[rec.topic]))
             if isinstance(unusable.get(rec.topic), str):
                 unusable[rec.topic] = (unusable[rec.topic], state.offset)
             encodings.add(rec.message_encoding)
@@ -350,29 +351,6 @@ def _collect(fh, state: ScanState, mapped: Mapped) -> tuple[_Collector, dict]:
               "footer present" if state.footer else "no footer"]
     return col, {"bad": bad, "unusable": unusable, "skipped": skipped, "layout": layout,
                  "topics": topics}
-
-
-def _decoder(ch: McapChannel, schemas: dict[int, Schema], factories: list[DecoderFactory],
-             unusable: dict[str, str]) -> Callable | None:
-    schema = schemas.get(ch.schema_id) if ch.schema_id else None
-    if ch.schema_id and schema is None:
-        unusable[ch.topic] = f"schema id {ch.schema_id} not found in the file"
-        return None
-    expected = EXPECTED_SCHEMA[ch.topic]
-    if schema is not None and schema.name != expected:
-        unusable[ch.topic] = f"unknown schema {schema.name!r} (expected {expected!r})"
-        return None
-    for factory in factories:
-        try:
-            decode = factory.decoder_for(ch.message_encoding, schema)
-        except _DECODE_ERRORS as err:
-            unusable[ch.topic] = f"schema {expected!r} unusable: {err}"
-            return None
-        if decode is not None:
-            return decode
-    unusable[ch.topic] = (f"no decoder for message encoding {ch.message_encoding!r} "
-                          f"(schema encoding {getattr(schema, 'encoding', None)!r})")
-    return None
 
 
 def _machine(rec: Recording, path: Path, machine_file, metadata: dict | None) -> None:
