@@ -184,3 +184,28 @@ def test_iso_time_column_gives_absolute_time(tmp_path):
     assert got.iso(0.0) == "2026-12-17T09:30:00Z"
     assert got.channels["drum_accel"].rate_hz == 1000.0
     np.testing.assert_allclose(got.channels["drum_accel"].values[:3], [0.0, 0.5, 1.0])
+
+
+def test_per_sample_rate_and_gaps_come_from_the_stamps():
+    from pipeline.io.per_sample import assemble_samples
+    from pipeline.recording import FLAG_DROPPED
+
+    t0 = 1_781_690_000_000_000_000
+    t_ns = t0 + np.arange(2000, dtype=np.int64) * 2_000_000  # 500 Hz
+    v = np.sin(np.arange(2000) * 0.1)
+    keep = np.ones(2000, bool)
+    keep[700:750] = False  # 50 messages lost
+    order = np.flatnonzero(keep)
+    order[[10, 11]] = order[[11, 10]]  # two out of order
+    order = np.concatenate([order, order[[500]]])  # one repeated
+    warned = []
+    a = assemble_samples("drum_accel", t_ns[order], v[order],
+                         lambda msg, t: warned.append((msg, t)))
+    assert a.rate_hz == 500.0 and a.origin_ns == t0 and a.values.size == 2000
+    assert np.all(a.flags[700:750] == FLAG_DROPPED) and not a.flags[:700].any()
+    np.testing.assert_allclose(a.values[keep], v[keep], rtol=1e-6, atol=1e-6)
+    words = " | ".join(m for m, _ in warned)
+    assert "50 sample(s) missing (gaps in the stamps)" in words
+    assert "out of stamp order" in words and "1 repeated sample(s)" in words
+    (gap_t,) = [t for m, t in warned if "gaps in the stamps" in m]
+    assert gap_t == t0 + 700 * 2_000_000  # the warning says where the gap starts
