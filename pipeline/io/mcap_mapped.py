@@ -9,6 +9,7 @@ out, so one channel never has two sources.
 
 from __future__ import annotations
 
+from array import array
 from collections.abc import Callable
 from typing import Any
 
@@ -19,10 +20,13 @@ from mcap_protobuf.decoder import DecoderFactory as ProtobufDecoderFactory
 from mcap_ros2.decoder import DecoderFactory as Ros2DecoderFactory
 
 from ..recording import ACCEL_TOPICS, PASS_TOPIC, SPEED_TOPIC
+from .cdr_fast import FastCdr, Unsupported
 from .input_map import LOG_TIME, PASS_NAME, RPM_NAME, InputMap
 from .per_sample import SampleCollector, assemble_samples
 
 #: The contract topic of each channel a mapping may name.
+#: Messages of a ROS 2 topic read at once.
+BATCH = 8192
 CONTRACT_TOPIC = {**{name: topic for topic, name in ACCEL_TOPICS.items()},
                   RPM_NAME: SPEED_TOPIC, PASS_NAME: PASS_TOPIC}
 
@@ -37,6 +41,9 @@ class Mapped:
         self.factories = [Ros2DecoderFactory(), json_factory, ProtobufDecoderFactory()]
         mapped = set(input_map.channels) if input_map is not None else set()
         self.dropped = {CONTRACT_TOPIC[c] for c in mapped} - set(self.by_topic)
+        self._fast: dict[str, FastCdr] = {}
+        self._batches: dict[str, tuple[list[bytes], array, Callable]] = {}
+        self.bad: dict[str, list] = {}  # topic -> [count, first log time, error]
 
     def topic_of(self, channel: str, default: str) -> str:
         """The topic a channel is read from."""
@@ -52,21 +59,80 @@ class Mapped:
 
     def decoder(self, ch: McapChannel, schemas: dict[int, Schema], unusable: dict
                 ) -> Callable[[bytes], Any] | None:
-        """The decoder of a mapped channel, whatever its schema's name."""
-        return find_decoder(ch, schemas, self.factories, unusable)
+        """The decoder of a mapped channel, whatever its schema's name; a ROS 2
+        topic also gets a batched reader of its numeric fields."""
+        decode = find_decoder(ch, schemas, self.factories, unusable)
+        schema = schemas.get(ch.schema_id)
+        if (decode is not None and schema is not None and schema.encoding == "ros2msg"
+                and ch.message_encoding == "cdr" and ch.topic not in self._fast):
+            try:
+                self._fast[ch.topic] = FastCdr(schema.name, schema.data.decode(),
+                                               self.samples.paths(ch.topic))
+            except (Unsupported, UnicodeDecodeError):
+                pass  # the library's decoder alone
+        return decode
 
-    def add(self, topic: str, obj: Any, log_time_ns: int) -> None:
+    def add(self, topic: str, data: bytes, log_time_ns: int, decode: Callable) -> None:
+        """One message of a mapped topic: into the batch of a ROS 2 topic, else decoded."""
+        if topic in self._fast:
+            batch = self._batches.setdefault(topic, ([], array("q"), decode))
+            batch[0].append(data)
+            batch[1].append(log_time_ns)
+            if len(batch[0]) >= BATCH:
+                self._flush(topic)
+            return
+        self._one(topic, data, log_time_ns, decode)
+
+    def _one(self, topic: str, data: bytes, log_time_ns: int, decode: Callable) -> None:
+        try:
+            obj = decode(data)
+        except Exception as err:  # noqa: BLE001 - a damaged payload: counted, skipped
+            entry = self.bad.setdefault(topic, [0, log_time_ns, f"{type(err).__name__}: {err}"])
+            entry[0] += 1
+            return
         self.samples.add(topic, obj, log_time_ns)
+
+    def _flush(self, topic: str) -> None:
+        """A batch read with numpy, checked against the decoder on one message per layout."""
+        payloads, log_times, decode = self._batches.pop(topic)
+        if not payloads:
+            return
+        t_log = np.frombuffer(log_times, dtype=np.int64)
+        try:
+            fast_cdr = self._fast[topic]
+            got = fast_cdr.extract(payloads)
+            # each layout found is checked on the message it was found from
+            ref = SampleCollector(self.by_topic)
+            for k in fast_cdr.walked:
+                ref.add(topic, decode(payloads[k]), int(t_log[k]))
+            at = np.asarray(fast_cdr.walked)
+            fast = SampleCollector(self.by_topic)
+            fast.add_many(topic, {p: v[at] for p, v in got.items()},
+                          {p: v[at] for p, v in got.items() if v.dtype == np.int64}, t_log[at])
+            if not all(np.array_equal(a, b, equal_nan=True) for c in ref.series
+                       for a, b in zip(ref.arrays(c), fast.arrays(c), strict=True)):
+                raise Unsupported("batched reading disagrees with the decoder")
+        except Exception:  # noqa: BLE001 - any doubt: the library's decoder, message by message
+            del self._fast[topic]
+            for data, t in zip(payloads, t_log, strict=True):
+                self._one(topic, data, int(t), decode)
+            return
+        self.samples.add_many(topic, got, {p: v for p, v in got.items() if v.dtype == np.int64},
+                              t_log)
 
     def build(self, col, built: dict, pending: list, topics: dict) -> None:
         """Mapped accelerations into ``built``, speed and pass numbers into ``col``."""
         if self.map is None:
             return
+        for topic in list(self._batches):
+            self._flush(topic)
 
         def later(channel: str) -> Callable[[str, int | None], None]:
             return lambda msg, t_ns: pending.append((channel, msg, t_ns))
 
         self.samples.report(topics, lambda c, msg, t: pending.append((c, msg, t)))
+        for topic, (count, t_ns, err) in self.bad.items():
+            pending.append((topic, f"{count} undecodable message(s) skipped: {err}", t_ns))
         for name in self.samples.accel_channels():
             t_ns, v = self.samples.arrays(name)
             built[name] = assemble_samples(name, t_ns, v, later(name))

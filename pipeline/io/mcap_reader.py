@@ -314,11 +314,7 @@ def _collect(fh, state: ScanState, mapped: Mapped) -> tuple[_Collector, dict]:
                     skipped.setdefault(topic, [0, rec.log_time])[0] += 1
                 continue
             if mapped.takes(topic):
-                try:
-                    mapped.add(topic, decode(rec.data), rec.log_time)
-                except _DECODE_ERRORS as err:
-                    entry = bad.setdefault(topic, [0, rec.log_time, f"{type(err).__name__}: {err}"])
-                    entry[0] += 1
+                mapped.add(topic, rec.data, rec.log_time, decode)
                 continue
             if not batch.offer(topic, decode, rec):
                 slow(topic, decode, rec)

@@ -86,6 +86,29 @@ class SampleCollector:
             s.t_ns.append(t)
             s.values.append(v * m.factor - m.offset)
 
+    def add_many(self, topic: str, fields: dict[str, np.ndarray], stamps: dict[str, np.ndarray],
+                 log_time_ns: np.ndarray) -> None:
+        """Take each mapped channel's values and times from a batch of messages:
+        ``fields[path]`` the values, ``stamps[path]`` a ``{sec, nanosec}`` stamp as
+        epoch ns (a numeric time field is in ``fields``)."""
+        for s in self._by_topic.get(topic, ()):
+            m = s.map
+            if m.time == LOG_TIME:
+                t = log_time_ns
+            elif m.time in stamps:
+                t = stamps[m.time]
+            else:
+                t = np.round(fields[m.time] * (TIME_UNITS[m.time_unit] * 1e9)).astype(np.int64)
+            s.t_ns.frombytes(np.asarray(t, np.int64).tobytes())
+            s.values.frombytes((fields[m.field] * m.factor - m.offset).tobytes())
+
+    def paths(self, topic: str) -> list[str]:
+        """The field paths the mapping reads from a topic (values and times)."""
+        out = []
+        for s in self._by_topic.get(topic, ()):
+            out += [s.map.field] + ([] if s.map.time == LOG_TIME else [s.map.time])
+        return list(dict.fromkeys(out))
+
     def report(self, topics: dict[str, tuple[str, str]], warn: Callable[[str, str, int], None]
                ) -> None:
         """Warnings for messages whose value or time could not be taken."""
