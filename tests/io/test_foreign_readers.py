@@ -209,3 +209,23 @@ def test_per_sample_rate_and_gaps_come_from_the_stamps():
     assert "out of stamp order" in words and "1 repeated sample(s)" in words
     (gap_t,) = [t for m, t in warned if "gaps in the stamps" in m]
     assert gap_t == t0 + 700 * 2_000_000  # the warning says where the gap starts
+
+
+def test_a_mapped_pass_number_gives_markers(tmp_path):
+    from pipeline.io.mcap_mapped import pass_events
+
+    t = np.arange(6, dtype=np.int64) * 10
+    assert pass_events(t, np.array([0, 1, 1, 0, 2, 2.0])) == [
+        (10, 1, "start"), (30, 1, "end"), (40, 2, "start")]
+    rows = ["Zeit [s];Bandage [g];Durchgang"]
+    rows += [f"{i / 1000:.3f};0,01;{1 if 100 <= i < 300 else 0}".replace(".", ",", 1)
+             for i in range(400)]
+    p = tmp_path / "passes.csv"
+    p.write_text("\n".join(rows) + "\n")
+    profile = tmp_path / "p.toml"
+    profile.write_text('[input.csv]\ntime_column = "Zeit [s]"\n'
+                       '[input.drum_accel]\ncolumn = "Bandage [g]"\n'
+                       '[input.pass]\ncolumn = "Durchgang"\n')
+    got = pio.read(p, machine_file="paper", input_file=profile)
+    assert [(round(m.t_s, 3), m.pass_no, m.event) for m in got.pass_markers] == [
+        (0.1, 1, "start"), (0.3, 1, "end")]
