@@ -278,10 +278,11 @@ def _refusal(state: ScanState, info: dict, mapped: Mapped) -> str:
     lost = "; ".join(i.message for i in state.issues[:3])
     expected = [*mapped.by_topic, *(t for t in EXPECTED_SCHEMA if not mapped.leaves_out(t)
                                     and t not in mapped.by_topic)]
-    wanted = {name: topic for topic, name in ACCEL_TOPICS.items()} | {"vibrator_rpm": SPEED_TOPIC}
+    # each channel's topic, as the mapping names it, for the closest-match hint
+    wanted = {name: mapped.topic_of(name, topic) for topic, name in ACCEL_TOPICS.items()}
+    wanted["vibrator_rpm"] = mapped.topic_of("vibrator_rpm", SPEED_TOPIC)
     unusable = {t: why for t, (why, _) in info["unusable"].items()}
-    return mcap_refusal(expected, info["topics"], unusable, lost,
-                        {} if mapped.map is not None else wanted)
+    return mcap_refusal(expected, info["topics"], unusable, lost, wanted)
 
 
 def _collect(fh, state: ScanState, mapped: Mapped) -> tuple[_Collector, dict]:

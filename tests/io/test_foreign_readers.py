@@ -229,3 +229,17 @@ def test_a_mapped_pass_number_gives_markers(tmp_path):
     got = pio.read(p, machine_file="paper", input_file=profile)
     assert [(round(m.t_s, 3), m.pass_no, m.event) for m in got.pass_markers] == [
         (0.1, 1, "start"), (0.3, 1, "end")]
+
+
+def test_a_mapped_topic_not_in_the_file_gets_the_closest(tmp_path, rec):
+    p = tmp_path / "bag.mcap"
+    write_ros2(p, rec, topics={"drum_accel": "/imu/drum_z"})
+    profile = tmp_path / "p.toml"
+    profile.write_text('[input.drum_accel]\ntopic = "/imu/drum"\nfield = "linear_acceleration.z"\n'
+                       '[input.vibrator_rpm]\ntopic = "/vibrator/rpm_x"\nfield = "data"\n'
+                       'time = "log_time"\n')
+    with pytest.raises(InputError) as err:
+        pio.read(p, input_file=profile)
+    msg = str(err.value)
+    assert msg.startswith("bag.mcap: no contract data (/imu/drum, /vibrator/rpm_x")
+    assert "did you mean /imu/drum_z -> drum_accel, /vibrator/rpm -> vibrator_rpm?" in msg
