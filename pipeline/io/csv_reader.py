@@ -1,6 +1,11 @@
-"""Read the contract's CSV export into a :class:`~pipeline.recording.Recording`.
+"""Read a CSV export into a :class:`~pipeline.recording.Recording`.
 
 ``time_s,drum_accel_mps2,frame_front_accel_mps2,frame_rear_accel_mps2,vibrator_rpm[,pass]``
+
+Other exports (another delimiter, decimal commas, a preamble, units in
+brackets, other column names, ISO times) are laid out by
+:mod:`pipeline.io.csv_layout` from the sniffed dialect and the input mapping;
+what was assumed goes into the processing record.
 
 - Read in chunks (pandas, C engine), so memory holds only the numeric arrays.
 - A UTF-8 byte-order mark and Windows line ends are accepted. A last row

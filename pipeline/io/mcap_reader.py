@@ -6,6 +6,11 @@ small factory returning ``json.loads``, ``protobuf`` by
 ``mcap_protobuf.decoder.DecoderFactory`` from the file's ``FileDescriptorSet``.
 No compiled-in message class is used, so both encodings read through one path.
 
+Topics an input mapping names (per-sample messages such as ROS 2
+``sensor_msgs/msg/Imu`` in CDR, or a vendor's JSON) are read through
+:mod:`pipeline.io.mcap_mapped`; a file with no usable data is refused naming
+its topics with their schemas and encodings (:mod:`pipeline.io.refusals`).
+
 Records come from :mod:`pipeline.io.mcap_scan`, which survives files cut
 short and damaged chunks; blocks become uniform channels in
 :mod:`pipeline.io.assemble`. Messages stream through: per channel only compact

@@ -38,12 +38,18 @@ def field_at(obj: Any, path: str) -> Any:
     return obj
 
 
+#: Seconds and nanoseconds of a stamp struct: ROS 2, Foxglove JSON, protobuf Timestamp.
+STAMP_PARTS = (("sec", "nanosec"), ("sec", "nsec"), ("seconds", "nanos"))
+
+
 def stamp_ns(value: Any, unit: str) -> int:
-    """Epoch ns of a stamp: a ROS ``{sec, nanosec}`` struct, or a number in ``unit``."""
-    if isinstance(value, dict):
-        return int(value["sec"]) * 1_000_000_000 + int(value.get("nanosec", 0))
-    if hasattr(value, "sec"):
-        return int(value.sec) * 1_000_000_000 + int(getattr(value, "nanosec", 0))
+    """Epoch ns of a stamp: a ``{sec, nanosec}`` struct (ROS 2; also ``{sec, nsec}``,
+    ``{seconds, nanos}``), or a number in ``unit``."""
+    for sec, frac in STAMP_PARTS:
+        if isinstance(value, dict) and sec in value:
+            return int(value[sec]) * 1_000_000_000 + int(value.get(frac, 0))
+        if not isinstance(value, dict) and hasattr(value, sec):
+            return int(getattr(value, sec)) * 1_000_000_000 + int(getattr(value, frac, 0))
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise TypeError(f"stamp {value!r} is not a time")
     if isinstance(value, int) and unit == "ns":

@@ -243,3 +243,17 @@ def test_a_mapped_topic_not_in_the_file_gets_the_closest(tmp_path, rec):
     msg = str(err.value)
     assert msg.startswith("bag.mcap: no contract data (/imu/drum, /vibrator/rpm_x")
     assert "did you mean /imu/drum_z -> drum_accel, /vibrator/rpm -> vibrator_rpm?" in msg
+
+
+def test_stamp_structs_of_other_loggers():
+    from types import SimpleNamespace
+
+    from pipeline.io.per_sample import stamp_ns
+
+    ns = 1_781_690_000_123_456_789
+    sec, frac = divmod(ns, 10**9)
+    assert stamp_ns({"sec": sec, "nanosec": frac}, "ns") == ns  # ROS 2
+    assert stamp_ns({"sec": sec, "nsec": frac}, "ns") == ns  # Foxglove JSON
+    assert stamp_ns(SimpleNamespace(seconds=sec, nanos=frac), "ns") == ns  # protobuf Timestamp
+    assert stamp_ns(ns // 1000, "us") == ns // 1000 * 1000
+    assert stamp_ns(ns, "ns") == ns
