@@ -45,11 +45,12 @@ STAMP_PARTS = (("sec", "nanosec"), ("sec", "nsec"), ("seconds", "nanos"))
 def stamp_ns(value: Any, unit: str) -> int:
     """Epoch ns of a stamp: a ``{sec, nanosec}`` struct (ROS 2; also ``{sec, nsec}``,
     ``{seconds, nanos}``), or a number in ``unit``."""
+    def part(name: str) -> Any:
+        return value.get(name) if isinstance(value, dict) else getattr(value, name, None)
+
     for sec, frac in STAMP_PARTS:
-        if isinstance(value, dict) and sec in value:
-            return int(value[sec]) * 1_000_000_000 + int(value.get(frac, 0))
-        if not isinstance(value, dict) and hasattr(value, sec):
-            return int(getattr(value, sec)) * 1_000_000_000 + int(getattr(value, frac, 0))
+        if part(sec) is not None and part(frac) is not None:
+            return int(part(sec)) * 1_000_000_000 + int(part(frac))
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise TypeError(f"stamp {value!r} is not a time")
     if isinstance(value, int) and unit == "ns":
