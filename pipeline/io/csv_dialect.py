@@ -13,7 +13,7 @@ import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .input_map import CsvDialect
+from .input_map import ACCEL_UNITS, RPM_UNITS, TIME_UNITS, CsvDialect
 
 #: Delimiters tried, in order of preference on a tie.
 DELIMITERS = (",", ";", "\t", "|")
@@ -24,6 +24,7 @@ AGREE_LINES = 3
 _UNIT = re.compile(r"^(.*?)\s*\[([^\]]*)\]\s*$")
 _COMMA_NUMBER = re.compile(r"^[-+]?\d+,\d+(?:[eE][-+]?\d+)?$")
 _DOT_NUMBER = re.compile(r"^[-+]?\d*\.\d+(?:[eE][-+]?\d+)?$")
+KNOWN_UNITS = {*ACCEL_UNITS, *RPM_UNITS, *TIME_UNITS, "-"}
 _ISO = re.compile(r"^\d{4}-\d{2}-\d{2}[T ]\d{2}:\d{2}")
 
 
@@ -37,11 +38,14 @@ class Sniffed:
     header_line : int
         0-based line index of the header row (lines before it are skipped).
     header : list of str
-        The header fields as written (quotes and spaces stripped).
+        The header fields as written (quotes and spaces stripped); with a
+        units row under the names, ``name [unit]``.
     first_row : list of str
         The first data row's fields (for the time format).
     assumed : list of str
         Each guess in words, for the processing record.
+    units_line : int or None
+        0-based line index of a row of units under the header, skipped.
     """
 
     delimiter: str
@@ -50,6 +54,17 @@ class Sniffed:
     header: list[str]
     first_row: list[str] = field(default_factory=list)
     assumed: list[str] = field(default_factory=list)
+    units_line: int | None = None
+
+    def raw_name(self, header_field: str) -> str:
+        """The header field as the header row writes it (without a units row's unit)."""
+        return split_unit(header_field)[0] if self.units_line is not None else header_field
+
+    def skiprows(self) -> int | list[int]:
+        """Lines pandas skips: the preamble, and a units row under the header."""
+        if self.units_line is None:
+            return self.header_line
+        return [*range(self.header_line), self.units_line]
 
 
 def split_unit(name: str) -> tuple[str, str]:
@@ -101,6 +116,20 @@ def _header_at(lines: list[str], delimiter: str) -> int | None:
     return None
 
 
+def _is_unit(text: str) -> bool:
+    t = text.strip().strip("[]()").strip()
+    return t == "" or t in KNOWN_UNITS or t.lower() in KNOWN_UNITS
+
+
+def _units_row(lines: list[str], h: int, delimiter: str) -> bool:
+    """True when line ``h`` is a row of units under a row of names (DAQ style)."""
+    if h == 0:
+        return False
+    names, units = _fields(lines[h - 1], delimiter), _fields(lines[h], delimiter)
+    return (len(names) == len(units) and any(u.strip() for u in units)
+            and all(_is_unit(u) for u in units) and not all(_numberish(n) for n in names))
+
+
 def _decimal(rows: list[list[str]], delimiter: str) -> str:
     cells = [c for r in rows for c in r]
     if delimiter != "," and any(_COMMA_NUMBER.match(c) for c in cells) and not any(
@@ -127,7 +156,11 @@ def sniff(path: str | Path, given: CsvDialect | None = None) -> Sniffed | None:
             h = _header_at(lines, delimiter)
         if h is None:
             continue
-        rows = [_fields(line, delimiter) for line in lines[h + 1:h + 1 + 50] if line.strip()]
+        units_line = None
+        if given.header_row is None and _units_row(lines, h, delimiter):
+            units_line, h = h, h - 1
+        start = h + 1 if units_line is None else units_line + 1
+        rows = [_fields(line, delimiter) for line in lines[start:start + 50] if line.strip()]
         decimal = given.decimal or _decimal(rows, delimiter)
         assumed = []
         if not given.delimiter:
@@ -137,8 +170,13 @@ def sniff(path: str | Path, given: CsvDialect | None = None) -> Sniffed | None:
         if given.header_row is None:
             assumed.append(f"header row at line {h + 1} (sniffed"
                            + (f"; {h} line(s) before it skipped)" if h else ")"))
-        return Sniffed(delimiter, decimal, h, _fields(lines[h], delimiter),
-                       rows[0] if rows else [], assumed)
+        header = _fields(lines[h], delimiter)
+        if units_line is not None:
+            units = [u.strip("[]()").strip() for u in _fields(lines[units_line], delimiter)]
+            header = [f"{n} [{u}]" if u else n for n, u in zip(header, units, strict=True)]
+            assumed.append(f"units row at line {units_line + 1} (sniffed)")
+        return Sniffed(delimiter, decimal, h, header, rows[0] if rows else [], assumed,
+                       units_line)
     return None
 
 

@@ -121,7 +121,7 @@ def _read_columns(path: Path, source: str, layout: Layout) -> tuple[dict, dict]:
     import pandas as pd
 
     sn = layout.sniffed
-    by_header = {h: c for c, h in layout.columns.items()}
+    by_header = {sn.raw_name(h): c for c, h in layout.columns.items()}
     wanted = list(layout.columns)
     parts: dict[str, list[np.ndarray]] = {c: [] for c in wanted}
     bad: dict[str, list] = {}
@@ -130,7 +130,7 @@ def _read_columns(path: Path, source: str, layout: Layout) -> tuple[dict, dict]:
         # their leading fields into a (tuple) row index.
         reader = pd.read_csv(path, usecols=lambda h: h.strip().strip('"').strip() in by_header,
                              dtype=str, keep_default_na=False, sep=sn.delimiter,
-                             skiprows=sn.header_line, na_values=[""], chunksize=CHUNK_ROWS,
+                             skiprows=sn.skiprows(), na_values=[""], chunksize=CHUNK_ROWS,
                              encoding="utf-8-sig", skipinitialspace=True, index_col=False)
         for chunk in reader:
             chunk.columns = [by_header[c.strip().strip('"').strip()] for c in chunk.columns]

@@ -257,3 +257,19 @@ def test_stamp_structs_of_other_loggers():
     assert stamp_ns(SimpleNamespace(seconds=sec, nanos=frac), "ns") == ns  # protobuf Timestamp
     assert stamp_ns(ns // 1000, "us") == ns // 1000 * 1000
     assert stamp_ns(ns, "ns") == ns
+
+
+def test_a_units_row_under_the_header(tmp_path, rec):
+    # DAQ exports often put the units in a row of their own under the names
+    rows = ["Zeit;Bandage;Drehzahl", "s;g;1/min"]
+    drum = rec.channels["drum_accel"].values
+    rows += [f"{i / 1000:.3f};{drum[i] / G_MPS2:.7f};1500".replace(".", ",") for i in range(400)]
+    p = tmp_path / "units_row.csv"
+    p.write_text("\n".join(rows) + "\n")
+    profile = tmp_path / "p.toml"
+    profile.write_text('[input.csv]\ntime_column = "Zeit"\n[input.drum_accel]\ncolumn = "Bandage"\n'
+                       '[input.vibrator_rpm]\ncolumn = "Drehzahl"\n')
+    got = pio.read(p, machine_file="paper", input_file=profile)
+    np.testing.assert_allclose(got.channels["drum_accel"].values, drum[:400], atol=2e-6 * G_MPS2)
+    layout = next(s for s in got.processing if s.startswith("CSV layout"))
+    assert "units row at line 2 (sniffed)" in layout and "unit g from the header" in layout
