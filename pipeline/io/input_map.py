@@ -141,6 +141,10 @@ class InputMap:
                 out.setdefault(m.topic, []).append(m)
         return out
 
+    def names_csv(self) -> bool:
+        """True when the mapping is for CSV exports (columns or an [input.csv] table)."""
+        return self.csv != CsvDialect() or any(m.column for m in self.channels.values())
+
     def column_of(self, channel: str) -> str | None:
         m = self.channels.get(channel)
         return m.column if m is not None and m.column else None

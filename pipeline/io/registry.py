@@ -60,8 +60,10 @@ def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None,
     p = Path(path)
     if not p.is_file():
         raise InputError(p.name, "no such file" if not p.exists() else "not a regular file")
+    input_map = resolve_input(p, input_file, machine_file)
     fmt = detect_format(p)
+    if fmt is None and input_map is not None and input_map.names_csv() and csv_reader.sniff(p):
+        fmt = csv_reader  # a DAQ export under another suffix (.txt, .dat), mapped as CSV
     if fmt is None:
         raise UnknownFormatError(p.name, f"unknown log format; supported: {supported()}")
-    input_map = resolve_input(p, input_file, machine_file)
     return fmt.read(p, machine_file=machine_file, input_map=input_map)

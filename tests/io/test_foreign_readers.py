@@ -273,3 +273,12 @@ def test_a_units_row_under_the_header(tmp_path, rec):
     np.testing.assert_allclose(got.channels["drum_accel"].values, drum[:400], atol=2e-6 * G_MPS2)
     layout = next(s for s in got.processing if s.startswith("CSV layout"))
     assert "units row at line 2 (sniffed)" in layout and "unit g from the header" in layout
+
+
+def test_a_mapped_export_under_another_suffix(tmp_path, rec):
+    p = tmp_path / "export.txt"
+    write_daq_csv(p, rec)
+    with pytest.raises(InputError, match="unknown log format"):
+        pio.read(p, machine_file="paper")
+    got = pio.read(p, machine_file="paper", input_file=PROFILES["daq_semicolon"])
+    _close(got, rec, tol=2e-6 * G_MPS2)
