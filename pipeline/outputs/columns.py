@@ -120,8 +120,10 @@ def markdown() -> str:
         "the dtypes below without options: yes/no columns as pandas' nullable `boolean` "
         "(`<NA>` where unknown), whole numbers that may be empty as `Int64`, UTC times as "
         "`datetime64[us, UTC]`. In the CSV, yes/no is `true`/`false` and times are ISO 8601 "
-        "(`2026-12-17T09:30:00.000000Z`); read it with "
-        "`pd.read_csv(path, parse_dates=['t_start_utc', 't_end_utc'])`.",
+        "(`2026-12-17T09:30:00.000000Z`); plain `pd.read_csv` gives a yes/no column with an "
+        "empty value as `object`, so read it as "
+        "`pd.read_csv(path, dtype_backend='numpy_nullable', "
+        "parse_dates=['t_start_utc', 't_end_utc'])` for the same dtypes.",
         "",
         "| column | unit | pandas dtype | description |",
         "|---|---|---|---|",
