@@ -73,3 +73,8 @@ def test_pandas_gets_nullable_booleans_not_object(tmp_path, file_result):
     assert str(df["post_resonance_ok"].dtype) == "boolean"
     assert str(df["n_frames_used"].dtype) == "Int64" and df["n_frames_used"].iloc[0] == 237
     assert str(df["pass"].dtype) == "int64" and str(df["k1_n_per_m"].dtype) == "float64"
+    # the CSV, read as docs/outputs.md says, gives the same dtypes
+    csv = pd.read_csv(tmp_path / "passes.csv", dtype_backend="numpy_nullable",
+                      parse_dates=["t_start_utc", "t_end_utc"])
+    assert str(csv["isolation_ok"].dtype) == "boolean" and csv["isolation_ok"].isna().iloc[1]
+    assert str(csv["n_frames_used"].dtype) == "Int64"
