@@ -39,7 +39,8 @@ class Mapped:
         self.by_topic = input_map.by_topic() if input_map is not None else {}
         self.samples = SampleCollector(self.by_topic)
         self.factories = [Ros2DecoderFactory(), json_factory, ProtobufDecoderFactory()]
-        mapped = set(input_map.channels) if input_map is not None else set()
+        # only a channel mapped to a topic leaves its contract topic out
+        mapped = {c for c, m in input_map.channels.items() if m.topic} if input_map else set()
         self.dropped = {CONTRACT_TOPIC[c] for c in mapped} - set(self.by_topic)
         self._fast: dict[str, FastCdr] = {}
         self._batches: dict[str, tuple[list[bytes], array, Callable]] = {}

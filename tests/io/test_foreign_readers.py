@@ -282,3 +282,12 @@ def test_a_mapped_export_under_another_suffix(tmp_path, rec):
         pio.read(p, machine_file="paper")
     got = pio.read(p, machine_file="paper", input_file=PROFILES["daq_semicolon"])
     _close(got, rec, tol=2e-6 * G_MPS2)
+
+
+def test_a_csv_mapping_leaves_a_contract_mcap_as_it_is(tmp_path, rec):
+    from pipeline.io.mcap_writer import write_mcap
+
+    p = tmp_path / "contract.mcap"
+    write_mcap(p, rec)
+    got = pio.read(p, input_file=PROFILES["daq_semicolon"])
+    _close(got, rec, tol=0.0)
