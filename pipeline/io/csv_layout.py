@@ -84,6 +84,8 @@ def _unit(source: str, column: str, channel: str, input_map: InputMap | None
           ) -> tuple[float, float, str]:
     """``(factor, offset, how)`` for one column: the mapping's scale, else its unit."""
     m = input_map.channels.get(channel) if input_map is not None else None
+    if m is not None and not m.column:
+        m = None  # a mapping of MCAP topics says nothing about CSV columns
     offset = m.offset if m is not None else 0.0
     how = f", offset {m.offset_text}" if m is not None and m.offset_text else ""
     if m is not None and m.scale_text:

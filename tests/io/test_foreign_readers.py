@@ -291,3 +291,14 @@ def test_a_csv_mapping_leaves_a_contract_mcap_as_it_is(tmp_path, rec):
     write_mcap(p, rec)
     got = pio.read(p, input_file=PROFILES["daq_semicolon"])
     _close(got, rec, tol=0.0)
+
+
+def test_an_mcap_mapping_leaves_a_contract_csv_as_it_is(tmp_path, rec):
+    from pipeline.io.csv_writer import write_csv
+
+    p = tmp_path / "contract.csv"
+    write_csv(p, rec, machine_file=False)
+    plain = pio.read(p, machine_file="paper")
+    got = pio.read(p, machine_file="paper", input_file=PROFILES["ros2_imu"])
+    for name, ch in plain.channels.items():
+        np.testing.assert_array_equal(got.channels[name].values, ch.values)  # no gravity removed
