@@ -21,7 +21,7 @@ CHANNEL_WORDS = {
     "vibrator_rpm": ("rpm", "speed", "drehzahl", "vibrator", "freq"),
     "time": ("time", "zeit", "timestamp", "datum"),
 }
-HELP = "map it with an [input] table or --input FILE (docs/input_mapping.md)"
+HELP = "map it with an [input] table or --input FILE: docs/input_mapping.md"
 
 
 def _words(name: str) -> list[str]:
