@@ -1,6 +1,11 @@
-"""Read the contract's CSV export into a :class:`~pipeline.recording.Recording`.
+"""Read a CSV export into a :class:`~pipeline.recording.Recording`.
 
 ``time_s,drum_accel_mps2,frame_front_accel_mps2,frame_rear_accel_mps2,vibrator_rpm[,pass]``
+
+Other exports (another delimiter, decimal commas, a preamble, units in
+brackets, other column names, ISO times) are laid out by
+:mod:`pipeline.io.csv_layout` from the sniffed dialect and the input mapping;
+what was assumed goes into the processing record.
 
 - Read in chunks (pandas, C engine), so memory holds only the numeric arrays.
 - A UTF-8 byte-order mark and Windows line ends are accepted. A last row
@@ -43,42 +48,42 @@ from ..recording import (
     SpeedSeries,
 )
 from .assemble import clip_runs
+from .csv_dialect import sniff
+from .csv_layout import (
+    PASS_COLUMN,
+    RPM_COLUMN,
+    TIME_COLUMN,
+    Layout,
+    contract_header,
+    resolve_layout,
+)
+from .grid import MAX_GRID_FACTOR, GridError, first_of_each, fit_grid
+from .input_map import InputMap
 from .machine_file import resolve_machine
 
 NAME = "csv"
 SUFFIXES = (".csv",)
-TIME_COLUMN = "time_s"
-RPM_COLUMN = "vibrator_rpm"
-PASS_COLUMN = "pass"
 CHUNK_ROWS = 200_000
-#: A grid longer than this many times the row count means time_s is broken.
-MAX_GRID_FACTOR = 4
-
-
-def _header(path: str | os.PathLike) -> list[str] | None:
-    try:
-        with open(path, "rb") as fh:
-            head = fh.read(4096)
-    except OSError:
-        return None
-    text = head.decode("utf-8", errors="replace").lstrip("\ufeff")
-    line = text.splitlines()[0] if text else ""
-    return [c.strip().strip('"').strip() for c in line.split(",")]
 
 
 def detect(path: str | os.PathLike) -> bool:
-    """True when the first line is a contract CSV header (``time_s`` and a channel)."""
-    cols = _header(path)
-    if not cols or TIME_COLUMN not in cols:
-        return False
-    return any(c in cols for c in (*CSV_COLUMNS.values(), RPM_COLUMN))
+    """True when the first line is a contract CSV header (``time_s`` and a channel),
+    or, for a ``.csv`` file, when a header row followed by rows of numbers is
+    found in some dialect (the reader then says what it cannot map)."""
+    p = Path(path)
+    if contract_header(p) is not None:
+        return True
+    return p.suffix.lower() in SUFFIXES and sniff(p) is not None
 
 
-def _numeric(chunk: pd.DataFrame, column: str, bad: dict[str, list]) -> np.ndarray:
+def _numeric(chunk: pd.DataFrame, column: str, bad: dict[str, list],
+             decimal: str = ".") -> np.ndarray:
     """Column as float64; text that is not a number becomes NaN and is counted."""
     import pandas as pd  # only CSV reading needs it: not imported for an MCAP
 
     raw = chunk[column]
+    if decimal != ".":
+        raw = raw.str.replace(decimal, ".", regex=False)
     num = pd.to_numeric(raw, errors="coerce").to_numpy(dtype=np.float64, na_value=np.nan)
     text = raw.notna().to_numpy() & (raw.astype("string").str.strip() != "").to_numpy()
     wrong = text & np.isnan(num)
@@ -94,23 +99,49 @@ def _numeric(chunk: pd.DataFrame, column: str, bad: dict[str, list]) -> np.ndarr
     return num
 
 
-def _read_columns(path: Path, source: str, cols: list[str]) -> tuple[dict, dict]:
+def _iso_seconds(chunk: pd.DataFrame, column: str, bad: dict[str, list]) -> np.ndarray:
+    """ISO 8601 times as seconds since the UNIX epoch (NaN where not a time)."""
     import pandas as pd
 
-    wanted = [c for c in (TIME_COLUMN, *CSV_COLUMNS.values(), RPM_COLUMN, PASS_COLUMN)
-              if c in cols]
+    raw = chunk[column]
+    ts = pd.to_datetime(raw, utc=True, format="ISO8601", errors="coerce")
+    ns = ts.dt.tz_convert(None).to_numpy(dtype="datetime64[ns]").astype(np.int64)
+    out = np.where(ts.isna().to_numpy(), np.nan, ns / 1e9)
+    wrong = np.isnan(out) & raw.notna().to_numpy()
+    if wrong.any():
+        entry = bad.setdefault(column, [0, None, None])
+        entry[0] += int(wrong.sum())
+        if entry[1] is None:
+            i = int(np.argmax(wrong))
+            entry[1], entry[2] = int(chunk.index[i]), str(raw.iloc[i])
+    return out
+
+
+def _read_columns(path: Path, source: str, layout: Layout) -> tuple[dict, dict]:
+    import pandas as pd
+
+    sn = layout.sniffed
+    by_header = {sn.raw_name(h): c for c, h in layout.columns.items()}
+    wanted = list(layout.columns)
     parts: dict[str, list[np.ndarray]] = {c: [] for c in wanted}
     bad: dict[str, list] = {}
     try:
         # index_col=False: rows with more fields than the header must not turn
         # their leading fields into a (tuple) row index.
-        reader = pd.read_csv(path, usecols=wanted, dtype=str, keep_default_na=False,
-                             na_values=[""], chunksize=CHUNK_ROWS, encoding="utf-8-sig",
-                             skipinitialspace=True, index_col=False)
+        reader = pd.read_csv(path, usecols=lambda h: h.strip().strip('"').strip() in by_header,
+                             dtype=str, keep_default_na=False, sep=sn.delimiter,
+                             skiprows=sn.skiprows(), na_values=[""], chunksize=CHUNK_ROWS,
+                             encoding="utf-8-sig", skipinitialspace=True, index_col=False)
         for chunk in reader:
-            chunk.columns = [c.strip() for c in chunk.columns]
+            chunk.columns = [by_header[c.strip().strip('"').strip()] for c in chunk.columns]
             for c in wanted:
-                num = _numeric(chunk, c, bad)
+                if c == TIME_COLUMN and layout.iso_time:
+                    parts[c].append(_iso_seconds(chunk, c, bad))
+                    continue
+                num = _numeric(chunk, c, bad, sn.decimal)
+                factor, offset = layout.scale.get(c, (1.0, 0.0))
+                if factor != 1.0 or offset != 0.0:
+                    num = num * factor - offset
                 # Samples and pass numbers fit float32 exactly: half the memory.
                 keep64 = c in (TIME_COLUMN, RPM_COLUMN)
                 parts[c].append(num if keep64 else num.astype(np.float32))
@@ -133,46 +164,17 @@ def _unterminated(path: Path) -> bool:
         return False
 
 
-def _grid(t: np.ndarray, source: str) -> tuple[np.ndarray, float]:
+def _grid(t: np.ndarray, source: str, time_name: str = TIME_COLUMN) -> tuple[np.ndarray, float]:
     """Grid index of each row and the fitted sample rate (Hz)."""
-    ts = np.sort(t)
-    d = np.diff(ts)
-    d = d[d > 0]
-    if d.size == 0:
-        raise InputError(source, "time_s does not advance: no sample rate", TIME_COLUMN)
-    # The lower median: missing rows only lengthen steps, so on an even count the
-    # shorter middle step is the period (the mean of 5 ms and 10 ms is not).
-    dt = float(np.sort(d)[(d.size - 1) // 2])
-    x = ts - ts[0]
-    if x[-1] / dt > MAX_GRID_FACTOR * t.size + 1000:
-        # Checked before any grid index is made: a huge time would overflow it.
-        jump = int(np.argmax(np.diff(x)))
-        raise InputError(source, f"time_s jumps by {np.diff(x)[jump]:.6g} s: not a "
-                         f"uniformly sampled export at {1.0 / dt:g} Hz", TIME_COLUMN,
-                         float(x[jump]))
-    # Refine the period (DAQ times are written rounded, so one step can be off by
-    # a per cent): fit it on a span short enough that the current period places
-    # every row right, then on a span twice as long, up to the whole record.
-    span = 32.0 * dt
-    while True:
-        near = x <= span
-        idx_near = np.rint(x[near] / dt)
-        if idx_near.max() > 0:
-            slope = float(np.polyfit(idx_near, x[near], 1)[0])
-            if abs(slope - dt) < 0.01 * dt:
-                dt = slope
-        if near.all():
-            break
-        span *= 2.0
-    idx = np.rint((t - ts[0]) / dt).astype(np.int64)
-    rate = 1.0 / dt
-    if abs(rate - round(rate)) < 1e-6 * rate:
-        rate = float(round(rate))
-    return idx, rate
+    try:
+        return fit_grid(t, time_name, "export")
+    except GridError as err:
+        raise InputError(source, str(err), time_name, err.t_s) from None
 
 
-def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None) -> Recording:
-    """Read one contract CSV export.
+def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None,
+         input_map: InputMap | None = None) -> Recording:
+    """Read one CSV export: the contract's, or another dialect (sniffed or mapped).
 
     Parameters
     ----------
@@ -180,6 +182,9 @@ def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None)
         The ``.csv`` file.
     machine_file : path-like, optional
         ``--machine FILE``; otherwise ``<stem>.machine.toml`` beside the file.
+    input_map : InputMap, optional
+        Column names, units and dialect (:mod:`pipeline.io.input_map`); what
+        it leaves out is sniffed and recorded in ``recording.processing``.
 
     Returns
     -------
@@ -188,25 +193,23 @@ def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None)
     Raises
     ------
     InputError
-        No ``time_s`` or no accelerometer column, a broken time column, an
-        unreadable file, or no machine parameters.
+        No header row, no time or no accelerometer column (the message
+        names the header, the delimiter guessed and the closest match), a
+        broken time column, an unreadable file, or no machine parameters.
     """
     p = Path(path)
     source = p.name
-    cols = _header(p)
-    if cols is None:
-        raise InputError(source, "cannot read file")
-    if TIME_COLUMN not in cols:
-        raise InputError(source, f"no {TIME_COLUMN!r} column (header: {','.join(cols)})")
-    if not any(c in cols for c in CSV_COLUMNS.values()):
-        raise InputError(source, "no accelerometer column (expected one of "
-                         + ", ".join(CSV_COLUMNS.values()) + ")")
+    try:
+        p.stat()
+    except OSError as err:
+        raise InputError(source, f"cannot read file: {err.strerror or err}") from None
+    layout = resolve_layout(p, source, input_map)
     try:
         with open(p, "rb") as fh:
             sha = hashlib.file_digest(fh, "sha256").hexdigest()
     except OSError as err:
         raise InputError(source, f"cannot read file: {err.strerror or err}") from None
-    data, bad = _read_columns(p, source, cols)
+    data, bad = _read_columns(p, source, layout)
     # An export ends its rows with line breaks: a last row without one was cut
     # short (power loss) and may hold a number cut to fewer digits.
     t_cut = None
@@ -223,6 +226,10 @@ def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None)
                     t0_ns=round(t_first * 1e9), machine=None, machine_source="",
                     channels={}, speed=None)
     rec.record(f"read {source} ({t.size} rows) with pipeline.io.csv_reader")
+    if input_map is not None:
+        rec.record(f"input mapping from {input_map.source}")
+    if layout.notes:
+        rec.record("CSV layout: " + "; ".join(layout.notes))
     if t_cut is not None:
         timed = np.isfinite(t_cut)
         rec.warn("last row has no line break (file cut short?): dropped"
@@ -287,9 +294,7 @@ def _place_rows(t: np.ndarray, t_rel: np.ndarray, idx: np.ndarray, rate: float,
                  f"{rate:g} Hz grid; placed at the nearest sample", TIME_COLUMN,
                  float(t_rel[off_grid][0]))
     # First row wins where two rows land on one sample.
-    order = np.argsort(idx, kind="stable")
-    uniq = np.ones(idx.size, dtype=bool)
-    uniq[order[1:]] = np.diff(idx[order]) != 0
+    uniq = first_of_each(idx)
     if not uniq.all():
         rec.warn(f"{int((~uniq).sum())} repeated row(s) (same sample time) dropped",
                  TIME_COLUMN, float(t_rel[~uniq][0]))

@@ -6,6 +6,11 @@ small factory returning ``json.loads``, ``protobuf`` by
 ``mcap_protobuf.decoder.DecoderFactory`` from the file's ``FileDescriptorSet``.
 No compiled-in message class is used, so both encodings read through one path.
 
+Topics an input mapping names (per-sample messages such as ROS 2
+``sensor_msgs/msg/Imu`` in CDR, or a vendor's JSON) are read through
+:mod:`pipeline.io.mcap_mapped`; a file with no usable data is refused naming
+its topics with their schemas and encodings (:mod:`pipeline.io.refusals`).
+
 Records come from :mod:`pipeline.io.mcap_scan`, which survives files cut
 short and damaged chunks; blocks become uniform channels in
 :mod:`pipeline.io.assemble`. Messages stream through: per channel only compact
@@ -14,7 +19,6 @@ arrays are kept.
 
 from __future__ import annotations
 
-import dataclasses
 import hashlib
 import itertools
 import json
@@ -35,17 +39,24 @@ from ..errors import InputError
 from ..model.machine import MachineError
 from ..recording import (
     ACCEL_TOPICS,
-    FLAG_TRUNCATED,
     PASS_TOPIC,
     SPEED_TOPIC,
-    PassMarker,
     Recording,
-    SpeedSeries,
 )
 from .assemble import BlockLog, assemble_channel
 from .fast_protobuf import BatchCollector, FastProtobufDecoderFactory
-from .machine_file import resolve_machine
+from .input_map import InputMap
+from .machine_file import METADATA_SOURCE, resolve_machine, unknown_metadata_keys
+from .mcap_mapped import Mapped, find_decoder
 from .mcap_scan import MAGIC, PARSE_ERRORS, ScanState, scan_records, summary_definitions
+from .mcap_series import (
+    drop_stray_speed,
+    markers,
+    missing_channel,
+    pad_truncated,
+    speed_series,
+)
+from .refusals import mcap_refusal
 from .schemas import ACCEL_BLOCK, PASS_EVENT, SPEED_SAMPLE
 
 NAME = "mcap"
@@ -53,8 +64,6 @@ SUFFIXES = (".mcap",)
 EXPECTED_SCHEMA = {**dict.fromkeys(ACCEL_TOPICS, ACCEL_BLOCK), SPEED_TOPIC: SPEED_SAMPLE,
                    PASS_TOPIC: PASS_EVENT}
 METADATA_NAME = "roller"
-#: Speed samples timed this far outside the accelerometer data are not believed (s).
-STRAY_S = 60.0
 # What decoding and field extraction of one damaged message can raise.
 _DECODE_ERRORS = PARSE_ERRORS + (DecodeError, TypeError, AttributeError, KeyError)
 
@@ -133,8 +142,9 @@ class _Collector:
                                 str(_field(obj, "event") or "")))
 
 
-def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None) -> Recording:
-    """Read one contract MCAP log.
+def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None,
+         input_map: InputMap | None = None) -> Recording:
+    """Read one MCAP log: the contract's topics, and those an input mapping names.
 
     Parameters
     ----------
@@ -144,6 +154,9 @@ def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None)
     machine_file : path-like, optional
         ``--machine FILE``; wins over ``<stem>.machine.toml`` beside the log,
         which wins over the ``roller`` metadata record.
+    input_map : InputMap, optional
+        Topics of per-sample messages (ROS 2 ``sensor_msgs/msg/Imu``, a
+        vendor's JSON) for contract channels (:mod:`pipeline.io.input_map`).
 
     Returns
     -------
@@ -168,7 +181,8 @@ def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None)
             if fh.read(len(MAGIC)) != MAGIC:
                 raise InputError(source, "not an MCAP file (no MCAP magic bytes at the start)")
             state = ScanState(size=size, issues=[])
-            col, info = _collect(fh, state)
+            mapped = Mapped(input_map, JsonDecoderFactory())
+            col, info = _collect(fh, state, mapped)
     except OSError as err:
         raise InputError(source, f"cannot read file: {err.strerror or err}") from None
 
@@ -179,21 +193,22 @@ def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None)
             built[name] = assemble_channel(
                 name, col.blocks[topic], lambda msg, t_ns, _n=name: pending.append((_n, msg, t_ns)))
             col.blocks[topic] = BlockLog()  # release the blocks once assembled
+    mapped.build(col, built, pending, info["topics"])
     spans = [(a.origin_ns, a.origin_ns + round(a.values.size * 1e9 / a.rate_hz))
              for a in built.values() if a is not None]
-    _drop_stray_speed(col, spans, pending)
+    drop_stray_speed(col, spans, pending)
     t_first = [a for a, _ in spans]
     if len(col.speed_t_ns):
         t_first.append(min(col.speed_t_ns))
     if not t_first:
-        lost = "; ".join(i.message for i in state.issues[:3])
-        raise InputError(source, "no contract data (" + ", ".join(EXPECTED_SCHEMA) + ") in the file"
-                         + (f": {lost}" if lost else ""))
+        raise InputError(source, _refusal(state, info, mapped))
     t0_ns = int(min(t_first))
     rec = Recording(source=source, path=str(p), sha256=sha, format=NAME, t0_ns=t0_ns,
                     machine=None, machine_source="", channels={}, speed=None)
     rec.record(f"read {source} ({size} bytes) with pipeline.io.mcap_reader: "
                + ", ".join(info["layout"]))
+    if input_map is not None:
+        rec.record(mapped.describe())
 
     def rel(t_ns: int | None) -> float | None:
         return None if t_ns is None else (int(t_ns) - t0_ns) / 1e9
@@ -203,19 +218,19 @@ def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None)
         rec.warn(msg, name, rel(t_ns))
     for topic, name in ACCEL_TOPICS.items():
         if name not in built:
-            _missing(rec, topic)
+            missing_channel(rec, mapped.topic_of(name, topic))
         elif built[name] is not None:
             rec.channels[name] = built[name].channel(t0_ns)
             if built[name].sensor:
                 rec.sensors[name] = built[name].sensor
-    rec.speed = _speed(col, t0_ns, rec)
-    rec.pass_markers = _markers(col, t0_ns, rec)
+    rec.speed = speed_series(col, t0_ns, rec)
+    rec.pass_markers = markers(col, t0_ns, rec)
     if any(i.kind == "truncated" for i in state.issues):
         ends = [c.t_end_s for c in rec.channels.values()]
         if not ends and rec.speed is not None and rec.speed.t_s.size:
             ends = [float(rec.speed.t_s[-1])]
         rec.complete_until_s = min(ends) if ends else 0.0
-        _pad_truncated(rec)
+        pad_truncated(rec)
         issue = next(i for i in state.issues if i.kind == "truncated")
         rec.warn(f"data end early, at byte {issue.offset} of {size} ({issue.message}; "
                  "file cut short?): every complete message before kept; data complete until "
@@ -263,12 +278,19 @@ def _position(offset: int, t_s: float | None, message: str = "") -> str:
     return f"{at}the time is that of the last message read before it"
 
 
-def _missing(rec: Recording, topic: str) -> None:
-    """A contract channel with no message: missing over the whole log, from t = 0."""
-    rec.warn("missing channel: no messages in the whole log (from its start)", topic, 0.0)
+def _refusal(state: ScanState, info: dict, mapped: Mapped) -> str:
+    """The refusal of a file with no usable data: its topics, schemas and encodings."""
+    lost = "; ".join(i.message for i in state.issues[:3])
+    expected = [*mapped.by_topic, *(t for t in EXPECTED_SCHEMA if not mapped.leaves_out(t)
+                                    and t not in mapped.by_topic)]
+    # each channel's topic, as the mapping names it, for the closest-match hint
+    wanted = {name: mapped.topic_of(name, topic) for topic, name in ACCEL_TOPICS.items()}
+    wanted["vibrator_rpm"] = mapped.topic_of("vibrator_rpm", SPEED_TOPIC)
+    unusable = {t: why for t, (why, _) in info["unusable"].items()}
+    return mcap_refusal(expected, info["topics"], unusable, lost, wanted)
 
 
-def _collect(fh, state: ScanState) -> tuple[_Collector, dict]:
+def _collect(fh, state: ScanState, mapped: Mapped) -> tuple[_Collector, dict]:
     col = _Collector()
     schemas: dict[int, Schema] = {}
     chans: dict[int, tuple[str, Callable | None]] = {}
@@ -276,6 +298,7 @@ def _collect(fh, state: ScanState) -> tuple[_Collector, dict]:
     unusable: dict[str, Any] = {}  # topic -> (why, byte offset of its channel record)
     skipped: dict[str, list] = {}  # topic -> [messages, first log time] of unusable channels
     encodings: set[str] = set()
+    topics: dict[str, tuple[str, str]] = {}  # every topic: (schema name, message encoding)
     # The batched decoder reads the contract's own protobuf schemas with numpy;
     # any other schema, and any payload it is unsure of, takes the generic path.
     factories = [FastProtobufDecoderFactory(), *decoder_factories()]
@@ -296,14 +319,25 @@ def _collect(fh, state: ScanState) -> tuple[_Collector, dict]:
                 if topic is not None:  # a contract topic left out: its first message's time
                     skipped.setdefault(topic, [0, rec.log_time])[0] += 1
                 continue
+            if mapped.takes(topic):
+                mapped.add(topic, rec.data, rec.log_time, decode)
+                continue
             if not batch.offer(topic, decode, rec):
                 slow(topic, decode, rec)
         elif isinstance(rec, Schema):
             schemas.setdefault(rec.id, rec)
         elif isinstance(rec, McapChannel):
-            if rec.id in chans or rec.topic not in EXPECTED_SCHEMA:
-                continue  # repeated in the summary, or a topic the contract does not name
-            chans[rec.id] = (rec.topic, _decoder(rec, schemas, factories, unusable))
+            if rec.id in chans:
+                continue  # repeated in the summary
+            schema = schemas.get(rec.schema_id)
+            topics.setdefault(rec.topic, (schema.name if schema else "", rec.message_encoding))
+            if mapped.takes(rec.topic):
+                chans[rec.id] = (rec.topic, mapped.decoder(rec, schemas, unusable))
+            elif rec.topic not in EXPECTED_SCHEMA or mapped.leaves_out(rec.topic):
+                continue  # a topic neither the contract nor the mapping names
+            else:
+                chans[rec.id] = (rec.topic, find_decoder(rec, schemas, factories, unusable,
+                                                         EXPECTED_SCHEMA[rec.topic]))
             if isinstance(unusable.get(rec.topic), str):
                 unusable[rec.topic] = (unusable[rec.topic], state.offset)
             encodings.add(rec.message_encoding)
@@ -317,105 +351,8 @@ def _collect(fh, state: ScanState) -> tuple[_Collector, dict]:
               (f"{state.chunks} chunk(s), compression {', '.join(sorted(state.compressions))}"
                if state.chunks else "unchunked"),
               "footer present" if state.footer else "no footer"]
-    return col, {"bad": bad, "unusable": unusable, "skipped": skipped, "layout": layout}
-
-
-def _decoder(ch: McapChannel, schemas: dict[int, Schema], factories: list[DecoderFactory],
-             unusable: dict[str, str]) -> Callable | None:
-    schema = schemas.get(ch.schema_id) if ch.schema_id else None
-    if ch.schema_id and schema is None:
-        unusable[ch.topic] = f"schema id {ch.schema_id} not found in the file"
-        return None
-    expected = EXPECTED_SCHEMA[ch.topic]
-    if schema is not None and schema.name != expected:
-        unusable[ch.topic] = f"unknown schema {schema.name!r} (expected {expected!r})"
-        return None
-    for factory in factories:
-        try:
-            decode = factory.decoder_for(ch.message_encoding, schema)
-        except _DECODE_ERRORS as err:
-            unusable[ch.topic] = f"schema {expected!r} unusable: {err}"
-            return None
-        if decode is not None:
-            return decode
-    unusable[ch.topic] = (f"no decoder for message encoding {ch.message_encoding!r} "
-                          f"(schema encoding {getattr(schema, 'encoding', None)!r})")
-    return None
-
-
-def _pad_truncated(rec: Recording) -> None:
-    """Extend the channels cut earliest to the end of the longest one, flagged
-    ``FLAG_TRUNCATED`` (NaN), so all channels cover the same span after a cut.
-
-    A channel ending more than ``STRAY_S`` before the others did not stop at the
-    cut, and padding never holds more samples than were read (damaged times or
-    rates must not allocate): such a channel is left as it is, with a warning.
-    """
-    if not rec.channels:
-        return
-    end = max(c.t_end_s for c in rec.channels.values())
-    budget = sum(len(c) for c in rec.channels.values())
-    for name, ch in rec.channels.items():
-        n_more = int(round((end - ch.t_end_s) * ch.rate_hz))
-        if n_more > budget or end - ch.t_end_s > STRAY_S:
-            rec.warn(f"channel ends {end - ch.t_end_s:.3f} s before the others: not "
-                     "padded to the cut", name, ch.t_end_s)
-            continue
-        if n_more > 0:
-            rec.channels[name] = dataclasses.replace(
-                ch, values=np.concatenate([ch.values, np.full(n_more, np.nan, np.float32)]),
-                flags=np.concatenate([ch.flags, np.full(n_more, FLAG_TRUNCATED, np.uint8)]))
-
-
-def _drop_stray_speed(col: _Collector, spans: list[tuple[int, int]],
-                      pending: list) -> None:
-    """Leave out speed samples timed far outside the accelerometer data (a bad clock)."""
-    if not spans or not len(col.speed_t_ns):
-        return
-    t = np.frombuffer(col.speed_t_ns, dtype=np.int64)
-    lo = min(a for a, _ in spans) - STRAY_S * 1e9
-    hi = max(b for _, b in spans) + STRAY_S * 1e9
-    stray = (t < lo) | (t > hi)
-    if stray.any():
-        pending.append((SPEED_TOPIC, f"{int(stray.sum())} speed sample(s) timed more than "
-                        f"{STRAY_S:g} s outside the accelerometer data left out",
-                        int(t[stray][0])))
-        keep = ~stray
-        col.speed_t_ns = array("q", t[keep].tobytes())
-        col.speed_rpm = array("d", np.frombuffer(col.speed_rpm, dtype=np.float64)[keep].tobytes())
-
-
-def _speed(col: _Collector, t0_ns: int, rec: Recording) -> SpeedSeries | None:
-    if not len(col.speed_t_ns):
-        _missing(rec, SPEED_TOPIC)
-        return None
-    t_ns = np.frombuffer(col.speed_t_ns, dtype=np.int64)
-    rpm = np.frombuffer(col.speed_rpm, dtype=np.float64).copy()
-    t_s = (t_ns - t0_ns) / 1e9
-    if np.any(np.diff(t_s) < 0):
-        n_back = int(np.count_nonzero(np.diff(t_s) < 0))
-        rec.warn(f"{n_back} speed sample(s) out of time order; sorted", SPEED_TOPIC,
-                 float(t_s[1:][np.diff(t_s) < 0][0]))
-        order = np.argsort(t_s, kind="stable")
-        t_s, rpm = t_s[order], rpm[order]
-    bad = ~np.isfinite(rpm)
-    rpm[bad] = np.nan
-    if bad.any():
-        rec.warn(f"{int(bad.sum())} invalid speed sample(s) (NaN/null)", SPEED_TOPIC,
-                 float(t_s[bad][0]))
-    return SpeedSeries(t_s, rpm)
-
-
-def _markers(col: _Collector, t0_ns: int, rec: Recording) -> list[PassMarker]:
-    out = []
-    for t_ns, pass_no, event in sorted(col.passes):
-        t_s = (t_ns - t0_ns) / 1e9
-        if event not in ("start", "end") or pass_no < 1:
-            rec.warn(f"pass event {event!r} for pass {pass_no} ignored (expected 'start' or "
-                     "'end', pass >= 1)", PASS_TOPIC, t_s)
-            continue
-        out.append(PassMarker(t_s, pass_no, event))
-    return out
+    return col, {"bad": bad, "unusable": unusable, "skipped": skipped, "layout": layout,
+                 "topics": topics}
 
 
 def _machine(rec: Recording, path: Path, machine_file, metadata: dict | None) -> None:
@@ -426,3 +363,6 @@ def _machine(rec: Recording, path: Path, machine_file, metadata: dict | None) ->
     except MachineError as err:
         raise InputError(rec.source, f"machine parameters: {err}") from None
     rec.record(f"machine from {rec.machine_source}")
+    if metadata and rec.machine_source == METADATA_SOURCE:
+        for problem in unknown_metadata_keys(metadata):
+            rec.warn(f"{problem}: ignored")
