@@ -62,10 +62,44 @@ COLUMNS: tuple[Column, ...] = (
     Column("interval_method", "", "how the k1 interval was built", "str"),
     Column("isolation_ok", "", "isolation_pct >= 95; empty when isolation is unknown",
            "boolean"),
-    Column("k1_contact_n_per_m", "N/m", "contact-force stiffness of the drum alone "
+    Column("k1_kb_n_per_m", "N/m", "contact-force stiffness of the drum alone "
            "(Anderegg and Kaufmann's k_B style), beside the 3-DOF k1"),
-    Column("k1_linear_n_per_m", "N/m", "the linear fit's k1 where the pass lost contact"),
-    Column("k1_rel_std", "", "1-sigma relative uncertainty of k1 behind the interval"),
+    Column("k1_contact_n_per_m", "N/m", "k1 of the unilateral-contact model fitted through "
+           "the contact loss (loss_of_contact passes)"),
+    Column("k1_contact_low_n_per_m", "N/m", "lower end of the 95 % interval of k1_contact"),
+    Column("k1_contact_high_n_per_m", "N/m", "upper end of the 95 % interval of k1_contact"),
+    Column("k1_linear_n_per_m", "N/m", "the linear fit's k1 where the pass lost contact "
+           "(biased: the linear model does not hold there)"),
+    Column("k1_rel_std", "", "1-sigma relative uncertainty of k1 behind the interval, all "
+           "sources"),
+    Column("k1_rel_std_noise", "", "the noise's share of k1_rel_std"),
+    Column("k1_rel_std_tracking", "", "the tracker's share (time base, frequency error)"),
+    Column("k1_rel_std_sensors", "", "the drum gain's and m0r's share (the amplitude scale's "
+           "prior)"),
+    Column("k1_rel_std_machine", "", "the machine file's tolerances' share (m1 above all)"),
+    Column("k1_rel_std_pass", "", "noise and tracking: the part that differs from pass to "
+           "pass (compaction gains use it)"),
+    Column("k1_rel_std_shared", "", "sensors and machine: the part the passes of a file share"),
+    Column("k1_budget_top", "", "the machine key that limits k1 most, with its 1-sigma share",
+           "str"),
+    Column("k1_up_n_per_m", "N/m", "k1 of the run-up fitted alone"),
+    Column("k1_up_low_n_per_m", "N/m", "lower end of the run-up's 95 % interval"),
+    Column("k1_up_high_n_per_m", "N/m", "upper end of the run-up's 95 % interval"),
+    Column("k1_down_n_per_m", "N/m", "k1 of the run-down fitted alone"),
+    Column("k1_down_low_n_per_m", "N/m", "lower end of the run-down's 95 % interval"),
+    Column("k1_down_high_n_per_m", "N/m", "upper end of the run-down's 95 % interval"),
+    Column("k1_ends_z", "", "run-up against run-down: their difference in standard deviations"),
+    Column("drum_scale", "", "fitted drum amplitude against m0r omega^2 / m1 of the machine "
+           "file (sensor gain and m0r); 1 when they are as stated"),
+    Column("drum_scale_rel_std", "", "1-sigma of drum_scale, relative"),
+    Column("fit_gof_ratio", "", "goodness of fit: residuals over what the pass's noise, the "
+           "tolerances and the tracker explain"),
+    Column("fit_gof_limit", "", "the ratio beyond which the pass is model_misfit"),
+    Column("noise_rms_mps2", "m/s^2", "the envelope's noise measured in the pass"),
+    Column("liftoff_fraction_sweep", "", "fraction of the run-up and run-down frames judged "
+           "lifted off"),
+    Column("operating_mode", "", "continuous_contact, partial_uplift, double_jump or chaotic "
+           "(rocking is not observable with one drum sensor)", "str"),
     Column("k1_sdof_n_per_m", "N/m", "the 1-DOF reading m1 * omega_peak^2"),
     Column("lag_correction_s", "s", "fitted correction of the excitation's time base"),
     Column("liftoff_fraction", "", "fraction of steady-operation frames judged lifted off"),
@@ -81,7 +115,8 @@ COLUMNS: tuple[Column, ...] = (
     Column("pickup_lag_s", "s", "estimated lag of the vibrator speed pickup"),
     Column("post_resonance_ok", "", "omega_op >= 1.5 omega_n3 (post-resonant operation)",
            "boolean"),
-    Column("recommended_rpm", "rpm", "vibrator setting for omega = 2 omega_n3"),
+    Column("recommended_rpm", "rpm", "vibrator setting advised: 2 omega_n3, or the highest "
+           "speed below it without lift-off and within rpm_max; empty when no raise is advised"),
     Column("rmv", "", "resonance meter value of the steady part (half harmonic over the "
            "fundamental, scaled)"),
     Column("sensors", "", "full, reduced (a frame sensor missing) or drum_only", "str"),

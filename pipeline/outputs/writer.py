@@ -125,7 +125,7 @@ def finish_input(out_dir: str | os.PathLike, fr: FileResult, stem: str,
     """
     rrd = f"{stem}.rrd"
     _write_rrd(Path(out_dir) / rrd, fr)
-    rows = [_plain_row(pass_row(p.result)) for p in fr.passes]
+    rows = [_plain_row(pass_row(p.result, fr.t0_ns)) for p in fr.passes]
     record = {"entry": input_entry(fr, rrd), "rows": rows, "rrd": rrd,
               "section": file_section(fr, rows), "pipeline_version": __version__,
               "options": dict(options or {})}
