@@ -35,6 +35,8 @@ FLAG_NAN = np.uint8(1)  # NaN or null in the log
 FLAG_DROPPED = np.uint8(2)  # lost block (gap in seq or in time)
 FLAG_CLIPPED = np.uint8(4)  # run at the sensor's rail
 FLAG_TRUNCATED = np.uint8(8)  # after the point where the file was cut
+FLAG_ABSURD = np.uint8(16)  # a value no sensor of the machine can give (out of range)
+FLAG_CONFLICT = np.uint8(32)  # two publishers of the channel disagree on the sample
 
 
 def rpm_to_rad_s(rpm: np.ndarray | float) -> np.ndarray | float:

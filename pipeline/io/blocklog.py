@@ -38,6 +38,7 @@ class BlockLog:
         self.seq = array("Q")
         self.start = array("q")
         self.size = array("q")
+        self.source = array("q")  # the publisher (MCAP channel id) of each block
         self.sensor = ""
         self.n_samples = 0  # samples held: the offset of the next block's first
         self._chunks: list[np.ndarray | None] = []
@@ -45,23 +46,26 @@ class BlockLog:
         self._released = 0  # chunks freed, from the front
 
     def add(self, t0_ns: int, rate_hz: float, seq: int, samples: np.ndarray,
-            sensor: str = "") -> None:
-        """Append one block."""
+            sensor: str = "", source: int = 0) -> None:
+        """Append one block (``source``: its publisher, an MCAP channel id)."""
         s = np.asarray(samples, dtype=np.float32).ravel()
         self.t0_ns.append(int(t0_ns))
         self.rate_hz.append(float(rate_hz))
         self.seq.append(int(seq) & 0xFFFFFFFFFFFFFFFF)
         self.start.append(self.n_samples)
         self.size.append(s.size)
+        self.source.append(int(source))
         self._store(s)
         if sensor and not self.sensor:
             self.sensor = str(sensor)
 
     def add_many(self, t0_ns: np.ndarray, rate_hz: np.ndarray, seq: np.ndarray,
-                 sizes: np.ndarray, samples: np.ndarray, sensor: str = "") -> None:
+                 sizes: np.ndarray, samples: np.ndarray, sensor: str = "",
+                 source: np.ndarray | None = None) -> None:
         """Append blocks given as arrays (as :meth:`add` one by one would).
 
-        ``samples`` holds the blocks' samples back to back, ``sizes[i]`` of block ``i``.
+        ``samples`` holds the blocks' samples back to back, ``sizes[i]`` of block
+        ``i``; ``source[i]`` its publisher (0 for all when None).
         """
         sizes = np.asarray(sizes, dtype=np.int64)
         starts = np.zeros(sizes.size, dtype=np.int64)
@@ -72,6 +76,8 @@ class BlockLog:
         self.seq.frombytes(np.asarray(seq, dtype=np.uint64).tobytes())
         self.start.frombytes((starts + self.n_samples).tobytes())
         self.size.frombytes(sizes.tobytes())
+        src = np.zeros(sizes.size, np.int64) if source is None else source
+        self.source.frombytes(np.asarray(src, dtype=np.int64).tobytes())
         self._store(np.asarray(samples, dtype=np.float32).ravel())
         if sensor and not self.sensor:
             self.sensor = str(sensor)

@@ -43,6 +43,7 @@ from ..recording import (
     SpeedSeries,
 )
 from .assemble import clip_runs
+from .limits import mask_absurd
 from .machine_file import resolve_machine
 
 NAME = "csv"
@@ -264,6 +265,7 @@ def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None)
     except MachineError as err:
         raise InputError(source, f"machine parameters: {err}") from None
     rec.record(f"machine from {rec.machine_source}")
+    mask_absurd(rec)
     return rec
 
 
@@ -309,7 +311,8 @@ def _accel_channel(name: str, column: np.ndarray, rows: np.ndarray, at: np.ndarr
     flags = np.full(n_grid, FLAG_DROPPED, dtype=np.uint8)
     values[at] = column[rows]
     flags[at] = 0
-    nan = (flags == 0) & ~np.isfinite(values)
+    # infinite values are absurd ones, masked and named by .limits
+    nan = (flags == 0) & np.isnan(values)
     flags[nan] |= FLAG_NAN
     values[nan] = np.nan
     if nan.any():

@@ -429,17 +429,19 @@ class BatchCollector:
                     self.slow(t, decode.generic, m)
                 continue
             if name == ACCEL_BLOCK:
-                _append_blocks(self.col.blocks[t], b)
+                _append_blocks(self.col.blocks[t], b,
+                               [getattr(m, "channel_id", 0) for m in messages])
             else:
                 self.col.speed_t_ns.frombytes(b.fields["t_ns"].tobytes())
                 self.col.speed_rpm.frombytes(b.fields["rpm"].tobytes())
 
 
-def _append_blocks(log: Any, b: Batch) -> None:
-    """Add decoded blocks to a ``BlockLog`` as its ``add`` would, one by one."""
+def _append_blocks(log: Any, b: Batch, sources: list[int]) -> None:
+    """Add decoded blocks to a ``BlockLog`` as its ``add`` would, one by one
+    (``sources``: each message's MCAP channel id)."""
     sensor = next((s for s in b.strings if s), "") if b.strings else ""
     log.add_many(b.fields["t0_ns"], b.fields["rate_hz"], b.fields["seq"], b.sizes, b.samples,
-                 sensor)
+                 sensor, np.asarray(sources, dtype=np.int64))
 
 
 __all__ = ["BATCH", "Batch", "BatchCollector", "FastProtobufDecoderFactory", "NeedsGeneric",

@@ -14,7 +14,6 @@ arrays are kept.
 
 from __future__ import annotations
 
-import dataclasses
 import hashlib
 import itertools
 import json
@@ -35,14 +34,21 @@ from ..errors import InputError
 from ..model.machine import MachineError
 from ..recording import (
     ACCEL_TOPICS,
-    FLAG_TRUNCATED,
     PASS_TOPIC,
     SPEED_TOPIC,
-    PassMarker,
     Recording,
-    SpeedSeries,
 )
-from .assemble import BlockLog, assemble_channel
+from .assemble import BlockLog
+from .limits import mask_absurd
+from .mcap_channels import (
+    accel_channels,
+    correct_clock,
+    drop_stray_speed,
+    markers,
+    missing,
+    pad_truncated,
+    speed_series,
+)
 from .fast_protobuf import BatchCollector, FastProtobufDecoderFactory
 from .machine_file import resolve_machine
 from .mcap_scan import MAGIC, PARSE_ERRORS, ScanState, scan_records, summary_definitions
@@ -53,8 +59,6 @@ SUFFIXES = (".mcap",)
 EXPECTED_SCHEMA = {**dict.fromkeys(ACCEL_TOPICS, ACCEL_BLOCK), SPEED_TOPIC: SPEED_SAMPLE,
                    PASS_TOPIC: PASS_EVENT}
 METADATA_NAME = "roller"
-#: Speed samples timed this far outside the accelerometer data are not believed (s).
-STRAY_S = 60.0
 # What decoding and field extraction of one damaged message can raise.
 _DECODE_ERRORS = PARSE_ERRORS + (DecodeError, TypeError, AttributeError, KeyError)
 
@@ -117,12 +121,12 @@ class _Collector:
         #: (byte offset, log time of the last message before) of a differing copy
         self.metadata_conflict: tuple[int, int | None] | None = None
 
-    def add(self, topic: str, obj: Any) -> None:
+    def add(self, topic: str, obj: Any, channel_id: int = 0) -> None:
         if topic in self.blocks:
             self.blocks[topic].add(int(_field(obj, "t0_ns")), _number(_field(obj, "rate_hz"),
                                    "rate_hz"), int(_field(obj, "seq") or 0),
                                    _samples(_field(obj, "samples")),
-                                   str(_field(obj, "sensor") or ""))
+                                   str(_field(obj, "sensor") or ""), channel_id)
         elif topic == SPEED_TOPIC:
             t_ns = int(_field(obj, "t_ns"))
             rpm = _field(obj, "rpm")
@@ -163,36 +167,56 @@ def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None)
     try:
         size = p.stat().st_size
         with open(p, "rb") as fh:
-            sha = hashlib.file_digest(fh, "sha256").hexdigest()
+            sha = _sha256(fh, size)
             fh.seek(0)
             if fh.read(len(MAGIC)) != MAGIC:
                 raise InputError(source, "not an MCAP file (no MCAP magic bytes at the start)")
             state = ScanState(size=size, issues=[])
             col, info = _collect(fh, state)
+        grown = p.stat().st_size - size
     except OSError as err:
         raise InputError(source, f"cannot read file: {err.strerror or err}") from None
+    rec = _recording(p, sha, size, col, state, info)
+    if grown > 0:
+        rec.warn(f"the file grew by {grown} bytes while it was read (still being written?): "
+                 f"its first {size} bytes are analyzed", None, rec.t_end_s)
+    _machine(rec, p, machine_file, col.metadata)
+    mask_absurd(rec)
+    return rec
 
+
+def _sha256(fh, size: int) -> str:
+    """sha256 of the first ``size`` bytes: what is read, even if the file grows."""
+    h = hashlib.sha256()
+    left = size
+    while left > 0:
+        data = fh.read(min(left, 1 << 20))
+        if not data:
+            break
+        h.update(data)
+        left -= len(data)
+    return h.hexdigest()
+
+
+def _recording(p: Path, sha: str, size: int, col: _Collector, state: ScanState,
+               info: dict) -> Recording:
+    """The Recording (without machine) from what was collected."""
     pending: list[tuple[str | None, str, int | None]] = []  # warnings before t0 is known
-    built = {}
-    for topic, name in ACCEL_TOPICS.items():
-        if len(col.blocks[topic]):
-            built[name] = assemble_channel(
-                name, col.blocks[topic], lambda msg, t_ns, _n=name: pending.append((_n, msg, t_ns)))
-            col.blocks[topic] = BlockLog()  # release the blocks once assembled
-    spans = [(a.origin_ns, a.origin_ns + round(a.values.size * 1e9 / a.rate_hz))
-             for a in built.values() if a is not None]
-    _drop_stray_speed(col, spans, pending)
+    built = accel_channels(col, pending)
+    correct_clock(col, built, pending)
+    spans = [(a.origin_ns, a.end_ns) for a in built.values() if a is not None]
+    drop_stray_speed(col, spans, pending)
     t_first = [a for a, _ in spans]
     if len(col.speed_t_ns):
         t_first.append(min(col.speed_t_ns))
     if not t_first:
         lost = "; ".join(i.message for i in state.issues[:3])
-        raise InputError(source, "no contract data (" + ", ".join(EXPECTED_SCHEMA) + ") in the file"
-                         + (f": {lost}" if lost else ""))
+        raise InputError(p.name, "no contract data (" + ", ".join(EXPECTED_SCHEMA)
+                         + ") in the file" + (f": {lost}" if lost else ""))
     t0_ns = int(min(t_first))
-    rec = Recording(source=source, path=str(p), sha256=sha, format=NAME, t0_ns=t0_ns,
+    rec = Recording(source=p.name, path=str(p), sha256=sha, format=NAME, t0_ns=t0_ns,
                     machine=None, machine_source="", channels={}, speed=None)
-    rec.record(f"read {source} ({size} bytes) with pipeline.io.mcap_reader: "
+    rec.record(f"read {p.name} ({size} bytes) with pipeline.io.mcap_reader: "
                + ", ".join(info["layout"]))
 
     def rel(t_ns: int | None) -> float | None:
@@ -203,31 +227,36 @@ def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None)
         rec.warn(msg, name, rel(t_ns))
     for topic, name in ACCEL_TOPICS.items():
         if name not in built:
-            _missing(rec, topic)
+            missing(rec, topic)
         elif built[name] is not None:
             rec.channels[name] = built[name].channel(t0_ns)
             if built[name].sensor:
                 rec.sensors[name] = built[name].sensor
-    rec.speed = _speed(col, t0_ns, rec)
-    rec.pass_markers = _markers(col, t0_ns, rec)
-    if any(i.kind == "truncated" for i in state.issues):
-        ends = [c.t_end_s for c in rec.channels.values()]
-        if not ends and rec.speed is not None and rec.speed.t_s.size:
-            ends = [float(rec.speed.t_s[-1])]
-        rec.complete_until_s = min(ends) if ends else 0.0
-        _pad_truncated(rec)
-        issue = next(i for i in state.issues if i.kind == "truncated")
-        rec.warn(f"data end early, at byte {issue.offset} of {size} ({issue.message}; "
-                 "file cut short?): every complete message before kept; data complete until "
-                 f"t={rec.complete_until_s:.3f} s", None, rec.complete_until_s)
+    rec.speed = speed_series(col, t0_ns, rec)
+    rec.pass_markers = markers(col, t0_ns, rec)
+    _cut(rec, state, size)
     if col.metadata_conflict is not None:
         offset, t_ns = col.metadata_conflict
         rec.warn("several differing 'roller' metadata records; the first is used "
                  f"({_position(offset, rel(t_ns))})", None, rel(t_ns))
     rec.record("assembled " + ", ".join(f"{c.name} ({c.rate_hz:g} Hz, {len(c)} samples)"
                                         for c in rec.channels.values()))
-    _machine(rec, p, machine_file, col.metadata)
     return rec
+
+
+def _cut(rec: Recording, state: ScanState, size: int) -> None:
+    """A file cut short: where its data end, the channels padded to the cut."""
+    issue = next((i for i in state.issues if i.kind == "truncated"), None)
+    if issue is None:
+        return
+    ends = [c.t_end_s for c in rec.channels.values()]
+    if not ends and rec.speed is not None and rec.speed.t_s.size:
+        ends = [float(rec.speed.t_s[-1])]
+    rec.complete_until_s = min(ends) if ends else 0.0
+    pad_truncated(rec)
+    rec.warn(f"data end early, at byte {issue.offset} of {size} ({issue.message}; "
+             "file cut short?): every complete message before kept; data complete until "
+             f"t={rec.complete_until_s:.3f} s", None, rec.complete_until_s)
 
 
 def _report_scan(rec: Recording, state: ScanState, info: dict,
@@ -263,11 +292,6 @@ def _position(offset: int, t_s: float | None, message: str = "") -> str:
     return f"{at}the time is that of the last message read before it"
 
 
-def _missing(rec: Recording, topic: str) -> None:
-    """A contract channel with no message: missing over the whole log, from t = 0."""
-    rec.warn("missing channel: no messages in the whole log (from its start)", topic, 0.0)
-
-
 def _collect(fh, state: ScanState) -> tuple[_Collector, dict]:
     col = _Collector()
     schemas: dict[int, Schema] = {}
@@ -282,7 +306,7 @@ def _collect(fh, state: ScanState) -> tuple[_Collector, dict]:
 
     def slow(topic: str, decode: Callable, rec: Message) -> None:
         try:
-            col.add(topic, decode(rec.data))
+            col.add(topic, decode(rec.data), rec.channel_id)
         except _DECODE_ERRORS as err:
             entry = bad.setdefault(topic, [0, rec.log_time, f"{type(err).__name__}: {err}"])
             entry[0] += 1
@@ -341,81 +365,6 @@ def _decoder(ch: McapChannel, schemas: dict[int, Schema], factories: list[Decode
     unusable[ch.topic] = (f"no decoder for message encoding {ch.message_encoding!r} "
                           f"(schema encoding {getattr(schema, 'encoding', None)!r})")
     return None
-
-
-def _pad_truncated(rec: Recording) -> None:
-    """Extend the channels cut earliest to the end of the longest one, flagged
-    ``FLAG_TRUNCATED`` (NaN), so all channels cover the same span after a cut.
-
-    A channel ending more than ``STRAY_S`` before the others did not stop at the
-    cut, and padding never holds more samples than were read (damaged times or
-    rates must not allocate): such a channel is left as it is, with a warning.
-    """
-    if not rec.channels:
-        return
-    end = max(c.t_end_s for c in rec.channels.values())
-    budget = sum(len(c) for c in rec.channels.values())
-    for name, ch in rec.channels.items():
-        n_more = int(round((end - ch.t_end_s) * ch.rate_hz))
-        if n_more > budget or end - ch.t_end_s > STRAY_S:
-            rec.warn(f"channel ends {end - ch.t_end_s:.3f} s before the others: not "
-                     "padded to the cut", name, ch.t_end_s)
-            continue
-        if n_more > 0:
-            rec.channels[name] = dataclasses.replace(
-                ch, values=np.concatenate([ch.values, np.full(n_more, np.nan, np.float32)]),
-                flags=np.concatenate([ch.flags, np.full(n_more, FLAG_TRUNCATED, np.uint8)]))
-
-
-def _drop_stray_speed(col: _Collector, spans: list[tuple[int, int]],
-                      pending: list) -> None:
-    """Leave out speed samples timed far outside the accelerometer data (a bad clock)."""
-    if not spans or not len(col.speed_t_ns):
-        return
-    t = np.frombuffer(col.speed_t_ns, dtype=np.int64)
-    lo = min(a for a, _ in spans) - STRAY_S * 1e9
-    hi = max(b for _, b in spans) + STRAY_S * 1e9
-    stray = (t < lo) | (t > hi)
-    if stray.any():
-        pending.append((SPEED_TOPIC, f"{int(stray.sum())} speed sample(s) timed more than "
-                        f"{STRAY_S:g} s outside the accelerometer data left out",
-                        int(t[stray][0])))
-        keep = ~stray
-        col.speed_t_ns = array("q", t[keep].tobytes())
-        col.speed_rpm = array("d", np.frombuffer(col.speed_rpm, dtype=np.float64)[keep].tobytes())
-
-
-def _speed(col: _Collector, t0_ns: int, rec: Recording) -> SpeedSeries | None:
-    if not len(col.speed_t_ns):
-        _missing(rec, SPEED_TOPIC)
-        return None
-    t_ns = np.frombuffer(col.speed_t_ns, dtype=np.int64)
-    rpm = np.frombuffer(col.speed_rpm, dtype=np.float64).copy()
-    t_s = (t_ns - t0_ns) / 1e9
-    if np.any(np.diff(t_s) < 0):
-        n_back = int(np.count_nonzero(np.diff(t_s) < 0))
-        rec.warn(f"{n_back} speed sample(s) out of time order; sorted", SPEED_TOPIC,
-                 float(t_s[1:][np.diff(t_s) < 0][0]))
-        order = np.argsort(t_s, kind="stable")
-        t_s, rpm = t_s[order], rpm[order]
-    bad = ~np.isfinite(rpm)
-    rpm[bad] = np.nan
-    if bad.any():
-        rec.warn(f"{int(bad.sum())} invalid speed sample(s) (NaN/null)", SPEED_TOPIC,
-                 float(t_s[bad][0]))
-    return SpeedSeries(t_s, rpm)
-
-
-def _markers(col: _Collector, t0_ns: int, rec: Recording) -> list[PassMarker]:
-    out = []
-    for t_ns, pass_no, event in sorted(col.passes):
-        t_s = (t_ns - t0_ns) / 1e9
-        if event not in ("start", "end") or pass_no < 1:
-            rec.warn(f"pass event {event!r} for pass {pass_no} ignored (expected 'start' or "
-                     "'end', pass >= 1)", PASS_TOPIC, t_s)
-            continue
-        out.append(PassMarker(t_s, pass_no, event))
-    return out
 
 
 def _machine(rec: Recording, path: Path, machine_file, metadata: dict | None) -> None:

@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from pipeline.io.assemble import BlockLog, assemble_channel, clip_mask
-from pipeline.recording import FLAG_CLIPPED, FLAG_DROPPED, FLAG_NAN
+from pipeline.recording import FLAG_CLIPPED, FLAG_CONFLICT, FLAG_DROPPED, FLAG_NAN
 
 T0 = 1_600_000_000_000_000_000
 RATE = 1000.0
@@ -90,12 +90,28 @@ def test_clip_mask_ignores_invalid_and_zero_rails():
 
 def test_duplicate_block_dropped():
     log = blocks(5)
-    log.add(T0 + 2 * B * NS, RATE, 2, np.full(B, -1.0, np.float32))  # resent block 2
+    log.add(T0 + 2 * B * NS, RATE, 2, np.arange(200, 300, dtype=np.float32))  # resent block 2
     log.add(T0 + 5 * B * NS, RATE, 5, np.arange(500, 600, dtype=np.float32))
     ch, warns = run(log)
     assert len(ch) == 600 and not ch.flags.any()
     assert np.array_equal(ch.values, np.arange(600, dtype=np.float32))
     assert any("1 duplicate block" in m for m, _ in warns)
+
+
+def test_differing_copy_of_a_block_is_refused_not_picked():
+    log = blocks(5)
+    log.add(T0 + 2 * B * NS, RATE, 2, np.full(B, -1.0, np.float32), source=7)  # other data
+    log.add(T0 + 5 * B * NS, RATE, 5, np.arange(500, 600, dtype=np.float32))
+    ch, warns = run(log)
+    assert len(ch) == 600
+    refused = ch.flags == FLAG_CONFLICT
+    assert np.array_equal(np.flatnonzero(refused), np.arange(200, 300))
+    assert np.isnan(ch.values[refused]).all()
+    ok = ~refused
+    assert np.array_equal(ch.values[ok], np.arange(600, dtype=np.float32)[ok])
+    (msg, t), = [(m, t) for m, t in warns if "disagree" in m]
+    assert "MCAP channels 0 and 7 both publish /drum/accel" in msg and "1 block(s)" in msg
+    assert t == T0 + 200 * NS
 
 
 def test_timestamp_glitch_repaired_from_counter():

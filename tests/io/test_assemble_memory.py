@@ -13,7 +13,7 @@ import pytest
 from pipeline.io import assemble as A
 from pipeline.io import blocklog
 from pipeline.io.assemble import BlockLog, assemble_channel
-from pipeline.recording import FLAG_CLIPPED, FLAG_DROPPED, FLAG_NAN
+from pipeline.recording import FLAG_ABSURD, FLAG_CLIPPED, FLAG_DROPPED, FLAG_NAN
 
 T0 = 1_600_000_000_000_000_000
 NS = 1_000_000  # ns per sample at 1 kHz
@@ -75,13 +75,15 @@ def test_channel_from_damaged_blocks_equals_its_grid(chunking):
     dropped = np.zeros(n_blocks * B, bool)
     for k in lost:
         dropped[k * B:(k + 1) * B] = True
-    nan = ~np.isfinite(truth) & ~dropped
+    nan = np.isnan(truth) & ~dropped
+    absurd = np.isinf(truth) & ~dropped
     clip = np.zeros(n_blocks * B, bool)
     clip[118:124] = True
     assert np.array_equal(ch.flags & FLAG_DROPPED != 0, dropped)
     assert np.array_equal(ch.flags & FLAG_NAN != 0, nan)
+    assert np.array_equal(ch.flags & FLAG_ABSURD != 0, absurd)
     assert np.array_equal(ch.flags & FLAG_CLIPPED != 0, clip)
-    ok = ~dropped & ~nan
+    ok = ~dropped & ~nan & ~absurd
     assert np.array_equal(ch.values[ok], truth[ok])
     assert np.isnan(ch.values[~ok]).all()
     text = [m for m, _ in warns]

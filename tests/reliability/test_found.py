@@ -27,22 +27,42 @@ def csv_file(folder, text: str | bytes, name: str = "log.csv"):
 
 
 # -- fuzz_mcap: a cut log whose channels lie far apart in time -----------------------------
-def test_cut_log_with_a_channel_far_off_is_not_padded_to_it(bounded, tmp_path):
+def _far_rear(bounded, tmp_path, seq_offset: int):
     # The fuzzer's file: one channel timed 164 years after the others, then a cut.
     # Padding the others "to the cut" asked for terabytes (MemoryError).
     msgs = cp.contract_messages()
     for m in msgs:
         if m[0] == "/frame/rear/accel":
-            m[1] = {**m[1], "t0_ns": m[1]["t0_ns"] + 5_188_146_770 * 10**9}
+            m[1] = {**m[1], "t0_ns": m[1]["t0_ns"] + 5_188_146_770 * 10**9,
+                    "seq": m[1]["seq"] + seq_offset}
     path = cp.write_raw(tmp_path / "far.mcap", msgs, summary=False)
     data = path.read_bytes()
     path.write_bytes(data[:int(0.6 * len(data))])
-    rec = read_ok(bounded(pio.read, path), path)
+    return read_ok(bounded(pio.read, path), path)
+
+
+def test_cut_log_with_a_channel_far_off_is_not_padded_to_it(bounded, tmp_path):
+    # its counter does not run with the others': it cannot be placed by it
+    rec = _far_rear(bounded, tmp_path, seq_offset=10**6)
     assert rec.complete_until_s is not None
+    warning(rec, "frame_rear_accel", "clock reads 2189-", "does not run with theirs")
     for name in ("drum_accel", "frame_front_accel"):
         w = warning(rec, name, "before the others: not padded to the cut")
         assert w.t_s == pytest.approx(rec.channels[name].t_end_s)
         assert len(rec.channels[name]) < cp.N_SAMPLES  # as read, nothing added
+    assert sum(len(c) for c in rec.channels.values()) < 3 * cp.N_SAMPLES
+
+
+def test_channel_far_off_with_the_others_counter_is_placed_by_it(bounded, tmp_path):
+    rec = _far_rear(bounded, tmp_path, seq_offset=0)
+    warning(rec, "frame_rear_accel", "clock reads 2189-", "placed by that counter")
+    rear, drum = rec.channels["frame_rear_accel"], rec.channels["drum_accel"]
+    assert rear.t0_s == drum.t0_s == 0.0
+    n = min(len(rear), len(drum)) - 50
+    ref = cp.synthetic().channels["frame_rear_accel"]
+    ok = rear.flags[:n] == 0
+    assert ok.mean() > 0.9
+    assert np.array_equal(rear.values[:n][ok], ref.values[:n][ok])
     assert sum(len(c) for c in rec.channels.values()) < 3 * cp.N_SAMPLES
 
 

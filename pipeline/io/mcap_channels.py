@@ -1,0 +1,146 @@
+"""The recording's channels from what the MCAP reader collected.
+
+Accelerometer blocks are assembled into uniform channels
+(:mod:`.assemble`); a channel whose clock reads far from the others is placed
+by its counter (:mod:`.clock`); the clock steps the counted channels show are
+taken out of the speed samples and pass events; speed samples still timed far
+outside the accelerometer data are left out; after a cut, the channels cut
+earliest are padded to the end of the longest.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from array import array
+from typing import Any
+
+import numpy as np
+
+from ..recording import (
+    ACCEL_TOPICS,
+    FLAG_TRUNCATED,
+    PASS_TOPIC,
+    SPEED_TOPIC,
+    PassMarker,
+    Recording,
+    SpeedSeries,
+)
+from .assemble import Assembled, BlockLog, assemble_channel
+from .clock import clock_steps, correct_uncounted, describe, place_far_channels
+
+#: Speed samples timed this far outside the accelerometer data are not believed (s).
+STRAY_S = 60.0
+
+Pending = list[tuple[str | None, str, int | None]]  # warnings before t0 is known
+
+
+def accel_channels(col: Any, pending: Pending) -> dict[str, Assembled | None]:
+    """Assemble each accelerometer topic's blocks (freed as they are placed),
+    then re-time a channel with a clock of its own."""
+    built: dict[str, Assembled | None] = {}
+    for topic, name in ACCEL_TOPICS.items():
+        if len(col.blocks[topic]):
+            built[name] = assemble_channel(
+                name, col.blocks[topic], lambda msg, t_ns, _n=name: pending.append((_n, msg, t_ns)))
+            col.blocks[topic] = BlockLog()  # release the blocks once assembled
+    place_far_channels(built, lambda ch, msg, t_ns: pending.append((ch, msg, t_ns)))
+    return built
+
+
+def correct_clock(col: Any, built: dict[str, Assembled | None], pending: Pending) -> None:
+    """Take the counted channels' clock steps out of the speed samples and pass events."""
+    steps = clock_steps(list(built.values()))
+    if not steps:
+        return
+    if len(col.speed_t_ns):
+        t, applied = correct_uncounted(np.frombuffer(col.speed_t_ns, dtype=np.int64), steps)
+        for i, n, shift, names in applied:
+            pending.append((SPEED_TOPIC, describe(n, "speed sample(s)", shift, names,
+                                                  int(t[i])), int(t[i])))
+        col.speed_t_ns = array("q", t.tobytes())
+    if col.passes:
+        t, applied = correct_uncounted(np.array([p[0] for p in col.passes], np.int64), steps)
+        for i, n, shift, names in applied:
+            pending.append((PASS_TOPIC, describe(n, "pass event(s)", shift, names, int(t[i])),
+                            int(t[i])))
+        col.passes = [(int(ti), p, e) for ti, (_, p, e) in zip(t, col.passes, strict=True)]
+
+
+def drop_stray_speed(col: Any, spans: list[tuple[int, int]], pending: Pending) -> None:
+    """Leave out speed samples timed far outside the accelerometer data (a bad clock)."""
+    if not spans or not len(col.speed_t_ns):
+        return
+    t = np.frombuffer(col.speed_t_ns, dtype=np.int64)
+    lo = min(a for a, _ in spans) - STRAY_S * 1e9
+    hi = max(b for _, b in spans) + STRAY_S * 1e9
+    stray = (t < lo) | (t > hi)
+    if stray.any():
+        pending.append((SPEED_TOPIC, f"{int(stray.sum())} speed sample(s) timed more than "
+                        f"{STRAY_S:g} s outside the accelerometer data left out",
+                        int(t[stray][0])))
+        keep = ~stray
+        col.speed_t_ns = array("q", t[keep].tobytes())
+        col.speed_rpm = array("d", np.frombuffer(col.speed_rpm, dtype=np.float64)[keep].tobytes())
+
+
+def missing(rec: Recording, topic: str) -> None:
+    """A contract channel with no message: missing over the whole log, from t = 0."""
+    rec.warn("missing channel: no messages in the whole log (from its start)", topic, 0.0)
+
+
+def speed_series(col: Any, t0_ns: int, rec: Recording) -> SpeedSeries | None:
+    """The pickup's samples in time order; NaN/null ones NaN (values beyond the
+    pickup's reach are masked later, by :mod:`.limits`, once the machine is known)."""
+    if not len(col.speed_t_ns):
+        missing(rec, SPEED_TOPIC)
+        return None
+    t_ns = np.frombuffer(col.speed_t_ns, dtype=np.int64)
+    rpm = np.frombuffer(col.speed_rpm, dtype=np.float64).copy()
+    t_s = (t_ns - t0_ns) / 1e9
+    if np.any(np.diff(t_s) < 0):
+        n_back = int(np.count_nonzero(np.diff(t_s) < 0))
+        rec.warn(f"{n_back} speed sample(s) out of time order; sorted", SPEED_TOPIC,
+                 float(t_s[1:][np.diff(t_s) < 0][0]))
+        order = np.argsort(t_s, kind="stable")
+        t_s, rpm = t_s[order], rpm[order]
+    bad = np.isnan(rpm)
+    if bad.any():
+        rec.warn(f"{int(bad.sum())} invalid speed sample(s) (NaN/null)", SPEED_TOPIC,
+                 float(t_s[bad][0]))
+    return SpeedSeries(t_s, rpm)
+
+
+def markers(col: Any, t0_ns: int, rec: Recording) -> list[PassMarker]:
+    out = []
+    for t_ns, pass_no, event in sorted(col.passes):
+        t_s = (t_ns - t0_ns) / 1e9
+        if event not in ("start", "end") or pass_no < 1:
+            rec.warn(f"pass event {event!r} for pass {pass_no} ignored (expected 'start' or "
+                     "'end', pass >= 1)", PASS_TOPIC, t_s)
+            continue
+        out.append(PassMarker(t_s, pass_no, event))
+    return out
+
+
+def pad_truncated(rec: Recording) -> None:
+    """Extend the channels cut earliest to the end of the longest one, flagged
+    ``FLAG_TRUNCATED`` (NaN), so all channels cover the same span after a cut.
+
+    A channel ending more than ``STRAY_S`` before the others did not stop at the
+    cut, and padding never holds more samples than were read (damaged times or
+    rates must not allocate): such a channel is left as it is, with a warning.
+    """
+    if not rec.channels:
+        return
+    end = max(c.t_end_s for c in rec.channels.values())
+    budget = sum(len(c) for c in rec.channels.values())
+    for name, ch in rec.channels.items():
+        n_more = int(round((end - ch.t_end_s) * ch.rate_hz))
+        if n_more > budget or end - ch.t_end_s > STRAY_S:
+            rec.warn(f"channel ends {end - ch.t_end_s:.3f} s before the others: not "
+                     "padded to the cut", name, ch.t_end_s)
+            continue
+        if n_more > 0:
+            rec.channels[name] = dataclasses.replace(
+                ch, values=np.concatenate([ch.values, np.full(n_more, np.nan, np.float32)]),
+                flags=np.concatenate([ch.flags, np.full(n_more, FLAG_TRUNCATED, np.uint8)]))
