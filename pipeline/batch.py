@@ -26,9 +26,12 @@ from pathlib import Path
 
 import numpy as np
 
+from . import discovery
 from .errors import PipelineError
 from .fit.types import CONTRACT_COLUMNS, PassResult
 from .model import MachineError
+from .numeric import numeric_warnings
+from .outlock import LockedError, out_dir_lock
 from .outputs.file_result import (
     STATUS_FAILED,
     STATUS_READ,
@@ -40,46 +43,21 @@ from .outputs.file_result import (
 from .outputs.files import file_sha256
 from .outputs.viewer_data import MAX_IMAGE_COLUMNS, channel_trace, speed_trace
 
-#: Inputs the folders are searched for (contract section 3).
-INPUT_SUFFIXES = (".mcap", ".csv")
-#: Names beside the logs that are not logs.
-SKIP_SUFFIXES = (".machine.toml", ".truth.json")
 ANALYSIS_FAILED = "analysis failed"
 
 
 def find_inputs(paths: list[str]) -> list[str]:
     """The input files named by ``paths``: files as given, folders searched recursively.
 
-    Folders yield their ``*.mcap`` and ``*.csv`` files, sorted by path, hidden
-    files and folders skipped; a path named twice is analyzed once. A named
-    file is taken whatever its suffix (the reader says if it cannot read it).
+    Only regular files (:func:`pipeline.discovery.find_inputs` also gives the
+    paths skipped, with their reason).
 
     Raises
     ------
     PipelineError
         A path that does not exist.
     """
-    out: list[str] = []
-    seen: set[str] = set()
-    for p in paths:
-        path = Path(p)
-        if path.is_dir():
-            found = sorted(
-                str(f) for f in path.rglob("*")
-                if f.is_file() and f.suffix.lower() in INPUT_SUFFIXES
-                and not f.name.endswith(SKIP_SUFFIXES)
-                and not any(part.startswith(".") for part in f.relative_to(path).parts)
-            )
-        elif path.exists():
-            found = [str(path)]
-        else:
-            raise PipelineError(f"{p}: no such file or folder")
-        for f in found:
-            key = os.path.realpath(f)
-            if key not in seen:
-                seen.add(key)
-                out.append(f)
-    return out
+    return discovery.find_inputs(paths).files
 
 
 _BLAS_PINNED = False
@@ -189,8 +167,13 @@ def analyze_file(path: str, machine_file: str | None = None,
     from . import fit, io, segment, spectral, tracking
 
     single_threaded_blas()
+    why = discovery.not_regular(path)
+    if why is not None:  # never opened: a named pipe would block the run
+        return _failed(path, "", f"{Path(path).name}: {why}")
+    notes: list[str] = []  # the numeric warnings of the stages, in words
     try:
-        rec = io.read(path, machine_file=machine_file)
+        with numeric_warnings(notes.append, f"{Path(path).name}: reading"):
+            rec = io.read(path, machine_file=machine_file)
     except (PipelineError, MachineError) as err:
         return _failed(path, _sha_or_empty(path), str(err))
     except MemoryError:
@@ -200,20 +183,33 @@ def analyze_file(path: str, machine_file: str | None = None,
                        f"unexpected {type(err).__name__} while reading: {err}")
     source = rec.source
     try:
-        windows = list(segment.split_passes(rec))
-        excitations = list(tracking.track_excitation(rec, windows)) if windows else []
+        with numeric_warnings(notes.append, f"{source}: pass finding and excitation tracking"):
+            windows = list(segment.split_passes(rec))
+            excitations = list(tracking.track_excitation(rec, windows)) if windows else []
     except Exception as err:  # noqa: BLE001 - a defect in a file-wide stage
         return dataclasses.replace(
             _failed(path, rec.sha256, f"{ANALYSIS_FAILED}: {type(err).__name__}: {err}"),
             source=source, format=rec.format, machine_source=rec.machine_source,
             machine=_machine_mapping(rec.machine),
-            warnings=tuple(str(w) for w in rec.warnings))
+            warnings=tuple(str(w) for w in rec.warnings) + tuple(notes))
     passes: list[PassAnalysis] = []
     pass_warnings: list[str] = []
     issues = _issues(rec)
+
+    def noted(t_s: float | None):
+        def note(text: str) -> None:
+            pass_warnings.append(text)
+            issues.append(Issue(t_s, "WARN", text))
+        return note
+
+    for w in notes:
+        noted(None)(w)
     for window, exc in zip(windows, excitations, strict=True):
+        what = (f"{source}: pass {window.index} (t={window.t_start_s:.3f}..{window.t_end_s:.3f} "
+                f"s, {rec.iso(window.t_start_s)})")
         try:
-            pa = _analyze_pass(rec, window, exc, rec.machine, keep_orders)
+            with numeric_warnings(noted(window.t_start_s), what):
+                pa = _analyze_pass(rec, window, exc, rec.machine, keep_orders)
         except Exception as err:  # noqa: BLE001 - one pass must not sink the file
             result, warning = failed_pass(source, window, err)
             pa = PassAnalysis(window, result, excitation=exc)
@@ -225,8 +221,9 @@ def analyze_file(path: str, machine_file: str | None = None,
     for name in sorted(rec.channels):
         try:
             # no more frames than the viewer's image has columns: bounded memory
-            spectrograms.append(spectral.spectrogram(rec.channels[name],
-                                                     max_frames=MAX_IMAGE_COLUMNS))
+            with numeric_warnings(noted(None), f"{source}: {name}: spectrogram"):
+                spectrograms.append(spectral.spectrogram(rec.channels[name],
+                                                         max_frames=MAX_IMAGE_COLUMNS))
         except Exception as err:  # noqa: BLE001 - the viewer picture is not worth the file
             w = f"{source}: {name}: spectrogram failed: {type(err).__name__}: {err}"
             pass_warnings.append(w)
@@ -234,7 +231,8 @@ def analyze_file(path: str, machine_file: str | None = None,
     compaction = None
     if passes:
         try:
-            compaction = fit.compaction_curve([p.result for p in passes])
+            with numeric_warnings(noted(None), f"{source}: compaction curve"):
+                compaction = fit.compaction_curve([p.result for p in passes])
         except Exception as err:  # noqa: BLE001
             w = f"{source}: compaction curve failed: {type(err).__name__}: {err}"
             pass_warnings.append(w)
@@ -370,14 +368,41 @@ def run_analyze(args) -> int:
         on stderr names the file; the run stops, every file in the output
         folder is whole, and the finished inputs are kept for ``--resume``),
         130 when interrupted (the outputs then cover the finished inputs).
+        Another run writing to the same ``--out`` makes this one refuse at once
+        (exit 3, ``cannot write DIR: another analyze run ...``). Paths that are
+        not regular files are never opened; ``summary.json`` names each with
+        its reason, as an input that cannot be read.
     """
+    found = discovery.find_inputs(list(args.paths))
+    quiet = bool(args.quiet)
+    try:
+        with out_dir_lock(args.out):
+            return _run_analyze(args, found, quiet)
+    except LockedError as err:
+        return _write_failed(err, 0, len(found.files), quiet)
+
+
+def _skipped_record(path: str, why: str) -> dict:
+    """The summary and report record of a path skipped without being opened."""
+    from .outputs.report import file_section
+    from .outputs.summary import input_entry
+
+    fr = _failed(path, "", f"{Path(path).name}: {why}")
+    return {"entry": input_entry(fr, None), "rows": [], "rrd": None,
+            "section": file_section(fr, [])}
+
+
+def _run_analyze(args, found: discovery.Inputs, quiet: bool) -> int:
+    """:func:`run_analyze` once the output folder is held."""
     from tqdm import tqdm
 
     from .outputs import files, writer
 
     t_start = time.monotonic()
-    inputs = find_inputs(list(args.paths))
-    quiet = bool(args.quiet)
+    inputs = found.files
+    for path, why in found.skipped:
+        if not quiet:
+            sys.stderr.write(f"skipped: {path}: {why}\n")
     try:
         out_dir = writer.prepare_out_dir(args.out)
     except writer.OutputError as err:
@@ -435,7 +460,8 @@ def run_analyze(args) -> int:
         # the end-of-run files are left as they were: each is whole, and
         # --resume finishes the batch once the output folder takes files again
         return _write_failed(write_error, n_done, len(inputs), quiet)
-    ordered = [records[i] for i in sorted(records)]
+    ordered = [records[i] for i in sorted(records)] + [_skipped_record(p, why)
+                                                       for p, why in found.skipped]
     not_run = [Path(p).name for i, p in enumerate(inputs) if i not in records]
     try:
         with _sigint_deferred():
@@ -450,7 +476,7 @@ def run_analyze(args) -> int:
         state = "interrupted: " if interrupted else ""
         again = f" ({n_resumed} from an earlier run)" if n_resumed else ""
         sys.stderr.write(
-            f"{state}{totals['read']} of {len(inputs)} inputs read{again}, "
+            f"{state}{totals['read']} of {len(inputs) + len(found.skipped)} inputs read{again}, "
             f"{totals['failed']} failed, {totals['passes']} passes {totals['pass_status']}; "
             f"outputs in {out_dir}\n")
         if interrupted and not_run:

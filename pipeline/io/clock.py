@@ -66,11 +66,11 @@ def step_index(t_ns: np.ndarray, before_ns: int, shift_ns: int, start: int = 0) 
 
 
 def correct_uncounted(t_ns: np.ndarray, steps: Sequence[tuple[int, int, tuple[str, ...]]]
-                      ) -> tuple[np.ndarray, list[tuple[int, int, int, tuple[str, ...]]]]:
+                      ) -> tuple[np.ndarray, list[tuple[int, int, int, int, tuple[str, ...]]]]:
     """``t_ns`` (file order) with the counted channels' clock steps taken out.
 
     Returns the corrected times and, per step applied, ``(index, count,
-    step (ns), channels that saw it)``. Indices are found on the times as
+    clock reading before the step (ns), step (ns), channels that saw it)``. Indices are found on the times as
     read, then the steps are applied from each index on.
     """
     raw = np.asarray(t_ns, dtype=np.int64)
@@ -81,9 +81,9 @@ def correct_uncounted(t_ns: np.ndarray, steps: Sequence[tuple[int, int, tuple[st
         i = step_index(raw, before, shift, start)
         if i is None:
             continue
-        applied.append((i, int(out.size - i), shift, names))
+        applied.append((i, int(out.size - i), before, shift, names))
         start = i + 1
-    for i, _, shift, _ in applied:
+    for i, _, _, shift, _ in applied:
         out[i:] -= shift
     return out, applied
 

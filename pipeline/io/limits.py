@@ -98,7 +98,7 @@ def limits_for(machine: object | None) -> Limits:
     m0r, m1 = _attr(machine, "m0r_kgm"), _attr(machine, "m1_kg")
     drive = DRIVE_FACTOR * m0r * float(rpm_to_rad_s(rpm[0])) ** 2 / m1
     default = DEFAULT_ACCEL_LIMIT_MPS2
-    why = f"beyond {default:g} m/s^2, the top of a drum accelerometer's range"
+    why = f"beyond {default:g} m/s^2, the top of the range of a roller's accelerometers"
     if math.isfinite(drive) and drive > default:
         default = drive
         why = (f"beyond {default:.6g} m/s^2, {DRIVE_FACTOR:g} times the drum's drive "

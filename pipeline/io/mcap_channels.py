@@ -54,14 +54,14 @@ def correct_clock(col: Any, built: dict[str, Assembled | None], pending: Pending
         return
     if len(col.speed_t_ns):
         t, applied = correct_uncounted(np.frombuffer(col.speed_t_ns, dtype=np.int64), steps)
-        for i, n, shift, names in applied:
-            pending.append((SPEED_TOPIC, describe(n, "speed sample(s)", shift, names,
-                                                  int(t[i])), int(t[i])))
+        for i, n, before, shift, names in applied:
+            pending.append((SPEED_TOPIC, describe(n, "speed sample(s)", shift, names, before),
+                            int(t[i])))
         col.speed_t_ns = array("q", t.tobytes())
     if col.passes:
         t, applied = correct_uncounted(np.array([p[0] for p in col.passes], np.int64), steps)
-        for i, n, shift, names in applied:
-            pending.append((PASS_TOPIC, describe(n, "pass event(s)", shift, names, int(t[i])),
+        for i, n, before, shift, names in applied:
+            pending.append((PASS_TOPIC, describe(n, "pass event(s)", shift, names, before),
                             int(t[i])))
         col.passes = [(int(ti), p, e) for ti, (_, p, e) in zip(t, col.passes, strict=True)]
 

@@ -39,7 +39,9 @@ from ..recording import (
     Recording,
 )
 from .assemble import BlockLog
+from .fast_protobuf import BatchCollector, FastProtobufDecoderFactory
 from .limits import mask_absurd
+from .machine_file import resolve_machine
 from .mcap_channels import (
     accel_channels,
     correct_clock,
@@ -49,8 +51,6 @@ from .mcap_channels import (
     pad_truncated,
     speed_series,
 )
-from .fast_protobuf import BatchCollector, FastProtobufDecoderFactory
-from .machine_file import resolve_machine
 from .mcap_scan import MAGIC, PARSE_ERRORS, ScanState, scan_records, summary_definitions
 from .schemas import ACCEL_BLOCK, PASS_EVENT, SPEED_SAMPLE
 

@@ -56,8 +56,8 @@ MESSAGES = {
     "seq": "block counter value(s) off between good neighbours; placed by time",
     "step": "forward jump(s) of the clock with no gap in the block counter: "
             "taken as a pause in logging (samples marked dropped)",
-    "back": "timestamp(s) stepping backwards; blocks placed by the counter or after "
-            "the previous one",
+    "back": "timestamp(s) stepping backwards (the clock set back by up to {back_s:.3f} s); "
+            "blocks placed by the counter or after the previous one",
     "reset": "block counter going backwards; blocks placed by their timestamps",
     "fill": "gap(s) beyond what the channel's data can hold as dropped samples not "
             "believed; blocks placed after the previous one",
@@ -256,20 +256,23 @@ class _Placer:
         self.first: dict[str, int] = {}
         self.fill_left = max(FILL_FACTOR * int(lengths.sum()), MAX_FILL_SAMPLES)
         self.offset = 0  # lasting shift of the block timestamps against the grid (samples)
+        self.back_ns = 0  # the largest step back of the clock
 
     def t_idx(self, k: int) -> int:
         return round((self.log.t0_ns[k] - self.origin) / self.ns_per_sample)
 
-    def note(self, kind: str, k: int) -> None:
+    def note(self, kind: str, k: int, t_ns: int | None = None) -> None:
+        """Count a case at block ``k``; its time is the block's own unless given."""
         self.counts[kind] += 1
-        self.first.setdefault(kind, self.log.t0_ns[k])
+        self.first.setdefault(kind, self.log.t0_ns[k] if t_ns is None else t_ns)
 
     def run(self) -> Placement:
         for j in range(1, len(self.keep)):
             self.place(j)
         for kind, n in self.counts.items():
             if n:
-                self.warn(f"{n} {MESSAGES[kind]}", self.first[kind])
+                self.warn(f"{n} {MESSAGES[kind].format(back_s=self.back_ns / 1e9)}",
+                          self.first[kind])
         return self.out
 
     def copy_of_placed(self, k: int) -> bool:
@@ -331,28 +334,34 @@ class _Placer:
         si = nxt + (dseq - 1) * nominal
         kind, idx = _disagreement(log, self.keep, j, pk, nxt, si, ti, dseq, self.offset,
                                   nominal, tol, self.max_gap, self.t_idx)
-        self.note(kind, k)
         if idx is None:  # a lasting step back of the clock: follow the counter
-            self.clock_back(si, ti)
+            self.note(kind, k, self.clock_back(si, ti))
             idx = si
+        else:
+            self.note(kind, k)
         return idx, kind != "seq"
 
     def by_time(self, k: int, nxt: int, ti: int) -> int:
         if ti > nxt + self.tol and ti - nxt <= self.max_gap:
             return ti
         if ti < nxt - self.tol:
-            self.note("back", k)
-            self.clock_back(nxt, ti)
+            self.note("back", k, self.clock_back(nxt, ti))
             return nxt
         if ti > nxt + self.tol:
             self.note("huge", k)
         return nxt
 
-    def clock_back(self, expected: int, got: int) -> None:
-        """The clock stepped back: a block due at grid index ``expected`` reads ``got``."""
+    def clock_back(self, expected: int, got: int) -> int:
+        """The clock stepped back: a block due at grid index ``expected`` reads ``got``.
+
+        Returns the block's time on the channel's timeline (epoch ns).
+        """
         before = self.origin + round((expected + self.offset) * self.ns_per_sample)
-        self.out.clock_steps.append((before, round((got - expected) * self.ns_per_sample)))
+        step = round((got - expected) * self.ns_per_sample)
+        self.out.clock_steps.append((before, step))
+        self.back_ns = max(self.back_ns, -step)
         self.offset += got - expected
+        return self.origin + round(expected * self.ns_per_sample)
 
 
 def place_blocks(log: BlockLog, warn: Warn) -> tuple[Placement | None, float]:

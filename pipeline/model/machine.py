@@ -12,7 +12,14 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass, fields
 
-from .tolerances import default_tolerance
+from .machine_checks import (
+    MachineError,
+    _collect,
+    _number,
+    physical_problems,
+    plausibility_problems,
+)
+from .tolerances import default_tolerance, tolerance_kind
 
 G_MPS2 = 9.80665
 
@@ -54,35 +61,6 @@ TOL_SUFFIX = "_tol"
 #: Every key a ``roller`` record or ``[machine]`` table may hold.
 KNOWN_KEYS = (("machine_id",) + tuple(CONTRACT_KEYS) + tuple(V2_KEYS) + SENSOR_TOL_KEYS
               + tuple(k + TOL_SUFFIX for k in (*CONTRACT_KEYS, *V2_KEYS)))
-
-
-class MachineError(ValueError):
-    """Invalid or missing machine parameter; the message names key and value."""
-
-    def __init__(self, key: str, value: object, reason: str, where: str = ""):
-        self.key = key
-        self.value = value
-        self.reason = reason
-        self.where = where
-        loc = f"{where}: " if where else ""
-        super().__init__(f"{loc}machine parameter {key!r} = {value!r}: {reason}")
-
-
-def _number(key: str, value: object, where: str) -> float:
-    if isinstance(value, bool):
-        raise MachineError(key, value, "expected a number, got a boolean", where)
-    if isinstance(value, int | float):
-        out = float(value)
-    elif isinstance(value, str):
-        try:
-            out = float(value.strip())
-        except ValueError:
-            raise MachineError(key, value, "not a decimal number", where) from None
-    else:
-        raise MachineError(key, value, f"expected a number, got {type(value).__name__}", where)
-    if not math.isfinite(out):
-        raise MachineError(key, value, "not a finite number", where)
-    return out
 
 
 @dataclass(frozen=True)
@@ -160,41 +138,46 @@ class Machine:
 
     def __post_init__(self) -> None:
         where = f"machine {self.machine_id!r}" if self.machine_id else ""
-        self._check_v2(where)
+        problems: list[tuple[str, object, str]] = []
+        self._check_v2(problems)
+        ok = True
         for f in fields(self):
             if f.name in ("machine_id", "tolerances") or f.name in V2_KEYS:
                 continue
-            v = _number(f.name, getattr(self, f.name), where)
+            v = _collect(f.name, getattr(self, f.name), problems)
+            if v is None:
+                ok = False
+                continue
             object.__setattr__(self, f.name, v)
             if f.name in OPTIONAL_KEYS:
                 if v < 0:
-                    raise MachineError(f.name, v, "damping must be >= 0", where)
+                    problems.append((f.name, v, "damping must be >= 0"))
             elif v <= 0:
-                raise MachineError(f.name, v, "must be > 0", where)
-        det = self.m2_kg * self.m3_kgm2 - self.m23_kgm**2
-        if det <= 0:
-            raise MachineError(
-                "m23_kgm",
-                self.m23_kgm,
-                f"mass matrix not positive definite: m2*m3 - m23^2 = {det:.6g} kg^2 m^2 "
-                "must be > 0",
-                where,
-            )
+                problems.append((f.name, v, "must be > 0"))
+                ok = False
+        if ok:
+            problems += physical_problems({k: getattr(self, k) for k in REQUIRED_KEYS})
+        if problems:
+            raise MachineError.of(problems, where)
 
-    def _check_v2(self, where: str) -> None:
+    def _check_v2(self, problems: list) -> None:
         for key, absent in V2_KEYS.items():
             v = getattr(self, key)
             if isinstance(v, float) and math.isnan(v) and math.isnan(absent):
                 continue
-            v = _number(key, v, where)
+            v = _collect(key, v, problems)
+            if v is None:
+                continue
             object.__setattr__(self, key, v)
             if key.endswith(("_range_mps2", "_max", "_width_m", "_radius_m")) and v <= 0:
-                raise MachineError(key, v, "must be > 0", where)
+                problems.append((key, v, "must be > 0"))
         tols = []
         for key, value in self.tolerances:
-            v = _number(key, value, where)
+            v = _collect(key, value, problems)
+            if v is None:
+                continue
             if v < 0:
-                raise MachineError(key, v, "a standard uncertainty must be >= 0", where)
+                problems.append((key, v, "a standard uncertainty must be >= 0"))
             tols.append((str(key), v))
         object.__setattr__(self, "tolerances", tuple(sorted(tols)))
 
@@ -213,26 +196,48 @@ class Machine:
         """Build from contract keys (``roller`` metadata or ``[machine]`` table).
 
         Values may be numbers or decimal strings. Unknown keys are ignored, as the
-        contract asks; a missing required key raises :class:`MachineError`.
+        contract asks. Every problem is reported at once, in one
+        :class:`MachineError`: a missing required key, a value that is not a
+        finite number, a physical impossibility (a negative chassis mass or
+        pitch inertia), and a value outside the plausible range for a roller
+        (:data:`pipeline.model.machine_checks.PLAUSIBLE`).
         """
+        problems: list[tuple[str, object, str]] = []
         kwargs: dict[str, object] = {}
         for key in REQUIRED_KEYS:
             if key not in values or values[key] is None or values[key] == "":
-                raise MachineError(key, values.get(key), "missing", where)
-            kwargs[key] = _number(key, values[key], where)
+                problems.append((key, values.get(key), "missing"))
+            elif (v := _collect(key, values[key], problems)) is not None:
+                kwargs[key] = v
         for key in OPTIONAL_KEYS + tuple(V2_KEYS):
             if key in values and values[key] not in (None, ""):
-                kwargs[key] = _number(key, values[key], where)
-        tol_keys = [k for k in KNOWN_KEYS if k.endswith(TOL_SUFFIX)]
-        kwargs["tolerances"] = tuple(
-            (k, _number(k, values[k], where)) for k in tol_keys
-            if k in values and values[k] not in (None, ""))
+                if (v := _collect(key, values[key], problems)) is not None:
+                    kwargs[key] = v
+        tols = {}
+        for k in (k for k in KNOWN_KEYS if k.endswith(TOL_SUFFIX)):
+            if k in values and values[k] not in (None, ""):
+                if (v := _collect(k, values[k], problems)) is not None:
+                    tols[k] = v
+        kwargs["tolerances"] = tuple(tols.items())
         mid = values.get("machine_id", "")
         kwargs["machine_id"] = "" if mid is None else str(mid)
-        try:
-            return cls(**kwargs)  # type: ignore[arg-type]
-        except MachineError as err:
-            raise MachineError(err.key, err.value, err.reason, where) from None
+        numbers = {k: v for k, v in kwargs.items() if isinstance(v, float)}
+        machine = None
+        if not any(p[0] in REQUIRED_KEYS for p in problems):
+            try:
+                machine = cls(**kwargs)  # type: ignore[arg-type]
+            except MachineError as err:
+                problems = _merged(problems, err.problems)
+        else:  # no Machine to check: the signs at least
+            problems += [(k, v, "must be > 0") for k, v in numbers.items()
+                         if k in REQUIRED_KEYS and v <= 0]
+        named = {p[0] for p in problems}
+        problems += [p for p in plausibility_problems(numbers, {
+            k: (tolerance_kind(k.removesuffix(TOL_SUFFIX)), v) for k, v in tols.items()})
+            if p[0] not in named]
+        if machine is not None and not problems:
+            return machine
+        raise MachineError.of(problems, where)
 
     @classmethod
     def from_physical(
@@ -316,3 +321,12 @@ class Machine:
         """
         chassis = self.m2_kg - self.traction_kg
         return G_MPS2 * (self.m1_kg + chassis * self.b_m / (self.a_m + self.b_m))
+
+
+def _merged(first, more) -> list[tuple[str, object, str]]:
+    """Problems of both lists, each once, in order."""
+    out: list[tuple[str, object, str]] = []
+    for p in (*first, *more):
+        if not any(p[0] == q[0] and p[2] == q[2] for q in out):
+            out.append(p)
+    return out

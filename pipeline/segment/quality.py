@@ -8,7 +8,9 @@ import numpy as np
 
 from ..recording import (
     ACCEL_CHANNELS,
+    FLAG_ABSURD,
     FLAG_CLIPPED,
+    FLAG_CONFLICT,
     FLAG_DROPPED,
     FLAG_NAN,
     FLAG_TRUNCATED,
@@ -181,7 +183,8 @@ def pass_quality(recording: Recording, window: PassWindow) -> PassQuality:
             run = (f"; longest invalid run {drum.longest_invalid_s:.3f} s from t={ts:.3f} s "
                    f"({recording.iso(ts)})")
         if bad_frac > MAX_DRUM_INVALID_FRAC:
-            reasons.append(f"{DRUM}: {100 * bad_frac:.1f} % of samples invalid {where}{run}")
+            reasons.append(f"{DRUM}: {100 * bad_frac:.1f} % of samples invalid"
+                           f"{_causes(recording.channels[DRUM], t0, t1)} {where}{run}")
         if drum.clipped_frac > MAX_DRUM_CLIPPED_FRAC:
             reasons.append(f"{DRUM}: {100 * drum.clipped_frac:.1f} % of samples clipped "
                            f"{where}{run}")
@@ -209,3 +212,16 @@ def _truncated_only(channel: Channel, t0: float, t1: float) -> float:
     """Fraction of the window flagged only as truncated."""
     f = channel.window(t0, t1).flags
     return float(np.count_nonzero(f == FLAG_TRUNCATED) / f.size) if f.size else 0.0
+
+
+#: Reasons for invalid samples that the usual words (missing, NaN) do not cover.
+_CAUSES = ((FLAG_CONFLICT, "refused because two publishers of the channel disagree"),
+           (FLAG_ABSURD, "absurd values beyond the sensor's reach"))
+
+
+def _causes(channel: Channel, t0: float, t1: float) -> str:
+    """`` (40.0 % refused because ...)``: the share of each unusual cause, if any."""
+    f = channel.window(t0, t1).flags
+    parts = [f"{100 * np.count_nonzero(f & flag) / f.size:.1f} % {why}"
+             for flag, why in _CAUSES if f.size and np.any(f & flag)]
+    return f" ({'; '.join(parts)})" if parts else ""

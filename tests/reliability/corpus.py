@@ -100,7 +100,9 @@ def write_raw(path: Path, messages: list[list], *, metadata: dict | None = None,
               compression: str = "none", chunk_size: int = 4096) -> Path:
     """A JSON-encoded log written with the official mcap Writer.
 
-    ``messages``: ``[topic, payload, log_time]``; a payload that is ``bytes`` is
+    ``messages``: ``[topic, payload, log_time]`` or ``[topic, payload, log_time,
+    publisher]`` (publishers other than 0 get channels of their own on the same
+    topic); a payload that is ``bytes`` is
     written as is, anything else as ``json.dumps(payload)``. ``metadata``: the
     ``roller`` record (default: the paper machine). ``encoding="protobuf"``
     serializes the payload dicts with the contract's protobuf schema instead
@@ -120,8 +122,8 @@ def write_raw(path: Path, messages: list[list], *, metadata: dict | None = None,
         meta = Machine.paper().to_mapping() if metadata is None else metadata
         if meta:
             w.add_metadata("roller", {str(k): str(v) for k, v in meta.items()})
-        channel_ids: dict[str, int] = {}
-        for topic in dict.fromkeys(m[0] for m in messages):
+        channel_ids: dict[tuple[str, int], int] = {}
+        for topic, publisher in dict.fromkeys((m[0], _publisher(m)) for m in messages):
             name = names[topic]
             enc = (schema_encoding.get(topic, "jsonschema") if isinstance(schema_encoding, dict)
                    else schema_encoding)
@@ -131,15 +133,21 @@ def write_raw(path: Path, messages: list[list], *, metadata: dict | None = None,
                 data = (schemas.json_schema_bytes(name) if name in schemas.JSON_SCHEMAS
                         else b"{}")
             sid = w.register_schema(name, enc, data)
-            channel_ids[topic] = w.register_channel(topic, encoding, sid)
-        for seq, (topic, payload, log_time) in enumerate(messages):
+            channel_ids[topic, publisher] = w.register_channel(topic, encoding, sid)
+        for seq, (topic, payload, log_time, *_) in enumerate(messages):
             data = (payload if isinstance(payload, bytes) else
                     _protobuf(names[topic], payload) if encoding == "protobuf" else
                     json.dumps(payload).encode())
-            w.add_message(channel_ids[topic], log_time=max(0, int(log_time)), data=data,
+            w.add_message(channel_ids[topic, _publisher(messages[seq])], log_time=max(0, int(log_time)), data=data,
                           publish_time=max(0, int(log_time)), sequence=seq)
         w.finish()
     return path
+
+
+def _publisher(message: list) -> int:
+    """A message's publisher: its 4th element when given (a second MCAP channel on
+    the same topic), else 0."""
+    return int(message[3]) if len(message) > 3 else 0
 
 
 COMPRESSION = {"none": CompressionType.NONE, "zstd": CompressionType.ZSTD,

@@ -27,6 +27,7 @@ import pytest
 
 from pipeline import batch
 from pipeline.io import atomic
+from pipeline.outlock import LOCK_NAME
 from pipeline.outputs.files import _TEMP_NAME
 
 from ..outputs.test_writer import FullDisk
@@ -76,7 +77,7 @@ def _check_only_whole_files(out: Path) -> list[Path]:
     temps = []
     rrds = []
     for p in sorted(out.iterdir()):
-        if p.name == ".done":
+        if p.name in (".done", LOCK_NAME):  # the run's lock stays (removing it would race)
             continue
         if _TEMP_NAME.fullmatch(p.name):
             temps.append(p)
@@ -287,7 +288,8 @@ def test_rrd_beyond_the_file_size_limit(tmp_path, limit_bytes):
     # one line: no traceback and no log lines of the Rerun SDK
     assert proc.stderr.splitlines() == [
         f"error: cannot write {out / 'low_speed.rrd'}: {os.strerror(errno.EFBIG)}"], proc.stderr
-    assert out.is_dir() and list(out.rglob("*")) == []  # no .rrd, staging file or record
+    # no .rrd, staging file or record (the run's lock is no output)
+    assert out.is_dir() and [p for p in out.rglob("*") if p.name != LOCK_NAME] == []
 
 
 def test_full_disk_while_writing_the_rrd(two_logs, previous, tmp_path, monkeypatch, capsys):
@@ -339,7 +341,8 @@ def test_unwritable_folder(two_logs, tmp_path, monkeypatch, capsys):
     lines = err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith(f"error: cannot write {out}"), err
     assert "not writable" in lines[0] or "Permission denied" in lines[0]
-    assert sorted(p.name for p in out.iterdir()) == ["keep.txt"]
+    # (root may still make the lock file, which is no output)
+    assert sorted(p.name for p in out.iterdir() if p.name != LOCK_NAME) == ["keep.txt"]
 
 
 def test_rerun_removes_only_its_own_temporaries(two_logs, previous, tmp_path):
