@@ -98,8 +98,9 @@ def _samples(raw: Any) -> np.ndarray:
     if raw is None or isinstance(raw, dict | str | bytes):
         raise ValueError("samples is not a list of numbers")
     # None (JSON null) and "NaN" become NaN in a float64 conversion; a signalling
-    # NaN "fails" the float32 cast by design and comes back quiet.
-    with np.errstate(invalid="ignore"):
+    # NaN "fails" the float32 cast by design and comes back quiet; a value beyond
+    # float32 (1e308) becomes infinite, an absurd value masked as one.
+    with np.errstate(invalid="ignore", over="ignore"):
         return np.asarray(raw, dtype=np.float64).astype(np.float32).ravel()
 
 

@@ -231,7 +231,8 @@ class Machine:
         else:  # no Machine to check: the signs at least
             problems += [(k, v, "must be > 0") for k, v in numbers.items()
                          if k in REQUIRED_KEYS and v <= 0]
-        named = {p[0] for p in problems}
+        # a key whose own value is wrong (not a number, not > 0) is named once
+        named = {k for k, _, r in problems if not r.startswith(("implies", "mass matrix"))}
         problems += [p for p in plausibility_problems(numbers, {
             k: (tolerance_kind(k.removesuffix(TOL_SUFFIX)), v) for k, v in tols.items()})
             if p[0] not in named]
