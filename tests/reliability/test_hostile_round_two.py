@@ -22,26 +22,21 @@ from pipeline.recording import FLAG_ABSURD, FLAG_CONFLICT
 
 from . import corpus as cp
 from .checks import read_ok, warning
-from .test_analyze_corpus import ANALYZE_BOUND_S, K1_TRUE, OMEGA_OP, assert_k1_near_truth
+from .test_analyze_corpus import (  # noqa: F401 - simulated is a fixture
+    ANALYZE_BOUND_S,
+    assert_k1_near_truth,
+    simulated,
+)
 
 HOUR_NS = 3600 * 10**9
 REPO = Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture(scope="module")
-def messages():
-    """``[topic, payload, log_time]`` of the simulated log (payloads to damage)."""
-    from pipeline.simulate.profiles import PassSpec
-    from pipeline.simulate.run import simulate_run
-    from pipeline.simulate.samples import paper_damped
-    from pipeline.simulate.sensors import SensorSpec
-
-    rec, _ = simulate_run(paper_damped(),
-                          [PassSpec(K1_TRUE, 0.15, OMEGA_OP, idle_before_s=2.0, run_up_s=3.0,
-                                    steady_s=6.0)],
-                          SensorSpec(), seed=909, t0_ns=cp.T0_NS, tail_idle_s=1.0,
-                          source="sim.mcap")
-    return cp.contract_messages(rec), rec.machine.to_mapping()
+def messages(simulated):  # noqa: F811 - the imported fixture
+    """``[topic, payload, log_time]`` of the simulated log (payloads to damage), and
+    its machine as a ``roller`` record."""
+    return cp.contract_messages(simulated), simulated.machine.to_mapping()
 
 
 def analyzed(bounded, path):
