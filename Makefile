@@ -49,7 +49,7 @@ bench: $(STAMP) ## Throughput and memory benchmarks into benchmarks/RESULTS.md
 	$(PY) -m benchmarks.run
 
 FUZZ_SECONDS ?= 600
-FUZZ_TARGETS := mcap csv machine_toml
+FUZZ_TARGETS := mcap csv machine_toml speed_values accel_values
 
 fuzz: $(STAMP) ## Fuzz each reader with atheris for FUZZ_SECONDS s each (default 600; not in CI)
 	$(PY) -m pip install -q -e ".[dev,fuzz]"

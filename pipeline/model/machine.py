@@ -268,7 +268,7 @@ class Machine:
         return cls(
             m1_kg=m1_kg,
             m2_kg=chassis_kg + traction_kg,
-            m3_kgm2=chassis_j_kgm2 + traction_kg * b_m**2,
+            m3_kgm2=chassis_j_kgm2 + traction_kg * b_m * b_m,
             m23_kgm=traction_kg * b_m,
             k2_n_per_m=k2_n_per_m,
             k3_n_per_m=k3_n_per_m,

@@ -112,17 +112,19 @@ def physical_problems(v: Mapping[str, float]) -> list[tuple[str, object, str]]:
     and positive where they must be)."""
     out: list[tuple[str, object, str]] = []
     m2, m3, m23, b = v["m2_kg"], v["m3_kgm2"], v["m23_kgm"], v["b_m"]
+    # "not > 0", and m23 * m23 rather than m23**2 (which raises OverflowError on a
+    # float beyond 1e154): huge values give inf or NaN here, never an exception
     chassis = m2 - m23 / b
-    if chassis <= 0:
+    if not chassis > 0:
         out.append(("m23_kgm", m23, f"implies a chassis mass m = m2 - m23/b = {chassis:.6g} kg "
                     f"(traction group m' = m23/b = {m23 / b:.6g} kg of m2 = {m2:.6g} kg); "
                     "must be > 0"))
     inertia = m3 - m23 * b
-    if inertia <= 0:
+    if not inertia > 0:
         out.append(("m23_kgm", m23, f"implies a chassis pitch inertia J = m3 - m23*b = "
                     f"{inertia:.6g} kg m^2 (m3 = {m3:.6g} kg m^2); must be > 0"))
-    det = m2 * m3 - m23**2
-    if det <= 0:
+    det = m2 * m3 - m23 * m23
+    if not det > 0:
         out.append(("m23_kgm", m23, f"mass matrix not positive definite: m2*m3 - m23^2 = "
                     f"{det:.6g} kg^2 m^2 must be > 0"))
     return out

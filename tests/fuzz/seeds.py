@@ -76,4 +76,11 @@ def csv_seeds(work: Path) -> list[bytes]:
 def machine_seeds(work: Path) -> list[bytes]:
     text = machine_toml_text(Machine.paper(), header="paper machine")
     damped = text.replace("[machine]", '[machine]\nc2_ns_per_m = "2e4"')
-    return [text.encode(), damped.encode()]
+    # value-range cases: the paper's misprinted m23, a negative chassis, a drum in
+    # grams, a range and a top speed; and the structured mode's seeds ("V" + bytes)
+    misprint = text.replace("m23_kgm = 1000.0", "m23_kgm = 1000000.0")
+    chassis = text.replace("m23_kgm = 1000.0", "m23_kgm = 10000.0")
+    grams = text.replace("m1_kg = 2000.0", "m1_kg = 2000000.0")
+    ranged = text.replace("[machine]", "[machine]\ndrum_range_mps2 = 490.0\nrpm_max = 3000.0")
+    return [text.encode(), damped.encode(), misprint.encode(), chassis.encode(),
+            grams.encode(), ranged.encode(), b"V" + bytes(range(64)), b"V\xff" * 40]

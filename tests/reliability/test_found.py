@@ -180,3 +180,15 @@ def test_rates_that_cannot_be_timed_in_ns(bounded, tmp_path, rate):
     warning(rec, "drum_accel", "3 block(s) with a sample rate", "outside 1 to 1e+09 Hz")
     assert "drum_accel" not in rec.channels
     assert len(rec.channels["frame_front_accel"]) == cp.N_SAMPLES  # the rest is whole
+
+
+# -- fuzz_machine_toml (value-range cases) -----------------------------------------------------
+def test_huge_m23_is_an_error_not_an_overflow():
+    # m23 = 1e300: m23**2 raised OverflowError inside the positive-definiteness check
+    from pipeline.model import MachineError
+
+    values = {**Machine.paper().to_mapping(), "m23_kgm": "1e300", "m3_kgm2": "1e300"}
+    with pytest.raises(MachineError) as err:
+        Machine.from_mapping(values, where="log.machine.toml")
+    assert err.value.key == "m23_kgm"
+    assert "chassis mass" in str(err.value) and "positive definite" in str(err.value)
