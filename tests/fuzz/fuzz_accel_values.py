@@ -11,7 +11,6 @@ than the fill budget allows. See ``fuzz_common``.
 
 from __future__ import annotations
 
-import atheris
 import fuzz_common
 import numpy as np
 import payloads
@@ -33,11 +32,7 @@ def _block(fdp, k: int, t_ns: int) -> dict:
 
 
 def _log(scratch, data: bytes):
-    fdp = atheris.FuzzedDataProvider(data)
-    encoding = "json" if fdp.ConsumeBool() else "protobuf"
-    meta = payloads.Machine.paper().to_mapping()
-    if fdp.ConsumeBool():
-        meta["drum_range_mps2"] = repr(fdp.ConsumeFloatInRange(1.0, 1e6))
+    fdp, encoding, meta = payloads.start(data, "drum_range_mps2", 1.0, 1e6)
     msgs = payloads.good_blocks("/frame/front/accel")
     t = payloads.T0_NS
     for k in range(fdp.ConsumeIntInRange(1, 16)):

@@ -11,7 +11,6 @@ masked is named in a warning. See ``fuzz_common``.
 
 from __future__ import annotations
 
-import atheris
 import fuzz_common
 import numpy as np
 import payloads
@@ -22,11 +21,7 @@ STEP_NS = 20_000_000  # a 50 Hz pickup
 
 
 def _log(scratch, data: bytes):
-    fdp = atheris.FuzzedDataProvider(data)
-    encoding = "json" if fdp.ConsumeBool() else "protobuf"
-    meta = payloads.Machine.paper().to_mapping()
-    if fdp.ConsumeBool():
-        meta["rpm_max"] = repr(fdp.ConsumeFloatInRange(10.0, 1e5))
+    fdp, encoding, meta = payloads.start(data, "rpm_max", 10.0, 1e5)
     msgs = payloads.good_blocks("/drum/accel")
     t = payloads.T0_NS
     for _ in range(fdp.ConsumeIntInRange(0, 120)):

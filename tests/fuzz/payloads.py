@@ -89,3 +89,16 @@ def fuzzed_time(fdp, t_ns: int, step_ns: int) -> int:
     elif kind == 4:
         t_ns = fdp.ConsumeIntInRange(INT64_MIN, INT64_MAX)
     return min(max(t_ns, INT64_MIN), INT64_MAX)
+
+
+def start(data: bytes, key: str, lo: float, hi: float):
+    """The fuzzer's first choices: ``(provider, encoding, roller record)``, the
+    record the paper machine's, with ``key`` declared in ``lo..hi`` or not."""
+    import atheris
+
+    fdp = atheris.FuzzedDataProvider(data)
+    encoding = "json" if fdp.ConsumeBool() else "protobuf"
+    meta = Machine.paper().to_mapping()
+    if fdp.ConsumeBool():
+        meta[key] = repr(fdp.ConsumeFloatInRange(lo, hi))
+    return fdp, encoding, meta
