@@ -24,6 +24,8 @@ SAME_STEP_NS = 1_000_000_000
 #: Steps of less than this (ns) are left alone: a sample of the pickup may
 #: arrive that late.
 MIN_STEP_NS = 100_000_000
+#: Steps beyond this (ns, about 146 years) are damage, not a clock set back.
+MAX_STEP_NS = 2**62
 #: A channel whose data lie this far (ns) from every other's has a clock of its own.
 FAR_NS = 60 * 1_000_000_000
 
@@ -37,7 +39,7 @@ def clock_steps(built: Sequence) -> list[tuple[int, int, tuple[str, ...]]]:
     time order; one step seen by several channels is given once (the median).
     """
     seen = sorted((before, shift, a.name) for a in built if a is not None
-                  for before, shift in a.clock_steps if abs(shift) >= MIN_STEP_NS)
+                  for before, shift in a.clock_steps if MIN_STEP_NS <= abs(shift) <= MAX_STEP_NS)
     out: list[list] = []
     for before, shift, name in seen:
         last = out[-1] if out else None
@@ -57,9 +59,11 @@ def step_index(t_ns: np.ndarray, before_ns: int, shift_ns: int, start: int = 0) 
     if t_ns.size < 2 or shift_ns >= 0:
         return None
     tol = max(SAME_STEP_NS, abs(shift_ns) // 100)
-    drop = t_ns[:-1] - t_ns[1:]
-    hit = (drop >= abs(shift_ns) // 2) & (t_ns[1:] >= before_ns + shift_ns - tol) & (
-        t_ns[:-1] <= before_ns + tol)
+    # in float: times anywhere in int64 must neither wrap nor overflow the bounds
+    t = t_ns.astype(np.float64)
+    drop = t[:-1] - t[1:]
+    hit = (drop >= abs(shift_ns) / 2) & (t[1:] >= float(before_ns + shift_ns - tol)) & (
+        t[:-1] <= float(before_ns + tol))
     hit[:max(0, start - 1)] = False
     found = np.flatnonzero(hit)
     return int(found[0]) + 1 if found.size else None

@@ -3,7 +3,7 @@
 The bytes choose ``/vibrator/speed`` samples (times anywhere in int64: steps,
 jumps back and forth, repeats; speeds NaN, infinite, 1e308, negative, any
 double), the encoding and an optional ``rpm_max``, beside a plain drum
-channel. The log goes through :func:`pipeline.io.read`; what it returns must
+channel whose clock may step at a block (the speed times then follow it). The log goes through :func:`pipeline.io.read`; what it returns must
 hold no speed it calls impossible: every speed kept is finite, >= 0 and
 within the bound of :mod:`pipeline.io.limits`, in time order, and each kind
 masked is named in a warning. See ``fuzz_common``.
@@ -22,7 +22,13 @@ STEP_NS = 20_000_000  # a 50 Hz pickup
 
 def _log(scratch, data: bytes):
     fdp, encoding, meta = payloads.start(data, "rpm_max", 10.0, 1e5)
-    msgs = payloads.good_blocks("/drum/accel")
+    msgs = payloads.good_blocks("/drum/accel", n_blocks=20)
+    if fdp.ConsumeBool():  # the logger's clock set back (or forward) after a block
+        at = fdp.ConsumeIntInRange(1, 19)
+        step = fdp.ConsumeIntInRange(payloads.INT64_MIN // 2, payloads.INT64_MAX // 2)
+        for _, payload, _ in msgs[at:]:
+            payload["t0_ns"] = min(max(payload["t0_ns"] + step, payloads.INT64_MIN),
+                                   payloads.INT64_MAX)
     t = payloads.T0_NS
     for _ in range(fdp.ConsumeIntInRange(0, 120)):
         t = payloads.fuzzed_time(fdp, t, STEP_NS)
