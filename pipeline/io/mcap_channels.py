@@ -111,9 +111,19 @@ def speed_series(col: Any, t0_ns: int, rec: Recording) -> SpeedSeries | None:
 
 
 def markers(col: Any, t0_ns: int, rec: Recording) -> list[PassMarker]:
+    """The pass events, in time order; those timed far outside the file's data
+    (more than ``STRAY_S``) or malformed are ignored, with a warning."""
     out = []
+    end_s = rec.t_end_s
+    stray = [(t_ns - t0_ns) / 1e9 for t_ns, _, _ in col.passes
+             if not -STRAY_S <= (t_ns - t0_ns) / 1e9 <= end_s + STRAY_S]
+    if stray:
+        rec.warn(f"{len(stray)} pass event(s) timed more than {STRAY_S:g} s outside the "
+                 f"file's data (0 to {end_s:.3f} s) ignored", PASS_TOPIC, stray[0])
     for t_ns, pass_no, event in sorted(col.passes):
         t_s = (t_ns - t0_ns) / 1e9
+        if not -STRAY_S <= t_s <= end_s + STRAY_S:
+            continue
         if event not in ("start", "end") or pass_no < 1:
             rec.warn(f"pass event {event!r} for pass {pass_no} ignored (expected 'start' or "
                      "'end', pass >= 1)", PASS_TOPIC, t_s)

@@ -60,6 +60,7 @@ def _absurd(messages):
     speed[300][1]["rpm"] = 1e308
     speed[301][1]["rpm"] = -3000.0
     speed[400][1]["t_ns"] = 1  # 1970: outside the file's time span
+    msgs.append(["/pass/event", {"t_ns": 2**62, "pass": 2, "event": "start"}, 2**62])  # 2116
     drum = on(msgs, "/drum/accel")
     drum[60][1]["samples"][5] = 1e30
     drum[61][1]["samples"][7] = float("inf")
@@ -89,6 +90,9 @@ def test_absurd_values_are_masked_and_named_not_fatal(bounded, tmp_path, message
     assert warning(rec, "/vibrator/speed", "1 negative speed sample(s) masked", "-3000 rpm",
                    "taken as errors").t_s == pytest.approx(6.02)
     assert warning(rec, "/vibrator/speed", "1 speed sample(s) timed more than 60 s outside")
+    assert warning(rec, "/pass/event", "1 pass event(s) timed more than 60 s outside the "
+                   "file's data (0 to 15.0", "s) ignored")
+    assert [m.pass_no for m in rec.pass_markers] == [1, 1]
     assert np.count_nonzero(np.isnan(rec.speed.rpm)) == 3
     assert np.nanmax(rec.speed.rpm) < 6000 and np.nanmin(rec.speed.rpm) >= 0
     if encoding == "protobuf":  # the whole chain keeps the pass
