@@ -18,6 +18,7 @@ import hashlib
 import itertools
 import json
 import os
+import stat
 from array import array
 from collections.abc import Callable
 from pathlib import Path
@@ -166,8 +167,8 @@ def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None)
     p = Path(path)
     source = p.name
     try:
-        size = p.stat().st_size
-        with open(p, "rb") as fh:
+        with _open_regular(p) as fh:
+            size = os.fstat(fh.fileno()).st_size
             sha = _sha256(fh, size)
             fh.seek(0)
             if fh.read(len(MAGIC)) != MAGIC:
@@ -184,6 +185,24 @@ def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None)
     _machine(rec, p, machine_file, col.metadata)
     mask_absurd(rec)
     return rec
+
+
+def _open_regular(p: Path):
+    """``p`` opened for reading, refused unless it is a regular file.
+
+    Opened without blocking (a named pipe put in its place since it was found
+    would otherwise wait for a writer), then checked on the open file itself.
+    """
+    fd = os.open(p, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+    try:
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            raise InputError(p.name, "not a regular file: skipped without reading it")
+        if hasattr(os, "set_blocking"):
+            os.set_blocking(fd, True)
+        return os.fdopen(fd, "rb")
+    except BaseException:
+        os.close(fd)
+        raise
 
 
 def _sha256(fh, size: int) -> str:

@@ -15,6 +15,7 @@ import pytest
 import pipeline.io as pio
 from pipeline import discovery
 from pipeline.batch import analyze_file
+from pipeline.errors import InputError
 from pipeline.io import mcap_reader
 from pipeline.outlock import out_dir_lock
 
@@ -58,6 +59,9 @@ def test_paths_that_are_not_regular_files_are_named_not_opened(odd_folder):
     # named on the command line, the pipe is never opened either (no writer: it would block)
     fr = analyze_file(str(odd_folder / "pipe.mcap"))
     assert fr.status == "failed" and "pipe.mcap: not a regular file (a named pipe)" in fr.reason
+    # nor by the reader itself, should one take the place of a log after it was found
+    with pytest.raises(InputError, match="pipe.mcap: not a regular file"):
+        mcap_reader.read(odd_folder / "pipe.mcap")
 
 
 def test_summary_names_every_skipped_path_with_its_reason(odd_folder, tmp_path):
