@@ -41,6 +41,8 @@ def not_regular(path: str | os.PathLike) -> str | None:
     except OSError as err:
         if os.path.islink(path):
             return f"a link that leads nowhere ({err.strerror or err})"
+        if isinstance(err, FileNotFoundError):
+            return "no such file"
         return f"cannot be examined: {err.strerror or err}"
     if stat.S_ISREG(mode):
         return None

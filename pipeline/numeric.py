@@ -31,9 +31,15 @@ def numeric_warnings(note: Callable[[str], None], what: str) -> Iterator[None]:
     ``what`` names the file, stage and time (``run7.mcap: pass 2 (t=10.0 s):
     order tracking``). Other warnings are passed on unchanged.
     """
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", RuntimeWarning)
-        yield
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", RuntimeWarning)
+            yield
+    finally:  # told even when the stage then fails
+        _tell(caught, note, what)
+
+
+def _tell(caught: list, note: Callable[[str], None], what: str) -> None:
     seen: dict[tuple[str, str], int] = {}
     for w in caught:
         if issubclass(w.category, RuntimeWarning):
