@@ -15,7 +15,7 @@ from pathlib import Path
 import tomli_w
 
 from ..errors import InputError
-from ..model.machine import KNOWN_KEYS, Machine
+from ..model.machine import KNOWN_KEYS, Machine, MachineError
 from .atomic import atomic_open, read_text
 from .strict import did_you_mean, unknown_keys
 
@@ -74,7 +74,11 @@ def read_machine_toml(path: str | os.PathLike) -> Machine:
     problems = [f"unknown table or key [{name}] at the top level{did_you_mean(name, KNOWN_TABLES)}"
                 for name in doc if name not in KNOWN_TABLES]
     problems += unknown_keys(table, KNOWN_KEYS, "[machine]")
-    if problems:
+    if problems:  # with the known keys' own problems, so that all are listed at once
+        try:
+            Machine.from_mapping({k: v for k, v in table.items() if k in KNOWN_KEYS})
+        except MachineError as err:
+            problems.append(str(err))
         raise InputError(str(p), "; ".join(problems))
     return Machine.from_mapping(table, where=str(p))
 

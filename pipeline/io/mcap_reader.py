@@ -19,7 +19,6 @@ arrays are kept.
 
 from __future__ import annotations
 
-import hashlib
 import itertools
 import json
 import os
@@ -43,20 +42,24 @@ from ..recording import (
     SPEED_TOPIC,
     Recording,
 )
-from .assemble import BlockLog, assemble_channel
+from .assemble import BlockLog
 from .fast_protobuf import BatchCollector, FastProtobufDecoderFactory
 from .input_map import InputMap
+from .limits import mask_absurd
 from .machine_file import METADATA_SOURCE, resolve_machine, unknown_metadata_keys
-from .mcap_mapped import Mapped, find_decoder
-from .mcap_scan import MAGIC, PARSE_ERRORS, ScanState, scan_records, summary_definitions
-from .mcap_series import (
+from .mcap_channels import (
+    accel_channels,
+    correct_clock,
     drop_stray_speed,
     markers,
-    missing_channel,
+    missing,
     pad_truncated,
     speed_series,
 )
+from .mcap_mapped import Mapped, find_decoder
+from .mcap_scan import MAGIC, PARSE_ERRORS, ScanState, scan_records, summary_definitions
 from .refusals import mcap_refusal
+from .regular import open_regular, sha256_of
 from .schemas import ACCEL_BLOCK, PASS_EVENT, SPEED_SAMPLE
 
 NAME = "mcap"
@@ -103,8 +106,9 @@ def _samples(raw: Any) -> np.ndarray:
     if raw is None or isinstance(raw, dict | str | bytes):
         raise ValueError("samples is not a list of numbers")
     # None (JSON null) and "NaN" become NaN in a float64 conversion; a signalling
-    # NaN "fails" the float32 cast by design and comes back quiet.
-    with np.errstate(invalid="ignore"):
+    # NaN "fails" the float32 cast by design and comes back quiet; a value beyond
+    # float32 (1e308) becomes infinite, an absurd value masked as one.
+    with np.errstate(invalid="ignore", over="ignore"):
         return np.asarray(raw, dtype=np.float64).astype(np.float32).ravel()
 
 
@@ -126,12 +130,12 @@ class _Collector:
         #: (byte offset, log time of the last message before) of a differing copy
         self.metadata_conflict: tuple[int, int | None] | None = None
 
-    def add(self, topic: str, obj: Any) -> None:
+    def add(self, topic: str, obj: Any, channel_id: int = 0) -> None:
         if topic in self.blocks:
             self.blocks[topic].add(int(_field(obj, "t0_ns")), _number(_field(obj, "rate_hz"),
                                    "rate_hz"), int(_field(obj, "seq") or 0),
                                    _samples(_field(obj, "samples")),
-                                   str(_field(obj, "sensor") or ""))
+                                   str(_field(obj, "sensor") or ""), channel_id)
         elif topic == SPEED_TOPIC:
             t_ns = int(_field(obj, "t_ns"))
             rpm = _field(obj, "rpm")
@@ -174,40 +178,48 @@ def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None,
     p = Path(path)
     source = p.name
     try:
-        size = p.stat().st_size
-        with open(p, "rb") as fh:
-            sha = hashlib.file_digest(fh, "sha256").hexdigest()
+        with open_regular(p) as fh:
+            size = os.fstat(fh.fileno()).st_size
+            sha = sha256_of(fh, size)
             fh.seek(0)
             if fh.read(len(MAGIC)) != MAGIC:
                 raise InputError(source, "not an MCAP file (no MCAP magic bytes at the start)")
             state = ScanState(size=size, issues=[])
             mapped = Mapped(input_map, JsonDecoderFactory())
             col, info = _collect(fh, state, mapped)
+        grown = p.stat().st_size - size
     except OSError as err:
         raise InputError(source, f"cannot read file: {err.strerror or err}") from None
+    rec = _recording(p, sha, size, col, state, info, mapped)
+    if grown > 0:
+        rec.warn(f"the file grew by {grown} bytes while it was read (still being written?): "
+                 f"its first {size} bytes are analyzed", None, rec.t_end_s)
+    _machine(rec, p, machine_file, col.metadata)
+    mask_absurd(rec)
+    return rec
 
+
+def _recording(p: Path, sha: str, size: int, col: _Collector, state: ScanState,
+               info: dict, mapped: Mapped) -> Recording:
+    """The Recording (without machine) from what was collected."""
     pending: list[tuple[str | None, str, int | None]] = []  # warnings before t0 is known
-    built = {}
-    for topic, name in ACCEL_TOPICS.items():
-        if len(col.blocks[topic]):
-            built[name] = assemble_channel(
-                name, col.blocks[topic], lambda msg, t_ns, _n=name: pending.append((_n, msg, t_ns)))
-            col.blocks[topic] = BlockLog()  # release the blocks once assembled
-    mapped.build(col, built, pending, info["topics"])
-    spans = [(a.origin_ns, a.origin_ns + round(a.values.size * 1e9 / a.rate_hz))
-             for a in built.values() if a is not None]
+    # the mapped per-sample channels join the contract's before any is re-timed
+    built = accel_channels(col, pending,
+                           lambda b: mapped.build(col, b, pending, info["topics"]))
+    correct_clock(col, built, pending)
+    spans = [(a.origin_ns, a.end_ns) for a in built.values() if a is not None]
     drop_stray_speed(col, spans, pending)
     t_first = [a for a, _ in spans]
     if len(col.speed_t_ns):
         t_first.append(min(col.speed_t_ns))
     if not t_first:
-        raise InputError(source, _refusal(state, info, mapped))
+        raise InputError(p.name, _refusal(state, info, mapped))
     t0_ns = int(min(t_first))
-    rec = Recording(source=source, path=str(p), sha256=sha, format=NAME, t0_ns=t0_ns,
+    rec = Recording(source=p.name, path=str(p), sha256=sha, format=NAME, t0_ns=t0_ns,
                     machine=None, machine_source="", channels={}, speed=None)
-    rec.record(f"read {source} ({size} bytes) with pipeline.io.mcap_reader: "
+    rec.record(f"read {p.name} ({size} bytes) with pipeline.io.mcap_reader: "
                + ", ".join(info["layout"]))
-    if input_map is not None:
+    if mapped.map is not None:
         rec.record(mapped.describe())
 
     def rel(t_ns: int | None) -> float | None:
@@ -218,31 +230,36 @@ def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None,
         rec.warn(msg, name, rel(t_ns))
     for topic, name in ACCEL_TOPICS.items():
         if name not in built:
-            missing_channel(rec, mapped.topic_of(name, topic))
+            missing(rec, mapped.topic_of(name, topic))
         elif built[name] is not None:
             rec.channels[name] = built[name].channel(t0_ns)
             if built[name].sensor:
                 rec.sensors[name] = built[name].sensor
     rec.speed = speed_series(col, t0_ns, rec)
     rec.pass_markers = markers(col, t0_ns, rec)
-    if any(i.kind == "truncated" for i in state.issues):
-        ends = [c.t_end_s for c in rec.channels.values()]
-        if not ends and rec.speed is not None and rec.speed.t_s.size:
-            ends = [float(rec.speed.t_s[-1])]
-        rec.complete_until_s = min(ends) if ends else 0.0
-        pad_truncated(rec)
-        issue = next(i for i in state.issues if i.kind == "truncated")
-        rec.warn(f"data end early, at byte {issue.offset} of {size} ({issue.message}; "
-                 "file cut short?): every complete message before kept; data complete until "
-                 f"t={rec.complete_until_s:.3f} s", None, rec.complete_until_s)
+    _cut(rec, state, size)
     if col.metadata_conflict is not None:
         offset, t_ns = col.metadata_conflict
         rec.warn("several differing 'roller' metadata records; the first is used "
                  f"({_position(offset, rel(t_ns))})", None, rel(t_ns))
     rec.record("assembled " + ", ".join(f"{c.name} ({c.rate_hz:g} Hz, {len(c)} samples)"
                                         for c in rec.channels.values()))
-    _machine(rec, p, machine_file, col.metadata)
     return rec
+
+
+def _cut(rec: Recording, state: ScanState, size: int) -> None:
+    """A file cut short: where its data end, the channels padded to the cut."""
+    issue = next((i for i in state.issues if i.kind == "truncated"), None)
+    if issue is None:
+        return
+    ends = [c.t_end_s for c in rec.channels.values()]
+    if not ends and rec.speed is not None and rec.speed.t_s.size:
+        ends = [float(rec.speed.t_s[-1])]
+    rec.complete_until_s = min(ends) if ends else 0.0
+    pad_truncated(rec)
+    rec.warn(f"data end early, at byte {issue.offset} of {size} ({issue.message}; "
+             "file cut short?): every complete message before kept; data complete until "
+             f"t={rec.complete_until_s:.3f} s", None, rec.complete_until_s)
 
 
 def _report_scan(rec: Recording, state: ScanState, info: dict,
@@ -305,7 +322,7 @@ def _collect(fh, state: ScanState, mapped: Mapped) -> tuple[_Collector, dict]:
 
     def slow(topic: str, decode: Callable, rec: Message) -> None:
         try:
-            col.add(topic, decode(rec.data))
+            col.add(topic, decode(rec.data), rec.channel_id)
         except _DECODE_ERRORS as err:
             entry = bad.setdefault(topic, [0, rec.log_time, f"{type(err).__name__}: {err}"])
             entry[0] += 1

@@ -171,7 +171,8 @@ def assemble_samples(name: str, t_ns: np.ndarray, values: np.ndarray, warn: Warn
     flags = np.full(n_grid, FLAG_DROPPED, dtype=np.uint8)
     out[at] = v
     flags[at] = 0
-    nan = (flags == 0) & ~np.isfinite(out)
+    # infinite values are absurd ones, masked and named by .limits
+    nan = (flags == 0) & np.isnan(out)
     flags[nan] = FLAG_NAN
     out[nan] = np.nan
     ns_per = 1e9 / rate

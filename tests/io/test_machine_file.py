@@ -201,3 +201,16 @@ def test_machine_paper_keyword(tmp_path, monkeypatch):
     monkeypatch.setattr(mf, "paper_machine_path", lambda: tmp_path / "absent.toml")
     m, src = machine_from_cli("paper")
     assert m == Machine.paper() and "built-in" in src
+
+
+def test_unknown_key_and_implausible_value_are_listed_together(tmp_path):
+    # the strict file (unknown keys) and the value checks report in one error
+    strings = {**PAPER_STRINGS, "k2_n_per_m": "1e15"}
+    body = "\n".join(f'{k} = "{v}"' for k, v in strings.items())
+    p = tmp_path / "both.toml"
+    p.write_text(f"[machine]\n{body}\nc2_Ns_per_m = 20000.0\n")
+    with pytest.raises(InputError) as err:
+        read_machine_toml(p)
+    msg = str(err.value)
+    assert "unknown key 'c2_Ns_per_m' in [machine]; did you mean 'c2_ns_per_m'?" in msg
+    assert "'k2_n_per_m'" in msg and "plausible range" in msg
