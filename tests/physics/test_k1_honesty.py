@@ -91,6 +91,9 @@ def outcomes(request):
                             message=row["message"], gof=row["fit_gof_ratio"],
                             rel_std=row["k1_rel_std"], noise=row["noise_rms_mps2"],
                             contact=_contact_covered(row, tr),
+                            contact_err=_contact_err(row, tr), scale=row["drum_scale"],
+                            mode=row["operating_mode"],
+                            air=(tr["lifted_sweep"], tr["lifted_steady"]),
                             gof_limit=row["fit_gof_limit"], z=row["k1_ends_z"]))
     _print(out)
     return out
@@ -104,6 +107,14 @@ def _contact_covered(row: dict, truth: dict) -> bool | None:
         return None
     return any(lo <= v <= hi for v in (truth["k1_up"], truth["k1_down"], truth["k1_steady"])
                if np.isfinite(v))
+
+
+def _contact_err(row: dict, truth: dict) -> tuple[float, float]:
+    k, lo, hi = (row.get(c, math.nan) for c in ("k1_contact_n_per_m", "k1_contact_low_n_per_m",
+                                                "k1_contact_high_n_per_m"))
+    if not np.isfinite(k):
+        return (math.nan, math.nan)
+    return math.log(k / truth["k1_steady"]), 0.5 * math.log(hi / lo)
 
 
 def _numbered(o: dict) -> bool:
@@ -147,6 +158,11 @@ def _print(out: list[dict]) -> None:
     cc = [o["contact"] for o in out if o["contact"] is not None]
     print(f"  k1 through the contact loss (unilateral model): {len(cc)} passes, "
           f"{100 * np.mean(cc) if cc else math.nan:.1f} % covered")
+    for o in out:
+        if o["contact"] is False:
+            print(f"    contact k1 not covered: err {100 * o['contact_err'][0]:+.2f} %, half "
+                  f"{100 * o['contact_err'][1]:.2f} %, air sweep/steady "
+                  f"{100 * o['air'][0]:.1f}/{100 * o['air'][1]:.1f} %, {o['mode']}")
     print(f"  passes giving a number with an interval: "
           f"{100 * np.mean([_numbered(o) for o in out]):.1f} %")
     for o in ok:
