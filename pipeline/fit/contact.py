@@ -90,8 +90,15 @@ def _mode(lift: np.ndarray, rmv: np.ndarray) -> str:
     return "partial_uplift"
 
 
-def judge_contact(indicators, steady, sweeps) -> ContactJudgement:
+def judge_contact(indicators, steady, sweeps, omega_rad_s=None,
+                  omega_min_rad_s: float = 0.0) -> ContactJudgement:
     """Contact in steady operation and in the sweep windows of a pass.
+
+    In the sweeps only frames at ``omega >= omega_min_rad_s`` are judged: a
+    lightly damped drum rings at its natural frequency after a fast crossing,
+    which reads as order ``omega_n3 / omega`` (1.5 at two thirds of it) though
+    it is linear motion, and below the resonance the eccentric force cannot
+    lift the drum anyway.
 
     Parameters
     ----------
@@ -101,6 +108,10 @@ def judge_contact(indicators, steady, sweeps) -> ContactJudgement:
         The steady sub-window (s).
     sweeps : list of (float, float)
         The fit's run-up and run-down windows (s).
+    omega_rad_s : ndarray, optional
+        Excitation frequency at the indicator frames (rad/s).
+    omega_min_rad_s : float
+        Lowest frequency judged in the sweeps (rad/s).
     """
     if indicators is None:
         return ContactJudgement(0.0, 0.0, None, False, "continuous_contact", "")
@@ -109,6 +120,8 @@ def judge_contact(indicators, steady, sweeps) -> ContactJudgement:
     judged = np.isfinite(np.asarray(indicators.cmv))  # frames the indicator could judge
     st = _within(t, [steady]) & judged
     sw = _within(t, sweeps) & judged
+    if omega_rad_s is not None:
+        sw &= np.asarray(omega_rad_s) >= omega_min_rad_s
     f_st = float(lo[st].mean()) if st.any() else 0.0
     f_sw = float(lo[sw].mean()) if sw.any() else 0.0
     first = indicators.liftoff_first_s
@@ -118,6 +131,9 @@ def judge_contact(indicators, steady, sweeps) -> ContactJudgement:
     where = " and ".join(w for w, f in (("steady operation", f_st), ("the sweeps", f_sw))
                          if f > MAX_LIFTOFF_FRACTION)
     mode = _mode(lo & (st | sw), np.asarray(indicators.rmv, float))
+    if lost:
+        lifted = lo & (st | sw)
+        first = float(t[lifted][0]) if lifted.any() else first
     return ContactJudgement(f_st, f_sw, None if first is None else float(first), lost, mode,
                             where)
 

@@ -37,6 +37,9 @@ MAX_K1_REL_STD_DRUM_ONLY = 0.01
 #: Prior 1-sigma of the fit's time-base correction when the tracker could not
 #: estimate the pickup lag (s): the contract's "tens of ms" of lag, uncorrected.
 UNKNOWN_LAG_STD_S = 0.03
+#: Sweep frames below this fraction of the measured resonance are not judged
+#: for lift-off (:func:`.contact.judge_contact`: free ringing, and too little force).
+RINGING_FRACTION = 0.8
 #: Lowest frequency at which a response-curve peak is taken for the drum mode
 #: (rad/s): the chassis modes lie below about 60 rad/s on a sound design.
 MIN_PEAK_OMEGA_RAD_S = 40.0
@@ -203,12 +206,15 @@ def _fit_and_judge(r: _Row, recording, window, excitation, indicators, arrays, o
     t, acc, valid, theta, omega, domega = arrays
     drum_only = bool(getattr(excitation, "drum_referenced", False))
     segments, names = _segments(window, drum_only)
-    contact = judge_contact(indicators, window.steady, segments)
+    k1_init = _k1_init(machine, omega_peak)
+    w_min = RINGING_FRACTION * omega_n3(machine, k1_init) if k1_init is not None else 0.0
+    contact = judge_contact(indicators, window.steady, segments,
+                            None if indicators is None else excitation.omega_at(indicators.t_s),
+                            w_min)
     r.row.update(liftoff_fraction=contact.steady_fraction,
                  liftoff_fraction_sweep=contact.sweep_fraction,
                  operating_mode=contact.mode)
     lost_msg = contact_message(contact, recording.iso) if contact.lost else None
-    k1_init = _k1_init(machine, omega_peak)
     omega_max = float(np.max(excitation.omega_rad_s[excitation.vibrating]))
     r.row["omega_max_rad_s"] = omega_max
     if not segments:

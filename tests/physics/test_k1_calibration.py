@@ -26,6 +26,7 @@ from pipeline import fit, segment, spectral, tracking
 from pipeline.batch import single_threaded_blas
 from pipeline.fit.baseline import fit_k1_quasi_static
 from pipeline.fit.timefit import fit_k1
+from pipeline.model.tolerances import calibrated
 from pipeline.model import omega_n3
 from pipeline.simulate.profiles import PassSpec
 from pipeline.simulate.run import simulate_run
@@ -129,7 +130,9 @@ def batch():
 
 @pytest.fixture(scope="module")
 def tracker_batch():
-    machine = paper_damped()
+    # the machine file exact and declared so (the sensor's gain free under its
+    # prior): the intervals are then the data's own, which this batch calibrates
+    machine = calibrated(paper_damped(), drum_gain=0.02)
     rng = np.random.default_rng(4242)
     fits = {"tracker": Tally.new(), "baseline": Tally.new()}
     statuses = []
@@ -159,6 +162,7 @@ def tracker_batch():
             cpu = time.process_time() - c0
             statuses.append(res.status)
             if res.status != "ok":
+                print(f"  not ok: k1 {k1:.3g}: {res.status}: {res.message}")
                 continue
             row = res.row
             fits["tracker"].add_values(row["k1_n_per_m"], row["k1_low_n_per_m"],
