@@ -107,15 +107,17 @@ def batch():
         rng = np.random.default_rng(d.seed + 7)
         valid = np.ones(sp.t_s.size, bool)
         init = d.k1 * d.init_factor
+        # an exact machine file declared so: the intervals are the data's own
+        exact = calibrated(sp.machine, drum_gain=0.02)
         c0 = time.process_time()
-        f = fit_k1(sp.machine, sp.t_s, sp.drum, valid, sp.theta_rad, sp.omega_rad_s,
+        f = fit_k1(exact, sp.t_s, sp.drum, valid, sp.theta_rad, sp.omega_rad_s,
                    sp.domega_rad_s2, sp.segments, init)
         fits["true"].add(f, d.k1, time.process_time() - c0)
         ex = sp.excitation_degraded(rng, lag_s=d.lag_s)
         th, w = ex.theta_at(sp.t_s), ex.omega_at(sp.t_s)
         dw = np.interp(sp.t_s, ex.t_s, ex.domega_rad_s2)
         c0 = time.process_time()
-        f = fit_k1(sp.machine, sp.t_s, sp.drum, valid, th, w, dw, sp.segments, init,
+        f = fit_k1(exact, sp.t_s, sp.drum, valid, th, w, dw, sp.segments, init,
                    lag_std_s=ex.pickup_lag_std_s)
         fits["degraded"].add(f, d.k1, time.process_time() - c0)
         q = fit_k1_quasi_static(sp.machine, sp.t_s, sp.drum, th, sp.pickup_omega(d.lag_s, rng=rng),

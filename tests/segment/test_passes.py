@@ -102,14 +102,15 @@ def test_file_ending_inside_a_pass_is_incomplete():
     assert [p.incomplete for p in passes] == [False, True]
 
 
-def test_start_marker_without_end_is_incomplete():
+def test_start_marker_without_end_closes_at_the_data_end_when_vibration_stopped():
     truth = synth.layout(2)
     rec = synth.recording(truth, markers_pad_s=1.0)
     rec.pass_markers = rec.pass_markers[:-1]  # the last end marker is lost
     passes = split_passes(rec)
-    assert [p.incomplete for p in passes] == [False, True]
+    # the vibration ran down and stopped inside the data: the whole pass is here
+    assert [p.incomplete for p in passes] == [False, False]
+    assert any("no end marker" in n for n in passes[1].notes)
     assert passes[1].t_end_s == pytest.approx(rec.t_end_s)
-    # The vibration data are all there: the sub-windows are still found.
     _assert_close(passes[1].run_down, _true_subwindows(truth[1])[2])
 
 

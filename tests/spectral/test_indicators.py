@@ -29,8 +29,13 @@ def test_definitions():
     assert ind.cmv_steady == pytest.approx(300 * 3.0 / 60.0)
     assert ind.rmv_steady == pytest.approx(300 * 0.6 / 60.0)
     assert ind.ccv_steady == pytest.approx(100 * (0.6 + 1.2 + 3.0 + 0.3 + 0.9) / (0.6 + 60.0))
-    # harmonics of 26 % of the static load: a stiff soil in contact can do that
-    assert not ind.liftoff.any()
+    # harmonics of 26 % of the static load read as lift-off: partial uplift with
+    # 28 % of the steady time in the air gives 22 % (method notes)
+    assert ind.liftoff.all()
+    # under 0.08 of the static load the drum is judged on the soil
+    quiet = indicators(*synthetic([0.15, 60.0, 0.3, 0.75 * np.exp(1j), 0.075, 0.225]),
+                       paper_machine())
+    assert not quiet.liftoff.any()
 
 
 def test_strong_distortion_with_large_downward_peak_fires():
