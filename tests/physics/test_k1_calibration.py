@@ -26,6 +26,7 @@ from pipeline import fit, segment, spectral, tracking
 from pipeline.batch import single_threaded_blas
 from pipeline.fit.baseline import fit_k1_quasi_static
 from pipeline.fit.timefit import fit_k1
+from pipeline.model.tolerances import calibrated
 from pipeline.model import omega_n3
 from pipeline.simulate.profiles import PassSpec
 from pipeline.simulate.run import simulate_run
@@ -106,15 +107,17 @@ def batch():
         rng = np.random.default_rng(d.seed + 7)
         valid = np.ones(sp.t_s.size, bool)
         init = d.k1 * d.init_factor
+        # an exact machine file declared so: the intervals are the data's own
+        exact = calibrated(sp.machine, drum_gain=0.02)
         c0 = time.process_time()
-        f = fit_k1(sp.machine, sp.t_s, sp.drum, valid, sp.theta_rad, sp.omega_rad_s,
+        f = fit_k1(exact, sp.t_s, sp.drum, valid, sp.theta_rad, sp.omega_rad_s,
                    sp.domega_rad_s2, sp.segments, init)
         fits["true"].add(f, d.k1, time.process_time() - c0)
         ex = sp.excitation_degraded(rng, lag_s=d.lag_s)
         th, w = ex.theta_at(sp.t_s), ex.omega_at(sp.t_s)
         dw = np.interp(sp.t_s, ex.t_s, ex.domega_rad_s2)
         c0 = time.process_time()
-        f = fit_k1(sp.machine, sp.t_s, sp.drum, valid, th, w, dw, sp.segments, init,
+        f = fit_k1(exact, sp.t_s, sp.drum, valid, th, w, dw, sp.segments, init,
                    lag_std_s=ex.pickup_lag_std_s)
         fits["degraded"].add(f, d.k1, time.process_time() - c0)
         q = fit_k1_quasi_static(sp.machine, sp.t_s, sp.drum, th, sp.pickup_omega(d.lag_s, rng=rng),
@@ -129,7 +132,9 @@ def batch():
 
 @pytest.fixture(scope="module")
 def tracker_batch():
-    machine = paper_damped()
+    # the machine file exact and declared so (the sensor's gain free under its
+    # prior): the intervals are then the data's own, which this batch calibrates
+    machine = calibrated(paper_damped(), drum_gain=0.02)
     rng = np.random.default_rng(4242)
     fits = {"tracker": Tally.new(), "baseline": Tally.new()}
     statuses = []
@@ -159,6 +164,7 @@ def tracker_batch():
             cpu = time.process_time() - c0
             statuses.append(res.status)
             if res.status != "ok":
+                print(f"  not ok: k1 {k1:.3g}: {res.status}: {res.message}")
                 continue
             row = res.row
             fits["tracker"].add_values(row["k1_n_per_m"], row["k1_low_n_per_m"],
