@@ -1,0 +1,142 @@
+"""What the ``k1`` fit compares, for drawing: measured and simulated order-1 envelopes.
+
+The fit (:mod:`pipeline.fit.timefit`) drives the model with the tracked
+excitation in time and compares the order-1 envelope of the simulated drum
+acceleration with that of the measured one. The steady-state response curve at
+the fitted ``k1`` is not what it compares: on a sweep lasting about a second the
+drum's envelope lags the steady state, so its peak sits lower and off to the
+side. Here both envelopes are rebuilt for the report and the viewer with the
+fit's own public operator (:class:`pipeline.fit.envelope.FrameEnvelope`) and
+simulator (:func:`pipeline.fit.drum_model.simulate_drum_accel`), at the frames
+of the measured response curves, and given as displacement amplitudes
+(``|A| / omega^2``, the unit of the response curves).
+
+Numbers for display only: nothing here feeds a table column.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .file_result import FileResult, PassAnalysis
+
+#: Simulation lead before a sweep (s), from the steady state, as the fit does.
+LEAD_S = 1.5
+#: Span past the sweep's last frame (s): the low-pass kernel's reach.
+TAIL_S = 0.15
+#: Frames per sweep drawn (at most): enough for a smooth line.
+MAX_FRAMES = 400
+
+
+@dataclass(frozen=True)
+class SweepEnvelopes:
+    """Measured and simulated order-1 drum envelopes of one sweep.
+
+    Attributes
+    ----------
+    direction : str
+        ``run_up`` or ``run_down``.
+    t_s, omega_rad_s : ndarray
+        Frame times (s from the log's first sample) and excitation speed (rad/s).
+    measured_a1_m : ndarray or None
+        Measured drum envelope as displacement (m); None when the raw drum
+        samples did not reach the outputs (a long log drawn as an envelope).
+    simulated_a1_m : ndarray
+        The model's drum envelope at the fitted ``k1``, ``c1`` (m).
+    """
+
+    direction: str
+    t_s: np.ndarray
+    omega_rad_s: np.ndarray
+    measured_a1_m: np.ndarray | None
+    simulated_a1_m: np.ndarray
+
+
+def _finite(row: dict, key: str) -> float:
+    try:
+        v = float(row.get(key))  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        return math.nan
+    return v
+
+
+def _machine(fr: FileResult):
+    from ..model import Machine
+
+    fields = {f.name for f in dataclasses.fields(Machine)}
+    m = {k: v for k, v in (fr.machine or {}).items() if k in fields}
+    return Machine(**m)
+
+
+def _drum_samples(fr: FileResult):
+    """Raw drum samples (t, values) when they reached the outputs unreduced."""
+    tr = fr.trace("drum_accel")
+    if tr is None or tr.decimation != 1 or tr.t_s.size < 16:
+        return None
+    return np.asarray(tr.t_s, float), np.asarray(tr.values, float)
+
+
+def _uniform_grid(t_lo: float, t_hi: float, samples) -> tuple[np.ndarray, np.ndarray | None]:
+    """Sample times of the span, and the measured drum values there (or None)."""
+    if samples is not None:
+        sel = (samples[0] >= t_lo) & (samples[0] < t_hi)
+        return samples[0][sel], samples[1][sel]
+    return np.arange(t_lo, t_hi, 1e-3), None  # 1 kHz: the rate of most loggers
+
+
+def _sweep(machine, p: PassAnalysis, curve, samples, k1: float, c1: float,
+           tau: float) -> SweepEnvelopes | None:
+    from ..fit.drum_model import simulate_drum_accel
+    from ..fit.envelope import FrameEnvelope
+
+    e = p.excitation
+    t_lo = max(float(curve.t_s[0]) - LEAD_S, float(e.t_s[0]), p.window.t_start_s)
+    t_hi = min(float(curve.t_s[-1]) + TAIL_S, float(e.t_s[-1]))
+    t, values = _uniform_grid(t_lo, t_hi, samples)
+    if t.size < 32:
+        return None
+    dt = float(np.median(np.diff(t)))
+    th, w = e.theta_at(t), e.omega_at(t)
+    dw = np.interp(t, e.t_s, e.domega_rad_s2)
+    # the fit's time-base correction: the model is driven at t + tau
+    th, w = th + w * tau + 0.5 * dw * tau**2, w + dw * tau
+    step = max(1, curve.t_s.size // MAX_FRAMES)
+    t_f = np.asarray(curve.t_s[::step], float)
+    idx = np.clip(np.searchsorted(t, t_f), 0, t.size - 1)
+    valid = np.ones(t.size, bool) if values is None else np.isfinite(values)
+    op = FrameEnvelope(valid, 1.0 / dt, th, idx)
+    sim = simulate_drum_accel(machine, k1, c1, th, w, dw, dt)
+    w_f = e.omega_at(t[idx])
+    to_m = 1.0 / np.where(w_f > 0, w_f, np.nan) ** 2
+    measured = None
+    if values is not None:
+        measured = op.magnitude(np.where(valid, values, 0.0)) * to_m
+    return SweepEnvelopes(curve.direction, t[idx], w_f, measured, op.magnitude(sim) * to_m)
+
+
+def sweep_envelopes(fr: FileResult, p: PassAnalysis) -> tuple[SweepEnvelopes, ...]:
+    """The fit's comparison for one pass, sweep by sweep; empty when the pass has no
+    reported ``k1`` (nothing was fitted, or the fit's number is not the pass's).
+
+    Never raises: a display aid is not worth a report.
+    """
+    row = p.result.row
+    k1, c1 = _finite(row, "k1_n_per_m"), _finite(row, "c1_ns_per_m")
+    if not (math.isfinite(k1) and k1 > 0) or p.excitation is None or not p.curves:
+        return ()
+    if not math.isfinite(c1) or c1 < 0:
+        return ()
+    tau = _finite(row, "lag_correction_s")
+    tau = tau if math.isfinite(tau) else 0.0
+    try:
+        machine = _machine(fr)
+        samples = _drum_samples(fr)
+        out = [_sweep(machine, p, c, samples, k1, c1, tau)
+               for c in p.curves if c.t_s.size > 8]
+    except Exception:  # noqa: BLE001 - the figure falls back to the measured curves
+        return ()
+    return tuple(s for s in out if s is not None)
