@@ -15,7 +15,6 @@ import dataclasses
 import math
 import multiprocessing
 import os
-import shutil
 import signal
 import sys
 import threading
@@ -23,22 +22,12 @@ import time
 import traceback
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from .errors import PipelineError
-from .fit.types import CONTRACT_COLUMNS, PassResult
-from .model import MachineError
-from .outputs.file_result import (
-    STATUS_FAILED,
-    STATUS_READ,
-    FileResult,
-    Issue,
-    PassAnalysis,
-    Trace,
-)
-from .outputs.files import file_sha256
-from .outputs.viewer_data import MAX_IMAGE_COLUMNS, channel_trace, speed_trace
+
+if TYPE_CHECKING:  # the stages load when a file reaches them, not at start-up
+    from .outputs.file_result import FileResult, Issue
 
 #: Inputs the folders are searched for (contract section 3).
 INPUT_SUFFIXES = (".mcap", ".csv")
@@ -105,23 +94,29 @@ def single_threaded_blas() -> None:
 
 
 def _failed(path: str, sha256: str, reason: str) -> FileResult:
+    from .outputs.file_result import STATUS_FAILED, FileResult
+
     return FileResult(source=Path(path).name, path=path, sha256=sha256, status=STATUS_FAILED,
                       reason=reason)
 
 
 def _sha_or_empty(path: str) -> str:
+    from .io.atomic import file_sha256
+
     try:
         return file_sha256(path)
     except OSError:
         return ""
 
 
-def failed_pass(source: str, window, error: BaseException) -> tuple[PassResult, str]:
+def failed_pass(source: str, window, error: BaseException):
     """A pass whose analysis raised: status ``not_identifiable``, empty numbers, a warning.
 
     A stage raising is a defect, not a property of the data; the pass is kept
     in the table with the error in words, and the traceback goes to the warnings.
     """
+    from .fit.types import CONTRACT_COLUMNS, PassResult
+
     msg = f"{ANALYSIS_FAILED}: {type(error).__name__}: {error}"
     row: dict[str, object] = {c: math.nan for c in CONTRACT_COLUMNS}
     row.update({"source": source, "pass": window.index, "t_start_s": float(window.t_start_s),
@@ -148,6 +143,7 @@ def _analyze_pass(rec, window, excitation, machine, keep_orders: bool = False):
     unless ``keep_orders``: the outputs draw the chassis motion and indicators
     made from them."""
     from . import fit, segment, spectral, tracking
+    from .outputs.file_result import PassAnalysis
 
     quality = segment.pass_quality(rec, window)
     orders = tracking.order_amplitudes(rec, window, excitation)
@@ -161,6 +157,8 @@ def _analyze_pass(rec, window, excitation, machine, keep_orders: bool = False):
 
 
 def _issues(rec) -> list[Issue]:
+    from .outputs.file_result import Issue
+
     return [Issue(w.t_s, "WARN", str(w)) for w in rec.warnings]
 
 
@@ -187,6 +185,9 @@ def analyze_file(path: str, machine_file: str | None = None,
         for a bad input; an unexpected exception is reported with its type.
     """
     from . import fit, io, segment, spectral, tracking
+    from .model import MachineError
+    from .outputs.file_result import STATUS_READ, FileResult, Issue, PassAnalysis, Trace
+    from .outputs.viewer_data import MAX_IMAGE_COLUMNS, channel_trace, speed_trace
 
     single_threaded_blas()
     try:
@@ -258,7 +259,7 @@ def analyze_file(path: str, machine_file: str | None = None,
 
 def _finite(v: float) -> float | None:
     v = float(v)
-    return v if np.isfinite(v) else None
+    return v if math.isfinite(v) else None
 
 
 def _ignore_sigint() -> None:
@@ -371,9 +372,8 @@ def run_analyze(args) -> int:
         folder is whole, and the finished inputs are kept for ``--resume``),
         130 when interrupted (the outputs then cover the finished inputs).
     """
-    from tqdm import tqdm
-
     from .outputs import files, writer
+    from .outputs.terminal import Progress
 
     t_start = time.monotonic()
     inputs = find_inputs(list(args.paths))
@@ -404,11 +404,9 @@ def run_analyze(args) -> int:
         results = _run_local(todo, machine, workers)
     else:
         results = _run_serial(todo, machine)
-    cols, rows = shutil.get_terminal_size((100, 24))
-    # a terminal reporting 0 rows would make tqdm hide the bar
-    bar = tqdm(total=len(inputs), initial=len(records), unit="file", file=sys.stderr,
-               disable=quiet or not sys.stderr.isatty(), ncols=cols or 100, nrows=rows or 24)
+    say = Progress(len(inputs), out_dir, quiet, None if scheduler else workers)
     n_passes = sum(len(r["rows"]) for r in records.values())
+    say.start([Path(p).name for _, p in todo], n_resumed)
     interrupted = False
     write_error = None
     try:
@@ -421,15 +419,12 @@ def run_analyze(args) -> int:
                 write_error = err  # a full disk fails every input after it: stop here
                 break
             n_passes += len(fr.passes)
-            bar.set_postfix(passes=n_passes, refresh=False)
-            bar.update(1)
-            if not fr.ok and not quiet:
-                tqdm.write(f"error: {fr.reason}", file=sys.stderr)
+            say.finished(records[i]["entry"], Path(inputs[i]).name, n_passes)
     except KeyboardInterrupt:
         interrupted = True
     finally:
         results.close()  # stops the workers of a run that ends early
-        bar.close()
+        say.close()
     n_done = sum(1 for r in records.values() if r["entry"].get("status") == "read")
     if write_error is not None:
         # the end-of-run files are left as they were: each is whole, and
@@ -446,15 +441,7 @@ def run_analyze(args) -> int:
     except KeyboardInterrupt:  # the deferred Ctrl-C, delivered once the files are whole
         interrupted = True
     totals = doc["totals"]
-    if not quiet:
-        state = "interrupted: " if interrupted else ""
-        again = f" ({n_resumed} from an earlier run)" if n_resumed else ""
-        sys.stderr.write(
-            f"{state}{totals['read']} of {len(inputs)} inputs read{again}, "
-            f"{totals['failed']} failed, {totals['passes']} passes {totals['pass_status']}; "
-            f"outputs in {out_dir}\n")
-        if interrupted and not_run:
-            sys.stderr.write(f"not run: {', '.join(not_run)}\n")
+    say.end(doc, n_resumed, interrupted, not_run)
     if interrupted:
         return EXIT_INTERRUPTED
     return EXIT_INPUT_FAILED if totals["failed"] else EXIT_OK

@@ -2,7 +2,8 @@
 
 ``modes`` and ``frf`` are the design engineer's tools, usable before any log
 exists; ``analyze`` runs the field-log pipeline (:mod:`pipeline.batch`).
-Every error prints one line on stderr and exits with status 2.
+Every error prints one line on stderr and exits with status 2. Each command
+imports only what it runs, when it runs it, so ``--help`` answers at once.
 """
 
 from __future__ import annotations
@@ -14,13 +15,17 @@ import json
 import math
 import sys
 from collections.abc import Sequence
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from .errors import PipelineError
-from .io.atomic import atomic_open
-from .io.machine_file import machine_from_cli
-from .model import Machine, MachineError, natural_modes, steady_response
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from .model import Machine
+
+# numpy, the model (scipy) and the readers are imported by the commands that
+# use them: --help and a usage error answer without loading any of them
 
 EXIT_USAGE = 2
 #: Upper bound on ``--omega`` grid points (10^7 rows is already ~1 GB of CSV).
@@ -86,6 +91,8 @@ def parse_omega_grid(text: str) -> np.ndarray:
     >>> parse_omega_grid("0:1:0.25")
     array([0.  , 0.25, 0.5 , 0.75, 1.  ])
     """
+    import numpy as np
+
     parts = text.split(":")
     if len(parts) != 3:
         raise CliError(f"--omega {text!r}: expected START:STOP:STEP in rad/s")
@@ -104,16 +111,22 @@ def parse_omega_grid(text: str) -> np.ndarray:
 
 
 def _load_machine(value: str) -> tuple[Machine, str]:
+    from .io.machine_file import machine_from_cli
+
     return machine_from_cli(value)
 
 
 def _shape_table(shapes: np.ndarray) -> np.ndarray:
     """Mode shapes scaled so the largest entry of each is +1 (display only)."""
+    import numpy as np
+
     idx = np.argmax(np.abs(shapes), axis=0)
     return shapes / shapes[idx, np.arange(shapes.shape[1])]
 
 
 def cmd_modes(args: argparse.Namespace) -> int:
+    from .model.modes import natural_modes
+
     machine, source = _load_machine(args.machine)
     modes = natural_modes(machine, args.k1)
     shapes = _shape_table(modes.shapes)
@@ -158,6 +171,10 @@ def frf_table(machine: Machine, k1_n_per_m: float, omega_rad_s: np.ndarray,
     Phase is that of ``X`` in ``Im(X exp(i omega t))`` against the force
     ``m0r omega^2 sin(omega t)``; undamped amplitudes are 0 or 180 deg.
     """
+    import numpy as np
+
+    from .model.response import steady_response
+
     try:
         r = steady_response(machine, k1_n_per_m, omega_rad_s, c1_ns_per_m)
     except np.linalg.LinAlgError:
@@ -173,6 +190,10 @@ def frf_table(machine: Machine, k1_n_per_m: float, omega_rad_s: np.ndarray,
 
 
 def cmd_frf(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from .io.atomic import atomic_open
+
     machine, _ = _load_machine(args.machine)
     omega = parse_omega_grid(args.omega)
     table = frf_table(machine, args.k1, omega, args.c1)
@@ -243,6 +264,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.func(args))
-    except (CliError, PipelineError, MachineError, ValueError, OSError) as err:
+    # MachineError is a ValueError (imported here it would load the model for --help)
+    except (CliError, PipelineError, ValueError, OSError) as err:
         sys.stderr.write(f"error: {err}\n")
         return EXIT_USAGE

@@ -1,263 +1,90 @@
-"""``report.html``: a self-contained report for readers without the Rerun viewer.
+"""``report.html``: the run as a document a site manager reads, without the Rerun viewer.
 
-The pass table, the compaction curve with its intervals, per pass the
-measured response curves with the fitted model, and the operating advice.
-Figures are matplotlib PNGs (Agg canvases, no pyplot) embedded as base64; the
-page loads nothing from the network.
+At the top a run summary (files, passes by status, the lot's compaction curve,
+what needs attention, each linked to its place). Then one section per file in
+the order the logs were recorded: its story in a sentence, the pass table in
+the field's units, the compaction curve with visible intervals, the operating
+advice and the response curves the fit compared. Figures are matplotlib PNGs
+embedded as base64; the page loads nothing from the network.
+
+A file's section is made once, when the file finishes, and kept with its
+resume record; it carries its summary data (base64 JSON in an HTML comment),
+so the run summary is built from the sections alone.
 """
 
 from __future__ import annotations
 
 import base64
 import html
-import io
+import json
 import math
 import os
+import re
 from collections.abc import Mapping, Sequence
-
-import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
-from matplotlib.ticker import MaxNLocator
-from PIL import Image
+from datetime import UTC, datetime
 
 from .. import __version__
-from ..fit.types import CONTRACT_COLUMNS
 from .file_result import FileResult, PassAnalysis
 from .files import atomic_write_text
+from .report_compaction import MAX_PASS_TICKS, figure_src, pass_points
+from .report_compaction import compaction_plot as _points_plot
+from .report_response import ResponseCanvas
+from .report_summary import run_summary
+from .report_tables import all_columns_table, pass_table, row_warnings
+from .report_units import plural, status_counts_text, without_source
+from .response_envelopes import sweep_envelopes
 
-STATUS_COLORS = {"ok": "#2a7d2a", "not_identifiable": "#c08a00", "loss_of_contact": "#b03030",
-                 "bad_data": "#777777", "incomplete": "#4060a0"}
-TABLE_COLUMNS = ("pass", "t_start_s", "t_end_s", "status", "k1_n_per_m", "k1_low_n_per_m",
-                 "k1_high_n_per_m", "omega_op_rad_s", "omega_n3_rad_s", "a1_op_mm",
-                 "isolation_pct", "message")
-CSS = """body{font-family:sans-serif;margin:1.5em;max-width:1200px;color:#222}
+__all__ = ["MAX_PASS_TICKS", "ResponseCanvas", "advice_lines", "compaction_figure",
+           "compaction_plot", "file_section", "report_html", "response_figure", "write_report"]
+
+CSS = """body{font-family:sans-serif;margin:1.5em;max-width:1250px;color:#222}
 table{border-collapse:collapse;font-size:0.85em;margin:0.5em 0}
-td,th{border:1px solid #ccc;padding:2px 6px;text-align:right}
+td,th{border:1px solid #ccc;padding:2px 6px;text-align:right;vertical-align:top}
 td.t{text-align:left}th{background:#eee}.warn{color:#8a5a00}.fail{color:#b03030}
-img{max-width:100%}h2{border-bottom:2px solid #ccc}"""
+td.notes{max-width:26em;font-size:0.95em}.wide{overflow-x:auto}
+img{max-width:100%}h2{border-bottom:2px solid #ccc;margin-top:2em}.story{font-size:1.05em}
+.caption{font-size:0.85em;color:#444;max-width:60em}:target{background:#fff3c4}"""
+#: Marks a section's summary data (base64 JSON) inside an HTML comment.
+DATA_MARK = "report-data:"
+_DATA = re.compile(r"<!-- " + DATA_MARK + r"([A-Za-z0-9+/=]*) -->")
+RESPONSE_CAPTION = (
+    "Points: the measured order-1 drum envelope of the run-up and the run-down. Solid "
+    "lines: the model's envelope at the fitted k1 and c1, driven by the same tracked "
+    "excitation; these two are what the fit compares. Dashed grey: the steady-state "
+    "response at the fitted k1, not what the fit compares: a sweep through the resonance "
+    "lasting about a second never settles to it, so the measured peak sits lower and "
+    "off to the side. Dotted: the natural frequencies at the fitted k1. Passes without "
+    "a reported k1 show the measured envelope only.")
 
 
-#: Axes margins (figure fractions) of the response figures: fixed, so a figure
-#: is drawn once (a tight bounding box draws it twice).
-RESPONSE_MARGINS = {"left": 0.11, "right": 0.98, "bottom": 0.15, "top": 0.91}
-#: Resolution of the embedded figures (dots per inch); the figures are made at
-#: it, so saving them never re-lays out the text for another one.
-DPI = 90
-#: zlib level of the PNGs: these are small line plots, and zlib's default
-#: level costs more time than it saves bytes.
-PNG_COMPRESS_LEVEL = 1
-#: Above this many passes the compaction curve's pass axis gets integer ticks
-#: chosen by the locator instead of one per pass (they would overlap).
-MAX_PASS_TICKS = 20
+def anchor_of(fr: FileResult) -> str:
+    """The section's id: the file name made safe, with a piece of its sha256."""
+    slug = re.sub(r"[^A-Za-z0-9]+", "-", fr.source).strip("-").lower() or "input"
+    return f"file-{slug}-{(fr.sha256 or 'nosha')[:8]}"
 
 
-def _new_figure(figsize: tuple[float, float]) -> Figure:
-    """A figure on its own Agg canvas (no pyplot state to close)."""
-    fig = Figure(figsize=figsize, dpi=DPI)
-    FigureCanvasAgg(fig)
-    return fig
+def compaction_plot(fr: FileResult):
+    """The file's compaction curve (a matplotlib Figure, not yet drawn), or None
+    when no pass has a k1."""
+    return _points_plot(pass_points([_row(p) for p in fr.passes]),
+                        f"{fr.source}: compaction curve")
 
 
-def _png(fig: Figure) -> str:
-    """The figure as a base64 PNG data URL: drawn once on its Agg canvas and
-    encoded by Pillow straight from the canvas buffer."""
-    fig.canvas.draw()
-    return _encode(fig.canvas)
-
-
-def _encode(canvas: FigureCanvasAgg) -> str:
-    """What the Agg canvas holds, as a base64 PNG data URL."""
-    w, h = canvas.get_width_height(physical=True)
-    image = Image.frombuffer("RGBA", (w, h), canvas.buffer_rgba(), "raw", "RGBA", 0, 1)
-    buf = io.BytesIO()
-    image.save(buf, format="png", compress_level=PNG_COMPRESS_LEVEL)
-    return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode("ascii")
-
-
-def _num(v: object) -> float:
-    try:
-        return float(v)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        return math.nan
-
-
-def _fmt(key: str, v: object) -> str:
-    if isinstance(v, str):
-        return v
-    x = _num(v)
-    if math.isnan(x):
-        return ""
-    if key.startswith("k1") or key.startswith("c1"):
-        return f"{x / 1e6:.2f}"
-    if key == "pass":
-        return str(int(x))
-    return f"{x:.4g}"
-
-
-def compaction_figure(fr: FileResult) -> str:
-    """k1 per pass with its 95 % interval, coloured by status; empty k1 marked at 0."""
-    return _png(compaction_plot(fr))
-
-
-def compaction_plot(fr: FileResult) -> Figure:
-    """The figure of :func:`compaction_figure`, not yet drawn."""
-    fig = _new_figure((7, 3.2))
-    fig.subplots_adjust(left=0.09, right=0.98, bottom=0.15, top=0.91)
-    ax = fig.add_subplot()
-    fitted: dict[str, list[tuple[int, float, float, float]]] = {}
-    for p in fr.passes:
-        r = p.result.row
-        n, k1 = p.result.pass_no, _num(r.get("k1_n_per_m")) / 1e6
-        lo, hi = _num(r.get("k1_low_n_per_m")) / 1e6, _num(r.get("k1_high_n_per_m")) / 1e6
-        color = STATUS_COLORS.get(p.result.status, "k")
-        if math.isfinite(k1):
-            fitted.setdefault(p.result.status, []).append(
-                (n, k1, k1 - lo if math.isfinite(lo) else 0.0,
-                 hi - k1 if math.isfinite(hi) else 0.0))
-        else:
-            ax.plot([n], [0], "x", color=color)
-            ax.annotate(p.result.status, (n, 0), textcoords="offset points", xytext=(0, 6),
-                        ha="center", fontsize=7, color=color)
-    # one errorbar artist per status, not per pass
-    for status, pts in fitted.items():
-        n, k1, down, up = (list(c) for c in zip(*pts, strict=True))
-        ax.errorbar(n, k1, yerr=[down, up], fmt="o", color=STATUS_COLORS.get(status, "k"),
-                    capsize=4, ls="none")
-    for status, color in STATUS_COLORS.items():
-        if any(p.result.status == status for p in fr.passes):
-            ax.plot([], [], "o", color=color, label=status)
-    numbers = [p.result.pass_no for p in fr.passes]
-    if len(numbers) <= MAX_PASS_TICKS:
-        ax.set_xticks(numbers)
-    else:
-        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
-    ax.set_xlabel("pass")
-    ax.set_ylabel("k1 (MN/m), 95 % interval")
-    ax.set_title(f"{fr.source}: compaction curve")
-    ax.set_ylim(bottom=0)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7, loc="best")
-    return fig
-
-
-#: Colours of the measured curves by sweep direction (matplotlib's first two).
-DIRECTION_COLORS = {"run_up": "C0", "run_down": "C1"}
-
-
-def _curve_extent(passes: Sequence[PassAnalysis]) -> tuple[float, float]:
-    """Largest omega (rad/s) and a1 (mm) any pass draws (measured or fitted)."""
-    w_max = a_max = 0.0
-    for p in passes:
-        arrays = [(c.omega_rad_s, c.a1_m) for c in p.curves]
-        fc = p.result.fitted_curve
-        if fc is not None:
-            arrays.append((fc.omega_rad_s, fc.a1_m))
-        for w, a in arrays:
-            w, a = np.asarray(w, float), np.asarray(a, float) * 1e3
-            if np.isfinite(w).any():
-                w_max = max(w_max, float(np.nanmax(w)))
-            if np.isfinite(a).any():
-                a_max = max(a_max, float(np.nanmax(a)))
-    return w_max, a_max
-
-
-class ResponseCanvas:
-    """The response figures of one file, on the same axes.
-
-    Every pass of a file is drawn against the same omega and a1 scales, so the
-    passes compare at a glance. The axes, ticks, labels, grid and legend are
-    drawn once and kept as a background; each pass restores it and draws only
-    its own lines, natural-frequency markers and title (matplotlib blitting).
-
-    Parameters
-    ----------
-    passes : sequence of PassAnalysis
-        The file's passes (they set the common scales); none gives 0..1 axes.
-    """
-
-    def __init__(self, passes: Sequence[PassAnalysis] = ()) -> None:
-        self.fig = _new_figure((6, 3.2))
-        self.fig.subplots_adjust(**RESPONSE_MARGINS)
-        ax = self.ax = self.fig.add_subplot()
-        ax.set_xlabel("ω (rad/s)")
-        ax.set_ylabel("drum amplitude a1 (mm)")
-        ax.grid(alpha=0.3)
-        w_max, a_max = _curve_extent(passes)
-        ax.set_xlim(0.0, 1.02 * w_max if w_max > 0 else 1.0)
-        ax.set_ylim(0.0, 1.08 * a_max if a_max > 0 else 1.0)
-        self._measured = {d: ax.plot([], [], ".", ms=2, alpha=0.6, color=c,
-                                     label=f"{d.replace('_', '-')} measured")[0]
-                          for d, c in DIRECTION_COLORS.items()}
-        (self._fitted,) = ax.plot([], [], "k-", lw=1.5, label="fitted model")
-        # low right stays clear: above resonance a1 tends to m0r/m1, well up the axis
-        ax.legend(handles=[*self._measured.values(), self._fitted], fontsize=7,
-                  loc="lower right")
-        self._wn = []
-        for j in (1, 2, 3):
-            line = ax.axvline(0.0, color="#8040a0", ls="--", lw=0.8)
-            # staggered: omega_n1 and omega_n2 lie a few rad/s apart
-            note = ax.annotate(f"ω_n{j}", (0.0, 1), xycoords=("data", "axes fraction"),
-                               xytext=(2, -20 if j == 2 else -10), textcoords="offset points",
-                               fontsize=7,
-                               color="#8040a0")
-            self._wn.append((line, note))
-        ax.set_title("pass", fontsize=10)  # placed now; its text changes per pass
-        self._dynamic = [*self._measured.values(), self._fitted,
-                         *(a for pair in self._wn for a in pair), ax.title]
-        for a in self._dynamic:
-            a.set_animated(True)
-        self.fig.canvas.draw()
-        self._background = self.fig.canvas.copy_from_bbox(self.fig.bbox)
-
-    def draw(self, p: PassAnalysis) -> str | None:
-        """The pass's figure as a PNG data URL, or None with nothing to show."""
-        fc = p.result.fitted_curve
-        if not p.curves and fc is None:
-            return None
-        canvas, ax = self.fig.canvas, self.ax
-        canvas.restore_region(self._background)
-        drawn = []
-        for c in p.curves:
-            line = self._measured.get(c.direction)
-            if line is not None:
-                line.set_data(c.omega_rad_s, c.a1_m * 1e3)
-                drawn.append(line)
-        if fc is not None:
-            self._fitted.set_data(fc.omega_rad_s, fc.a1_m * 1e3)
-            drawn.append(self._fitted)
-        for j, (line, note) in enumerate(self._wn, start=1):
-            wn = _num(p.result.row.get(f"omega_n{j}_rad_s"))
-            if math.isfinite(wn):
-                line.set_xdata([wn, wn])
-                note.xy = (wn, 1)
-                drawn += [line, note]
-        ax.title.set_text(f"pass {p.result.pass_no}: {p.result.status}")
-        for a in [*drawn, ax.title]:
-            ax.draw_artist(a)
-        return _encode(canvas)
+def compaction_figure(fr: FileResult) -> str | None:
+    """:func:`compaction_plot` as a PNG data URL, or None."""
+    return figure_src(compaction_plot(fr))
 
 
 def response_figure(p: PassAnalysis, canvas: ResponseCanvas | None = None) -> str | None:
-    """Measured a1 against omega (run-up, run-down), fitted model, natural frequencies.
-
-    ``canvas``: the file's :class:`ResponseCanvas` (its passes share the axes);
-    by default one made for this pass alone.
-    """
+    """Measured and (with a k1) model envelopes of one pass; see :class:`ResponseCanvas`."""
     return (canvas or ResponseCanvas([p])).draw(p)
 
 
-def _table(rows: Sequence[Mapping[str, object]]) -> str:
-    head = "".join(f"<th>{html.escape(c)}</th>" for c in TABLE_COLUMNS)
-    body = []
-    for r in rows:
-        cells = []
-        for c in TABLE_COLUMNS:
-            text = html.escape(_fmt(c, r.get(c)))
-            cls = ' class="t"' if c in ("status", "message") else ""
-            cells.append(f"<td{cls}>{text}</td>")
-        body.append("<tr>" + "".join(cells) + "</tr>")
-    return f"<table><tr>{head}</tr>{''.join(body)}</table>"
+def _row(p: PassAnalysis) -> dict[str, object]:
+    row = dict(p.result.row)
+    row.setdefault("pass", p.result.pass_no)
+    row.setdefault("status", p.result.status)
+    return row
 
 
 def advice_lines(fr: FileResult) -> list[str]:
@@ -275,40 +102,123 @@ def advice_lines(fr: FileResult) -> list[str]:
     return lines
 
 
+def _when(t0_ns: int) -> str:
+    if not t0_ns:
+        return ""
+    return datetime.fromtimestamp(t0_ns / 1e9, UTC).strftime("%Y-%m-%d %H:%M UTC")
+
+
+def _story(fr: FileResult, rows: Sequence[Mapping[str, object]]) -> str:
+    """The file in two sentences: when, how long, passes by status, k1 first to last."""
+    from collections import Counter
+
+    counts = Counter(str(r.get("status", "")) for r in rows)
+    when = _when(fr.t0_ns)
+    text = (f"Recorded {when}, " if when else "") + (
+        f"{fr.duration_s:.0f} s of log, {plural(len(rows), 'pass')}: {status_counts_text(counts)}.")
+    ok = [(r.get("pass"), float(r["k1_n_per_m"])) for r in rows  # type: ignore[arg-type]
+          if r.get("status") == "ok" and math.isfinite(float(r.get("k1_n_per_m", math.nan)))]  # type: ignore[arg-type]
+    if len(ok) >= 2:
+        text += (f" k1 went from {ok[0][1] / 1e6:.1f} MN/m (pass {ok[0][0]}) to "
+                 f"{ok[-1][1] / 1e6:.1f} MN/m (pass {ok[-1][0]}).")
+    elif ok:
+        text += f" k1 = {ok[0][1] / 1e6:.1f} MN/m (pass {ok[0][0]})."
+    msg = getattr(fr.compaction, "message", "")
+    if isinstance(msg, str) and msg:
+        text += f" {msg[0].upper()}{msg[1:]}."
+    return f'<p class="story">{html.escape(text)}</p>'
+
+
+def _file_data(fr: FileResult, rows, warnings, anchor: str) -> str:
+    """The section's summary data, as an HTML comment the run summary reads back."""
+    keys = ("pass", "status", "k1_n_per_m", "k1_low_n_per_m", "k1_high_n_per_m", "message")
+    passes = [{**{k: r.get(k) for k in keys}, "warnings": list(w)}
+              for r, w in zip(rows, warnings, strict=True)]
+    pass_w = {w for p in fr.passes for w in p.result.warnings}
+    doc = {"source": fr.source, "anchor": anchor, "t0_ns": int(fr.t0_ns), "ok": fr.ok,
+           "reason": fr.reason, "duration_s": fr.duration_s, "passes": passes,
+           "file_warnings": [without_source(w, fr.source) for w in fr.warnings if w not in pass_w],
+           "n_warnings": len(fr.warnings), "compaction": getattr(fr.compaction, "message", "")}
+    text = json.dumps(doc, allow_nan=True, default=str)
+    return f"<!-- {DATA_MARK}{base64.b64encode(text.encode()).decode('ascii')} -->"
+
+
+def _responses(fr: FileResult) -> list[str]:
+    sweeps = [sweep_envelopes(fr, p) for p in fr.passes]
+    canvas = ResponseCanvas(fr.passes, sweeps)
+    out = ["<h3>Response curves: what the fit compares</h3>",
+           f'<p class="caption">{html.escape(RESPONSE_CAPTION)}</p>']
+    for p, s in zip(fr.passes, sweeps, strict=True):
+        src = canvas.draw(p, s)
+        if src:
+            out.append(f'<img alt="pass {p.result.pass_no} response" src="{src}">')
+    return out
+
+
 def file_section(fr: FileResult, rows: Sequence[Mapping[str, object]]) -> str:
     """The report's section of one input (stored with its resume record)."""
-    out = [f"<h2>{html.escape(fr.source)}</h2>",
-           f"<p>sha256 <code>{html.escape(fr.sha256)}</code>; machine from "
-           f"{html.escape(fr.machine_source or 'n/a')}</p>"]
+    anchor = anchor_of(fr)
+    warnings = row_warnings(rows, [p.result for p in fr.passes])
+    out = [_file_data(fr, rows, warnings, anchor),
+           f'<h2 id="{anchor}">{html.escape(fr.source)}</h2>']
     if not fr.ok:
         out.append(f'<p class="fail">Cannot be read: {html.escape(fr.reason)}</p>')
         return "\n".join(out)
-    out.append(_table(rows))
-    out.append(f'<img alt="compaction curve" src="{compaction_figure(fr)}">')
+    out.append(_story(fr, rows))
+    out.append(pass_table(rows, warnings, anchor))
+    src = compaction_figure(fr)
+    out.append(f'<img alt="compaction curve" src="{src}">' if src else
+               "<p>No compaction curve: no pass of this file has a k1.</p>")
     advice = advice_lines(fr)
     out.append("<h3>Operating advice</h3>")
     out.append("<ul>" + "".join(f"<li>{html.escape(a)}</li>" for a in advice) + "</ul>"
                if advice else "<p>No advice: no pass was fitted.</p>")
-    out.append("<h3>Response curves</h3>")
-    canvas = ResponseCanvas(fr.passes)
-    for p in fr.passes:
-        src = canvas.draw(p)
-        if src:
-            out.append(f'<img alt="pass {p.result.pass_no} response" src="{src}">')
+    out += _responses(fr)
     if fr.warnings:
         out.append("<h3>Warnings</h3><ul>" + "".join(
-            f'<li class="warn">{html.escape(w)}</li>' for w in fr.warnings) + "</ul>")
+            f'<li class="warn">{html.escape(w.splitlines()[0])}</li>' for w in fr.warnings)
+            + "</ul>")
+    out.append(all_columns_table(rows))
+    out.append(f"<p class=\"caption\">sha256 <code>{html.escape(fr.sha256)}</code>; machine "
+               f"from {html.escape(fr.machine_source or 'n/a')}</p>")
     return "\n".join(out)
 
 
+def section_data(section: str) -> dict[str, object] | None:
+    """The summary data a section carries, or None (a section of an older run)."""
+    m = _DATA.search(section)
+    if m is None:
+        return None
+    try:
+        return json.loads(base64.b64decode(m.group(1)))
+    except ValueError:
+        return None
+
+
+def _recorded_order(sections: Sequence[str]) -> list[tuple[str, dict | None]]:
+    """Sections in the order the logs were recorded; unreadable inputs last."""
+    items = [(s, section_data(s)) for s in sections]
+
+    def key(item):
+        d = item[1] or {}
+        t0 = int(d.get("t0_ns") or 0)
+        # a log without a recorded start time (a CSV export) after the dated ones
+        return (not d.get("ok", False), t0 == 0, t0, str(d.get("source", "")))
+
+    return sorted(items, key=key)
+
+
 def report_html(sections: Sequence[str]) -> str:
-    """The HTML text of the report from the inputs' sections, in input order."""
+    """The HTML text of the report from the inputs' sections."""
+    ordered = _recorded_order(sections)
     parts = ["<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
-             "<title>Roller field test: pass results</title>", f"<style>{CSS}</style>",
-             "</head><body>", "<h1>Roller field test: pass results</h1>",
-             f"<p>pipeline {html.escape(__version__)}; k1 in MN/m; a subset of the "
-             f"{len(CONTRACT_COLUMNS)} contract columns of passes.csv.</p>"]
-    parts += list(sections)
+             "<title>Roller field test report</title>", f"<style>{CSS}</style>",
+             "</head><body>", "<h1>Roller field test report</h1>",
+             f'<p class="caption">pipeline {html.escape(__version__)}. Soil stiffness k1 in '
+             "MN/m with its 95 % interval; vibrator frequency in Hz and vpm (vibrations per "
+             "minute) beside rad/s. passes.csv holds every column in SI units.</p>"]
+    parts.append(run_summary([d for _, d in ordered if d is not None]))
+    parts += [s for s, _ in ordered]
     parts.append("</body></html>")
     return "\n".join(parts) + "\n"
 

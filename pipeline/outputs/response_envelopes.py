@@ -30,6 +30,10 @@ LEAD_S = 1.5
 TAIL_S = 0.15
 #: Frames per sweep drawn (at most): enough for a smooth line.
 MAX_FRAMES = 400
+#: Frames below this speed are left out, as the fit leaves them out: the drum
+#: barely responds there and ``|A| / omega^2`` magnifies the low-pass's tail.
+MIN_OMEGA_RAD_S = 40.0
+MIN_OMEGA_FRACTION = 0.5  # of omega_n3 at the fitted k1
 
 
 @dataclass(frozen=True)
@@ -89,7 +93,7 @@ def _uniform_grid(t_lo: float, t_hi: float, samples) -> tuple[np.ndarray, np.nda
 
 
 def _sweep(machine, p: PassAnalysis, curve, samples, k1: float, c1: float,
-           tau: float) -> SweepEnvelopes | None:
+           tau: float, omega_min: float) -> SweepEnvelopes | None:
     from ..fit.drum_model import simulate_drum_accel
     from ..fit.envelope import FrameEnvelope
 
@@ -111,7 +115,7 @@ def _sweep(machine, p: PassAnalysis, curve, samples, k1: float, c1: float,
     op = FrameEnvelope(valid, 1.0 / dt, th, idx)
     sim = simulate_drum_accel(machine, k1, c1, th, w, dw, dt)
     w_f = e.omega_at(t[idx])
-    to_m = 1.0 / np.where(w_f > 0, w_f, np.nan) ** 2
+    to_m = 1.0 / np.where(w_f >= omega_min, w_f, np.nan) ** 2
     measured = None
     if values is not None:
         measured = op.magnitude(np.where(valid, values, 0.0)) * to_m
@@ -135,7 +139,9 @@ def sweep_envelopes(fr: FileResult, p: PassAnalysis) -> tuple[SweepEnvelopes, ..
     try:
         machine = _machine(fr)
         samples = _drum_samples(fr)
-        out = [_sweep(machine, p, c, samples, k1, c1, tau)
+        wn3 = _finite(row, "omega_n3_rad_s")
+        omega_min = max(MIN_OMEGA_RAD_S, MIN_OMEGA_FRACTION * wn3 if math.isfinite(wn3) else 0.0)
+        out = [_sweep(machine, p, c, samples, k1, c1, tau, omega_min)
                for c in p.curves if c.t_s.size > 8]
     except Exception:  # noqa: BLE001 - the figure falls back to the measured curves
         return ()

@@ -1,0 +1,142 @@
+"""The report's compaction curves: one file's, and the lot's across files.
+
+k1 per pass with its 95 % interval. Intervals of a fraction of a percent are
+thinner than a marker, so each point also carries its interval in words
+(``±0.1 %``). A pass without k1 is a marked gap (a band in its status colour,
+named), never a point at zero; the line through the passes breaks there.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+
+from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
+
+from .report_canvas import new_figure, png
+from .report_units import interval_pct, mn_per_m, number, status_color
+
+#: Above this many passes the pass axis gets integer ticks chosen by the locator
+#: (one per pass would overlap), and the points lose their interval labels.
+MAX_PASS_TICKS = 20
+#: Headroom above the highest interval (fraction of it): room for the labels.
+HEADROOM = 0.18
+
+
+def pass_points(passes: Sequence[Mapping[str, object]]) -> list[dict[str, object]]:
+    """Per pass: number, status, k1 and its interval in MN/m (NaN when empty).
+
+    ``passes``: rows (or the report's per-pass data) with ``pass``, ``status``,
+    ``k1_n_per_m``, ``k1_low_n_per_m``, ``k1_high_n_per_m``.
+    """
+    return [{"pass": int(number(r.get("pass"))), "status": str(r.get("status", "")),
+             **{k: mn_per_m(number(r.get(f"{k}_n_per_m")))
+                for k in ("k1", "k1_low", "k1_high")}} for r in passes]
+
+
+def _has_k1(p: Mapping[str, object]) -> bool:
+    return math.isfinite(float(p["k1"]))  # type: ignore[arg-type]
+
+
+def _runs(points: Sequence[Mapping[str, object]]) -> list[list[Mapping[str, object]]]:
+    """Consecutive passes with k1: the pieces of the line, broken at each gap."""
+    runs: list[list[Mapping[str, object]]] = [[]]
+    for p in points:
+        if _has_k1(p):
+            runs[-1].append(p)
+        elif runs[-1]:
+            runs.append([])
+    return [r for r in runs if r]
+
+
+def _draw_series(ax, points, color: str | None, label: str | None, labels: bool) -> None:
+    """Line pieces, interval bars and markers of one file's passes with k1."""
+    for i, run in enumerate(_runs(points)):
+        ax.plot([p["pass"] for p in run], [p["k1"] for p in run], "-", lw=1, alpha=0.5,
+                color=color or "#555555", label=label if (i == 0 and color) else None)
+    for p in points:
+        if not _has_k1(p):
+            continue
+        k1, lo, hi = (float(p[k]) for k in ("k1", "k1_low", "k1_high"))  # type: ignore[arg-type]
+        c = color or status_color(str(p["status"]))
+        down, up = (k1 - lo if math.isfinite(lo) else 0.0), (hi - k1 if math.isfinite(hi) else 0.0)
+        # a k1 outside ok (a wide, honest interval) is drawn hollow
+        face = c if p["status"] == "ok" else "white"
+        ax.errorbar([p["pass"]], [k1], yerr=[[down], [up]], fmt="o", color=c, mfc=face,
+                    capsize=6, elinewidth=2.2, capthick=2.2, ms=6, ls="none")
+        if labels:
+            ax.annotate(f"{k1:.1f} {interval_pct(k1, lo, hi)}", (p["pass"], k1),
+                        textcoords="offset points", xytext=(8, 4), fontsize=7, color=c)
+
+
+def _draw_gaps(ax, points) -> None:
+    """A band in the status colour, named inside the axes, for each pass without k1."""
+    for p in points:
+        if _has_k1(p):
+            continue
+        c = status_color(str(p["status"]))
+        ax.axvspan(p["pass"] - 0.35, p["pass"] + 0.35, color=c, alpha=0.13, lw=0)
+        ax.text(p["pass"], 0.5, f"pass {p['pass']}: {p['status']} (no k1)", rotation=90,
+                ha="center", va="center", fontsize=7, color=c, transform=ax.get_xaxis_transform())
+
+
+def _pass_axis(ax, numbers: Sequence[int]) -> None:
+    if not numbers:
+        return
+    ax.set_xlim(min(numbers) - 0.6, max(numbers) + (1.0 if len(numbers) <= MAX_PASS_TICKS else 0.6))
+    if len(set(numbers)) <= MAX_PASS_TICKS:
+        ax.set_xticks(sorted(set(numbers)))
+    else:
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+    ax.set_xlabel("pass")
+
+
+def _k1_axis(ax, series: Sequence[Sequence[Mapping[str, object]]]) -> None:
+    tops = [float(p[k]) for pts in series for p in pts for k in ("k1", "k1_high")  # type: ignore[arg-type]
+            if math.isfinite(float(p[k]))]  # type: ignore[arg-type]
+    ax.set_ylim(0.0, (1.0 + HEADROOM) * max(tops))
+    ax.set_ylabel("k1 (MN/m), bars: 95 % interval")
+    ax.grid(alpha=0.3)
+
+
+def compaction_plot(points: Sequence[Mapping[str, object]], title: str) -> Figure | None:
+    """One file's compaction curve (not yet drawn); None when no pass has k1."""
+    if not any(_has_k1(p) for p in points):
+        return None
+    fig = new_figure((7, 3.2))
+    fig.subplots_adjust(left=0.09, right=0.98, bottom=0.15, top=0.9)
+    ax = fig.add_subplot()
+    _draw_gaps(ax, points)
+    _draw_series(ax, points, None, None, labels=len(points) <= MAX_PASS_TICKS)
+    _pass_axis(ax, [int(p["pass"]) for p in points])  # type: ignore[call-overload]
+    _k1_axis(ax, [points])
+    ax.set_title(title, fontsize=10)
+    statuses = sorted({str(p["status"]) for p in points if _has_k1(p)})
+    for s in statuses:
+        ax.plot([], [], "o", color=status_color(s), mfc=status_color(s) if s == "ok" else "white",
+                label=s)
+    ax.legend(fontsize=7, loc="upper left")
+    return fig
+
+
+def lot_plot(files: Sequence[tuple[str, Sequence[Mapping[str, object]]]]) -> Figure | None:
+    """The lot's compaction curve: every file's passes with k1 on one set of axes."""
+    series = [(name, pts) for name, pts in files if any(_has_k1(p) for p in pts)]
+    if not series:
+        return None
+    fig = new_figure((7, 3.4))
+    fig.subplots_adjust(left=0.09, right=0.7, bottom=0.15, top=0.9)
+    ax = fig.add_subplot()
+    for i, (name, pts) in enumerate(series):
+        _draw_series(ax, pts, f"C{i % 10}", name, labels=False)
+    _pass_axis(ax, [int(p["pass"]) for _, pts in series for p in pts])  # type: ignore[call-overload]
+    _k1_axis(ax, [pts for _, pts in series])
+    ax.set_title("The lot: k1 per pass, every file", fontsize=10)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+    return fig
+
+
+def figure_src(fig: Figure | None) -> str | None:
+    """The figure as a PNG data URL (drawn once), or None."""
+    return None if fig is None else png(fig)

@@ -1,0 +1,113 @@
+"""The report's run summary: files, passes by status, the lot's curve, what needs attention.
+
+Built from the summary data each file's section carries (:mod:`.report`), so
+it covers exactly the sections of the report, resumed ones included.
+"""
+
+from __future__ import annotations
+
+import html
+import math
+from collections import Counter
+from collections.abc import Mapping, Sequence
+from datetime import UTC, datetime
+
+from .report_compaction import figure_src, lot_plot, pass_points
+from .report_tables import row_id
+from .report_units import STATUS_WORDS, number, plural, status_color, status_counts_text
+
+Data = Mapping[str, object]
+
+
+def _when(t0_ns: object) -> str:
+    t = int(number(t0_ns)) if math.isfinite(number(t0_ns)) else 0
+    return datetime.fromtimestamp(t / 1e9, UTC).strftime("%Y-%m-%d %H:%M") if t else ""
+
+
+def _passes(d: Data) -> list[Mapping[str, object]]:
+    return list(d.get("passes") or [])  # type: ignore[call-overload]
+
+
+def _k1_span(d: Data) -> str:
+    ok = [mn_per_m for p in _passes(d) if p.get("status") == "ok"
+          and math.isfinite(mn_per_m := number(p.get("k1_n_per_m")) / 1e6)]
+    if not ok:
+        return ""
+    return f"{ok[0]:.1f}" if len(ok) == 1 else f"{ok[0]:.1f} → {ok[-1]:.1f}"
+
+
+def _status_cell(counts: Mapping[str, int]) -> str:
+    return ", ".join(f'<span style="color:{status_color(s)}">{n} {html.escape(s)}</span>'
+                     for s, n in counts.items()) or "no passes"
+
+
+def _files_table(datas: Sequence[Data]) -> str:
+    head = ("<tr><th>file</th><th>recorded (UTC)</th><th>log (s)</th><th>passes</th>"
+            "<th>statuses</th><th>k1 of ok passes, first → last (MN/m)</th>"
+            "<th>warnings</th></tr>")
+    body = []
+    for d in datas:
+        link = f'<a href="#{html.escape(str(d["anchor"]))}">{html.escape(str(d["source"]))}</a>'
+        if not d.get("ok"):
+            body.append(f'<tr><td class="t">{link}</td><td colspan="6" class="t fail">cannot '
+                        f'be read: {html.escape(str(d.get("reason", "")))}</td></tr>')
+            continue
+        counts = Counter(str(p.get("status")) for p in _passes(d))
+        body.append(
+            f'<tr><td class="t">{link}</td><td>{_when(d.get("t0_ns"))}</td>'
+            f'<td>{number(d.get("duration_s")):.0f}</td><td>{len(_passes(d))}</td>'
+            f'<td class="t">{_status_cell(counts)}</td><td>{_k1_span(d)}</td>'
+            f'<td>{int(number(d.get("n_warnings")) or 0)}</td></tr>')
+    return f"<table>{head}{''.join(body)}</table>"
+
+
+def attention_items(datas: Sequence[Data]) -> list[tuple[str, str, str]]:
+    """(link target, file, text) of everything that needs a reader's attention:
+    unreadable files, passes that are not ok, warnings on passes, file warnings."""
+    items = []
+    for d in datas:
+        src, anchor = str(d["source"]), str(d["anchor"])
+        if not d.get("ok"):
+            items.append((anchor, src, f"cannot be read: {d.get('reason', '')}"))
+            continue
+        for p in _passes(d):
+            target = row_id(anchor, p.get("pass"))
+            n = int(number(p.get("pass")))
+            status = str(p.get("status"))
+            if status != "ok":
+                why = str(p.get("message") or STATUS_WORDS.get(status, ""))
+                items.append((target, src, f"pass {n}: {status}: {why}"))
+            for w in p.get("warnings") or []:  # type: ignore[attr-defined]
+                items.append((target, src, f"pass {n} ({status}): {w}"))
+        for w in d.get("file_warnings") or []:  # type: ignore[attr-defined]
+            items.append((anchor, src, str(w)))
+    return items
+
+
+def run_summary(datas: Sequence[Data]) -> str:
+    """The HTML of the run summary over the files' data, in report order."""
+    counts: Counter = Counter()
+    for d in datas:
+        counts.update(str(p.get("status")) for p in _passes(d))
+    n_passes = sum(counts.values())
+    failed = sum(1 for d in datas if not d.get("ok"))
+    n_warn = sum(int(number(d.get("n_warnings")) or 0) for d in datas) + failed
+    out = ['<section id="run-summary"><h2>Run summary</h2>',
+           f'<p class="story">{plural(len(datas), "file")}'
+           + (f" ({failed} cannot be read)" if failed else "")
+           + f", {plural(n_passes, 'pass')}: {html.escape(status_counts_text(counts))}; "
+           f"{plural(n_warn, 'warning')}. Files in the order they were recorded.</p>",
+           _files_table(datas)]
+    src = figure_src(lot_plot([(str(d["source"]), pass_points(_passes(d))) for d in datas]))
+    if src:
+        out.append(f'<img alt="the lot\'s compaction curve" src="{src}">')
+    items = attention_items(datas)
+    out.append(f"<h3>What needs attention ({len(items)})</h3>")
+    if items:
+        out.append("<ul>" + "".join(
+            f'<li><a href="#{html.escape(t)}">{html.escape(src)}</a>: {html.escape(text)}</li>'
+            for t, src, text in items) + "</ul>")
+    else:
+        out.append("<p>Nothing: every pass is ok and no warning was raised.</p>")
+    out.append("</section>")
+    return "\n".join(out)
