@@ -1,9 +1,11 @@
 """One Rerun recording per input: signals, spectrograms, orders, fits, roller animation.
 
-The only module that imports ``rerun``. Everything is logged column-wise
-(``send_columns``) on one timeline, ``log_time`` (seconds from the file's first
-sample), except the static pictures (spectrogram images, response-curve
-plots). The file is saved with an embedded blueprint (:mod:`.rerun_layout`)
+With :mod:`.rerun_layout` and :mod:`.rerun_response`, the only modules that
+import ``rerun``. The recording is named after the input file. Everything is
+logged column-wise (``send_columns``) on one timeline,
+``time_since_first_sample`` (seconds from the file's first sample), except the
+static pictures (spectrogram images, response-curve plots). Each pass's table
+values are queryable at ``/passes`` (N/m, s, rad/s, as in the table). The file is saved with an embedded blueprint (:mod:`.rerun_layout`)
 so it opens on the overview, and written atomically.
 
 Every byte of the file is written by this module, not by Rerun: Rerun's file
@@ -18,21 +20,22 @@ sink needs (the whole recording is never held: an hour's ``.rrd`` is about
 
 from __future__ import annotations
 
-import contextlib
-import errno
 import os
-import threading
 from typing import BinaryIO
 
 import numpy as np
 import rerun as rr
 
 from ..io.atomic import atomic_open
-from .file_result import FileResult, PassAnalysis
-from .rerun_layout import ACCEL_ENTITIES, blueprint, compaction_plot, response_plot_strips
+from .file_result import FileResult
+from .rerun_layout import ACCEL_ENTITIES, blueprint, compaction_plot
+from .rerun_response import pass_values, response_plot_strips, response_series
+from .rerun_sink import _fd_dir, _PipeCopy
+from .response_envelopes import sweep_envelopes
 from .viewer_data import nice_factor, order1_motion, roller_drawing, spectrogram_image, to_pixels
 
-TIMELINE = "log_time"
+#: The one timeline: what it holds, in its name (a duration, seconds).
+TIMELINE = "time_since_first_sample"
 ANIMATION_RATE_HZ = 60.0
 #: Upper bound on animation frames per file (lower rate for long logs).
 MAX_ANIMATION_FRAMES = 40_000
@@ -160,29 +163,26 @@ def _log_orders(rec: rr.RecordingStream, fr: FileResult) -> None:
     _series(rec, "/indicators/liftoff", t, v, "lift-off (1 = contact lost)", (0, 0, 0), 2.0)
 
 
-def _model_a1_over_time(p: PassAnalysis) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
-    """Per curve: times, measured a1 (mm) and the fitted model's a1 at the same omega (mm)."""
-    out = []
-    fc = p.result.fitted_curve
-    for c in p.curves:
-        model = np.full(c.t_s.size, np.nan)
-        if fc is not None and fc.omega_rad_s.size > 1:
-            order = np.argsort(fc.omega_rad_s)
-            model = np.interp(c.omega_rad_s, fc.omega_rad_s[order], fc.a1_m[order] * 1e3,
-                              left=np.nan, right=np.nan)
-        out.append((c.t_s, c.a1_m * 1e3, model))
-    return out
-
-
 def _log_response(rec: rr.RecordingStream, fr: FileResult) -> None:
-    pieces = [x for p in fr.passes for x in _model_a1_over_time(p)]
+    sweeps = [sweep_envelopes(fr, p) for p in fr.passes]
+    pieces = [x for p, sw in zip(fr.passes, sweeps, strict=True) for x in response_series(p, sw)]
     t, v = _concat([(a, b) for a, b, _ in pieces])
-    _series(rec, "/response/a1_measured_mm", t, v, "a1 measured (mm)", COLORS["run_up"], 1.5)
+    _series(rec, "/response/a1_measured_mm", t, v, "a1 measured envelope (mm)",
+            COLORS["run_up"], 1.5)
     t, v = _concat([(a, c) for a, _, c in pieces])
-    _series(rec, "/response/a1_model_mm", t, v, "a1 fitted model (mm)", COLORS["model"], 1.5)
-    for p in fr.passes:
-        for path, arch in response_plot_strips(p):
+    _series(rec, "/response/a1_model_mm", t, v, "a1 model envelope at fitted k1 (mm)",
+            COLORS["model"], 1.5)
+    for p, sw in zip(fr.passes, sweeps, strict=True):
+        for path, arch in response_plot_strips(p, sw):
             rec.log(f"/response_plot/pass_{p.window.index}/{path}", arch, static=True)
+
+
+def _log_passes(rec: rr.RecordingStream, fr: FileResult) -> None:
+    """Each pass's table values at its start, one row per pass at ``/passes``."""
+    for p in fr.passes:
+        rec.set_time(TIMELINE, duration=float(p.window.t_start_s))
+        rec.log("/passes", pass_values(p))
+    rec.reset_time()
 
 
 def _log_compaction(rec: rr.RecordingStream, fr: FileResult) -> None:
@@ -279,9 +279,26 @@ def _log_animation(rec: rr.RecordingStream, fr: FileResult) -> None:
                              # converts it at once, a list strip by strip
                              columns=rr.LineStrips2D.columns(strips=np.ascontiguousarray(
                                  pts * FLIP_Y, dtype=np.float32)))
-    for name, (color, label) in style.items():
+    for name, (color, _) in style.items():
         rec.log(f"/roller/{name}", rr.LineStrips2D.from_fields(
-            colors=[color], labels=[label], radii=0.02 if name != "drum" else 0.03), static=True)
+            colors=[color], radii=0.02 if name != "drum" else 0.03), static=True)
+    _log_roller_labels(rec, style, a_m, b_m)
+
+
+def _log_roller_labels(rec: rr.RecordingStream, style: dict, a_m: float, b_m: float) -> None:
+    """The sketch's names at fixed places clear of the drawing and of each other
+    (labels on the moving strips sit at their middles, on top of one another)."""
+    from .viewer_data import CHASSIS_HEIGHT_M, DRUM_RADIUS_M
+
+    where = {"chassis": (0.5 * (a_m - b_m), CHASSIS_HEIGHT_M + 0.3),
+             "mount": (a_m + 0.75, 0.5 * (2 * DRUM_RADIUS_M + CHASSIS_HEIGHT_M)),
+             "tyre": (-b_m - 0.65, 0.5 * CHASSIS_HEIGHT_M),
+             "drum": (a_m, -0.22), "eccentric": (a_m, -0.48)}
+    names = [n for n in style if n in where]
+    rec.log("/roller/labels", rr.Points2D([np.array(where[n]) * FLIP_Y for n in names],
+                                          labels=[style[n][1] for n in names],
+                                          colors=[style[n][0] for n in names], radii=0.01),
+            static=True)
 
 
 def _log_text(rec: rr.RecordingStream, fr: FileResult) -> None:
@@ -303,76 +320,17 @@ def _log_text(rec: rr.RecordingStream, fr: FileResult) -> None:
                                                 level=[LEVEL.get(x[1], "INFO") for x in items]))
 
 
-#: Bytes per read from the pipe Rerun writes into (and the pipe's buffer, where settable).
-PIPE_CHUNK_BYTES = 1 << 20
-#: Once Rerun has closed its end, at most one pipe buffer is left to copy (s);
-#: a bound against a hang, never reached by a working disk.
-PIPE_DRAIN_S = 120.0
-
-
-def _fd_dir() -> str | None:
-    """The folder whose entries open this process's file descriptors again
-    (Linux, macOS; none on Windows)."""
-    for d in ("/dev/fd", "/proc/self/fd"):
-        if os.path.isdir(d):
-            return d
-    return None
-
-
-class _PipeCopy:
-    """A pipe whose read end a thread copies into ``fh``.
-
-    After a failed write the pipe is still read to its end (the bytes dropped),
-    so Rerun's writer never blocks on a full pipe; :meth:`close` then raises
-    the write's ``OSError``.
-    """
-
-    def __init__(self, fh: BinaryIO) -> None:
-        self._fh = fh
-        self.error: Exception | None = None
-        self._read_fd, self.write_fd = os.pipe()
-        with contextlib.suppress(ImportError, AttributeError, OSError):
-            import fcntl  # Linux: a larger pipe means fewer, larger reads
-
-            fcntl.fcntl(self.write_fd, fcntl.F_SETPIPE_SZ, PIPE_CHUNK_BYTES)
-        self._thread = threading.Thread(target=self._copy, name="rrd-copy", daemon=True)
-        self._thread.start()
-
-    def _copy(self) -> None:
-        try:
-            while data := os.read(self._read_fd, PIPE_CHUNK_BYTES):
-                if self.error is None:
-                    try:
-                        self._fh.write(data)
-                    except (OSError, ValueError) as err:  # ValueError: fh closed after a stall
-                        self.error = err
-        except OSError as err:  # pragma: no cover - reading our own pipe
-            self.error = self.error or err
-        finally:
-            os.close(self._read_fd)
-
-    def close(self) -> None:
-        """End of the stream (Rerun's end already closed); waits for the copy.
-
-        Raises
-        ------
-        OSError
-            A write to ``fh`` failed, or the copy did not finish in ``PIPE_DRAIN_S``.
-        """
-        os.close(self.write_fd)
-        self._thread.join(PIPE_DRAIN_S)
-        if self._thread.is_alive():
-            raise OSError(errno.ETIMEDOUT, "the recording's bytes stopped reaching the file")
-        if self.error is not None:
-            raise self.error
-
-
 def _log_all(rec: rr.RecordingStream, fr: FileResult) -> None:
+    # the viewer lists recordings by name: the input's file name
+    rec.send_recording_name(fr.source)
+    if fr.t0_ns:
+        rec.send_recording_start_time_nanos(int(fr.t0_ns))
     rec.log("/", rr.TextDocument(f"{fr.source} (sha256 {fr.sha256})"), static=True)
     _log_signals(rec, fr)
     _log_orders(rec, fr)
     _log_response(rec, fr)
     _log_compaction(rec, fr)
+    _log_passes(rec, fr)
     _log_spectrograms(rec, fr)
     _log_animation(rec, fr)
     _log_text(rec, fr)

@@ -99,12 +99,15 @@ def test_entities_present(rrd):
         "/spectrogram/drum_accel/image", "/spectrogram/drum_accel/orders",
         "/spectrogram/drum_accel/passes", "/roller/drum", "/roller/chassis", "/roller/mount",
         "/roller/tyre", "/roller/eccentric", "/roller/ground", "/roller/caption", "/log",
-        "/response_plot/pass_1/model", "/response_plot/pass_1/measured_run_up",
+        "/response_plot/pass_1/model_run_up", "/response_plot/pass_1/model_run_down",
+        "/response_plot/pass_1/steady_state", "/response_plot/pass_1/measured_run_up",
         "/response_plot/pass_1/natural_frequencies", "/response_plot/pass_2/measured_run_down",
+        "/response_plot/pass_1/legend", "/roller/labels", "/passes",
     }
     assert expected <= paths, expected - paths
-    # pass 2 has no fitted model: nothing claims one
-    assert "/response_plot/pass_2/model" not in paths
+    # pass 2 has no k1: nothing claims a model for it
+    assert not {p for p in paths if p.startswith("/response_plot/pass_2/")
+                and ("model" in p or "steady" in p)}
 
 
 def test_raw_signal_values_and_counts(rrd, file_result):
@@ -114,7 +117,7 @@ def test_raw_signal_values_and_counts(rrd, file_result):
     assert trace.decimation == 1
     assert values.size == trace.values.size
     np.testing.assert_allclose(values, trace.values)
-    np.testing.assert_allclose(_seconds(d["log_time"]), trace.t_s, atol=1e-9)
+    np.testing.assert_allclose(_seconds(d[rerun_log.TIMELINE]), trace.t_s, atol=1e-9)
 
 
 def test_compaction_matches_table(rrd, file_result):
@@ -132,14 +135,14 @@ def test_text_log_has_statuses_and_warnings(rrd):
     assert any(t.startswith("pass 1: ok") and "20.0 MN/m" in t for t in texts)
     assert any(t.startswith("pass 2: not_identifiable — sweep too fast") for t in texts)
     assert any("3 samples clipped" in t for t in texts)
-    t = _seconds(d["log_time"])
+    t = _seconds(d[rerun_log.TIMELINE])
     assert np.all(np.diff(t) >= 0)
 
 
 def test_animation_follows_the_exact_drum_motion(rrd, file_result):
     """The drawn drum centre, divided by the stated factor, is the simulated x1(t)."""
     d = read_entity(rrd, "/roller/drum")
-    t = _seconds(d["log_time"])
+    t = _seconds(d[rerun_log.TIMELINE])
     centre_y = np.array([-np.mean(np.array(s[0])[:-1, 1]) for s in d["LineStrips2D:strips"]])
     caption = read_entity(rrd, "/roller/caption", static=True)["TextDocument:text"][0][0]
     factor = float(caption.split("exaggerated x")[1].split(";")[0])
@@ -295,3 +298,35 @@ def test_thinned_series_keep_extremes_events_and_gaps():
     # every kept point lies on the original line, at its own time
     assert np.allclose(vv[ok], np.interp(tt[ok], t, np.nan_to_num(v)))
     assert vv[0] == 0.0 and tt[-1] == t[-1]
+
+
+def test_recording_is_named_after_its_input_and_its_timeline_says_what_it_holds(rrd):
+    props = read_entity(rrd, "/__properties", static=True)
+    assert props["RecordingInfo:name"] == [["synthetic.mcap"]]  # the input's file name
+    assert rerun_log.TIMELINE == "time_since_first_sample"
+    d = read_entity(rrd, "/accel/drum")
+    assert rerun_log.TIMELINE in d
+
+
+def test_pass_values_are_queryable_in_table_units(rrd, file_result):
+    d = read_entity(rrd, "/passes")
+    cols = {k.split(":")[-1]: v for k, v in d.items()}
+    rows = [p.result.row for p in file_result.passes]
+    assert [v[0] for v in cols["pass"]] == [1, 2]
+    assert [v[0] for v in cols["status"]] == ["ok", "not_identifiable"]
+    k1 = [v[0] for v in cols["k1_n_per_m"]]
+    assert k1[0] == pytest.approx(rows[0]["k1_n_per_m"])  # N/m, as in passes.csv
+    assert np.isnan(k1[1])
+    np.testing.assert_allclose(_seconds(d[rerun_log.TIMELINE]),
+                               [p.window.t_start_s for p in file_result.passes])
+
+
+def test_time_series_views_open_on_their_own_recording():
+    """No view's time range is fixed in seconds: with every recording of a run in
+    one viewer (one blueprint per application), a fixed range of one file would
+    open every other file on it; unbounded, each opens on its own data."""
+    from pipeline.outputs.rerun_layout import _series
+
+    axis = _series("/accel", "accelerations").properties["TimeAxis"]
+    assert axis.view_range.as_arrow_array().to_pylist() == [{"start": None, "end": None}]
+    assert axis.link.as_arrow_array().to_pylist() == [1]  # independent of the global axis
