@@ -125,9 +125,9 @@ def roller_bounds(fr: FileResult) -> rrb.VisualBounds2D:
     """The roller sketch's frame: ground to above the chassis, tyre to beyond the drum."""
     m = fr.machine or {}
     a_m, b_m = float(m.get("a_m", 1.0)), float(m.get("b_m", 2.0))
-    # below the ground: room for the drum's and the eccentric's names
-    return rrb.VisualBounds2D(x_range=[-b_m - 1.2, a_m + 1.4],
-                              y_range=[-CHASSIS_HEIGHT_M - 0.6, 0.65])
+    # beside the drum and the tyre: room for their names
+    return rrb.VisualBounds2D(x_range=[-b_m - 1.2, a_m + 2.0],
+                              y_range=[-CHASSIS_HEIGHT_M - 0.6, 0.3])
 
 
 def blueprint(fr: FileResult, active_tab: int = 0) -> rrb.Blueprint:
@@ -155,8 +155,7 @@ def blueprint(fr: FileResult, active_tab: int = 0) -> rrb.Blueprint:
         name="Spectrograms",
     )
     plots = [rrb.Spatial2DView(origin=f"/response_plot/pass_{p.window.index}",
-                               name=f"Pass {p.window.index}: a1 vs ω (rad/s), measured and "
-                               "model envelopes")
+                               name=f"Pass {p.window.index}: a1 vs ω, envelopes")
              for p in fr.passes if p.curves]
     response = rrb.Horizontal(
         rrb.Grid(*plots) if plots else rrb.TextLogView(origin="/log", name="No response curves"),

@@ -291,9 +291,10 @@ def _log_roller_labels(rec: rr.RecordingStream, style: dict, a_m: float, b_m: fl
     from .viewer_data import CHASSIS_HEIGHT_M, DRUM_RADIUS_M
 
     where = {"chassis": (0.5 * (a_m - b_m), CHASSIS_HEIGHT_M + 0.3),
-             "mount": (a_m + 0.75, 0.5 * (2 * DRUM_RADIUS_M + CHASSIS_HEIGHT_M)),
+             "mount": (a_m + 0.8, 0.5 * (2 * DRUM_RADIUS_M + CHASSIS_HEIGHT_M)),
              "tyre": (-b_m - 0.65, 0.5 * CHASSIS_HEIGHT_M),
-             "drum": (a_m, -0.22), "eccentric": (a_m, -0.48)}
+             "drum": (a_m + 1.45, 1.1 * DRUM_RADIUS_M),
+             "eccentric": (a_m + 1.45, 0.55 * DRUM_RADIUS_M)}
     names = [n for n in style if n in where]
     rec.log("/roller/labels", rr.Points2D([np.array(where[n]) * FLIP_Y for n in names],
                                           labels=[style[n][1] for n in names],

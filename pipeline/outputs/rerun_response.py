@@ -118,21 +118,24 @@ def _natural(p: PassAnalysis, w_lo, w_hi, a_hi, s, r) -> list[tuple[str, object]
 
 
 def _legend(p: PassAnalysis, model: bool, steady: bool, w_lo, w_hi, a_hi, s):
-    """A legend column in the plot's upper right: a dot of each line's colour, its name."""
-    entries = [(MEASURED_RGB["run_up"], "run-up: measured envelope"),
-               (MEASURED_RGB["run_down"], "run-down: measured envelope")]
-    if model:
-        entries += [(MODEL_RGB["run_up"], "run-up: model envelope (what the fit compares)"),
-                    (MODEL_RGB["run_down"], "run-down: model envelope (what the fit compares)")]
-    if steady:
-        entries.append((STEADY_RGB, "grey: steady state at fitted k1 (not what the fit compares)"))
+    """A legend column under the plot's axis: a dot of each line's colour and its name
+    (on the plot, a centred label would sit on the curves and run past the edge)."""
     k1 = number(p.result.row.get("k1_n_per_m"))
-    entries.insert(0, ((30, 30, 30), f"pass {p.result.pass_no}: {p.result.status}, "
-                       + (f"k1 = {k1 / 1e6:.1f} MN/m" if _has_k1(p) else "no k1: no model")))
-    x = w_lo + 0.72 * (w_hi - w_lo)
-    pts = [(x, -a_hi * s * (1.0 - 0.085 * i)) for i in range(len(entries))]
-    return ("legend", rr.Points2D(pts, labels=[t for _, t in entries],
-                                  colors=[c for c, _ in entries], radii=(w_hi - w_lo) / 150))
+    entries = [((30, 30, 30), f"pass {p.result.pass_no}: {p.result.status}, "
+                + (f"k1 = {k1 / 1e6:.1f} MN/m" if _has_k1(p) else "no k1, no model")),
+               (MEASURED_RGB["run_up"], "light blue: run-up measured"),
+               (MEASURED_RGB["run_down"], "light orange: run-down measured")]
+    if model:
+        entries += [(MODEL_RGB["run_up"], "dark blue: run-up model (fitted)"),
+                    (MODEL_RGB["run_down"], "dark orange: run-down model (fitted)")]
+    if steady:
+        entries.append((STEADY_RGB, "grey: steady state at k1 (not fitted)"))
+    x = w_lo + 0.5 * (w_hi - w_lo)
+    pts = [(x, a_hi * s * (0.2 + 0.085 * i)) for i in range(len(entries) + 1)]
+    # one transparent point past the last row: the view's bounds fit points, not text
+    return ("legend", rr.Points2D(pts, labels=[t for _, t in entries] + [""],
+                                  colors=[(*c, 255) for c, _ in entries] + [(0, 0, 0, 0)],
+                                  radii=(w_hi - w_lo) / 250))
 
 
 def response_series(p: PassAnalysis, sweeps: Sequence[SweepEnvelopes]):
