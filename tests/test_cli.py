@@ -161,3 +161,18 @@ def test_analyze_is_registered_with_its_options(monkeypatch):
     main(["analyze", "x.csv", "--out", "r"])
     assert seen["machine"] is None and seen["workers"] == 1
     assert not seen["quiet"] and not seen["resume"] and seen["scheduler"] is None
+
+
+@pytest.mark.parametrize("argv", [["--help"], ["analyze", "--help"], ["modes"]])
+def test_help_and_usage_errors_load_no_stage(argv):
+    """--help and a usage error answer without importing numpy, scipy or a stage
+    (start-up time is measured and recorded, not asserted)."""
+    code = ("import sys\nfrom pipeline.cli import main\n"
+            f"try:\n    main({argv!r})\nexcept SystemExit:\n    pass\n"
+            "heavy = [m for m in ('numpy', 'scipy', 'pipeline.model', 'pipeline.io', "
+            "'pipeline.fit', 'pipeline.batch', 'matplotlib', 'rerun') if m in sys.modules]\n"
+            "print(heavy)\n")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       cwd=ROOT, timeout=120)
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.strip().splitlines()[-1] == "[]"

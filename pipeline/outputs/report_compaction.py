@@ -52,9 +52,11 @@ def _runs(points: Sequence[Mapping[str, object]]) -> list[list[Mapping[str, obje
 
 def _draw_series(ax, points, color: str | None, label: str | None, labels: bool) -> None:
     """Line pieces, interval bars and markers of one file's passes with k1."""
-    for i, run in enumerate(_runs(points)):
+    for run in _runs(points):
         ax.plot([p["pass"] for p in run], [p["k1"] for p in run], "-", lw=1, alpha=0.5,
-                color=color or "#555555", label=label if (i == 0 and color) else None)
+                color=color or "#555555")
+    if color and label:  # the legend's entry: the file's marker and line
+        ax.plot([], [], "o-", color=color, label=label)
     for p in points:
         if not _has_k1(p):
             continue

@@ -61,6 +61,8 @@ def fmt(x: float, digits: int = 3) -> str:
     """``x`` with ``digits`` significant digits (at least the units digit); empty for NaN."""
     if not math.isfinite(x):
         return ""
+    if x == 0:
+        return "0"
     if abs(x) >= 10 ** (digits - 1):
         return f"{x:.0f}"
     return f"{x:.{digits}g}" if abs(x) >= 1 else f"{x:.{digits - 1}f}"

@@ -19,7 +19,7 @@ from collections.abc import Mapping, Sequence
 from .report_units import STATUS_COLORS, STATUS_WORDS, plural, status_counts_text, without_source
 
 #: Longest warning shown on an input's line (characters); the rest is in the report.
-MAX_WARNING_CHARS = 160
+MAX_WARNING_CHARS = 120
 _PASS = re.compile(r"pass (\d+): ")
 
 

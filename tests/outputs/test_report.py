@@ -272,4 +272,4 @@ def test_blitted_pass_figure_shows_what_a_full_draw_shows(file_result):
     assert differ.mean() < 0.002, differ.mean()
     # and the pass's data are in it: the run-up model line's dark blue pixels
     rgb = blit[..., :3].astype(int)
-    assert np.count_nonzero((np.abs(rgb - (11, 61, 145)).sum(axis=2) < 60)) > 200
+    assert np.count_nonzero(np.abs(rgb - (11, 61, 145)).sum(axis=2) < 60) > 200
