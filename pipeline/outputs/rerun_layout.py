@@ -12,6 +12,7 @@ import rerun.blueprint as rrb
 import rerun.encodings as rre
 
 from .file_result import FileResult, PassAnalysis
+from .report_units import interval_pct
 from .viewer_data import CHASSIS_HEIGHT_M
 
 ACCEL_ENTITIES = {
@@ -78,7 +79,9 @@ def compaction_plot(fr: FileResult) -> list[tuple[str, object]]:
     x_lo, x_hi = 10.0 * (n.min() - 1), 10.0 * (n.max() + 1)
     s = PLOT_ASPECT * (x_hi - x_lo) / top
     has = np.isfinite(k1)
-    labels = [f"pass {int(i)}: {k:.1f} MN/m" for i, k in zip(n[has], k1[has], strict=True)]
+    # the interval in words too: a fraction of a percent is thinner than the marker
+    labels = [f"pass {int(i)}: {k:.1f} MN/m {interval_pct(k, a, b)}"
+              for i, k, a, b in zip(n[has], k1[has], lo[has], hi[has], strict=True)]
     colors = [STATUS_RGB.get(p.result.status, (0, 0, 0)) for p, h in zip(fr.passes, has,
                                                                       strict=True) if h]
     out: list[tuple[str, object]] = []
@@ -89,7 +92,7 @@ def compaction_plot(fr: FileResult) -> list[tuple[str, object]]:
     gaps = [(xi, p.result) for xi, h, p in zip(x, has, fr.passes, strict=True) if not h]
     if gaps:
         out.append(("gaps", rr.LineStrips2D(
-            [[(xi, 0.0), (xi, -top * s)] for xi, _ in gaps], radii=0.15,
+            [[(xi, 0.0), (xi, -top * s)] for xi, _ in gaps], radii=0.08,
             colors=[STATUS_RGB.get(r.status, (0, 0, 0)) for _, r in gaps])))
         out.append(("gap_labels", rr.Points2D(
             [(xi, -0.5 * top * s) for xi, _ in gaps], radii=0.3,
@@ -169,7 +172,10 @@ def blueprint(fr: FileResult, active_tab: int = 0) -> rrb.Blueprint:
     compaction = rrb.Vertical(
         rrb.Spatial2DView(origin="/compaction_plot",
                           name="Compaction curve: k1 per pass, 95 % interval, status"),
-        rrb.TextLogView(origin="/log", name="Pass statuses"),
+        rrb.DataframeView(origin="/passes", contents="/passes",
+                          name="Passes: status, k1 and interval (N/m)"),
+        rrb.TextLogView(origin="/log", name="Pass statuses and warnings"),
+        row_shares=[3, 2, 1.5],
         name="Compaction",
     )
     return rrb.Blueprint(
