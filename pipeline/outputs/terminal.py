@@ -128,13 +128,16 @@ class Progress:
             sys.stderr.write(line + "\n")
             sys.stderr.flush()
 
-    def _describe(self) -> None:
+    def _describe(self, refresh: bool = False) -> None:
         if self.bar is None:
             return
-        if self.workers == 1 and self.pending:
-            self.bar.set_description(self.pending[0], refresh=False)  # the one under way
+        if not self.pending:
+            text = "all finished"
+        elif self.workers == 1:
+            text = self.pending[0]  # the one under way
         else:
-            self.bar.set_description(f"{len(self.pending)} to finish", refresh=False)
+            text = f"{len(self.pending)} to finish"
+        self.bar.set_description(text, refresh=refresh)
 
     def start(self, todo: Sequence[str], n_resumed: int) -> None:
         """The run starts on the inputs named ``todo`` (file names, in order)."""
@@ -144,9 +147,9 @@ class Progress:
         self._write(f"analyzing {len(todo)} of {self.n} inputs into {self.out_dir}{again}, "
                     f"{how}; one line as each finishes")
         self.done, self.pending = n_resumed, list(todo)
-        self._describe()
         if self.bar is not None:
             self.bar.update(n_resumed)
+        self._describe(refresh=True)
 
     def finished(self, entry: Mapping[str, object], name: str, n_passes: int) -> None:
         """An input's outputs are written (``entry``: its summary entry)."""
