@@ -24,7 +24,7 @@ from .response_envelopes import SweepEnvelopes
 #: bounding box draws it twice).
 RESPONSE_MARGINS = {"left": 0.1, "right": 0.98, "bottom": 0.14, "top": 0.8}
 #: Measured points and model lines by sweep direction.
-MEASURED_COLORS = {"run_up": "#6fa8dc", "run_down": "#f6a55a"}
+MEASURED_COLORS = {"run_up": "#5fb6ff", "run_down": "#ffb36b"}
 MODEL_COLORS = {"run_up": "#0b3d91", "run_down": "#a33f00"}
 STEADY_LABEL = "steady state at fitted k1 (not what the fit compares)"
 NATURAL_COLOR = "#8040a0"
@@ -92,10 +92,12 @@ class ResponseCanvas:
         ax.set_xlim(0.0, 1.02 * f_max if f_max > 0 else 1.0)
         ax.set_ylim(0.0, 1.08 * a_max if a_max > 0 else 1.0)
         d = ("run_up", "run_down")
-        self._measured = {k: ax.plot([], [], ".", ms=2.5, color=MEASURED_COLORS[k],
+        # a thin model line over broad light points (zorder): where the two agree
+        # both stay visible, the line inside the band of points
+        self._measured = {k: ax.plot([], [], ".", ms=5, color=MEASURED_COLORS[k],
                                      label=f"{k.replace('_', '-')}: measured envelope")[0]
                           for k in d}
-        self._model = {k: ax.plot([], [], "-", lw=1.6, color=MODEL_COLORS[k],
+        self._model = {k: ax.plot([], [], "-", lw=1.0, color=MODEL_COLORS[k], zorder=2.5,
                                   label=f"{k.replace('_', '-')}: model envelope (fitted)")[0]
                        for k in d}
         (self._steady,) = ax.plot([], [], "--", lw=1.0, color="#888888", label=STEADY_LABEL)
@@ -159,7 +161,8 @@ class ResponseCanvas:
             return None
         canvas, ax = self.fig.canvas, self.ax
         canvas.restore_region(self._background)
-        drawn = self._lines(p, sweeps) + self._natural(p)
+        # in the order a whole draw stacks them (zorder, then as added)
+        drawn = sorted(self._lines(p, sweeps) + self._natural(p), key=lambda a: a.get_zorder())
         r = p.result
         k1 = number(r.row.get("k1_n_per_m"))
         what = (f"k1 = {mn_per_m(k1):.1f} MN/m" if _has_k1(p)
