@@ -29,7 +29,7 @@ import rerun as rr
 from ..io.atomic import atomic_open
 from .file_result import FileResult
 from .rerun_layout import ACCEL_ENTITIES, blueprint, compaction_plot
-from .rerun_response import pass_values, response_plot_strips, response_series
+from .rerun_response import pass_columns, response_plot_strips, response_series
 from .rerun_sink import _fd_dir, _PipeCopy
 from .response_envelopes import sweep_envelopes
 from .viewer_data import nice_factor, order1_motion, roller_drawing, spectrogram_image, to_pixels
@@ -178,11 +178,12 @@ def _log_response(rec: rr.RecordingStream, fr: FileResult) -> None:
 
 
 def _log_passes(rec: rr.RecordingStream, fr: FileResult) -> None:
-    """Each pass's table values at its start, one row per pass at ``/passes``."""
-    for p in fr.passes:
-        rec.set_time(TIMELINE, duration=float(p.window.t_start_s))
-        rec.log("/passes", pass_values(p))
-    rec.reset_time()
+    """Each pass's table values at its start, one row per pass at ``/passes``
+    (columnar: ``log`` would add Rerun's wall-clock timelines to the recording)."""
+    if fr.passes:
+        rec.send_columns("/passes", indexes=_times(np.array([p.window.t_start_s
+                                                              for p in fr.passes])),
+                         columns=pass_columns(fr.passes))
 
 
 def _log_compaction(rec: rr.RecordingStream, fr: FileResult) -> None:

@@ -153,12 +153,13 @@ def response_series(p: PassAnalysis, sweeps: Sequence[SweepEnvelopes]):
     return out
 
 
-def pass_values(p: PassAnalysis) -> rr.AnyValues:
-    """A pass's table values as queryable components, in the table's units (N/m, s)."""
-    r = p.result.row
-    fields: dict[str, object] = {"pass": int(p.result.pass_no), "status": str(p.result.status)}
+def pass_columns(passes: Sequence[PassAnalysis]):
+    """The passes' table values as queryable columns, one row per pass, in the
+    table's units (N/m, s, rad/s): for ``send_columns`` at each pass's start."""
+    cols: dict[str, list] = {"pass": [int(p.result.pass_no) for p in passes],
+                             "status": [str(p.result.status) for p in passes]}
     for key in ("k1_n_per_m", "k1_low_n_per_m", "k1_high_n_per_m", "t_start_s", "t_end_s",
                 "omega_op_rad_s", "omega_n3_rad_s"):
-        fields[key] = float(number(r.get(key)))
-    fields["message"] = str(p.result.message or "")
-    return rr.AnyValues(**fields)
+        cols[key] = [float(number(p.result.row.get(key))) for p in passes]
+    cols["message"] = [str(p.result.message or "") for p in passes]
+    return rr.AnyValues.columns(**cols)

@@ -310,15 +310,19 @@ def test_recording_is_named_after_its_input_and_its_timeline_says_what_it_holds(
 
 def test_pass_values_are_queryable_in_table_units(rrd, file_result):
     d = read_entity(rrd, "/passes")
-    cols = {k.split(":")[-1]: v for k, v in d.items()}
+    t = _seconds(d[rerun_log.TIMELINE])
+    order = np.argsort(t, kind="stable")  # chunks come back in no fixed order
+    cols = {k.split(":")[-1]: [v[i][0] for i in order] for k, v in d.items()
+            if k != rerun_log.TIMELINE and not k.startswith("rerun.")}
+    # the one timeline: no wall-clock time of writing in the recording
+    assert {k for k in d if "time" in k and k not in ("t_start_s", "t_end_s")} == {
+        rerun_log.TIMELINE}
     rows = [p.result.row for p in file_result.passes]
-    assert [v[0] for v in cols["pass"]] == [1, 2]
-    assert [v[0] for v in cols["status"]] == ["ok", "not_identifiable"]
-    k1 = [v[0] for v in cols["k1_n_per_m"]]
-    assert k1[0] == pytest.approx(rows[0]["k1_n_per_m"])  # N/m, as in passes.csv
-    assert np.isnan(k1[1])
-    np.testing.assert_allclose(_seconds(d[rerun_log.TIMELINE]),
-                               [p.window.t_start_s for p in file_result.passes])
+    assert cols["pass"] == [1, 2]
+    assert cols["status"] == ["ok", "not_identifiable"]
+    assert cols["k1_n_per_m"][0] == pytest.approx(rows[0]["k1_n_per_m"])  # N/m, as in passes.csv
+    assert np.isnan(cols["k1_n_per_m"][1])
+    np.testing.assert_allclose(t[order], [p.window.t_start_s for p in file_result.passes])
 
 
 def test_time_series_views_open_on_their_own_recording():
