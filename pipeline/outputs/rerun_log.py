@@ -5,11 +5,12 @@ import ``rerun``. The recording is named after the input file. Everything is
 logged column-wise (``send_columns``) on one timeline,
 ``time_since_first_sample`` (seconds from the file's first sample), except the
 static pictures (spectrogram images, response-curve plots). Each pass's table
-values are queryable at ``/passes`` (N/m, s, rad/s, as in the table). The file is saved with an embedded blueprint (:mod:`.rerun_layout`)
-so it opens on the overview, and written atomically.
+values are queryable at ``/passes`` (N/m, s, rad/s, as in the table). The file
+is saved with an embedded blueprint (:mod:`.rerun_layout`) so it opens on the
+overview, and written atomically.
 
-Every byte of the file is written by this module, not by Rerun: Rerun's file
-sink streams into a pipe and a thread here copies the pipe into the file.
+Every byte of the file is written here, not by Rerun: Rerun's file sink
+streams into a pipe and a thread (:mod:`.rerun_sink`) copies it into the file.
 Rerun's own sink, given a file on a full disk, only logs the failure on its
 writer thread and leaves a cut file; here a failed write (no space, file too
 large, read-only) is an ``OSError`` from :func:`stream_rrd`. The stream stays
