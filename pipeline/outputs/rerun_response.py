@@ -79,14 +79,15 @@ def response_plot_strips(p: PassAnalysis, sweeps: Sequence[SweepEnvelopes] = ()
     s = PLOT_ASPECT * (w_hi - w_lo) / a_hi
     r = (w_hi - w_lo) / 500  # line radius in plot units: thin but visible
     out: list[tuple[str, object]] = []
+    # a thin model line drawn over a broad measured one: where they agree both show
     for d, x, y in measured:
         out.append((f"measured_{d}", rr.LineStrips2D([_finite_strip(x, -y * s)],
                                                       colors=[MEASURED_RGB.get(d, (0, 0, 0))],
-                                                      radii=r)))
+                                                      radii=2.2 * r, draw_order=10.0)))
     for d, x, y in model:
         out.append((f"model_{d}", rr.LineStrips2D([_finite_strip(x, -y * s)],
                                                    colors=[MODEL_RGB.get(d, (0, 0, 0))],
-                                                   radii=1.3 * r)))
+                                                   radii=0.8 * r, draw_order=20.0)))
     if fc is not None:
         out.append(("steady_state", rr.LineStrips2D([_finite_strip(fc.omega_rad_s,
                                                                    -fc.a1_m * 1e3 * s)],
