@@ -93,7 +93,7 @@ def _uniform_grid(t_lo: float, t_hi: float, samples) -> tuple[np.ndarray, np.nda
 
 
 def _sweep(machine, p: PassAnalysis, curve, samples, k1: float, c1: float,
-           tau: float, omega_min: float) -> SweepEnvelopes | None:
+           tau: float, omega_min: float, scale: float = 1.0) -> SweepEnvelopes | None:
     from ..fit.drum_model import simulate_drum_accel
     from ..fit.envelope import FrameEnvelope
 
@@ -119,7 +119,8 @@ def _sweep(machine, p: PassAnalysis, curve, samples, k1: float, c1: float,
     measured = None
     if values is not None:
         measured = op.magnitude(np.where(valid, values, 0.0)) * to_m
-    return SweepEnvelopes(curve.direction, t[idx], w_f, measured, op.magnitude(sim) * to_m)
+    return SweepEnvelopes(curve.direction, t[idx], w_f, measured,
+                          scale * op.magnitude(sim) * to_m)
 
 
 def sweep_envelopes(fr: FileResult, p: PassAnalysis) -> tuple[SweepEnvelopes, ...]:
@@ -136,12 +137,15 @@ def sweep_envelopes(fr: FileResult, p: PassAnalysis) -> tuple[SweepEnvelopes, ..
         return ()
     tau = _finite(row, "lag_correction_s")
     tau = tau if math.isfinite(tau) else 0.0
+    # the fit's amplitude scale (drum gain, m0r against the machine file)
+    scale = _finite(row, "drum_scale")
+    scale = scale if math.isfinite(scale) and scale > 0 else 1.0
     try:
         machine = _machine(fr)
         samples = _drum_samples(fr)
         wn3 = _finite(row, "omega_n3_rad_s")
         omega_min = max(MIN_OMEGA_RAD_S, MIN_OMEGA_FRACTION * wn3 if math.isfinite(wn3) else 0.0)
-        out = [_sweep(machine, p, c, samples, k1, c1, tau, omega_min)
+        out = [_sweep(machine, p, c, samples, k1, c1, tau, omega_min, scale)
                for c in p.curves if c.t_s.size > 8]
     except Exception:  # noqa: BLE001 - the figure falls back to the measured curves
         return ()
