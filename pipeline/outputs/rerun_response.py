@@ -159,8 +159,12 @@ def pass_columns(passes: Sequence[PassAnalysis]):
     table's units (N/m, s, rad/s): for ``send_columns`` at each pass's start."""
     cols: dict[str, list] = {"pass": [int(p.result.pass_no) for p in passes],
                              "status": [str(p.result.status) for p in passes]}
-    for key in ("k1_n_per_m", "k1_low_n_per_m", "k1_high_n_per_m", "t_start_s", "t_end_s",
-                "omega_op_rad_s", "omega_n3_rad_s"):
+    for key in ("k1_n_per_m", "k1_low_n_per_m", "k1_high_n_per_m", "k1_rel_std_pass",
+                "k1_rel_std_shared", "k1_contact_n_per_m", "liftoff_fraction",
+                "liftoff_fraction_sweep", "t_start_s", "t_end_s", "omega_op_rad_s",
+                "omega_n3_rad_s"):
         cols[key] = [float(number(p.result.row.get(key))) for p in passes]
+    cols["operating_mode"] = [str(p.result.row.get("operating_mode") or "") for p in passes]
     cols["message"] = [str(p.result.message or "") for p in passes]
+    cols["warnings"] = [str(p.result.row.get("warnings") or "") for p in passes]
     return rr.AnyValues.columns(**cols)
