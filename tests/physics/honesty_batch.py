@@ -214,3 +214,12 @@ def analyze_logs(paths: list[Path], workers: int = 2) -> list[list[dict]]:
         return [_rows(str(p)) for p in paths]
     with ProcessPoolExecutor(workers) as ex:
         return list(ex.map(_rows, [str(p) for p in paths]))
+
+
+def cache_folder(request, name: str) -> Path:
+    """pytest's cache folder for the generated logs (kept between runs), or a
+    temporary one when the cache plugin is off."""
+    cache = getattr(request.config, "cache", None)
+    if cache is not None:
+        return Path(cache.mkdir(name))
+    return request.getfixturevalue("tmp_path_factory").mktemp(name)

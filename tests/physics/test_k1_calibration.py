@@ -26,8 +26,8 @@ from pipeline import fit, segment, spectral, tracking
 from pipeline.batch import single_threaded_blas
 from pipeline.fit.baseline import fit_k1_quasi_static
 from pipeline.fit.timefit import fit_k1
-from pipeline.model.tolerances import calibrated
 from pipeline.model import omega_n3
+from pipeline.model.tolerances import calibrated
 from pipeline.simulate.profiles import PassSpec
 from pipeline.simulate.run import simulate_run
 from pipeline.simulate.samples import paper_damped

@@ -34,7 +34,15 @@ import pytest
 
 from pipeline.model import omega_n3
 
-from .honesty_batch import LogPlan, PassPlan, analyze_logs, covered, machine_file, write_logs
+from .honesty_batch import (
+    LogPlan,
+    PassPlan,
+    analyze_logs,
+    cache_folder,
+    covered,
+    machine_file,
+    write_logs,
+)
 
 N_LOGS = 50
 PASSES_PER_LOG = 4
@@ -75,7 +83,7 @@ def robustness_plans(n_logs: int = N_LOGS, seed: int = 2026) -> list[LogPlan]:
 
 @pytest.fixture(scope="module")
 def outcomes(request):
-    folder = request.config.cache.mkdir("honesty-robustness")
+    folder = cache_folder(request, "honesty-robustness")
     logs = write_logs(folder, robustness_plans())
     rows = analyze_logs([p for p, _ in logs])
     out = []

@@ -16,7 +16,7 @@ import pytest
 from pipeline.batch import analyze_file, single_threaded_blas
 from pipeline.io.csv_writer import write_csv
 
-from .honesty_batch import LogPlan, PassPlan, covered, simulate_logs, write_logs
+from .honesty_batch import LogPlan, PassPlan, cache_folder, covered, simulate_logs, write_logs
 
 HONEST = {"not_identifiable", "loss_of_contact", "model_misfit", "bad_data"}
 
@@ -51,7 +51,7 @@ def _plans() -> list[LogPlan]:
 @pytest.fixture(scope="module")
 def cases(request):
     single_threaded_blas()
-    folder = request.config.cache.mkdir("honesty-cases")
+    folder = cache_folder(request, "honesty-cases")
     plans = _plans()
     logs = write_logs(folder, plans)
     out = {}

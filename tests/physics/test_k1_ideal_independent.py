@@ -14,7 +14,15 @@ import pytest
 from pipeline.fit import problem
 from pipeline.model import omega_n3
 
-from .honesty_batch import LogPlan, PassPlan, analyze_logs, covered, machine_file, write_logs
+from .honesty_batch import (
+    LogPlan,
+    PassPlan,
+    analyze_logs,
+    cache_folder,
+    covered,
+    machine_file,
+    write_logs,
+)
 
 N_LOGS = 15
 #: Goals: median |error| and coverage of the data's 95 % intervals.
@@ -56,7 +64,7 @@ def _figures(logs, rows) -> tuple[float, float, list[str]]:
 
 @pytest.fixture(scope="module")
 def logs(request):
-    return write_logs(request.config.cache.mkdir("honesty-ideal"), ideal_plans())
+    return write_logs(cache_folder(request, "honesty-ideal"), ideal_plans())
 
 
 @pytest.mark.slow
