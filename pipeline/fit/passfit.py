@@ -131,7 +131,7 @@ def _prepare(r: _Row, recording, window, quality, excitation, chassis, indicator
     row["sensors"] = _sensors(quality)
     if quality is not None and getattr(quality, "reduced", False):
         notes = [n for n in getattr(quality, "notes", ()) if "accel" in n]
-        r.warn(f"{row['sensors']} analysis" + (f" ({'; '.join(notes)})" if notes else ""))
+        r.warn(f"{row['sensors']} analysis" + (f" ({', '.join(notes)})" if notes else ""))
     op = operating_point(excitation, chassis, window.steady) if excitation is not None else None
     if op is not None:
         row.update(omega_op_rad_s=op.omega_op_rad_s, a1_op_mm=op.a1_op_m * 1e3,

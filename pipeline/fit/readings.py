@@ -106,7 +106,7 @@ def liftoff_warning(machine: Machine, k1_n_per_m: float, c1_ns_per_m: float,
         return None
     return (f"at the fitted k1 the model's dynamic soil force at omega_op "
             f"({f_dyn / 1e3:.1f} kN) exceeds the static drum load ({f_static / 1e3:.1f} kN): "
-            "the drum would lift off; a linear fit may not apply")
+            "the drum would lift off, and a linear fit may not apply")
 
 
 def fitted_curve(machine: Machine, k1_n_per_m: float, c1_ns_per_m: float,
