@@ -179,6 +179,20 @@ class PassWindow:
         return self.t_end_s - self.t_start_s
 
 
+@dataclass(frozen=True)
+class GnssSeries:
+    """Antenna positions: WGS84 degrees, ellipsoidal height (m), and per fix its
+    horizontal 1-sigma (m, NaN unknown) and validity (False: lost or float fix,
+    named in a warning)."""
+
+    t_s: np.ndarray
+    latitude_deg: np.ndarray
+    longitude_deg: np.ndarray
+    altitude_m: np.ndarray
+    horizontal_std_m: np.ndarray
+    valid: np.ndarray
+
+
 @dataclass
 class Recording:
     """One log file in memory.
@@ -201,6 +215,12 @@ class Recording:
     warnings: list[DataIssue] = field(default_factory=list)
     processing: list[str] = field(default_factory=list)
     sensors: dict[str, str] = field(default_factory=dict)
+    #: Instants of the eccentric's phase pulse (contract v2 ``/vibrator/phase``),
+    #: seconds from time zero, as logged (``phase_pulse_delay_s`` not yet taken
+    #: off); None when the log has none.
+    phase_pulse_t_s: np.ndarray | None = None
+    #: GNSS fixes of the antenna (contract v2 ``/gnss/fix``); None without.
+    gnss: GnssSeries | None = None
 
     @property
     def t_end_s(self) -> float:

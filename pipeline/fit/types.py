@@ -27,6 +27,48 @@ class FittedCurve:
     aphi_rad: np.ndarray
 
 
+#: ``StiffnessTrack.flag`` values: a point to use, one the data barely
+#: determine (its interval says how barely), and one without a value.
+TRACK_FLAGS = ("good", "weak", "lifted", "invalid")
+
+
+@dataclass(frozen=True)
+class StiffnessTrack:
+    """``k1`` along one pass, through its steady operation (``k1_track.*``).
+
+    Attributes
+    ----------
+    t_s : ndarray (n,)
+        Point times, seconds from the recording's time zero.
+    k1_n_per_m, k1_low_n_per_m, k1_high_n_per_m : ndarray (n,)
+        Soil stiffness and its 95 % interval (N/m); NaN where the point has
+        no value (flag ``invalid`` or ``lifted``).
+    c1_ns_per_m : ndarray (n,)
+        Soil damping used or found at the point (N s/m).
+    omega_rad_s : ndarray (n,)
+        Excitation frequency at the point (rad/s).
+    evidence : str
+        ``amplitude`` (the drum's order-1 amplitude against the model, with
+        ``c1`` and the scale from the pass's sweeps) or ``pulse`` (the drum's
+        complex response relative to the force, whose phase the eccentric's
+        phase pulse gives).
+    flag : ndarray (n,) of str
+        One of :data:`TRACK_FLAGS` per point.
+    resolution_s : float
+        Time over which one point averages the response (s).
+    """
+
+    t_s: np.ndarray
+    k1_n_per_m: np.ndarray
+    k1_low_n_per_m: np.ndarray
+    k1_high_n_per_m: np.ndarray
+    c1_ns_per_m: np.ndarray
+    omega_rad_s: np.ndarray
+    evidence: str
+    flag: np.ndarray
+    resolution_s: float
+
+
 @dataclass(frozen=True)
 class PassResult:
     """Everything known about one pass after the fit.
@@ -43,6 +85,7 @@ class PassResult:
     row: dict[str, object]
     fitted_curve: FittedCurve | None = None
     warnings: tuple[str, ...] = field(default_factory=tuple)
+    track: StiffnessTrack | None = None
 
 
 @dataclass(frozen=True)

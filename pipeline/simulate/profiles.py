@@ -18,6 +18,7 @@ drum mass ``m1`` alone on the soil's Kelvin-Voigt element ``(k1, c1)``.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -53,6 +54,12 @@ class PassSpec:
         Durations of the speed profile's parts (s).
     wander_frac : float
         Peak relative speed wander in steady operation (0.003 is +-0.3 %).
+    k1_factor : callable, optional
+        The soil along the pass: ``k1(t) = k1_n_per_m * k1_factor(t)`` with
+        ``t`` in seconds from the pass's run-up start (an array in, an array
+        out); None for homogeneous soil.
+    travel_speed_m_s : float
+        The roller's travel speed over the pass (m/s), for distances along it.
     """
 
     k1_n_per_m: float
@@ -63,6 +70,8 @@ class PassSpec:
     steady_s: float = 12.0
     run_down_s: float = 3.0
     wander_frac: float = 0.003
+    k1_factor: Callable[[np.ndarray], np.ndarray] | None = None
+    travel_speed_m_s: float = 1.1
 
     def __post_init__(self) -> None:
         for name in ("k1_n_per_m", "omega_op_rad_s", "run_up_s", "run_down_s", "steady_s"):
