@@ -134,6 +134,22 @@ def _analyze_pass(rec, window, excitation, machine, keep_orders: bool = False):
                         chassis, curves, peaks, indic)
 
 
+def _complete_tracks(passes, machine, note, source: str):
+    """The stiffness tracks of passes without a sweep fit of their own, on the
+    file's other passes (:func:`pipeline.fit.complete_tracks`)."""
+    from . import fit
+
+    try:
+        with numeric_warnings(note, f"{source}: stiffness tracks"):
+            done = fit.complete_tracks([p.result for p in passes], machine,
+                                       [p.window.run_up is None and p.window.run_down is None
+                                        for p in passes])
+    except Exception as err:  # noqa: BLE001 - the tracks are not worth the file
+        note(f"{source}: stiffness tracks failed: {type(err).__name__}: {err}")
+        return passes
+    return [dataclasses.replace(p, result=r) for p, r in zip(passes, done, strict=True)]
+
+
 def _issues(rec) -> list[Issue]:
     from .outputs.file_result import Issue
 
@@ -221,6 +237,12 @@ def analyze_file(path: str, machine_file: str | None = None,
         for w in pa.result.warnings:
             pass_warnings.append(w)
             issues.append(Issue(window.t_start_s, "WARN", w.splitlines()[0]))
+    tracked = _complete_tracks(passes, rec.machine, noted(None), source)
+    for before, after in zip(passes, tracked, strict=True):
+        for w in after.result.warnings[len(before.result.warnings):]:
+            pass_warnings.append(w)
+            issues.append(Issue(after.window.t_start_s, "WARN", w.splitlines()[0]))
+    passes = tracked
     spectrograms = []
     for name in sorted(rec.channels):
         try:

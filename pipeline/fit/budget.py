@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pipeline.model.tolerances import ABSOLUTE, LOG, tolerance_kind
+from pipeline.model.tolerances import LOG, perturbed_value, tolerance_kind
 
 from .problem import EnvelopeProblem
 
@@ -49,25 +49,21 @@ class MachineSensitivity:
     d_theta : dict
         ``key -> (sigma_j, dr/dtheta_j)`` over the data rows, kept for the
         per-segment refits.
+    dp : dict
+        ``key -> dp/dtheta_j sigma_j``: the shift of every fitted parameter
+        under one standard deviation of the key (the stiffness track carries
+        the shifts of ``c1`` and the scale into its points).
     """
 
     var_log_k1: float
     per_key: dict
     expected_misfit: float
     d_theta: dict
+    dp: dict
 
 
 def _perturbed(prob: EnvelopeProblem, key: str, h: float):
-    m = prob.machine
-    v = float(getattr(m, key))
-    kind = tolerance_kind(key)
-    if kind == LOG:
-        new = v * np.exp(h)
-    elif kind == ABSOLUTE:
-        new = v + h
-    else:
-        new = v * (1.0 + h)
-    return prob.with_machine(**{key: new})
+    return prob.with_machine(**{key: perturbed_value(float(getattr(prob.machine, key)), key, h)})
 
 
 def machine_sensitivity(prob: EnvelopeProblem, p: np.ndarray, J: np.ndarray,
@@ -91,6 +87,7 @@ def machine_sensitivity(prob: EnvelopeProblem, p: np.ndarray, J: np.ndarray,
     per_key: dict[str, float] = {}
     misfit = 0.0
     d_theta: dict[str, tuple[float, np.ndarray]] = {}
+    shifts: dict[str, np.ndarray] = {}
     for key in PROPAGATED_KEYS:
         sigma = prob.machine.tolerance(key)
         v = float(getattr(prob.machine, key))
@@ -109,7 +106,8 @@ def machine_sensitivity(prob: EnvelopeProblem, p: np.ndarray, J: np.ndarray,
         left = dr + J @ dp
         misfit += float(np.dot(left, left)) * sigma**2
         d_theta[key] = (sigma, dr[:n])
-    return MachineSensitivity(var, per_key, misfit, d_theta)
+        shifts[key] = dp * sigma
+    return MachineSensitivity(var, per_key, misfit, d_theta, shifts)
 
 
 def row_contributions(J: np.ndarray, cov: np.ndarray, n: int) -> tuple[float, np.ndarray]:

@@ -6,6 +6,11 @@ import math
 
 from .types import CONTRACT_COLUMNS, K1Fit
 
+#: The stiffness track's statistics in a pass's row (:mod:`.track_pass`).
+TRACK_COLUMNS = ("k1_track_median_n_per_m", "k1_track_min_n_per_m", "k1_track_max_n_per_m",
+                 "k1_track_cv", "k1_track_points", "k1_track_weak_fraction",
+                 "k1_track_heterogeneity", "k1_track_basis")
+
 #: Budget columns: 1-sigma of ``log k1`` (relative) by source (:mod:`.summary`).
 BUDGET_COLUMNS = {
     "k1_rel_std_noise": "noise",
@@ -29,9 +34,10 @@ EXTRA_COLUMNS = tuple(sorted((
     "operating_ratio", "pickup_lag_s", "post_resonance_ok", "recommended_rpm", "rmv",
     "sensors", "zeta1", "drum_scale", "drum_scale_rel_std", "fit_gof_ratio", "fit_gof_limit",
     "noise_rms_mps2", "warnings", "k1_evidence", *BUDGET_COLUMNS, *ENDS_COLUMNS,
+    *TRACK_COLUMNS,
 )))
 _TEXT = ("source", "status", "message", "interval_method", "advice", "operating_mode",
-         "warnings", "k1_evidence", "k1_budget_top", "sensors")
+         "warnings", "k1_evidence", "k1_budget_top", "sensors", "k1_track_basis")
 
 
 def empty_row(source: str, window) -> dict[str, object]:

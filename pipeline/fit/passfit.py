@@ -5,6 +5,7 @@ the 1-DOF readings."""
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
@@ -17,6 +18,9 @@ from .contact import contact_message, judge_contact
 from .contactfit import fit_k1_contact, lifted_window
 from .readings import fitted_curve, k1_sdof_n_per_m, liftoff_warning, operating_point
 from .timefit import fit_k1
+from .track import basis_from_fit
+from .track_pass import attach_track
+from .track_points import track_points
 from .types import PassResult
 from .verdict import judge_fit
 
@@ -106,6 +110,7 @@ class _Row:
         self.window = window
         self.row = empty_row(recording.source, window)
         self.warnings: list[str] = []
+        self.fit = None  # the sweep fit, once made: the track's basis
 
     def warn(self, text: str) -> None:
         self.warnings.append(f"{self.source}: pass {self.window.index}: {text}")
@@ -153,8 +158,8 @@ def fit_pass(recording, window, quality, excitation, orders, chassis, indicators
         Its ``bad_data`` and ``reason`` decide ``bad_data``.
     excitation : pipeline.tracking.types.Excitation
     orders : pipeline.tracking.types.OrderAmplitudes
-        Not used by the fit itself (it demodulates the samples); kept for the
-        interface.
+        The drum's order 1 in steady operation: the stiffness track (the
+        sweep fit demodulates the samples itself).
     chassis : pipeline.tracking.types.ChassisMotion or None
         Operating amplitudes.
     indicators : pipeline.spectral.types.Indicators or None
@@ -166,8 +171,33 @@ def fit_pass(recording, window, quality, excitation, orders, chassis, indicators
     -------
     PassResult
     """
-    machine = recording.machine
     r = _Row(recording, window)
+    result = _fit_pass(r, recording, window, quality, excitation, chassis, indicators, curves)
+    return _tracked(result, r, recording.machine, window, orders, excitation, indicators)
+
+
+def _tracked(result: PassResult, r: _Row, machine, window, orders, excitation,
+             indicators) -> PassResult:
+    """The result with its stiffness track on its own sweep fit, or holding the
+    track's points for the file's other passes to supply ``c1`` and the scale
+    (:func:`.track_file.complete_tracks`)."""
+    if machine is None or result.status in ("bad_data", "incomplete"):
+        return result
+    pts = track_points(orders, excitation, window.steady, indicators)
+    if pts is None or not pts.usable.any():
+        return result
+    basis = basis_from_fit(r.fit) if result.status in ("ok", "model_misfit") else None
+    if result.status != "ok":
+        # a sweep the model does not reproduce (soil varying, say) biases its
+        # c1 and scale: the file's sound passes supply them, this one's only
+        # where the file has none
+        return replace(result, track_points=pts, track_basis=basis)
+    return attach_track(result, machine, pts, basis, no_sweep=False)
+
+
+def _fit_pass(r: _Row, recording, window, quality, excitation, chassis, indicators,
+              curves) -> PassResult:
+    machine = recording.machine
     op = _prepare(r, recording, window, quality, excitation, chassis, indicators)
     if window.incomplete:
         return r.done("incomplete", f"the log ends inside the pass (at t={window.t_end_s:.3f} s, "
@@ -243,6 +273,7 @@ def _fit_and_judge(r: _Row, recording, window, excitation, indicators, arrays, o
     if fit is None:
         return r.done("loss_of_contact", lost_msg) if lost_msg else r.done(
             "not_identifiable", "too few usable samples in the run-up and run-down")
+    r.fit = fit
     fill_budget(r.row, fit)
     if not np.isfinite(fit.k1_n_per_m):
         verdict = judge_fit(fit, scale_std, 0.0, MIN_TIME_NEAR_RESONANCE_S)

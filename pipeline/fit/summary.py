@@ -104,7 +104,23 @@ def summarize_fit(prob: EnvelopeProblem, sol, inflation: float, omega_std, noise
         scale=prob.scale(sol.x),
         scale_rel_std=float(np.sqrt(max(cov[i_s, i_s], 0.0))) if i_s is not None else 0.0,
         gof_ratio=gof.ratio, gof_limit=gof.limit, noise_rms_mps2=gof.noise_rms_mps2,
+        **_c1_scale(cov, i_s, full_rank, mach),
     )
+
+
+def _c1_scale(cov: np.ndarray, i_s: int | None, full_rank: bool, mach) -> dict:
+    """What the stiffness track takes from the fit: the covariance of
+    ``(log c1, log scale)`` and their shifts under each machine tolerance
+    (parameter 1 is ``log c1``; without a scale parameter the scale is fixed)."""
+    if not full_rank:
+        return {}
+    idx = [1] + ([i_s] if i_s is not None else [])
+    sub = np.zeros((2, 2))
+    sub[:len(idx), :len(idx)] = cov[np.ix_(idx, idx)]
+    shifts = {} if mach is None else {
+        k: (float(dp[1]), float(dp[i_s]) if i_s is not None else 0.0)
+        for k, dp in mach.dp.items()}
+    return {"c1_scale_cov": sub, "machine_shift": shifts}
 
 
 def _tracking(prob: EnvelopeProblem, p, J, cov, omega_std) -> tuple[float, list, float]:

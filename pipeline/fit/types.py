@@ -56,6 +56,13 @@ class StiffnessTrack:
         One of :data:`TRACK_FLAGS` per point.
     resolution_s : float
         Time over which one point averages the response (s).
+    k1_rel_std_pass, k1_rel_std_shared : ndarray (n,) or None
+        1-sigma of ``log k1`` per point: what differs from point to point
+        (noise, tracking) and what the points share (sweep fit's ``c1`` and
+        scale, machine file, the pulse's reference angle and delay).
+    basis : str
+        Where ``c1`` and the scale came from: ``sweep`` (the pass's own),
+        ``file`` (the file's other passes), ``declared`` or ``prior``.
     """
 
     t_s: np.ndarray
@@ -67,6 +74,9 @@ class StiffnessTrack:
     evidence: str
     flag: np.ndarray
     resolution_s: float
+    k1_rel_std_pass: np.ndarray | None = None
+    k1_rel_std_shared: np.ndarray | None = None
+    basis: str = "sweep"
 
 
 @dataclass(frozen=True)
@@ -86,6 +96,11 @@ class PassResult:
     fitted_curve: FittedCurve | None = None
     warnings: tuple[str, ...] = field(default_factory=tuple)
     track: StiffnessTrack | None = None
+    #: What a track still to be made needs (``pipeline.fit.track``'s
+    #: ``TrackBasis`` of this pass's sweep fit, its ``TrackPoints`` while the
+    #: file's other passes must supply the basis); None once used.
+    track_basis: object | None = None
+    track_points: object | None = None
 
 
 @dataclass(frozen=True)
@@ -137,6 +152,11 @@ class K1Fit:
         ``up`` / ``down`` -> (k1, low, high) of each sweep fitted alone, and
         ``z``, their disagreement in standard deviations (absent with one
         segment).
+    c1_scale_cov : ndarray (2, 2) or None
+        Covariance of ``(log c1, log scale)`` from the data and the priors.
+    machine_shift : dict
+        ``key -> (d log c1, d log scale)`` under one standard deviation of the
+        machine-file key: how the fit's ``c1`` and scale move with it.
     """
 
     k1_n_per_m: float
@@ -160,6 +180,8 @@ class K1Fit:
     gof_limit: float = float("nan")
     noise_rms_mps2: float = float("nan")
     ends: dict = field(default_factory=dict)
+    c1_scale_cov: np.ndarray | None = None
+    machine_shift: dict = field(default_factory=dict)
 
 
 @dataclass(frozen=True)

@@ -132,3 +132,42 @@ def cramer_amplitudes(
     Aphi = (a12 * a23 - a13 * a22) * F0 / D
     return A1, Ax, Aphi
 
+
+
+def drum_dynamic_stiffness(machine: Machine, omega_rad_s: np.ndarray | float) -> np.ndarray:
+    """Dynamic stiffness of the drum on its mounts and chassis, the soil left out (N/m).
+
+    The soil spring acts on ``x1`` alone, so the drum's receptance
+    ``H11 = X1 / F`` of the whole model is ``1 / (k1 + i omega c1 + D(omega))``
+    with ``D`` this function: ``k1`` and ``c1`` follow from a measured ``H11``
+    in closed form (the stiffness track, :mod:`pipeline.fit.track`).
+
+    Parameters
+    ----------
+    machine : Machine
+        Mount and tyre damping come from it.
+    omega_rad_s : array_like
+        Excitation circular frequencies (rad/s), > 0.
+
+    Returns
+    -------
+    ndarray, complex
+        ``D(omega)`` (N/m); about ``-m1 omega^2`` well above the chassis modes.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from pipeline.model import Machine, drum_dynamic_stiffness, steady_response
+    >>> m, w = Machine.paper(), np.array([264.0])
+    >>> x1 = steady_response(m, 2e7, w).x1_m
+    >>> bool(np.allclose(m.m0r_kgm * w**2 / x1 - drum_dynamic_stiffness(m, w), 2e7))
+    True
+    """
+    w = np.atleast_1d(np.asarray(omega_rad_s, dtype=float))
+    M = mass_matrix(machine)
+    K = stiffness_matrix(machine, 0.0)
+    C = damping_matrix(machine, 0.0)
+    Z = K[None] - (w**2)[:, None, None] * M[None] + 1j * w[:, None, None] * C[None]
+    # D is the Schur complement of the chassis block: z11 - z1c Zcc^-1 zc1
+    zcc_inv_zc1 = np.linalg.solve(Z[:, 1:, 1:], Z[:, 1:, :1])[..., 0]
+    return Z[:, 0, 0] - np.einsum("ni,ni->n", Z[:, 0, 1:], zcc_inv_zc1)

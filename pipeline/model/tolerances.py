@@ -19,6 +19,7 @@ file declares smaller ones and narrows every ``k1`` interval accordingly.
 from __future__ import annotations
 
 import dataclasses
+import math
 
 #: Kind of each key's tolerance.
 RELATIVE = "relative"
@@ -77,6 +78,23 @@ def default_tolerance(key: str) -> float:
     (0.02, 0.5)
     """
     return DEFAULTS.get(key, (ABSOLUTE, 0.0))[1]
+
+
+def perturbed_value(value: float, key: str, step: float) -> float:
+    """``value`` of ``key`` moved by ``step`` of its tolerance's kind: a
+    relative step, a log-factor step or an absolute one (for sensitivities).
+
+    Examples
+    --------
+    >>> perturbed_value(2000.0, "m1_kg", 0.01), perturbed_value(1.0, "a_m", 0.01)
+    (2020.0, 1.01)
+    """
+    kind = tolerance_kind(key)
+    if kind == LOG:
+        return float(value * math.exp(step))
+    if kind == ABSOLUTE:
+        return float(value + step)
+    return float(value * (1.0 + step))
 
 
 def calibrated(machine, **sigmas: float):

@@ -44,6 +44,9 @@ class PassPlan:
     gradient: float = 0.0
     spot_depth: float = 0.0
     unilateral: bool = True
+    #: more of :class:`independent.Soil` as (name, value) pairs, its times in
+    #: seconds from the pass's run-up start (``box_t0_s``, ``box_t1_s``)
+    soil_extra: tuple = ()
 
 
 @dataclass(frozen=True)
@@ -89,7 +92,9 @@ def _pass_truth(roller: ind.TrueRoller, soil: ind.Soil, drive: ind.PassDrive, of
     t1, t2, t3, _ = drive.edges
     ts = np.linspace(t2, t3, 50)
     k = lambda tt: float(soil.k1_at(np.array([tt]), drive)[0])  # noqa: E731
-    return {"k1_up": k(tu) if np.isfinite(tu) else math.nan,
+    tt = np.arange(t1, drive.edges[3], 0.02)
+    return {"track_t_s": (offset + tt).tolist(), "track_k1": soil.k1_at(tt, drive).tolist(),
+            "k1_up": k(tu) if np.isfinite(tu) else math.nan,
             "k1_down": k(td) if np.isfinite(td) else math.nan,
             "k1_steady": float(np.mean(soil.k1_at(ts, drive))),
             "t_start_s": offset + t1, "t_end_s": offset + drive.edges[3]}
@@ -104,8 +109,11 @@ def simulate_logs(plans: list[LogPlan]) -> tuple[list[Recording], list[list[dict
         for pi, pp in enumerate(lp.passes):
             d = ind.PassDrive(pp.omega_op, pp.t_up, pp.t_steady, pp.t_down)
             t1, _, t3, _ = d.edges
+            extra = {k: (v + t1 if k in ("box_t0_s", "box_t1_s") else v)
+                     for k, v in pp.soil_extra}
             soils.append(ind.Soil(pp.k1, pp.zeta, pp.gradient, pp.spot_depth,
-                                  spot_t_s=0.5 * (d.edges[1] + t3), unilateral=pp.unilateral))
+                                  spot_t_s=0.5 * (d.edges[1] + t3), unilateral=pp.unilateral,
+                                  **extra))
             rollers.append(r)
             drives.append(d)
             where.append((li, pi))

@@ -128,7 +128,11 @@ def drive_arrays(d: list[PassDrive], t: np.ndarray):
 @dataclass(frozen=True)
 class Soil:
     """``k1(t) = k1 (1 + gradient (s - 1/2)) (1 - depth exp(-(t - t_spot)^2 / (2 w^2)))``
-    with ``s`` running 0 to 1 from the run-up's start to the run-down's end."""
+    with ``s`` running 0 to 1 from the run-up's start to the run-down's end;
+    times a box ``1 - box_depth`` between ``box_t0_s`` and ``box_t1_s`` (tanh
+    edges of ``box_edge_s``; a step when it outlasts the pass) and a random
+    field ``exp(field_sd g(t))``, ``g`` a unit Gaussian process with
+    correlation time ``field_corr_s`` (64 random cosines, seeded)."""
 
     k1: float
     zeta: float
@@ -137,14 +141,32 @@ class Soil:
     spot_t_s: float = 0.0
     spot_width_s: float = 0.5
     unilateral: bool = False
+    box_depth: float = 0.0
+    box_t0_s: float = 0.0
+    box_t1_s: float = 0.0
+    box_edge_s: float = 0.05
+    field_sd: float = 0.0
+    field_corr_s: float = 1.0
+    field_seed: int = 0
 
     def k1_at(self, t: np.ndarray, drive: PassDrive) -> np.ndarray:
+        t = np.asarray(t, float)
         t1, _, _, t4 = drive.edges
-        s = np.clip((np.asarray(t, float) - t1) / (t4 - t1), 0.0, 1.0)
+        s = np.clip((t - t1) / (t4 - t1), 0.0, 1.0)
         k = self.k1 * (1.0 + self.gradient * (s - 0.5))
         if self.spot_depth:
             k = k * (1.0 - self.spot_depth * np.exp(-0.5 * ((t - self.spot_t_s)
                                                              / self.spot_width_s) ** 2))
+        if self.box_depth:
+            e = self.box_edge_s
+            box = 0.5 * (np.tanh((t - self.box_t0_s) / e) - np.tanh((t - self.box_t1_s) / e))
+            k = k * (1.0 - self.box_depth * box)
+        if self.field_sd:
+            rng = np.random.default_rng(self.field_seed)
+            w = rng.standard_normal(64) / self.field_corr_s
+            ph = rng.uniform(0.0, 2.0 * np.pi, 64)
+            g = np.sqrt(2.0 / 64) * np.cos(np.multiply.outer(t, w) + ph).sum(axis=-1)
+            k = k * np.exp(self.field_sd * g)
         return k
 
     def c1(self, m1: float) -> float:

@@ -1,0 +1,227 @@
+"""The stiffness track: ``k1`` along a pass, point by point through its steady
+operation, from the drum's order-1 response against the 3-DOF model.
+
+The soil spring acts on the drum alone, so the model's drum receptance is
+``H11 = 1 / (k1 + i omega c1 + D(omega))`` with ``D`` the dynamic stiffness of
+the drum on its mounts and chassis (:func:`pipeline.model.drum_dynamic_stiffness`).
+A measured displacement amplitude ``X1`` (the drum's order 1 over
+``-omega^2``) against the force ``F0 = m0r omega^2``, through the amplitude
+scale ``s`` the sweep fit found (drum gain and ``m0r`` against the machine
+file), gives in closed form:
+
+- ``amplitude`` evidence, ``|X1|`` only (no force phase): with ``c1`` from the
+  sweep fit, ``k1 = -Re D -+ sqrt(R^2 - (omega c1 + Im D)^2)``,
+  ``R = s F0 / |X1|``; the minus root above the drum-soil resonance, where
+  rollers operate;
+- ``pulse`` evidence, ``X1`` relative to the force's phase (the eccentric's
+  phase pulse): ``k1 + i omega c1 = s F0 / X1 - D``, both at each instant.
+
+The frame sensors add nothing: given the drum's motion the chassis equations
+do not contain ``k1``.
+
+Resolution. A point is the order tracker's Gaussian low-pass of width
+``sigma_t`` (0.118 s): it averages about ``2.355 sigma_t`` = 0.28 s (full
+width at half height), and a step of ``k1`` rises 10-90 % over ``2.56 sigma_t``
+= 0.30 s (0.33 m at 4 km/h). Points every 0.1 s sample that resolution; they
+are correlated over about 0.3 s.
+
+The interval of each point adds, in ``log k1``: the sensor noise (the drum's
+noise floor in one order's band), a model floor of
+:data:`pipeline.fit.adequacy.MODEL_FLOOR` of the amplitude, the tracker's
+frequency error, the sweep fit's uncertainty of ``c1`` and the scale (their
+covariance), and every machine-file tolerance, to first order with the shifts
+of ``c1`` and the scale the same tolerance causes in the sweep fit; with the
+pulse, its timing, ``phase_ref_rad`` and ``phase_pulse_delay_s`` too. Where
+``|d log k1 / d log |X1||`` exceeds :data:`WEAK_SENSITIVITY` the point is
+``weak`` (above resonance about ``r^2 - 1``: on soft soil 1 % of amplitude is
+10 % of ``k1``), and its interval says how weak.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from pipeline.model import drum_dynamic_stiffness
+from pipeline.model.tolerances import LOG, perturbed_value, tolerance_kind
+
+from .adequacy import MODEL_FLOOR
+from .budget import PROPAGATED_KEYS
+from .types import StiffnessTrack
+
+#: Spacing of the track's points (s); see the module notes on resolution.
+TRACK_STEP_S = 0.1
+#: ``|d log k1 / d log |X1||`` beyond which a point is ``weak``: 1 % of
+#: amplitude (a sensor's calibration) then moves ``k1`` by more than 4 %.
+WEAK_SENSITIVITY = 4.0
+#: Relative finite-difference step of the sensitivities.
+FD = 1e-5
+Z95 = 1.959963984540054
+
+
+@dataclass(frozen=True)
+class TrackPoints:
+    """The drum's response at the track's points (from the tracking stage).
+
+    ``x1_m`` is the complex displacement amplitude relative to the tracked
+    excitation phase (``-A / omega^2`` of the drum's order 1); ``noise_m`` the
+    1-sigma of each of its components from the sensor's noise floor;
+    ``usable`` False where the frame is invalid or vibration is off;
+    ``lifted`` True where contact was judged lost.
+    """
+
+    t_s: np.ndarray
+    x1_m: np.ndarray
+    omega_rad_s: np.ndarray
+    omega_std_rad_s: np.ndarray
+    usable: np.ndarray
+    lifted: np.ndarray
+    noise_m: np.ndarray
+    resolution_s: float
+    phase_absolute: bool = False
+    phase_std_rad: float = float("nan")
+
+
+@dataclass(frozen=True)
+class TrackBasis:
+    """What a track takes from a sweep fit: ``c1``, the amplitude scale, their
+    covariance in logs, their shifts under each machine tolerance, and a
+    reference ``k1`` that says on which side of resonance the pass operates.
+    ``source`` says where it came from (``sweep``, ``file`` or ``prior``)."""
+
+    c1_ns_per_m: float
+    scale: float
+    cov: np.ndarray
+    k1_ref_n_per_m: float
+    source: str
+    machine_shift: dict = field(default_factory=dict)
+
+
+def basis_from_fit(fit) -> TrackBasis | None:
+    """The basis of a converged :class:`~pipeline.fit.types.K1Fit`, else None."""
+    if fit is None or not fit.converged or fit.c1_scale_cov is None \
+            or not np.isfinite(fit.k1_n_per_m):
+        return None
+    return TrackBasis(fit.c1_ns_per_m, fit.scale, np.asarray(fit.c1_scale_cov, float),
+                      fit.k1_n_per_m, "sweep", dict(fit.machine_shift))
+
+
+def _solve(machine, omega, x1, scale, c1, branch, pulse: bool):
+    """``(k1, c1)`` at each point (N/m, N s/m), NaN where the amplitude
+    admits no stiffness (above the model's resonance peak for this ``c1``)."""
+    d = drum_dynamic_stiffness(machine, omega)
+    f0 = machine.m0r_kgm * omega**2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        if pulse:
+            z = scale * f0 / x1 - d
+            return z.real, z.imag / omega
+        r = scale * f0 / np.abs(x1)
+        q = omega * c1 + d.imag
+        root = np.sqrt(r * r - q * q)
+        return -d.real + branch * root, np.broadcast_to(c1, omega.shape).astype(float)
+
+
+def _log_k1(machine, pts, x1, basis, branch, pulse, omega=None, scale=None, c1=None):
+    k, c = _solve(machine, pts.omega_rad_s if omega is None else omega, x1,
+                  basis.scale if scale is None else scale,
+                  basis.c1_ns_per_m if c1 is None else c1, branch, pulse)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.log(k), c
+
+
+def _machine_var(machine, pts, basis, branch, pulse, base, g_c1, g_s):
+    var = np.zeros_like(base)
+    for key in PROPAGATED_KEYS:
+        sigma = machine.tolerance(key)
+        v = float(getattr(machine, key))
+        if sigma <= 0 or (tolerance_kind(key) == LOG and v == 0.0):
+            continue
+        m = replace(machine, **{key: perturbed_value(v, key, FD)})
+        direct = (_log_k1(m, pts, pts.x1_m, basis, branch, pulse)[0] - base) / FD * sigma
+        dc1, ds = basis.machine_shift.get(key, (0.0, 0.0))
+        var += (direct + g_c1 * dc1 + g_s * ds) ** 2
+    return var
+
+
+def _branch(machine, pts, basis) -> np.ndarray:
+    """-1 where the reference soil puts the operating speed above the drum-soil
+    resonance (``k1 + Re D < 0``), +1 below."""
+    d = drum_dynamic_stiffness(machine, pts.omega_rad_s)
+    return np.where(basis.k1_ref_n_per_m + d.real < 0.0, -1.0, 1.0)
+
+
+def _variances(machine, pts, basis, branch, pulse, base):
+    """Variance of ``log k1`` per point by source, and the amplitude sensitivity."""
+    x1, w = pts.x1_m, pts.omega_rad_s
+    g_amp = (_log_k1(machine, pts, x1 * (1 + FD), basis, branch, pulse)[0] - base) / FD
+    g_w = (_log_k1(machine, pts, x1, basis, branch, pulse, omega=w * (1 + FD))[0]
+           - base) / (FD * w)
+    g_s = (_log_k1(machine, pts, x1, basis, branch, pulse, scale=basis.scale * (1 + FD))[0]
+           - base) / FD
+    g_c1 = (_log_k1(machine, pts, x1, basis, branch, pulse,
+                    c1=basis.c1_ns_per_m * (1 + FD))[0] - base) / FD
+    rel_noise = pts.noise_m / np.abs(x1)
+    if pulse:
+        # isotropic noise: the quadrature component moves k1 through the phase
+        g_phase = (_log_k1(machine, pts, x1 * np.exp(1j * FD), basis, branch, pulse)[0]
+                   - base) / FD
+        noise = (g_amp**2 + g_phase**2) * rel_noise**2
+        timing = g_phase**2 * np.nan_to_num(pts.phase_std_rad) ** 2
+        # the reference angle and the delay are the same for every point
+        declared = g_phase**2 * (machine.tolerance("phase_ref_rad") ** 2
+                                 + (w * machine.tolerance("phase_pulse_delay_s")) ** 2)
+        g_c1 = np.zeros_like(base)  # measured at the point, not taken from the sweep
+    else:
+        noise = g_amp**2 * rel_noise**2
+        timing = declared = np.zeros_like(base)
+    g = np.stack([g_c1, g_s], axis=-1)
+    fit = np.einsum("ni,ij,nj->n", g, basis.cov, g) + declared
+    return {
+        "noise": noise + (g_amp * MODEL_FLOOR) ** 2,
+        "tracking": (g_w * pts.omega_std_rad_s) ** 2 + timing,
+        "fit": fit,
+        "machine": _machine_var(machine, pts, basis, branch, pulse, base, g_c1, g_s),
+    }, g_amp
+
+
+def stiffness_track(machine, pts: TrackPoints, basis: TrackBasis) -> StiffnessTrack:
+    """``k1`` at each of ``pts`` with its 95 % interval (see the module notes).
+
+    Parameters
+    ----------
+    machine : pipeline.model.Machine
+        The machine file, with its tolerances.
+    pts : TrackPoints
+        From :func:`pipeline.fit.track_points.track_points`.
+    basis : TrackBasis
+        ``c1`` and the scale: from the pass's sweep fit, the file's other
+        passes, or a prior.
+
+    Returns
+    -------
+    StiffnessTrack
+        ``evidence`` ``pulse`` where the excitation's phase is the force's
+        (``pts.phase_absolute``), else ``amplitude``.
+    """
+    pulse = bool(pts.phase_absolute)
+    branch = _branch(machine, pts, basis)
+    base, c1 = _log_k1(machine, pts, pts.x1_m, basis, branch, pulse)
+    var, g_amp = _variances(machine, pts, basis, branch, pulse, base)
+    sd_pass = np.sqrt(var["noise"] + var["tracking"])
+    sd_shared = np.sqrt(var["fit"] + var["machine"])
+    sd = np.hypot(sd_pass, sd_shared)
+    ok = pts.usable & ~pts.lifted & np.isfinite(base) & np.isfinite(sd)
+    flag = np.where(np.abs(g_amp) > WEAK_SENSITIVITY, "weak", "good").astype("<U7")
+    flag[pts.lifted] = "lifted"
+    flag[~(pts.usable & np.isfinite(base) & np.isfinite(sd))] = "invalid"
+    nan = np.full(base.shape, np.nan)
+    k1 = np.where(ok, np.exp(base), nan)
+    return StiffnessTrack(
+        t_s=pts.t_s, k1_n_per_m=k1,
+        k1_low_n_per_m=np.where(ok, np.exp(base - Z95 * sd), nan),
+        k1_high_n_per_m=np.where(ok, np.exp(base + Z95 * sd), nan),
+        c1_ns_per_m=np.where(ok, c1, nan), omega_rad_s=pts.omega_rad_s,
+        evidence="pulse" if pulse else "amplitude", flag=flag,
+        resolution_s=pts.resolution_s, k1_rel_std_pass=np.where(ok, sd_pass, nan),
+        k1_rel_std_shared=np.where(ok, sd_shared, nan), basis=basis.source)

@@ -1,0 +1,109 @@
+"""A pass's stiffness track into its row: the track's statistics, the
+heterogeneity warning and, for a pass without a sweep whose force phase the
+phase pulse gives, its ``k1`` (contract v2 ``k1_evidence = pulse``)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+
+from pipeline.model import natural_modes
+
+from .columns import TRACK_COLUMNS
+from .track import TRACK_STEP_S, Z95, TrackBasis, stiffness_track
+from .types import PassResult, StiffnessTrack
+from .verdict import MAX_K1_REL_STD
+
+#: RMS of the track's deviations from its median, in its point-to-point
+#: standard deviations, beyond which the soil varies along the pass (a
+#: homogeneous track gives about 1).
+HETEROGENEITY_RATIO = 2.5
+#: Points a track needs for its statistics and for a pulse ``k1``.
+MIN_POINTS = 10
+#: Bases a ``pulse`` k1 may stand on: the contract's "scale known from the
+#: file's sweeps or declared".
+PULSE_BASES = ("sweep", "file", "declared")
+
+
+
+def track_stats(track: StiffnessTrack) -> dict[str, object]:
+    """Median, minimum, maximum, coefficient of variation, point count, share
+    of weak points and the heterogeneity ratio over the points with a value."""
+    have = np.isfinite(track.k1_n_per_m)
+    k = track.k1_n_per_m[have]
+    out: dict[str, object] = dict.fromkeys(TRACK_COLUMNS, math.nan)
+    out.update(k1_track_points=int(k.size), k1_track_basis=track.basis)
+    if k.size < MIN_POINTS:
+        return out
+    logk = np.log(k)
+    sd = track.k1_rel_std_pass[have]
+    out.update(k1_track_median_n_per_m=float(np.median(k)), k1_track_min_n_per_m=float(k.min()),
+               k1_track_max_n_per_m=float(k.max()), k1_track_cv=float(np.std(k) / np.mean(k)),
+               k1_track_weak_fraction=float(np.mean(track.flag[have] == "weak")),
+               k1_track_heterogeneity=float(np.sqrt(np.mean(((logk - np.median(logk))
+                                                             / sd) ** 2))))
+    return out
+
+
+def pulse_k1(track: StiffnessTrack) -> tuple[float, float, float, float] | None:
+    """The pass's ``k1`` from its pulse track: the median of its points, with
+    the points' shared uncertainty whole and their own averaged over the
+    independent stretches (one per resolution); ``(k1, low, high, rel_std)``."""
+    have = np.isfinite(track.k1_n_per_m)
+    if np.count_nonzero(have) < MIN_POINTS:
+        return None
+    logk = np.log(track.k1_n_per_m[have])
+    n_eff = max(1.0, have.sum() * TRACK_STEP_S / max(track.resolution_s, TRACK_STEP_S))
+    sd = math.hypot(float(np.median(track.k1_rel_std_shared[have])),
+                    float(np.median(track.k1_rel_std_pass[have])) / math.sqrt(n_eff))
+    mid = float(np.median(logk))
+    return math.exp(mid), math.exp(mid - Z95 * sd), math.exp(mid + Z95 * sd), sd
+
+
+def attach_track(result: PassResult, machine, pts, basis: TrackBasis,
+                 no_sweep: bool) -> PassResult:
+    """``result`` with its track, the track's columns and warnings; a pass
+    without a sweep gets a ``pulse`` ``k1`` where the pulse and a known scale
+    determine it."""
+    track = stiffness_track(machine, pts, basis)
+    row, warnings = dict(result.row), list(result.warnings)
+    head = f"{result.source}: pass {result.pass_no}: "
+    stats = track_stats(track)
+    row.update(stats)
+    if stats["k1_track_heterogeneity"] > HETEROGENEITY_RATIO:
+        warnings.append(head + (
+            f"k1 along the pass varies from {stats['k1_track_min_n_per_m']:.3g} to "
+            f"{stats['k1_track_max_n_per_m']:.3g} N/m, {stats['k1_track_heterogeneity']:.1f} x "
+            "what its points' own uncertainty allows: the soil varies along the lane "
+            "(see k1_track)"))
+    if basis.source == "prior":
+        warnings.append(head + "the stiffness track's c1 and amplitude scale are priors (no "
+                               "sweep in the file): its intervals are wide")
+    status, message = result.status, result.message
+    if no_sweep and status == "not_identifiable" and track.evidence == "pulse" \
+            and basis.source in PULSE_BASES:
+        status, message = _pulse_status(row, machine, track, head, warnings)
+    row["status"], row["message"] = status, message
+    row["warnings"] = "; ".join(w.split(": ", 2)[-1] for w in warnings)
+    return replace(result, status=status, message=message, row=row, warnings=tuple(warnings),
+                   track=track, track_basis=basis, track_points=None)
+
+
+def _pulse_status(row, machine, track, head, warnings) -> tuple[str, str]:
+    got = pulse_k1(track)
+    if got is None:
+        return "not_identifiable", "no sweep, and too few steady points for the phase pulse"
+    k, lo, hi, sd = got
+    if sd > MAX_K1_REL_STD * 2:
+        return "not_identifiable", (f"no sweep; the phase pulse determines k1 only to "
+                                    f"+-{100 * Z95 * sd:.1f} %")
+    wn = natural_modes(machine, k).omega_n_rad_s
+    row.update(k1_n_per_m=k, k1_low_n_per_m=lo, k1_high_n_per_m=hi, k1_rel_std=sd,
+               k1_evidence="pulse", omega_n1_rad_s=wn[0], omega_n2_rad_s=wn[1],
+               omega_n3_rad_s=wn[2],
+               c1_ns_per_m=float(np.nanmedian(track.c1_ns_per_m)))
+    warnings.append(head + f"k1 from the phase pulse in steady operation (scale from the "
+                           f"{'file' if track.basis == 'file' else track.basis})")
+    return "ok", ""
