@@ -31,6 +31,7 @@ from .report_compaction import compaction_plot as _points_plot
 from .report_response import ResponseCanvas
 from .report_summary import run_summary
 from .report_tables import all_columns_table, pass_table, row_warnings
+from .report_track import TrackCanvas
 from .report_units import plural, status_counts_text, without_source
 from .response_envelopes import sweep_envelopes
 
@@ -143,15 +144,25 @@ def _file_data(fr: FileResult, rows, warnings, anchor: str) -> str:
     return f"<!-- {DATA_MARK}{base64.b64encode(text.encode()).decode('ascii')} -->"
 
 
+TRACK_CAPTION = ("Beside each: the stiffness track, k1 every 0.1 s of steady operation "
+                 "from the drum's amplitude (or, with the phase pulse, its response to the "
+                 "force), with its 95 % interval; weak points are where the amplitude barely "
+                 "depends on k1.")
+
+
 def _responses(fr: FileResult) -> list[str]:
     sweeps = [sweep_envelopes(fr, p) for p in fr.passes]
     canvas = ResponseCanvas(fr.passes, sweeps)
-    out = ["<h3>Response curves: what the fit compares</h3>",
-           f'<p class="caption">{html.escape(RESPONSE_CAPTION)}</p>']
+    tracks = TrackCanvas(fr.passes)
+    out = ["<h3>Response curves: what the fit compares, and k1 along each pass</h3>",
+           f'<p class="caption">{html.escape(RESPONSE_CAPTION)} {html.escape(TRACK_CAPTION)}</p>']
     for p, s in zip(fr.passes, sweeps, strict=True):
         src = canvas.draw(p, s)
         if src:
             out.append(f'<img alt="pass {p.result.pass_no} response" src="{src}">')
+        src = tracks.draw(p)
+        if src:
+            out.append(f'<img alt="pass {p.result.pass_no} stiffness track" src="{src}">')
     return out
 
 

@@ -147,8 +147,9 @@ def blueprint(fr: FileResult, active_tab: int = 0) -> rrb.Blueprint:
         _series(origin="/speed", name="Vibrator speed: pickup and tracked ω ± 2σ (rad/s)"),
         _series(origin="/amplitude", name="Order-1 displacement amplitudes"),
         _series(origin="/indicators", name="CMV / RMV / CCV and lift-off"),
+        _series(origin="/k1_track", name="Stiffness along the lane: k1 and its 95 % band (N/m)"),
         rrb.TextLogView(origin="/log", name="Warnings and pass statuses"),
-        row_shares=[3, 2, 2, 2, 1.5],
+        row_shares=[3, 2, 2, 2, 2, 1.5],
         name="Overview",
     )
     spectro = rrb.Vertical(

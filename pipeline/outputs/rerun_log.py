@@ -32,6 +32,7 @@ from .file_result import FileResult
 from .rerun_layout import ACCEL_ENTITIES, blueprint, compaction_plot
 from .rerun_response import pass_columns, response_plot_strips, response_series
 from .rerun_sink import _fd_dir, _PipeCopy
+from .rerun_track import log_track
 from .response_envelopes import sweep_envelopes
 from .viewer_data import nice_factor, order1_motion, roller_drawing, spectrogram_image, to_pixels
 
@@ -334,6 +335,7 @@ def _log_all(rec: rr.RecordingStream, fr: FileResult) -> None:
     _log_response(rec, fr)
     _log_compaction(rec, fr)
     _log_passes(rec, fr)
+    log_track(rec, fr)
     _log_spectrograms(rec, fr)
     _log_animation(rec, fr)
     _log_text(rec, fr)

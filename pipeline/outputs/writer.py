@@ -26,6 +26,7 @@ from .files import atomic_path, read_done, remove_stale_temps, write_done
 from .report import file_section, write_report
 from .summary import input_entry, summary_doc, write_summary
 from .tables import pass_row, write_tables
+from .track_table import track_columns, write_track_tables
 
 
 def _plain_row(row: dict[str, object]) -> dict[str, object]:
@@ -127,6 +128,7 @@ def finish_input(out_dir: str | os.PathLike, fr: FileResult, stem: str,
     _write_rrd(Path(out_dir) / rrd, fr)
     rows = [_plain_row(pass_row(p.result, fr.t0_ns)) for p in fr.passes]
     record = {"entry": input_entry(fr, rrd), "rows": rows, "rrd": rrd,
+              "track": track_columns(fr),
               "section": file_section(fr, rows), "pipeline_version": __version__,
               "options": dict(options or {})}
     if fr.ok and fr.sha256:
@@ -162,6 +164,7 @@ def finish_run(out_dir: str | os.PathLike, records: Sequence[dict[str, object]],
                       interrupted=interrupted, not_run=not_run)
     try:
         write_tables(out_dir, rows)
+        write_track_tables(out_dir, [rec.get("track", {}) for rec in records])
         write_summary(out_dir, doc)
         write_report(out_dir, [str(rec["section"]) for rec in records])
     except OSError as err:

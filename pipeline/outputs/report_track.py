@@ -1,0 +1,77 @@
+"""The report's stiffness-track figures: ``k1`` along each pass with its 95 %
+band, weak points marked, on one scale per file (drawn once, blitted per pass)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from .file_result import PassAnalysis
+from .report_canvas import encode, new_figure
+
+TRACK_MARGINS = {"left": 0.11, "right": 0.98, "bottom": 0.16, "top": 0.88}
+K1_COLOR, BAND_COLOR, WEAK_COLOR = "#146e3c", "#8cc8a0", "#d08020"
+
+
+def _extent(passes: Sequence[PassAnalysis]) -> tuple[float, float, float]:
+    """Longest track (s) and the k1 range (MN/m) over the file's tracks."""
+    t_max, lo, hi = 0.0, np.inf, 0.0
+    for p in passes:
+        tr = p.result.track
+        if tr is None or not np.isfinite(tr.k1_n_per_m).any():
+            continue
+        t_max = max(t_max, float(tr.t_s[-1] - tr.t_s[0]))
+        lo = min(lo, float(np.nanmin(tr.k1_low_n_per_m)) / 1e6)
+        hi = max(hi, float(np.nanmax(tr.k1_high_n_per_m)) / 1e6)
+    return t_max, (lo if np.isfinite(lo) else 0.0), hi
+
+
+class TrackCanvas:
+    """The track figures of one file on common axes (see :class:`ResponseCanvas`)."""
+
+    def __init__(self, passes: Sequence[PassAnalysis]) -> None:
+        self.fig = new_figure((6.2, 2.4))
+        self.fig.subplots_adjust(**TRACK_MARGINS)
+        ax = self.ax = self.fig.add_subplot()
+        t_max, lo, hi = _extent(passes)
+        pad = 0.05 * max(hi - lo, 1e-3)
+        ax.set_xlim(0.0, max(t_max, 1.0))
+        ax.set_ylim(max(lo - pad, 0.0), hi + pad if hi > 0 else 1.0)
+        ax.set_xlabel("time in steady operation (s)", fontsize=8)
+        ax.set_ylabel("k1 (MN/m)", fontsize=8)
+        ax.tick_params(labelsize=7)
+        ax.grid(alpha=0.3)
+        (self._k1,) = ax.plot([], [], "-", lw=1.2, color=K1_COLOR, label="k1 along the pass")
+        (self._lo,) = ax.plot([], [], "-", lw=0.7, color=BAND_COLOR, label="95 % interval")
+        (self._hi,) = ax.plot([], [], "-", lw=0.7, color=BAND_COLOR)
+        (self._weak,) = ax.plot([], [], ".", ms=3, color=WEAK_COLOR,
+                                label="weak point (1 % of amplitude > 4 % of k1)")
+        legend = ax.legend(handles=[self._k1, self._lo, self._weak], fontsize=6.5,
+                           loc="upper right")
+        ax.set_title("track", fontsize=9)
+        self._dynamic = [self._k1, self._lo, self._hi, self._weak, ax.title, legend]
+        for a in self._dynamic:
+            a.set_animated(True)
+        self.fig.canvas.draw()
+        self._background = self.fig.canvas.copy_from_bbox(self.fig.bbox)
+
+    def draw(self, p: PassAnalysis) -> str | None:
+        """The pass's track as a PNG data URL, or None without one."""
+        tr = p.result.track
+        if tr is None or not np.isfinite(tr.k1_n_per_m).any():
+            return None
+        canvas, ax = self.fig.canvas, self.ax
+        canvas.restore_region(self._background)
+        t = tr.t_s - tr.t_s[0]
+        self._k1.set_data(t, tr.k1_n_per_m / 1e6)
+        self._lo.set_data(t, tr.k1_low_n_per_m / 1e6)
+        self._hi.set_data(t, tr.k1_high_n_per_m / 1e6)
+        weak = tr.flag == "weak"
+        self._weak.set_data(t[weak], tr.k1_n_per_m[weak] / 1e6)
+        cv = p.result.row.get("k1_track_cv", float("nan"))
+        ax.title.set_text(f"pass {p.result.pass_no}: k1 along the pass ({tr.evidence}, c1 and "
+                          f"scale from {tr.basis}; CV {100 * float(cv):.1f} %)")
+        for a in self._dynamic:
+            ax.draw_artist(a)
+        return encode(canvas)
