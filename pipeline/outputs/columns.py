@@ -121,6 +121,44 @@ COLUMNS: tuple[Column, ...] = (
            "fundamental, scaled)"),
     Column("sensors", "", "full, reduced (a frame sensor missing) or drum_only", "str"),
     Column("zeta1", "", "damping ratio of the drum-on-soil spring, c1 / (2 sqrt(k1 m1))"),
+    Column("k1_track_median_n_per_m", "N/m", "median of the pass's stiffness track "
+           "(k1_track.*)"),
+    Column("k1_track_min_n_per_m", "N/m", "least k1 along the pass's track"),
+    Column("k1_track_max_n_per_m", "N/m", "greatest k1 along the pass's track"),
+    Column("k1_track_cv", "", "coefficient of variation of the track's k1 (SD over mean)"),
+    Column("k1_track_points", "", "track points with a value", "Int64"),
+    Column("k1_track_weak_fraction", "", "share of those points flagged weak"),
+    Column("k1_track_heterogeneity", "", "RMS of the track's deviations from its median in "
+           "its points' own (point-to-point) standard deviations; above 2.5 the pass gets a "
+           "warning that the soil varies along the lane"),
+    Column("k1_track_basis", "", "where the track's c1 and amplitude scale came from: sweep, "
+           "file, declared or prior", "str"),
+)
+
+#: ``k1_track.csv`` / ``k1_track.parquet``: one row per point of a pass's stiffness track.
+TRACK_TABLE: tuple[Column, ...] = (
+    Column("source", "", "input file name", "str"),
+    Column("pass", "", "pass number within the file", "int64"),
+    Column("t_s", "s", "time of the point, from the file's first sample"),
+    Column("t_utc", "", "absolute time of the point (UTC; empty when the log's clock is "
+           "relative)", "datetime64[us, UTC]"),
+    Column("k1_n_per_m", "N/m", "soil stiffness at the point; empty where the point has no "
+           "value (flag invalid or lifted)"),
+    Column("k1_low_n_per_m", "N/m", "lower end of the point's 95 % interval"),
+    Column("k1_high_n_per_m", "N/m", "upper end of the point's 95 % interval"),
+    Column("c1_ns_per_m", "N s/m", "soil damping at the point: the sweep fit's (amplitude) or "
+           "measured (pulse)"),
+    Column("omega_rad_s", "rad/s", "excitation frequency at the point"),
+    Column("evidence", "", "amplitude (the drum's order-1 amplitude, c1 and scale from the "
+           "sweeps) or pulse (the drum's response relative to the force's phase)", "str"),
+    Column("flag", "", "good; weak (1 % of amplitude moves k1 by more than 4 %: the interval "
+           "says how much); lifted (contact lost); invalid (no usable data)", "str"),
+    Column("basis", "", "where c1 and the amplitude scale came from: sweep (the pass's own), "
+           "file (the file's other passes), declared, or prior", "str"),
+    Column("k1_rel_std_pass", "", "1-sigma of log k1 that differs from point to point (noise, "
+           "tracking)"),
+    Column("k1_rel_std_shared", "", "1-sigma of log k1 the pass's points share (sweep fit's c1 "
+           "and scale, machine file, pulse reference)"),
 )
 
 BY_NAME = {c.name: c for c in COLUMNS}
@@ -165,6 +203,20 @@ def markdown() -> str:
     ]
     lines += [f"| `{c.name}` | {c.unit or '-'} | `{c.pandas}` | {c.description} |"
               for c in COLUMNS]
+    lines += [
+        "",
+        "# The stiffness track",
+        "",
+        "`k1_track.csv` and `k1_track.parquet` hold one row per point of each pass's "
+        "stiffness track: k1 every 0.1 s of steady operation, each point averaging about "
+        "0.28 s of response (method in `docs/method.md`). Units and descriptions are in the "
+        "Parquet field metadata as for the pass tables.",
+        "",
+        "| column | unit | pandas dtype | description |",
+        "|---|---|---|---|",
+    ]
+    lines += [f"| `{c.name}` | {c.unit or '-'} | `{c.pandas}` | {c.description} |"
+              for c in TRACK_TABLE]
     return "\n".join(lines) + "\n"
 
 

@@ -15,34 +15,10 @@ import pyarrow.parquet as pq
 
 from pipeline.io.atomic import atomic_path, atomic_write_text
 
-from .columns import Column
+from .columns import TRACK_TABLE
 from .file_result import FileResult
 from .tables import ABSOLUTE_AFTER_NS
 
-TRACK_TABLE: tuple[Column, ...] = (
-    Column("source", "", "input file name", "str"),
-    Column("pass", "", "pass number within the file", "int64"),
-    Column("t_s", "s", "time of the point, from the file's first sample"),
-    Column("t_utc", "", "absolute time of the point (UTC; empty when the log's clock is "
-           "relative)", "datetime64[us, UTC]"),
-    Column("k1_n_per_m", "N/m", "soil stiffness at the point; empty where the point has no "
-           "value (flag invalid or lifted)"),
-    Column("k1_low_n_per_m", "N/m", "lower end of the point's 95 % interval"),
-    Column("k1_high_n_per_m", "N/m", "upper end of the point's 95 % interval"),
-    Column("c1_ns_per_m", "N s/m", "soil damping at the point: the sweep fit's (amplitude) or "
-           "measured (pulse)"),
-    Column("omega_rad_s", "rad/s", "excitation frequency at the point"),
-    Column("evidence", "", "amplitude (the drum's order-1 amplitude, c1 and scale from the "
-           "sweeps) or pulse (the drum's response relative to the force's phase)", "str"),
-    Column("flag", "", "good; weak (1 % of amplitude moves k1 by more than 4 %: the interval "
-           "says how much); lifted (contact lost); invalid (no usable data)", "str"),
-    Column("basis", "", "where c1 and the amplitude scale came from: sweep (the pass's own), "
-           "file (the file's other passes), declared, or prior", "str"),
-    Column("k1_rel_std_pass", "", "1-sigma of log k1 that differs from point to point (noise, "
-           "tracking)"),
-    Column("k1_rel_std_shared", "", "1-sigma of log k1 the pass's points share (sweep fit's c1 "
-           "and scale, machine file, pulse reference)"),
-)
 _NAMES = tuple(c.name for c in TRACK_TABLE)
 
 
