@@ -22,7 +22,8 @@ def test_finish_input_and_run(tmp_path, file_result):
     doc = writer.finish_run(tmp_path, recs, run_time_s=2.0, interrupted=True,
                             not_run=["late.mcap"])
     names = sorted(p.name for p in tmp_path.iterdir())
-    assert names == [".done", "bad.rrd", "passes.csv", "passes.parquet", "report.html",
+    assert names == [".done", "bad.rrd", "k1_track.csv", "k1_track.parquet", "passes.csv",
+                     "passes.parquet", "report.html",
                      "summary.json", "synthetic.rrd"]
     # only the input that was read is recorded as finished
     assert [p.stem for p in (tmp_path / ".done").iterdir()] == [file_result.sha256]

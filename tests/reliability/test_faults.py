@@ -35,7 +35,8 @@ from ..outputs.test_writer import FullDisk
 REPO = Path(__file__).resolve().parents[2]
 RERUN = Path(sys.executable).with_name("rerun")
 SAMPLES = REPO / "data_samples"
-OUTPUT_NAMES = {"passes.csv", "passes.parquet", "summary.json", "report.html"}
+OUTPUT_NAMES = {"passes.csv", "passes.parquet", "k1_track.csv", "k1_track.parquet", "summary.json",
+                "report.html"}
 TABLES = ("passes.csv", "passes.parquet")
 SHA_JSON = re.compile(r"[0-9a-f]{64}\.json")
 
