@@ -102,6 +102,63 @@ def linear_segment(
     return SegmentResponse(q, qd, r.qddot[sl], r.point_accel_mps2[sl], contact)
 
 
+def varying_linear_segment(
+    machine: Machine,
+    k1_n_per_m: np.ndarray,
+    c1_ns_per_m: np.ndarray,
+    piece_samples: int,
+    force_n: np.ndarray,
+    dt_s: float,
+    z0: np.ndarray | None = None,
+    static_load_n: float | None = None,
+    decimate: int = 1,
+) -> SegmentResponse:
+    """Bilateral response on soil that changes along the segment, piece by piece.
+
+    The output samples are cut into pieces of ``piece_samples`` (the last one
+    shorter); on each the soil is constant (:func:`linear_segment`) and the
+    physical state ``[q, qdot]`` carries over to the next: a change of soil
+    changes the forces, never the state. A boundary sample belongs to the
+    piece that starts there.
+
+    Parameters
+    ----------
+    machine : Machine
+    k1_n_per_m, c1_ns_per_m : ndarray, shape (n_pieces,)
+        Soil stiffness (N/m) and damping (N s/m) of each piece.
+    piece_samples : int
+        Output samples per piece.
+    force_n, dt_s, z0, static_load_n, decimate
+        As for :func:`linear_segment`, on the whole segment.
+    """
+    f = np.asarray(force_n, dtype=float)
+    n_out = (f.size - 1) // decimate + 1
+    n_pieces = -(-(n_out - 1) // piece_samples)
+    k1 = np.asarray(k1_n_per_m, dtype=float)
+    c1 = np.asarray(c1_ns_per_m, dtype=float)
+    if k1.shape != (n_pieces,) or c1.shape != (n_pieces,):
+        raise ValueError(f"{n_out} output samples in pieces of {piece_samples} make "
+                         f"{n_pieces} pieces; got {k1.shape} k1 and {c1.shape} c1 values")
+    parts: list[SegmentResponse] = []
+    z = z0
+    for j in range(n_pieces):
+        i0 = j * piece_samples
+        i1 = min(i0 + piece_samples, n_out - 1)
+        seg = linear_segment(machine, float(k1[j]), float(c1[j]),
+                             f[i0 * decimate: i1 * decimate + 1], dt_s, z, static_load_n,
+                             decimate)
+        z = seg.state_end
+        parts.append(seg)
+    last = len(parts) - 1
+
+    def join(name: str) -> np.ndarray:
+        return np.concatenate([getattr(s, name)[:-1] if k < last else getattr(s, name)
+                               for k, s in enumerate(parts)])
+
+    return SegmentResponse(join("q"), join("qdot"), join("qddot"), join("point_accel_mps2"),
+                           join("contact_force_n"))
+
+
 def unilateral_segment(
     machine: Machine,
     k1_n_per_m: float,
@@ -117,8 +174,9 @@ def unilateral_segment(
     Parameters
     ----------
     machine : Machine
-    k1_n_per_m, c1_ns_per_m : float
-        Soil stiffness (N/m) and damping (N s/m).
+    k1_n_per_m, c1_ns_per_m : float or ndarray, shape (n_steps / substeps,)
+        Soil stiffness (N/m) and damping (N s/m): one value, or one per output
+        interval (constant over its RK4 steps) for soil that varies.
     force_half_n : ndarray, shape (2 n_steps + 1,)
         Eccentric force (N) every half step, ``t = i step_s / 2`` (RK4 evaluates
         the right-hand side at the half steps). ``n_steps`` must be a multiple
@@ -145,7 +203,17 @@ def unilateral_segment(
             f"force_half_n has {f.size} samples: need 2 n + 1 with n a multiple of {substeps}")
     m = machine
     w_load = m.static_drum_load_n if static_load_n is None else float(static_load_n)
-    k1, c1 = float(k1_n_per_m), float(c1_ns_per_m)
+    varying = np.ndim(k1_n_per_m) > 0
+    if varying:
+        k1_steps = np.asarray(k1_n_per_m, dtype=float)
+        c1_steps = np.asarray(c1_ns_per_m, dtype=float)
+        if k1_steps.shape != (n_steps // substeps,) or c1_steps.shape != k1_steps.shape:
+            raise ValueError(f"{n_steps // substeps} output intervals: got {k1_steps.shape} "
+                             f"k1 and {c1_steps.shape} c1 values")
+        k1, c1 = float(k1_steps[0]), float(c1_steps[0])
+        k1_list, c1_list = k1_steps.tolist(), c1_steps.tolist()
+    else:
+        k1, c1 = float(k1_n_per_m), float(c1_ns_per_m)
     k2, c2, k3, c3 = m.k2_n_per_m, m.c2_ns_per_m, m.k3_n_per_m, m.c3_ns_per_m
     a, b, inv_m1 = m.a_m, m.b_m, 1.0 / m.m1_kg
     det = m.m2_kg * m.m3_kgm2 - m.m23_kgm**2
@@ -171,6 +239,8 @@ def unilateral_segment(
     first_lift = None
     x1, x, p, v1, vx, vp = z
     for i in range(n_steps):
+        if varying:  # rhs reads k1 and c1 from this scope
+            k1, c1 = k1_list[i // substeps], c1_list[i // substeps]
         fa, fm, fb = fl[2 * i], fl[2 * i + 1], fl[2 * i + 2]
         k_1 = rhs(x1, x, p, v1, vx, vp, fa)
         k_2 = rhs(x1 + h2 * k_1[0], x + h2 * k_1[1], p + h2 * k_1[2],
@@ -194,6 +264,9 @@ def unilateral_segment(
             states[(i + 1) // substeps] = (x1, x, p, v1, vx, vp)
     q, qd = states[:, :3], states[:, 3:]
     f_out = f[:: 2 * substeps]
+    if varying:  # an output sample's soil is that of the interval starting there
+        k1 = np.append(k1_steps, k1_steps[-1])
+        c1 = np.append(c1_steps, c1_steps[-1])
     soil = np.minimum(k1 * q[:, 0] + c1 * qd[:, 0], w_load)
     f2 = k2 * (q[:, 1] - a * q[:, 2] - q[:, 0]) + c2 * (qd[:, 1] - a * qd[:, 2] - qd[:, 0])
     f3 = k3 * (q[:, 1] + b * q[:, 2]) + c3 * (qd[:, 1] + b * qd[:, 2])

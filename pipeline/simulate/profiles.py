@@ -74,7 +74,8 @@ class PassSpec:
     travel_speed_m_s: float = 1.1
 
     def __post_init__(self) -> None:
-        for name in ("k1_n_per_m", "omega_op_rad_s", "run_up_s", "run_down_s", "steady_s"):
+        for name in ("k1_n_per_m", "omega_op_rad_s", "run_up_s", "run_down_s", "steady_s",
+                     "travel_speed_m_s"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"PassSpec.{name} = {getattr(self, name)!r}: must be > 0")
         for name in ("zeta", "idle_before_s", "wander_frac"):

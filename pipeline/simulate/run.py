@@ -15,7 +15,7 @@ import numpy as np
 
 from ..model import Machine, natural_modes
 from ..recording import PassMarker, Recording, SpeedSeries
-from .dynamics import SegmentResponse, linear_segment, unilateral_segment
+from .dynamics import SegmentResponse, linear_segment, unilateral_segment, varying_linear_segment
 from .profiles import (
     PassSpec,
     build_profile,
@@ -25,13 +25,22 @@ from .profiles import (
     theta_on_grid,
 )
 from .sensors import SensorSpec, accel_channels, pickup_samples
+from .soil import describe_factor
 
 #: Operating speed over omega_n3 that counts as a clear crossing of the resonance.
 CROSSING_MARGIN = 1.2
 #: Largest omega h of the internal grid of the linear solution: the hold's
 #: amplitude error is about (omega h)^4 / 100, so 0.15 keeps it below 1e-5.
 MAX_OMEGA_H = 0.15
-TRUTH_VERSION = 1
+TRUTH_VERSION = 2
+#: Longest stretch of constant soil when k1 varies along a pass (s). The drum-soil
+#: mode's envelope time constant 1 / (zeta omega_n3) is 25-100 ms on rollers
+#: (zeta 0.1-0.2, omega_n3 80-200 rad/s), so the response smooths a 10 ms
+#: staircase into the continuous profile; at 6 km/h it is 1.7 cm of travel,
+#: far below the drum's contact length that averages the real soil anyway.
+SOIL_PIECE_S = 0.01
+#: Spacing of the along-pass soil truth, ``k1_track`` (s).
+K1_TRACK_STEP_S = 0.05
 
 
 def _oversample(omega_max_rad_s: float, rate_hz: float) -> int:
@@ -122,7 +131,11 @@ def simulate_run(
         c1 = soil_damping_ns_per_m(spec.k1_n_per_m, spec.zeta, machine.m1_kg)
         soils.append(c1)
         f_seg = force_f[cuts[i] * sub: cuts[i + 1] * sub + 1]
-        if contact == "bilateral":
+        if spec.k1_factor is not None:
+            seg = _varying_soil_segment(machine, spec, profile.passes[i], f_seg, cuts[i],
+                                        cuts[i + 1], rate, sub, dt_f, z, w_load, contact,
+                                        rk4_substeps)
+        elif contact == "bilateral":
             seg = linear_segment(machine, spec.k1_n_per_m, c1, f_seg, dt_f, z, w_load,
                                  decimate=sub)
         else:
@@ -151,6 +164,82 @@ def simulate_run(
     truth = _truth(machine, passes, profile, segs, soils, cuts, contact_n, rate, contact,
                    w_load, marker_margin_s, sensors, seed, t0_ns, n_out, clipped, sub)
     return rec, truth
+
+
+def soil_along_pass(spec: PassSpec, run_up_start_s: float, t_s: np.ndarray,
+                    m1_kg: float) -> tuple[np.ndarray, np.ndarray]:
+    """``k1(t)`` (N/m) and ``c1(t) = 2 zeta sqrt(k1(t) m1)`` (N s/m) of a pass.
+
+    Parameters
+    ----------
+    spec : PassSpec
+    run_up_start_s : float
+        The pass's run-up start on the log's time axis (s).
+    t_s : ndarray
+        Times on the log's time axis (s).
+    m1_kg : float
+        Drum mass (kg).
+    """
+    t = np.asarray(t_s, dtype=float)
+    if spec.k1_factor is None:
+        factor = np.ones_like(t)
+    else:
+        factor = np.asarray(spec.k1_factor(t - run_up_start_s), dtype=float)
+        bad = ~(np.isfinite(factor) & (factor > 0))
+        if factor.shape != t.shape or bad.any():
+            where = (f"at t = {t[np.argmax(bad)]:.3f} s" if factor.shape == t.shape
+                     else f"shape {factor.shape} for {t.shape} times")
+            raise ValueError(f"PassSpec.k1_factor must give finite factors > 0 for an "
+                             f"array of times: {where}")
+    k1 = spec.k1_n_per_m * factor
+    return k1, 2.0 * spec.zeta * np.sqrt(k1 * m1_kg)
+
+
+def _varying_soil_segment(machine, spec, timing, f_seg, i0, i1, rate, sub, dt_f, z, w_load,
+                          contact, rk4_substeps) -> SegmentResponse:
+    """One pass's segment (output samples ``i0`` to ``i1``) on soil varying along it.
+
+    Bilateral: the soil is held over pieces of :data:`SOIL_PIECE_S` at its value
+    at each piece's middle. Unilateral: RK4 holds it over each output interval.
+    """
+    n_int = i1 - i0
+    if contact == "bilateral":
+        piece = round(_held_s(rate, contact) * rate)
+        starts = np.arange(0, n_int, piece)
+        mids = i0 + 0.5 * (starts + np.minimum(starts + piece, n_int))
+        k1, c1 = soil_along_pass(spec, timing.run_up_start_s, mids / rate, machine.m1_kg)
+        return varying_linear_segment(machine, k1, c1, piece, f_seg, dt_f, z, w_load,
+                                      decimate=sub)
+    mids = i0 + np.arange(n_int) + 0.5
+    k1, c1 = soil_along_pass(spec, timing.run_up_start_s, mids / rate, machine.m1_kg)
+    return unilateral_segment(machine, k1, c1, f_seg, 2 * dt_f, rk4_substeps, z, w_load)
+
+
+def _k1_track(spec: PassSpec, timing, t_start_s: float, t_end_s: float, m1_kg: float,
+              held_s: float) -> dict:
+    """The soil under the drum every :data:`K1_TRACK_STEP_S` over a pass's window."""
+    n = int(np.floor((t_end_s - t_start_s) / K1_TRACK_STEP_S + 1e-9)) + 1
+    t = t_start_s + K1_TRACK_STEP_S * np.arange(n)
+    k1, c1 = soil_along_pass(spec, timing.run_up_start_s, t, m1_kg)
+    # plain lists, so truth dicts compare with == like the rest of the truth
+    return {
+        "t_s": t.tolist(),
+        "k1_n_per_m": k1.tolist(),
+        "c1_ns_per_m": c1.tolist(),
+        "x_m": (spec.travel_speed_m_s * (t - timing.run_up_start_s)).tolist(),
+        "step_s": K1_TRACK_STEP_S,
+        "travel_speed_m_s": spec.travel_speed_m_s,
+        "factor": describe_factor(spec.k1_factor),
+        # how long the simulation held the soil constant (None: homogeneous)
+        "held_s": None if spec.k1_factor is None else held_s,
+    }
+
+
+def _held_s(rate_hz: float, contact: str) -> float:
+    """Time over which the simulation holds varying soil constant (s)."""
+    if contact == "bilateral":
+        return max(1, int(np.floor(SOIL_PIECE_S * rate_hz + 1e-9))) / rate_hz
+    return 1.0 / rate_hz
 
 
 def _status(crossed: bool, lifts_off: bool) -> str:
@@ -200,6 +289,9 @@ def _truth(machine, passes, profile, segs, soils, cuts, contact_n, rate, contact
             "contact_force_min_n": f_min,
             "steady_air_fraction": air,
             "expected_status": _status(bool(crossed), bool(lifts)),
+            "k1_track": _k1_track(spec, p, p.run_up_start_s - margin,
+                                  p.run_down_end_s + margin, machine.m1_kg,
+                                  _held_s(rate, contact)),
         })
     return {
         "truth_version": TRUTH_VERSION,
