@@ -22,6 +22,9 @@ ACCEL_TOPICS = {
 }
 SPEED_TOPIC = "/vibrator/speed"
 PASS_TOPIC = "/pass/event"
+#: Contract v2's optional eccentric phase pulse, and its CSV column.
+PHASE_TOPIC = "/vibrator/phase"
+PHASE_COLUMN = "phase_pulse"
 ACCEL_CHANNELS = tuple(ACCEL_TOPICS.values())
 #: CSV column of each accelerometer channel (contract section 2).
 CSV_COLUMNS = {

@@ -20,6 +20,7 @@ from .csv_dialect import DELIMITERS, Sniffed, first_line_fields, is_iso_time, sn
 from .input_map import (
     ACCEL_UNITS,
     PASS_NAME,
+    PHASE_NAME,
     RPM_NAME,
     RPM_UNITS,
     TIME_UNITS,
@@ -31,10 +32,12 @@ from .refusals import csv_refusal
 TIME_COLUMN = "time_s"
 RPM_COLUMN = "vibrator_rpm"
 PASS_COLUMN = "pass"
+PHASE_COLUMN = "phase_pulse"
 #: The unit in the contract's accelerometer column names.
 UNIT_SUFFIX = "_mps2"
 #: Contract column of each channel, by channel name.
-CONTRACT_COLUMN = {**CSV_COLUMNS, RPM_NAME: RPM_COLUMN, PASS_NAME: PASS_COLUMN}
+CONTRACT_COLUMN = {**CSV_COLUMNS, RPM_NAME: RPM_COLUMN, PASS_NAME: PASS_COLUMN,
+                   PHASE_NAME: PHASE_COLUMN}
 
 
 @dataclass(frozen=True)
@@ -96,7 +99,7 @@ def _unit(source: str, column: str, channel: str, input_map: InputMap | None
     factor = unit_factor(unit, channel)
     if factor is None:
         known = (TIME_UNITS if channel == "time" else RPM_UNITS if channel == RPM_NAME
-                 else {"": 1} if channel == PASS_NAME else ACCEL_UNITS)
+                 else {"": 1} if channel in (PASS_NAME, PHASE_NAME) else ACCEL_UNITS)
         raise InputError(source, f"column {column!r}: unit {unit!r} unknown for {channel} "
                          f"(known: {', '.join(k for k in known if k)}); set scale in "
                          f"[input.{channel}]", channel)
@@ -147,7 +150,7 @@ def resolve_layout(path: Path, source: str, input_map: InputMap | None) -> Layou
                     {name: mapped}, given)
         if hit is not None:
             columns[contract] = hit
-        elif name != PASS_NAME:
+        elif name not in (PASS_NAME, PHASE_NAME):
             wanted[name] = contract
     if not any(CSV_COLUMNS[n] in columns for n in ACCEL_CHANNELS):
         _refuse(source, "no accelerometer column (expected one of "

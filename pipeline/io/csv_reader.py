@@ -1,6 +1,7 @@
 """Read a CSV export into a :class:`~pipeline.recording.Recording`.
 
 ``time_s,drum_accel_mps2,frame_front_accel_mps2,frame_rear_accel_mps2,vibrator_rpm[,pass]``
+``[,phase_pulse]``
 
 Other exports (another delimiter, decimal commas, a preamble, units in
 brackets, other column names, ISO times) are laid out by
@@ -20,6 +21,8 @@ what was assumed goes into the processing record.
   sample, masked ``FLAG_NAN``; runs at the rail are masked ``FLAG_CLIPPED``.
 - ``vibrator_rpm`` blanks are gaps between pickup samples, not zeros.
 - ``pass`` (optional): changes of the pass number become start/end markers.
+- ``phase_pulse`` (optional, v2): each row that is 1 after a 0 is a phase
+  pulse at that row's time (:mod:`pipeline.io.pulses`), good to one sample.
 """
 
 from __future__ import annotations
@@ -51,6 +54,7 @@ from .assemble import clip_runs
 from .csv_dialect import sniff
 from .csv_layout import (
     PASS_COLUMN,
+    PHASE_COLUMN,
     RPM_COLUMN,
     TIME_COLUMN,
     Layout,
@@ -61,6 +65,7 @@ from .grid import MAX_GRID_FACTOR, GridError, first_of_each, fit_grid
 from .input_map import InputMap
 from .limits import mask_absurd
 from .machine_file import resolve_machine
+from .pulses import checked_pulses, pulses_from_column
 
 NAME = "csv"
 SUFFIXES = (".csv",)
@@ -266,6 +271,11 @@ def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None,
 
     rec.speed = _speed(data, t_rel, rec)
     rec.pass_markers = _markers(data, t_rel, rec)
+    if PHASE_COLUMN in data:
+        order = np.argsort(t_rel, kind="stable")
+        column = layout.columns[PHASE_COLUMN]
+        raw = pulses_from_column(t_rel[order], data[PHASE_COLUMN][order], rec, column)
+        rec.phase_pulse_t_s = checked_pulses(raw, rec, column, rec.t_end_s)
     rec.record(f"uniform grid {rate:g} Hz, {n_grid} samples")
     try:
         rec.machine, rec.machine_source = resolve_machine(p, machine_file, None)

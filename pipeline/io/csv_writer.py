@@ -1,6 +1,6 @@
 """Write a :class:`~pipeline.recording.Recording` as the contract's CSV export.
 
-``time_s,drum_accel_mps2,frame_front_accel_mps2,frame_rear_accel_mps2,vibrator_rpm[,pass]``,
+``time_s,drum_accel_mps2,frame_front_accel_mps2,frame_rear_accel_mps2,vibrator_rpm[,pass][,phase_pulse]``,
 one row per accelerometer sample, plus ``<stem>.machine.toml`` beside it.
 
 Choices (a DAQ export's conventions):
@@ -13,6 +13,9 @@ Choices (a DAQ export's conventions):
   invalid (NaN) pickup sample is empty too, so it reads back as no sample;
 - ``pass`` is written when the recording has pass markers: ``k`` on rows with
   ``start_k <= time_s < end_k``, 0 elsewhere;
+- ``phase_pulse`` is written when the recording has phase pulses: 1 in the
+  row nearest each pulse, 0 elsewhere, so a pulse is quantized to half a
+  sample period (+-0.5 ms, about +-7.6 degrees at 42 Hz, at 1 kHz);
 - accelerometer values are written with the shortest text that reads back to
   the same float32, rpm with the shortest text of its float64.
 """
@@ -29,6 +32,7 @@ from ..recording import (
     FLAG_DROPPED,
     FLAG_NAN,
     FLAG_TRUNCATED,
+    PHASE_COLUMN,
     Recording,
 )
 from .atomic import atomic_open
@@ -61,6 +65,18 @@ def _pass_column(rec: Recording, times_s: np.ndarray) -> np.ndarray:
     for p in sorted(starts):
         t_end = ends.get(p, np.inf)
         col[(times_s >= starts[p] - 1e-12) & (times_s < t_end - 1e-12)] = p
+    return col
+
+
+def _pulse_column(rec: Recording, t_start_s: float, rate_hz: float,
+                  n_rows: int) -> np.ndarray | None:
+    """1 in the row nearest each phase pulse, else 0; None without pulses."""
+    if rec.phase_pulse_t_s is None:
+        return None
+    col = np.zeros(n_rows, dtype=np.int64)
+    j = np.rint((np.asarray(rec.phase_pulse_t_s, dtype=float) - t_start_s) * rate_hz)
+    j = j[(j >= 0) & (j < n_rows)].astype(np.int64)
+    col[j] = 1
     return col
 
 
@@ -125,9 +141,11 @@ def write_csv(path: str | os.PathLike, recording: Recording, *, machine_file: bo
         order = np.argsort(np.asarray(sp.t_s)[inside], kind="stable")
         rpm[j[inside][order]] = np.asarray(sp.rpm, dtype=float)[inside][order]
     with_pass = bool(recording.pass_markers)
+    pulse = _pulse_column(recording, t_start, rate, n_rows)
     decimals = _time_decimals(t_start, rate)
 
-    header = list(HEADER) + ([PASS_COLUMN] if with_pass else [])
+    header = (list(HEADER) + ([PASS_COLUMN] if with_pass else [])
+              + ([PHASE_COLUMN] if pulse is not None else []))
     with atomic_open(path, "w", encoding="utf-8", newline="") as fh:
         fh.write(",".join(header) + "\n")
         for i0 in range(0, n_rows, int(chunk_rows)):
@@ -139,6 +157,8 @@ def write_csv(path: str | os.PathLike, recording: Recording, *, machine_file: bo
             cols.append(_text(rpm[i0:i1]))
             if with_pass:
                 cols.append(_pass_column(recording, times).astype(str))
+            if pulse is not None:
+                cols.append(pulse[i0:i1].astype(str))
             rows = zip(*(c.tolist() for c in cols), strict=True)
             fh.write("\n".join(",".join(r) for r in rows) + "\n")
     if machine_file:

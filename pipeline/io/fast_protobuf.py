@@ -1,4 +1,5 @@
-"""A fast, batched decoder for the contract's ``roller.AccelBlock`` and ``roller.SpeedSample``.
+"""A fast, batched decoder for the contract's ``roller.AccelBlock``, ``roller.SpeedSample``
+and ``roller.PhasePulse``.
 
 The generic path decodes one message at a time (``mcap_protobuf``'s decoder,
 then the fields read one by one into the collector); for a log of hours that
@@ -41,7 +42,7 @@ from mcap.decoder import DecoderFactory
 from mcap.records import Schema
 from mcap_protobuf.decoder import DecoderFactory as ProtobufDecoderFactory
 
-from .schemas import ACCEL_BLOCK, SPEED_SAMPLE, file_descriptor_proto
+from .schemas import ACCEL_BLOCK, PHASE_PULSE, SPEED_SAMPLE, file_descriptor_proto
 
 _MAX_FIELD = (1 << 29) - 1  # largest valid field number
 #: Layouts tried per batch before the batch is left to the generic decoder.
@@ -57,6 +58,7 @@ SPECS: dict[str, dict[int, tuple[str, str]]] = {
     ACCEL_BLOCK: {1: ("t0_ns", _INT64), 2: ("rate_hz", _DOUBLE), 3: ("samples", _FLOATS),
                   4: ("seq", _UINT64), 5: ("sensor", _STRING)},
     SPEED_SAMPLE: {1: ("t_ns", _INT64), 2: ("rpm", _DOUBLE)},
+    PHASE_PULSE: {1: ("t_ns", _INT64)},
 }
 
 
@@ -197,7 +199,7 @@ class Batch:
 
 
 def decode_batch(payloads: list[bytes], name: str) -> Batch:
-    """Decode payloads of message ``name`` (``roller.AccelBlock`` or ``roller.SpeedSample``).
+    """Decode payloads of message ``name`` (a key of :data:`SPECS`).
 
     Raises
     ------
@@ -343,7 +345,7 @@ def fast_decoder(name: str, generic: Callable[[bytes], Any]) -> Callable[[bytes]
 
 
 class FastProtobufDecoderFactory(DecoderFactory):
-    """Fast decoders for ``roller.AccelBlock`` and ``roller.SpeedSample``; None otherwise.
+    """Fast decoders for the messages of :data:`SPECS`; None otherwise.
 
     Put it before the generic ``mcap_protobuf`` factory: for any other schema,
     or one not exactly the contract's, it returns None and the generic factory
@@ -383,15 +385,18 @@ class BatchCollector:
         (decode, add, count failures); a batch the fast path cannot read goes
         through it message by message, in order.
     speed_topic : str
+    phase_topic : str, optional
+        The phase pulse's topic; its ``t_ns`` go to ``col.phase_t_ns``.
     batch : int
         Messages per topic decoded together.
     """
 
     def __init__(self, col: Any, slow: Callable[[str, Callable, Any], None],
-                 speed_topic: str, batch: int = BATCH) -> None:
+                 speed_topic: str, phase_topic: str | None = None, batch: int = BATCH) -> None:
         self.col = col
         self.slow = slow
         self.speed_topic = speed_topic
+        self.phase_topic = phase_topic
         self.batch = batch
         self.pending: dict[str, tuple[Callable, list]] = {}
 
@@ -408,7 +413,8 @@ class BatchCollector:
             self.flush(topic)  # another decoder on this topic: keep the file order
         name = getattr(decode, "fast_schema", None)
         if name is None or not (topic in self.col.blocks and name == ACCEL_BLOCK
-                                or topic == self.speed_topic and name == SPEED_SAMPLE):
+                                or topic == self.speed_topic and name == SPEED_SAMPLE
+                                or topic == self.phase_topic and name == PHASE_PULSE):
             return False
         self.pending[topic] = (decode, [message])
         if self.batch <= 1:
@@ -431,6 +437,8 @@ class BatchCollector:
             if name == ACCEL_BLOCK:
                 _append_blocks(self.col.blocks[t], b,
                                [getattr(m, "channel_id", 0) for m in messages])
+            elif name == PHASE_PULSE:
+                self.col.phase_t_ns.frombytes(b.fields["t_ns"].tobytes())
             else:
                 self.col.speed_t_ns.frombytes(b.fields["t_ns"].tobytes())
                 self.col.speed_rpm.frombytes(b.fields["rpm"].tobytes())

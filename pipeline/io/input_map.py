@@ -17,7 +17,8 @@ An ``[input]`` table, in the machine file or in a profile named by
     time_format = "seconds"             # or "iso" (ISO 8601 times: absolute)
 
 Channels: ``drum_accel``, ``frame_front_accel``, ``frame_rear_accel``,
-``vibrator_rpm`` and ``pass``. A contract value is ``raw * scale - offset``.
+``vibrator_rpm``, ``pass`` and ``phase_pulse`` (each row or sample above 0.5
+after one that is not is a pulse). A contract value is ``raw * scale - offset``.
 The table is strict: an unknown key names the closest known one.
 ``docs/input_mapping.md`` documents the ready profiles.
 """
@@ -37,7 +38,10 @@ from .strict import did_you_mean, unknown_keys
 ACCEL_NAMES = ("drum_accel", "frame_front_accel", "frame_rear_accel")
 RPM_NAME = "vibrator_rpm"
 PASS_NAME = "pass"
-CHANNEL_NAMES = (*ACCEL_NAMES, RPM_NAME, PASS_NAME)
+#: Contract v2's eccentric phase pulse: a topic whose messages (or whose field's
+#: rising edges above 0.5) are pulses, or a 0/1 column.
+PHASE_NAME = "phase_pulse"
+CHANNEL_NAMES = (*ACCEL_NAMES, RPM_NAME, PASS_NAME, PHASE_NAME)
 CHANNEL_KEYS = ("topic", "column", "field", "time", "time_unit", "scale", "offset")
 CSV_KEYS = ("delimiter", "decimal", "time_column", "time_format", "header_row")
 TABLE_KEYS = (*CHANNEL_NAMES, "csv")
@@ -59,7 +63,7 @@ def unit_factor(unit: str, channel: str) -> float | None:
     """Factor from ``unit`` to the contract unit of ``channel``; None if unknown."""
     table = (RPM_UNITS if channel == RPM_NAME else
              TIME_UNITS if channel == "time" else
-             {"": 1.0, "-": 1.0} if channel == PASS_NAME else ACCEL_UNITS)
+             {"": 1.0, "-": 1.0} if channel in (PASS_NAME, PHASE_NAME) else ACCEL_UNITS)
     return table.get(unit.strip().lower() if channel == RPM_NAME else unit.strip())
 
 

@@ -22,6 +22,7 @@ from ..recording import (
     ACCEL_TOPICS,
     FLAG_TRUNCATED,
     PASS_TOPIC,
+    PHASE_TOPIC,
     SPEED_TOPIC,
     PassMarker,
     Recording,
@@ -29,6 +30,7 @@ from ..recording import (
 )
 from .assemble import Assembled, BlockLog, assemble_channel
 from .clock import clock_steps, correct_uncounted, describe, place_far_channels
+from .pulses import checked_pulses
 
 #: Speed samples timed this far outside the accelerometer data are not believed (s).
 STRAY_S = 60.0
@@ -66,6 +68,12 @@ def correct_clock(col: Any, built: dict[str, Assembled | None], pending: Pending
             pending.append((SPEED_TOPIC, describe(n, "speed sample(s)", shift, names, before),
                             int(t[i])))
         col.speed_t_ns = array("q", t.tobytes())
+    if len(col.phase_t_ns):
+        t, applied = correct_uncounted(np.frombuffer(col.phase_t_ns, dtype=np.int64), steps)
+        for i, n, before, shift, names in applied:
+            pending.append((PHASE_TOPIC, describe(n, "phase pulse(s)", shift, names, before),
+                            int(t[i])))
+        col.phase_t_ns = array("q", t.tobytes())
     if col.passes:
         t, applied = correct_uncounted(np.array([p[0] for p in col.passes], np.int64), steps)
         for i, n, before, shift, names in applied:
@@ -117,6 +125,18 @@ def speed_series(col: Any, t0_ns: int, rec: Recording) -> SpeedSeries | None:
         rec.warn(f"{int(bad.sum())} invalid speed sample(s) (NaN/null)", SPEED_TOPIC,
                  float(t_s[bad][0]))
     return SpeedSeries(t_s, rpm)
+
+
+def phase_pulses(col: Any, t0_ns: int, rec: Recording, topic: str) -> np.ndarray | None:
+    """The phase pulse instants (s from ``t0_ns``), checked (:mod:`.pulses`); None
+    when the log has no pulse channel."""
+    if not len(col.phase_t_ns):
+        if col.phase_seen:
+            rec.warn("phase pulse channel without a readable pulse: the tracker uses the "
+                     "speed alone", topic, 0.0)
+        return None
+    t_s = (np.frombuffer(col.phase_t_ns, dtype=np.int64) - t0_ns) / 1e9
+    return checked_pulses(t_s, rec, topic, rec.t_end_s)
 
 
 def markers(col: Any, t0_ns: int, rec: Recording) -> list[PassMarker]:

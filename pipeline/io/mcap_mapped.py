@@ -19,16 +19,16 @@ from mcap.records import Schema
 from mcap_protobuf.decoder import DecoderFactory as ProtobufDecoderFactory
 from mcap_ros2.decoder import DecoderFactory as Ros2DecoderFactory
 
-from ..recording import ACCEL_TOPICS, PASS_TOPIC, SPEED_TOPIC
+from ..recording import ACCEL_TOPICS, PASS_TOPIC, PHASE_TOPIC, SPEED_TOPIC
 from .cdr_fast import FastCdr, Unsupported
-from .input_map import LOG_TIME, PASS_NAME, RPM_NAME, InputMap
+from .input_map import LOG_TIME, PASS_NAME, PHASE_NAME, RPM_NAME, InputMap
 from .per_sample import SampleCollector, assemble_samples
 
 #: The contract topic of each channel a mapping may name.
 #: Messages of a ROS 2 topic read at once.
 BATCH = 8192
 CONTRACT_TOPIC = {**{name: topic for topic, name in ACCEL_TOPICS.items()},
-                  RPM_NAME: SPEED_TOPIC, PASS_NAME: PASS_TOPIC}
+                  RPM_NAME: SPEED_TOPIC, PASS_NAME: PASS_TOPIC, PHASE_NAME: PHASE_TOPIC}
 
 
 class Mapped:
@@ -151,6 +151,13 @@ class Mapped:
         if PASS_NAME in self.samples.series:
             t_ns, p = self.samples.arrays(PASS_NAME)
             col.passes.extend(pass_events(t_ns, p))
+        m = self.map.channels.get(PHASE_NAME)
+        if m is not None and m.topic:
+            col.phase_seen = True
+            if PHASE_NAME in self.samples.series:
+                # a message is one pulse, unless its field says 0 (a switch's open state)
+                t_ns, v = self.samples.arrays(PHASE_NAME)
+                col.phase_t_ns.frombytes(t_ns[np.nan_to_num(v) > 0.5].tobytes())
 
     def describe(self) -> str:
         assert self.map is not None

@@ -39,6 +39,7 @@ from ..model.machine import MachineError
 from ..recording import (
     ACCEL_TOPICS,
     PASS_TOPIC,
+    PHASE_TOPIC,
     SPEED_TOPIC,
     Recording,
 )
@@ -54,18 +55,19 @@ from .mcap_channels import (
     markers,
     missing,
     pad_truncated,
+    phase_pulses,
     speed_series,
 )
 from .mcap_mapped import Mapped, find_decoder
 from .mcap_scan import MAGIC, PARSE_ERRORS, ScanState, scan_records, summary_definitions
 from .refusals import mcap_refusal
 from .regular import open_regular, sha256_of
-from .schemas import ACCEL_BLOCK, PASS_EVENT, SPEED_SAMPLE
+from .schemas import ACCEL_BLOCK, PASS_EVENT, PHASE_PULSE, SPEED_SAMPLE
 
 NAME = "mcap"
 SUFFIXES = (".mcap",)
 EXPECTED_SCHEMA = {**dict.fromkeys(ACCEL_TOPICS, ACCEL_BLOCK), SPEED_TOPIC: SPEED_SAMPLE,
-                   PASS_TOPIC: PASS_EVENT}
+                   PASS_TOPIC: PASS_EVENT, PHASE_TOPIC: PHASE_PULSE}
 METADATA_NAME = "roller"
 # What decoding and field extraction of one damaged message can raise.
 _DECODE_ERRORS = PARSE_ERRORS + (DecodeError, TypeError, AttributeError, KeyError)
@@ -126,6 +128,8 @@ class _Collector:
         self.speed_t_ns = array("q")
         self.speed_rpm = array("d")
         self.passes: list[tuple[int, int, str]] = []
+        self.phase_t_ns = array("q")
+        self.phase_seen = False  # a /vibrator/phase channel (or mapped topic) exists
         self.metadata: dict[str, str] | None = None
         #: (byte offset, log time of the last message before) of a differing copy
         self.metadata_conflict: tuple[int, int | None] | None = None
@@ -144,6 +148,8 @@ class _Collector:
         elif topic == PASS_TOPIC:
             self.passes.append((int(_field(obj, "t_ns")), int(_field(obj, "pass")),
                                 str(_field(obj, "event") or "")))
+        elif topic == PHASE_TOPIC:
+            self.phase_t_ns.append(int(_field(obj, "t_ns")))
 
 
 def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None,
@@ -237,6 +243,8 @@ def _recording(p: Path, sha: str, size: int, col: _Collector, state: ScanState,
                 rec.sensors[name] = built[name].sensor
     rec.speed = speed_series(col, t0_ns, rec)
     rec.pass_markers = markers(col, t0_ns, rec)
+    rec.phase_pulse_t_s = phase_pulses(col, t0_ns, rec, mapped.topic_of("phase_pulse",
+                                                                        PHASE_TOPIC))
     _cut(rec, state, size)
     if col.metadata_conflict is not None:
         offset, t_ns = col.metadata_conflict
@@ -327,7 +335,7 @@ def _collect(fh, state: ScanState, mapped: Mapped) -> tuple[_Collector, dict]:
             entry = bad.setdefault(topic, [0, rec.log_time, f"{type(err).__name__}: {err}"])
             entry[0] += 1
 
-    batch = BatchCollector(col, slow, SPEED_TOPIC)
+    batch = BatchCollector(col, slow, SPEED_TOPIC, PHASE_TOPIC)
     # Definitions from the summary first: the data section's copies may be damaged.
     for rec in itertools.chain(summary_definitions(fh, state.size), scan_records(fh, state)):
         if isinstance(rec, Message):
@@ -348,6 +356,7 @@ def _collect(fh, state: ScanState, mapped: Mapped) -> tuple[_Collector, dict]:
                 continue  # repeated in the summary
             schema = schemas.get(rec.schema_id)
             topics.setdefault(rec.topic, (schema.name if schema else "", rec.message_encoding))
+            col.phase_seen |= rec.topic == PHASE_TOPIC and not mapped.leaves_out(PHASE_TOPIC)
             if mapped.takes(rec.topic):
                 chans[rec.id] = (rec.topic, mapped.decoder(rec, schemas, unusable))
             elif rec.topic not in EXPECTED_SCHEMA or mapped.leaves_out(rec.topic):

@@ -1,9 +1,10 @@
 """Write a :class:`~pipeline.recording.Recording` as a contract MCAP log.
 
 Topics ``/drum/accel``, ``/frame/front/accel``, ``/frame/rear/accel``
-(``roller.AccelBlock``), ``/vibrator/speed`` (``roller.SpeedSample``) and
-optionally ``/pass/event`` (``roller.PassEvent``), plus the ``roller``
-metadata record, through the official ``mcap`` writer. The output is
+(``roller.AccelBlock``), ``/vibrator/speed`` (``roller.SpeedSample``),
+optionally ``/pass/event`` (``roller.PassEvent``) and ``/vibrator/phase``
+(``roller.PhasePulse``, when the recording has phase pulses), plus the
+``roller`` metadata record, through the official ``mcap`` writer. The output is
 deterministic: the same recording and options give the same bytes.
 """
 
@@ -24,6 +25,7 @@ from ..recording import (
     FLAG_NAN,
     FLAG_TRUNCATED,
     PASS_TOPIC,
+    PHASE_TOPIC,
     SPEED_TOPIC,
     Recording,
 )
@@ -55,6 +57,7 @@ class _Encoder:
             self._accel = schemas.message_class(schemas.ACCEL_BLOCK)
             self._speed = schemas.message_class(schemas.SPEED_SAMPLE)
             self._pass = schemas.message_class(schemas.PASS_EVENT)
+            self._phase = schemas.message_class(schemas.PHASE_PULSE)
 
     def accel(self, t0_ns: int, rate_hz: float, samples: np.ndarray, seq: int,
               sensor: str) -> bytes:
@@ -79,6 +82,12 @@ class _Encoder:
             return f'{{"t_ns":{t_ns},"pass":{int(pass_no)},"event":{_json_str(event)}}}'.encode()
         msg = self._pass(**{"t_ns": t_ns, "pass": int(pass_no), "event": event})
         return msg.SerializeToString(deterministic=True)
+
+
+    def phase_pulse(self, t_ns: int) -> bytes:
+        if self.json:
+            return f'{{"t_ns":{t_ns}}}'.encode()
+        return self._phase(t_ns=t_ns).SerializeToString(deterministic=True)
 
 
 def _json_str(s: str) -> str:
@@ -125,6 +134,15 @@ def _pass_messages(rec: Recording, rank: int,
     for i, m in enumerate(markers):
         t_ns = _ns(rec.t0_ns, m.t_s)
         yield max(0, t_ns), rank, i, enc.pass_event(t_ns, m.pass_no, m.event)
+
+
+def _phase_messages(rec: Recording, rank: int,
+                    enc: _Encoder) -> Iterator[tuple[int, int, int, bytes]]:
+    """One message per pulse, in the recording's order (a logger writes each as
+    it comes, so an out-of-order pulse stays out of order)."""
+    for i, t_s in enumerate(np.asarray(rec.phase_pulse_t_s, dtype=float)):
+        t_ns = _ns(rec.t0_ns, t_s)
+        yield max(0, t_ns), rank, i, enc.phase_pulse(t_ns)
 
 
 def write_mcap(
@@ -176,6 +194,9 @@ def write_mcap(
         Write the ``roller`` metadata record from ``recording.machine``
         (skipped when the recording has no machine).
 
+    The recording's ``phase_pulse_t_s``, when not None, goes on
+    ``/vibrator/phase``, one ``roller.PhasePulse`` per pulse.
+
     Notes
     -----
     Payload times: ``t0_ns = recording.t0_ns + round(t_s * 1e9)``. A block's
@@ -190,6 +211,7 @@ def write_mcap(
     if int(block_samples) < 1:
         raise ValueError(f"block_samples {block_samples!r} must be >= 1")
     enc = _Encoder(encoding)
+    pulses = recording.phase_pulse_t_s is not None
     if encoding == "json":
         schema_enc, msg_enc = "jsonschema", "json"
 
@@ -199,7 +221,7 @@ def write_mcap(
         schema_enc, msg_enc = "protobuf", "protobuf"
 
         def schema_data(name: str) -> bytes:
-            return schemas.file_descriptor_set_bytes()
+            return schemas.file_descriptor_set_bytes(phase_pulse=pulses)
 
     with atomic_open(path, "wb") as fh:
         writer = Writer(
@@ -217,8 +239,9 @@ def write_mcap(
         if metadata and recording.machine is not None:
             # Written first so that a log cut short still names its machine.
             writer.add_metadata(METADATA_NAME, dict(recording.machine.to_mapping()))
+        names = schemas.SCHEMA_NAMES + ((schemas.PHASE_PULSE,) if pulses else ())
         schema_ids = {name: writer.register_schema(name, schema_enc, schema_data(name))
-                      for name in schemas.SCHEMA_NAMES}
+                      for name in names}
         streams = []
         rank = 0
         channel_ids: dict[int, int] = {}
@@ -237,6 +260,11 @@ def write_mcap(
             channel_ids[rank] = writer.register_channel(
                 PASS_TOPIC, msg_enc, schema_ids[schemas.PASS_EVENT])
             streams.append(_pass_messages(recording, rank, enc))
+        rank += 1
+        if pulses:
+            channel_ids[rank] = writer.register_channel(
+                PHASE_TOPIC, msg_enc, schema_ids[schemas.PHASE_PULSE])
+            streams.append(_phase_messages(recording, rank, enc))
         for log_time, r, seq, payload in heapq.merge(*streams):
             writer.add_message(channel_ids[r], log_time=log_time, data=payload,
                                publish_time=log_time, sequence=seq & 0xFFFFFFFF)

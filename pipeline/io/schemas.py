@@ -1,9 +1,12 @@
 """The contract's message schemas: JSON Schema documents and protobuf descriptors.
 
-Both encodings describe the same three messages (package ``roller``):
-``AccelBlock``, ``SpeedSample`` and ``PassEvent``. The protobuf schema is a
-``FileDescriptorSet`` built in code from ``descriptor_pb2`` (no ``protoc``
-step); message classes come from ``message_factory.GetMessageClass``.
+Both encodings describe the same messages (package ``roller``):
+``AccelBlock``, ``SpeedSample`` and ``PassEvent``, and contract v2's optional
+``PhasePulse``. The protobuf schema is a ``FileDescriptorSet`` built in code
+from ``descriptor_pb2`` (no ``protoc`` step); message classes come from
+``message_factory.GetMessageClass``. A log without the phase pulse gets the
+``roller.proto`` of the first three messages only, so such logs stay the
+bytes they were before ``PhasePulse`` existed.
 
 Readers never use these classes: they decode with the schema found in the
 file. Writers and tests use them.
@@ -20,6 +23,8 @@ PACKAGE = "roller"
 ACCEL_BLOCK = "roller.AccelBlock"
 SPEED_SAMPLE = "roller.SpeedSample"
 PASS_EVENT = "roller.PassEvent"
+PHASE_PULSE = "roller.PhasePulse"
+#: Schemas every contract log registers; PHASE_PULSE only a log with the pulse.
 SCHEMA_NAMES = (ACCEL_BLOCK, SPEED_SAMPLE, PASS_EVENT)
 PROTO_FILE_NAME = "roller.proto"
 
@@ -42,6 +47,9 @@ _FIELDS: dict[str, tuple[tuple[str, int, int, int], ...]] = {
         ("t_ns", 1, _F.TYPE_INT64, _F.LABEL_OPTIONAL),
         ("pass", 2, _F.TYPE_INT32, _F.LABEL_OPTIONAL),
         ("event", 3, _F.TYPE_STRING, _F.LABEL_OPTIONAL),
+    ),
+    "PhasePulse": (
+        ("t_ns", 1, _F.TYPE_INT64, _F.LABEL_OPTIONAL),
     ),
 }
 
@@ -86,6 +94,16 @@ JSON_SCHEMAS: dict[str, dict] = {
         },
         "required": ["t_ns", "pass", "event"],
     },
+    PHASE_PULSE: {
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "title": PHASE_PULSE,
+        "description": "The eccentric passing its reference angle phase_ref_rad.",
+        "type": "object",
+        "properties": {
+            "t_ns": {"type": "integer", "description": "ns since the UNIX epoch"},
+        },
+        "required": ["t_ns"],
+    },
 }
 
 
@@ -95,11 +113,14 @@ def json_schema_bytes(name: str) -> bytes:
 
 
 @cache
-def file_descriptor_proto() -> descriptor_pb2.FileDescriptorProto:
-    """The ``roller.proto`` file descriptor (proto3, ``samples`` packed)."""
+def file_descriptor_proto(phase_pulse: bool = True) -> descriptor_pb2.FileDescriptorProto:
+    """The ``roller.proto`` file descriptor (proto3, ``samples`` packed); without
+    ``PhasePulse`` when ``phase_pulse`` is false."""
     fdp = descriptor_pb2.FileDescriptorProto(name=PROTO_FILE_NAME, package=PACKAGE,
                                              syntax="proto3")
     for msg_name, msg_fields in _FIELDS.items():
+        if msg_name == "PhasePulse" and not phase_pulse:
+            continue
         msg = fdp.message_type.add(name=msg_name)
         for name, number, ftype, label in msg_fields:
             f = msg.field.add(name=name, number=number, type=ftype, label=label,
@@ -110,10 +131,11 @@ def file_descriptor_proto() -> descriptor_pb2.FileDescriptorProto:
 
 
 @cache
-def file_descriptor_set_bytes() -> bytes:
-    """Schema data of a ``protobuf`` MCAP schema record: a serialized ``FileDescriptorSet``."""
+def file_descriptor_set_bytes(phase_pulse: bool = False) -> bytes:
+    """Schema data of a ``protobuf`` MCAP schema record: a serialized
+    ``FileDescriptorSet``, with ``PhasePulse`` for a log that carries it."""
     fds = descriptor_pb2.FileDescriptorSet()
-    fds.file.append(file_descriptor_proto())
+    fds.file.append(file_descriptor_proto(phase_pulse))
     return fds.SerializeToString(deterministic=True)
 
 

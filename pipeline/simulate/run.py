@@ -24,7 +24,7 @@ from .profiles import (
     speed,
     theta_on_grid,
 )
-from .sensors import SensorSpec, accel_channels, pickup_samples
+from .sensors import SensorSpec, accel_channels, phase_pulses, pickup_samples
 from .soil import describe_factor
 
 #: Operating speed over omega_n3 that counts as a clear crossing of the resonance.
@@ -41,6 +41,8 @@ TRUTH_VERSION = 2
 SOIL_PIECE_S = 0.01
 #: Spacing of the along-pass soil truth, ``k1_track`` (s).
 K1_TRACK_STEP_S = 0.05
+#: Spacing of the true shaft angle in the truth of a log with the phase pulse (s).
+THETA_TRUTH_STEP_S = 0.01
 
 
 def _oversample(omega_max_rad_s: float, rate_hz: float) -> int:
@@ -121,6 +123,10 @@ def simulate_run(
     omega_f, domega_f = speed(profile, t_f)
     theta_f = theta_on_grid(omega_f, dt_f)
     force_f = eccentric_force_n(machine.m0r_kgm, omega_f, domega_f, theta_f)
+    pulses_true = (phase_pulses(theta_f, dt_f, machine.phase_ref_rad)
+                   if sensors.phase_pulse else None)
+    theta_truth = _theta_truth(theta_f, omega_f, dt_f, n_out / rate) if sensors.phase_pulse \
+        else None
     del omega_f, domega_f, theta_f
 
     cuts = _boundaries(profile, n_out, rate)
@@ -151,6 +157,12 @@ def simulate_run(
     channels, clipped = accel_channels(sensors, accel, rng)
     t_sp, rpm = pickup_samples(sensors, n_out / rate,
                                lambda t: speed(profile, t)[0], rng)
+    pulses_logged = None
+    if pulses_true is not None:
+        # drawn last, so a log with the pulse has the same noise as one without
+        pulses_logged = (pulses_true + machine.phase_pulse_delay_s
+                         + sensors.phase_pulse_jitter_s * rng.standard_normal(pulses_true.size))
+        pulses_logged = pulses_logged[(pulses_logged >= 0.0) & (pulses_logged < n_out / rate)]
     markers = []
     for k, p in enumerate(profile.passes, start=1):
         markers.append(PassMarker(p.run_up_start_s - marker_margin_s, k, "start"))
@@ -160,10 +172,32 @@ def simulate_run(
         machine_source="simulator", channels=channels, speed=SpeedSeries(t_sp, rpm),
         pass_markers=markers,
         sensors={name: ch.sensor for name, ch in channels.items()},
+        phase_pulse_t_s=pulses_logged,
     )
     truth = _truth(machine, passes, profile, segs, soils, cuts, contact_n, rate, contact,
                    w_load, marker_margin_s, sensors, seed, t0_ns, n_out, clipped, sub)
+    if pulses_true is not None:
+        truth["phase_pulse"] = {
+            "phase_ref_rad": machine.phase_ref_rad,
+            "delay_s": machine.phase_pulse_delay_s,
+            "jitter_s": sensors.phase_pulse_jitter_s,
+            "true_t_s": pulses_true.tolist(),
+            "logged_t_s": pulses_logged.tolist(),
+            **theta_truth,
+        }
     return rec, truth
+
+
+def _theta_truth(theta_f: np.ndarray, omega_f: np.ndarray, dt_f: float,
+                 duration_s: float) -> dict:
+    """The true shaft angle and speed every :data:`THETA_TRUTH_STEP_S` (plain lists).
+
+    ``theta`` is the force's angle: ``F = m0r (omega^2 sin theta - domega/dt cos theta)``.
+    """
+    t = np.arange(0.0, duration_s, THETA_TRUTH_STEP_S)
+    grid = np.arange(theta_f.size) * dt_f
+    return {"theta_t_s": t.tolist(), "theta_rad": np.interp(t, grid, theta_f).tolist(),
+            "omega_rad_s": np.interp(t, grid, omega_f).tolist()}
 
 
 def soil_along_pass(spec: PassSpec, run_up_start_s: float, t_s: np.ndarray,

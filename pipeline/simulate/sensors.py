@@ -53,6 +53,13 @@ class SensorSpec:
         Drop the block holding time ``t_s`` (s from the first sample) of ``channel``.
     nan_samples : tuple of (channel, t_s)
         Make the sample at ``t_s`` of ``channel`` NaN.
+    phase_pulse : bool
+        Log the eccentric's phase pulse (contract v2 ``/vibrator/phase``): one
+        pulse per revolution where ``theta = phase_ref_rad (mod 2 pi)``, late by
+        the machine's ``phase_pulse_delay_s``.
+    phase_pulse_jitter_s : float
+        RMS of the pulse's timing scatter (s): about 1e-5 for a logger that
+        timestamps the edge; the CSV writer's one-sample rounding comes on top.
     """
 
     accel_rate_hz: float = 1000.0
@@ -70,8 +77,12 @@ class SensorSpec:
     block_samples: int = 100
     dropped_blocks: tuple[tuple[str, float], ...] = ()
     nan_samples: tuple[tuple[str, float], ...] = ()
+    phase_pulse: bool = False
+    phase_pulse_jitter_s: float = 0.0
 
     def __post_init__(self) -> None:
+        if not self.phase_pulse_jitter_s >= 0:
+            raise ValueError(f"phase_pulse_jitter_s = {self.phase_pulse_jitter_s}: must be >= 0")
         if self.accel_rate_hz < 200:
             raise ValueError(f"accel_rate_hz = {self.accel_rate_hz}: the contract needs >= 200")
         if not 10 <= self.speed_rate_hz <= 100:
@@ -103,6 +114,8 @@ class SensorSpec:
             "block_samples": self.block_samples,
             "dropped_blocks": [[c, t] for c, t in self.dropped_blocks],
             "nan_samples": [[c, t] for c, t in self.nan_samples],
+            **({"phase_pulse": True, "phase_pulse_jitter_s": self.phase_pulse_jitter_s}
+               if self.phase_pulse else {}),
         }
 
 
@@ -198,3 +211,34 @@ def pickup_samples(
     noisy = rpm + spec.speed_noise_rpm * rng.standard_normal(n)
     # a still shaft gives no pulses: the pickup reads exactly 0
     return t, np.where(rpm > 0.0, np.maximum(np.round(noisy), 0.0), 0.0)
+
+
+def phase_pulses(theta_rad: np.ndarray, dt_s: float, phase_ref_rad: float) -> np.ndarray:
+    """True instants (s) where the shaft angle passes ``phase_ref_rad (mod 2 pi)``.
+
+    Parameters
+    ----------
+    theta_rad : ndarray
+        Shaft angle ``theta`` (rad) on a uniform grid from ``t = 0``,
+        non-decreasing (the shaft never turns back).
+    dt_s : float
+        Grid step (s).
+    phase_ref_rad : float
+        The reference angle (rad).
+
+    Notes
+    -----
+    Linear interpolation of ``theta`` between grid points: its error is
+    ``domega/dt h^2 / 8``, below 1e-5 rad for a 140 rad/s^2 run-up on the
+    simulator's sub-millisecond grid, a few ns of pulse time.
+    """
+    two_pi = 2.0 * np.pi
+    k0 = np.ceil((theta_rad[0] - phase_ref_rad) / two_pi)
+    k1 = np.floor((theta_rad[-1] - phase_ref_rad) / two_pi)
+    if k1 < k0:
+        return np.zeros(0)
+    targets = phase_ref_rad + two_pi * np.arange(k0, k1 + 1)
+    j = np.clip(np.searchsorted(theta_rad, targets, side="left"), 1, theta_rad.size - 1)
+    lo, hi = theta_rad[j - 1], theta_rad[j]
+    frac = np.where(hi > lo, (targets - lo) / np.where(hi > lo, hi - lo, 1.0), 1.0)
+    return (j - 1 + frac) * dt_s
