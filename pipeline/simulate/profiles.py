@@ -60,6 +60,11 @@ class PassSpec:
         out); None for homogeneous soil.
     travel_speed_m_s : float
         The roller's travel speed over the pass (m/s), for distances along it.
+    marked_span : {"vibration", "steady"}
+        Where the log's pass markers lie: around the run-up, steady part and
+        run-down (``vibration``), or inside the steady part (``steady``: the
+        vibrator was started before the lane and stopped after it, so the pass
+        as logged has neither run-up nor run-down).
     """
 
     k1_n_per_m: float
@@ -72,8 +77,12 @@ class PassSpec:
     wander_frac: float = 0.003
     k1_factor: Callable[[np.ndarray], np.ndarray] | None = None
     travel_speed_m_s: float = 1.1
+    marked_span: str = "vibration"
 
     def __post_init__(self) -> None:
+        if self.marked_span not in ("vibration", "steady"):
+            raise ValueError(f"PassSpec.marked_span = {self.marked_span!r}: expected "
+                             "'vibration' or 'steady'")
         for name in ("k1_n_per_m", "omega_op_rad_s", "run_up_s", "run_down_s", "steady_s",
                      "travel_speed_m_s"):
             if not getattr(self, name) > 0:

@@ -21,6 +21,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from .profiles import PassSpec
+
 
 def _check_speed(v: float) -> None:
     if not v > 0:
@@ -213,3 +215,30 @@ def describe_factor(factor) -> dict | None:
     if hasattr(factor, "as_dict"):
         return factor.as_dict()
     return {"kind": "callable", "name": getattr(factor, "__name__", type(factor).__name__)}
+def soil_along_pass(spec: PassSpec, run_up_start_s: float, t_s: np.ndarray,
+                    m1_kg: float) -> tuple[np.ndarray, np.ndarray]:
+    """``k1(t)`` (N/m) and ``c1(t) = 2 zeta sqrt(k1(t) m1)`` (N s/m) of a pass.
+
+    Parameters
+    ----------
+    spec : PassSpec
+    run_up_start_s : float
+        The pass's run-up start on the log's time axis (s).
+    t_s : ndarray
+        Times on the log's time axis (s).
+    m1_kg : float
+        Drum mass (kg).
+    """
+    t = np.asarray(t_s, dtype=float)
+    if spec.k1_factor is None:
+        factor = np.ones_like(t)
+    else:
+        factor = np.asarray(spec.k1_factor(t - run_up_start_s), dtype=float)
+        bad = ~(np.isfinite(factor) & (factor > 0))
+        if factor.shape != t.shape or bad.any():
+            where = (f"at t = {t[np.argmax(bad)]:.3f} s" if factor.shape == t.shape
+                     else f"shape {factor.shape} for {t.shape} times")
+            raise ValueError(f"PassSpec.k1_factor must give finite factors > 0 for an "
+                             f"array of times: {where}")
+    k1 = spec.k1_n_per_m * factor
+    return k1, 2.0 * spec.zeta * np.sqrt(k1 * m1_kg)

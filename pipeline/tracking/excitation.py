@@ -14,6 +14,12 @@
    ``omega_on_rad_s``, or in a stretch of shaft speed where the drum never
    shows the excitation tone, ``vibrating`` is False and ``omega`` is 0.
 
+With the eccentric's phase pulse (contract v2) in a pass, each pulse is a
+measurement of the shaft angle itself (:mod:`.pulse_phase`): the filter steps
+finely throughout, ``theta`` becomes the force's absolute angle
+(``phase_absolute``) and its timing scatter gives ``phase_std_rad``; the
+pickup and the drum still inform the speed between the pulses.
+
 Without a pickup (or pickup samples in a pass) the drum's strongest spectral
 line is the demodulation reference and the drum reading the only measurement;
 its resonance bias is then not weighted down. Without a drum channel the
@@ -34,8 +40,9 @@ from scipy.ndimage import (
 
 from ..recording import PassWindow, Recording
 from .drum_frequency import DrumFrequency, PickupSamples, drum_frequency, drum_reference
-from .kalman import Q_JERK, filter_steps, smooth_speed
+from .kalman import Q_JERK, PhaseMeasurements, filter_steps, smooth_speed
 from .lag import estimate_lag, pickup_noise_var
+from .pulse_phase import PulsePhase, pulse_phase
 from .types import Excitation
 
 #: Frame rate of the tracker (Hz).
@@ -144,13 +151,41 @@ def track_excitation(
     lag_std_used = lag_std if np.isfinite(lag_std) else FALLBACK_LAG_STD_S
     out = []
     for w, t, pk, dr in zip(windows, frames, pickups, drums, strict=True):
+        pp = _pulses(recording, t, pk, lag)
         out.append(_track_one(w, t, dt, pk, dr, lag, lag_std, lag_std_used, var_p,
-                              omega_on_rad_s, q_jerk))
+                              omega_on_rad_s, q_jerk, pp))
     return out
 
 
+def _pulses(recording: Recording, t: np.ndarray, pk: PickupSamples,
+            lag: float) -> PulsePhase | None:
+    """The pass's phase pulses as shaft angles (None without enough of them)."""
+    m = recording.machine
+    if recording.phase_pulse_t_s is None or m is None:
+        return None
+    drum = recording.channels.get("drum_accel")
+    # a CSV column places each pulse on a sample: it is rounded to one sample
+    period = 1.0 / drum.rate_hz if recording.format == "csv" and drum is not None else 0.0
+    omega_at = (lambda tt: pk.reference(tt, lag)) if pk.t_s.size else None
+    return pulse_phase(recording.phase_pulse_t_s, float(t[0]), float(t[-1]),
+                       m.phase_pulse_delay_s, m.phase_ref_rad, omega_at, period)
+
+
+def _phase_measurements(pp: PulsePhase, t: np.ndarray, dt: float
+                        ) -> tuple[PhaseMeasurements, float]:
+    """The filter's phase measurements, and the phase's 1-sigma from the pulse
+    timing at the pass's median pulse speed (rad)."""
+    frame = np.clip(np.rint((pp.t_s - t[0]) / dt).astype(np.int64), 0, t.size - 1)
+    omega = np.gradient(pp.theta_rad, pp.t_s)  # rad/s at each pulse, from the spacing
+    var = (omega * pp.timing_std_s) ** 2
+    meas = PhaseMeasurements(frame, t[frame] - pp.t_s, pp.theta_rad, var,
+                             float(pp.theta_rad[0]))
+    return meas, float(np.median(omega) * pp.timing_std_s)
+
+
 def _track_one(window, t, dt, pk: PickupSamples, dr: DrumFrequency | None, lag, lag_std,
-               lag_std_used, var_p, omega_on, q_jerk) -> Excitation:
+               lag_std_used, var_p, omega_on, q_jerk, pp: PulsePhase | None = None
+               ) -> Excitation:
     n = t.size
     # pickup sample k reads omega at t_k - lag: attach it to the nearest frame
     tc = pk.t_s - lag
@@ -172,12 +207,16 @@ def _track_one(window, t, dt, pk: PickupSamples, dr: DrumFrequency | None, lag, 
     have_drum = drum_w is not None and np.isfinite(drum_w).any()
     omega0 = float(wp[0]) if wp.size else (
         float(drum_w[np.isfinite(drum_w)][0]) if have_drum else 0.0)
-    if wp.size == 0 and not have_drum:
+    if wp.size == 0 and not have_drum and pp is None:
         zeros = np.zeros(n)
         return Excitation(t, zeros, np.full(n, np.nan), zeros.copy(), zeros.copy(),
                           np.zeros(n, bool), float(lag), float(lag_std))
+    phase, phase_std = (None, float("nan")) if pp is None else _phase_measurements(pp, t, dt)
+    # with pulses the filter steps finely throughout: each pulse sits within
+    # half a step of its step, so the second-order phase model holds to 1e-4 rad
+    steps = filter_steps(n, None if pp is not None else _slow(ref, dt))
     x, P = smooth_speed(n, dt, m, delta, wp, var_pick, drum_w, drum_v, omega0, q_jerk,
-                        steps=filter_steps(n, _slow(ref, dt)))
+                        steps=steps, phase=phase)
     omega, domega, theta = x[:, 1].copy(), x[:, 2].copy(), x[:, 0].copy()
     std = np.sqrt(np.maximum(P[:, 1, 1], 0.0))
     on = omega > omega_on
@@ -196,4 +235,5 @@ def _track_one(window, t, dt, pk: PickupSamples, dr: DrumFrequency | None, lag, 
     omega[~on] = 0.0
     domega[~on] = 0.0
     return Excitation(t, omega, std, domega, theta, on, float(lag), float(lag_std),
-                      drum_referenced=bool(pk.t_s.size == 0 and have_drum))
+                      drum_referenced=bool(pk.t_s.size == 0 and have_drum and pp is None),
+                      phase_absolute=pp is not None, phase_std_rad=phase_std)

@@ -9,7 +9,9 @@ measurement: the lag-corrected pickup sample attached to the step
 folded in through ``domega/dt``) and the information-weighted mean of the drum
 phase-rate readings of the step's frames (``H = [0, 1, -delta_mean]``, with
 variance ``1 / sum(1 / var)``: the same information as stepping frame by
-frame). The smoothed states are brought back onto the frames by cubic Hermite
+frame). Phase pulses, where given, are measurements of ``theta`` itself at
+their instants (``H = [1, -delta, delta^2 / 2]``, each pulse to its nearest
+step). The smoothed states are brought back onto the frames by cubic Hermite
 interpolation (``theta`` with ``omega`` as its derivative, ``omega`` with
 ``domega/dt``), whose error for a 3 s run-up is below 1e-5 rad/s. Built on
 filterpy 2.0 with ``F`` and ``H`` by hand and column-vector measurements (see
@@ -17,6 +19,8 @@ the project's library notes).
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 from filterpy.kalman import KalmanFilter
@@ -104,6 +108,42 @@ def _drum_per_step(drum_omega, drum_var, n_frames, steps, dt_s):
     return w_step, v_step, d_step
 
 
+#: Prior variance of the initial phase when pulses fix it (rad^2): uninformative.
+THETA_FREE_VAR = 1.0e6
+
+
+@dataclass(frozen=True)
+class PhaseMeasurements:
+    """Shaft angles at known instants, for :func:`smooth_speed`.
+
+    ``frame`` (m,) the nearest frame of each instant, ``delta_s`` by how much the
+    instant precedes that frame (s), ``theta_rad`` the angle, ``var_rad2`` its
+    variance; ``theta_start_rad`` a guess of the angle at frame 0.
+    """
+
+    frame: np.ndarray
+    delta_s: np.ndarray
+    theta_rad: np.ndarray
+    var_rad2: np.ndarray
+    theta_start_rad: float
+
+
+def _phase_per_step(phase: PhaseMeasurements | None, steps: np.ndarray, dt_s: float,
+                    n_steps: int) -> dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """Per filter step, its phase measurements: values, variances, rows of ``H``."""
+    if phase is None or phase.frame.size == 0:
+        return {}
+    k = _nearest_step(np.asarray(phase.frame), steps)
+    delta = np.asarray(phase.delta_s, float) + (steps[k] - np.asarray(phase.frame)) * dt_s
+    H = np.stack([np.ones_like(delta), -delta, 0.5 * delta * delta], axis=1)
+    out = {}
+    for m in np.unique(k):
+        sel = k == m
+        out[int(m)] = (np.asarray(phase.theta_rad, float)[sel],
+                       np.asarray(phase.var_rad2, float)[sel], H[sel])
+    return out
+
+
 def smooth_speed(
     n_frames: int,
     dt_s: float,
@@ -117,6 +157,7 @@ def smooth_speed(
     q_jerk: float = Q_JERK,
     step_frames: int = STEP_FRAMES,
     steps: np.ndarray | None = None,
+    phase: PhaseMeasurements | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Forward filter and RTS smoother, results on the frames.
 
@@ -139,6 +180,9 @@ def smooth_speed(
     steps : ndarray of int, optional
         The frames the filter steps at (increasing, from 0 to ``n_frames - 1``;
         :func:`filter_steps`).
+    phase : PhaseMeasurements, optional
+        Shaft angles at known instants (the phase pulse); the initial ``theta``
+        is then free (its variance large) instead of pinned at 0.
 
     Returns
     -------
@@ -167,8 +211,9 @@ def smooth_speed(
     Fs = [np.eye(3)] + [trans[h][0] for h in h_step[1:]]
     Qs = [np.zeros((3, 3))] + [q_jerk * trans[h][1] for h in h_step[1:]]
     kf = KalmanFilter(dim_x=3, dim_z=1)
-    kf.x = np.array([[0.0], [float(omega0)], [0.0]])
-    kf.P = np.diag([1e-12, 50.0**2, 200.0**2])
+    theta0 = 0.0 if phase is None else phase.theta_start_rad
+    kf.x = np.array([[theta0], [float(omega0)], [0.0]])
+    kf.P = np.diag([1e-12 if phase is None else THETA_FREE_VAR, 50.0**2, 200.0**2])
     # each pickup sample to its nearest step, its offset re-measured from it
     pickup_frame = np.asarray(pickup_frame)
     pk_step = _nearest_step(pickup_frame, steps)
@@ -178,6 +223,7 @@ def smooth_speed(
     pw, pv = np.asarray(pickup_omega, float)[order], np.asarray(pickup_var, float)[order]
     starts = np.searchsorted(ps, np.arange(n_steps + 1))
     dw, dv, dd = _drum_per_step(drum_omega, drum_var, n_frames, steps, dt_s)
+    theta_rows = _phase_per_step(phase, steps, dt_s, n_steps)
     Xs = np.empty((n_steps, 3, 1))
     Ps = np.empty((n_steps, 3, 3))
     for m in range(n_steps):
@@ -186,11 +232,16 @@ def smooth_speed(
         rows = [(pw[j], pv[j], pdl[j]) for j in range(starts[m], starts[m + 1])]
         if np.isfinite(dw[m]) and np.isfinite(dv[m]):
             rows.append((dw[m], dv[m], dd[m]))
-        if rows:
-            r = np.asarray(rows)
+        extra = theta_rows.get(m)
+        if rows or extra is not None:
+            r = np.asarray(rows).reshape(-1, 3)
             H = np.zeros((r.shape[0], 3))
             H[:, 1], H[:, 2] = 1.0, -r[:, 2]
-            kf.update(r[:, :1], R=np.diag(r[:, 1]), H=H)
+            z, var = r[:, 0], r[:, 1]
+            if extra is not None:  # theta at t_step - delta, to second order in delta
+                H = np.vstack([H, extra[2]])
+                z, var = np.concatenate([z, extra[0]]), np.concatenate([var, extra[1]])
+            kf.update(z[:, None], R=np.diag(var), H=H)
         Xs[m] = kf.x
         Ps[m] = kf.P
     xs, ps_, _, _ = kf.rts_smoother(Xs, Ps, Fs=Fs, Qs=Qs)

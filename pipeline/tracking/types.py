@@ -24,7 +24,7 @@ class Excitation:
         Its rate of change (rad/s^2).
     theta_rad : ndarray (n,)
         Excitation phase ``integral of omega``, unwrapped; its absolute offset is
-        not observable without an angle sensor.
+        not observable without an angle sensor, unless ``phase_absolute``.
     vibrating : ndarray (n,), bool
         Vibration on; where off, ``omega`` holds 0 and is not an estimate.
     pickup_lag_s, pickup_lag_std_s : float
@@ -33,6 +33,17 @@ class Excitation:
         No pickup sample in the pass: speed and phase come from the drum alone,
         so they carry the drum's response phase (which turns by about 180
         degrees across the drum-soil resonance), not the force's.
+    phase_absolute : bool
+        ``theta_rad`` is the force's true angle, ``F = m0r omega^2 sin(theta)``:
+        the eccentric's phase pulse fixed it (contract v2), the declared
+        ``phase_pulse_delay_s`` and ``phase_ref_rad`` honoured.
+    phase_std_rad : float
+        1-sigma of ``theta`` from one pulse's timing at the pass's median pulse
+        speed (rad): the pulses' scatter about a locally smooth phase, at least
+        a CSV column's rounding to one sample (``omega / (rate sqrt 12)``).
+        The tracked phase, fused over many pulses, is at least this good where
+        the errors are independent. Excludes the declared tolerances of
+        ``phase_pulse_delay_s`` and ``phase_ref_rad``. NaN without pulses.
     """
 
     t_s: np.ndarray
@@ -44,6 +55,8 @@ class Excitation:
     pickup_lag_s: float
     pickup_lag_std_s: float
     drum_referenced: bool = False
+    phase_absolute: bool = False
+    phase_std_rad: float = float("nan")
 
     def phase_spline(self):
         """The phase as a callable of time: cubic Hermite interpolation with

@@ -132,3 +132,33 @@ def test_a_factor_that_is_not_positive_is_refused_with_its_time():
     bad = _spec(k1_factor=lambda t: np.where(t > 3.0, -1.0, 1.0))
     with pytest.raises(ValueError, match="t = "):
         simulate_run(damped_paper(), [bad], QUIET, seed=1, t0_ns=T0_NS)
+
+
+def test_a_pass_marked_steady_has_neither_run_up_nor_run_down():
+    m = damped_paper()
+    specs = [_spec(), _spec(k1_n_per_m=3e7, marked_span="steady")]
+    rec, truth = simulate_run(m, specs, QUIET, seed=6, t0_ns=T0_NS)
+    p1, p2 = truth["passes"]
+    start = next(mk.t_s for mk in rec.pass_markers if mk.pass_no == 2 and mk.event == "start")
+    end = next(mk.t_s for mk in rec.pass_markers if mk.pass_no == 2 and mk.event == "end")
+    a, b = p2["vibration_s"]
+    assert a + 2.0 < start < end < b - 2.0  # the run-up and run-down lie outside
+    assert p2["run_up_s"] is None and p2["run_down_s"] is None
+    assert p2["steady_s"] == [start, end] and p2["k1_evidence"] is None
+    assert p2["expected_status"] == "not_identifiable"  # no sweep, no pulse
+    assert p1["expected_status"] == "ok" and p1["k1_evidence"] == "sweep"
+
+
+def test_a_gradient_meets_different_soil_at_the_two_crossings():
+    m = damped_paper()
+    v = 1.1
+    # 0.85 k1 at the run-up start to 1.15 k1 at the run-down end
+    grad = Gradient(0.85, 1.15, 0.0, 14.0 * v, v)
+    rec, truth = simulate_run(m, [_spec(k1_factor=grad, travel_speed_m_s=v)], QUIET, seed=7,
+                              t0_ns=T0_NS)
+    p = truth["passes"][0]
+    up, down = p["k1_at_crossings_n_per_m"]
+    # the crossings lie inside the run-up and the run-down: k1 between their soils
+    assert 0.85 * 2e7 < up < grad(2.0) * 2e7 < 1.15 * 2e7
+    assert grad(12.0) * 2e7 < down < 1.15 * 2e7
+    assert p["expected_status"] == "model_misfit"
