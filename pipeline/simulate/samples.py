@@ -31,6 +31,7 @@ from ..recording import ACCEL_TOPICS
 from .profiles import PassSpec
 from .run import simulate_run
 from .sensors import SensorSpec
+from .soil import Gradient, SoftSpot
 
 #: 2026-06-01T08:00:00Z, the first sample of the first sample log (ns).
 EPOCH_NS = 1_780_300_800_000_000_000
@@ -118,6 +119,33 @@ def _low_speed():
                         t0_ns=EPOCH_NS + 7 * HOUR_NS, source="low_speed.mcap")
 
 
+def _phase_pulse_run():
+    # the pulse at top dead centre, logged 0.2 ms late, both declared; pass 2 is
+    # marked inside its steady part: no sweep in it, only the pulse
+    m = Machine(**{**paper_damped().__dict__, "phase_ref_rad": TWO_PI / 4,
+                   "phase_pulse_delay_s": 2.0e-4})
+    passes = [PassSpec(2e7, 0.16, 264.0, idle_before_s=3.0, run_up_s=4.0, steady_s=8.0),
+              PassSpec(3e7, 0.15, 264.0, idle_before_s=3.0, run_up_s=3.0, steady_s=12.0,
+                       marked_span="steady"),
+              PassSpec(4e7, 0.14, 264.0, idle_before_s=3.0, run_up_s=4.0, steady_s=8.0)]
+    sensors = SensorSpec(phase_pulse=True, phase_pulse_jitter_s=1.0e-5)
+    return simulate_run(m, passes, sensors, seed=707, t0_ns=EPOCH_NS + 8 * HOUR_NS,
+                        source="phase_pulse_run.mcap")
+
+
+def _soft_spot():
+    # 4 km/h; pass 1: a 3 m soft spot at -40 % (0.5 m edges) in the middle of its
+    # steady part; pass 2: k1 from -15 % at the run-up start to +15 % at the run-down end
+    v = 4.0 / 3.6
+    spot = SoftSpot(0.4, 3.0, v * (3.0 + 6.0), v, edge_m=0.5)
+    grad = Gradient(0.85, 1.15, 0.0, v * 18.0, v)
+    passes = [PassSpec(k1, 0.15, 264.0, idle_before_s=3.0, run_up_s=3.0, steady_s=12.0,
+                       k1_factor=f, travel_speed_m_s=v)
+              for k1, f in ((2.5e7, spot), (3e7, grad))]
+    return simulate_run(paper_damped(), passes, SensorSpec(), seed=808,
+                        t0_ns=EPOCH_NS + 9 * HOUR_NS, source="soft_spot.mcap")
+
+
 # -- writers -----------------------------------------------------------------------
 _MCAP_DEFAULTS = {"encoding": "json", "compression": "zstd", "chunked": True, "summary": True,
                   "pass_markers": True, "block_samples": 100, "chunk_size": DEFAULT_CHUNK_SIZE}
@@ -200,6 +228,10 @@ SAMPLES = (
     Sample("low_speed", _low_speed,
            _mcap_writer(encoding="protobuf", compression="none", chunked=False,
                         summary=False, pass_markers=True)),
+    Sample("phase_pulse_run", _phase_pulse_run,
+           _mcap_writer(encoding="protobuf", compression="zstd", pass_markers=True)),
+    Sample("soft_spot", _soft_spot,
+           _mcap_writer(encoding="json", compression="zstd", pass_markers=True)),
 )
 SAMPLE_NAMES = tuple(s.stem for s in SAMPLES)
 
