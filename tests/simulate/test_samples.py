@@ -7,6 +7,7 @@ import io
 import struct
 from pathlib import Path
 
+import numpy as np
 import pytest
 from mcap.exceptions import EndOfFile
 from mcap.reader import NonSeekingReader, make_reader
@@ -23,11 +24,13 @@ CONTRACT = {
     "/frame/rear/accel": "roller.AccelBlock",
     "/vibrator/speed": "roller.SpeedSample",
     "/pass/event": "roller.PassEvent",
+    "/vibrator/phase": "roller.PhasePulse",
 }
 FIELDS = {
     "roller.AccelBlock": {"t0_ns", "rate_hz", "samples", "seq"},
     "roller.SpeedSample": {"t_ns", "rpm"},
     "roller.PassEvent": {"t_ns", "pass", "event"},
+    "roller.PhasePulse": {"t_ns"},
 }
 MCAPS = [n for n in SAMPLE_NAMES if n != "csv_export"]
 
@@ -100,7 +103,13 @@ def test_mcap_samples_follow_the_contract_and_their_truth(stem):
     msgs = _messages(path, truncated)
     topics = {t for t, _, _ in msgs}
     assert topics <= set(CONTRACT)
-    assert set(CONTRACT) - topics == ({"/pass/event"} if not fmt["pass_markers"] else set())
+    absent = ({"/pass/event"} if not fmt["pass_markers"] else set()) | (
+        set() if truth["sensors"].get("phase_pulse") else {"/vibrator/phase"})
+    assert set(CONTRACT) - topics == absent
+    pulses = [(_get(m, "t_ns") - truth["t0_ns"]) / 1e9 for t, _, m in msgs
+              if t == "/vibrator/phase"]
+    if pulses:
+        assert pulses == pytest.approx(truth["phase_pulse"]["logged_t_s"], abs=1e-9)
     for topic, schema, msg in msgs:
         assert schema == CONTRACT[topic]
         assert FIELDS[schema] <= _fields(msg), (topic, _fields(msg))
@@ -158,7 +167,20 @@ def test_statuses_cover_the_contract_cases():
     statuses = {read_truth(DATA / f"{n}.truth.json")["passes"][i]["expected_status"]
                 for n in SAMPLE_NAMES
                 for i in range(read_truth(DATA / f"{n}.truth.json")["pass_count"])}
-    assert statuses == {"ok", "not_identifiable", "loss_of_contact", "incomplete"}
+    assert statuses == {"ok", "not_identifiable", "loss_of_contact", "incomplete",
+                        "model_misfit"}
+    evidence = {p["k1_evidence"] for n in SAMPLE_NAMES
+                for p in read_truth(DATA / f"{n}.truth.json")["passes"]}
+    assert {"sweep", "pulse"} <= evidence  # contract v2: a pass without a sweep, with the pulse
+    spot, gradient = read_truth(DATA / "soft_spot.truth.json")["passes"]
+    k1 = np.asarray(spot["k1_track"]["k1_n_per_m"])
+    low = np.asarray(spot["k1_track"]["x_m"])[k1 < 0.8 * spot["k1_n_per_m"]]
+    assert k1.min() == pytest.approx(0.6 * spot["k1_n_per_m"])
+    step_m = spot["k1_track"]["step_s"] * spot["k1_track"]["travel_speed_m_s"]
+    # 3 m at half depth, to the track's spacing at each end
+    assert 3.0 - 2 * step_m - 1e-6 <= low.max() - low.min() <= 3.0
+    lo, hi = gradient["k1_at_crossings_n_per_m"]
+    assert hi / lo > 1.2 and gradient["expected_status"] == "model_misfit"
     liftoff = read_truth(DATA / "liftoff.truth.json")
     assert [p["lifts_off"] for p in liftoff["passes"]] == [False, True]
     paper = read_truth(DATA / "paper_compaction_run.truth.json")
