@@ -138,6 +138,11 @@ def _pass_truth(k: int, machine: Machine, spec: PassSpec, p: PassTiming, seg, c1
         "steady_s": [p.steady_start_s, p.run_down_start_s] if whole else [t_start, t_end],
         "run_down_s": [p.run_down_start_s, p.run_down_end_s] if whole else None,
         "marked_span": spec.marked_span,
+        # the speed profile's parts whatever the markers say (a pass marked
+        # steady has them outside its window)
+        "profile_s": {"run_up_s": [p.run_up_start_s, p.steady_start_s],
+                      "steady_s": [p.steady_start_s, p.run_down_start_s],
+                      "run_down_s": [p.run_down_start_s, p.run_down_end_s]},
         "k1_n_per_m": spec.k1_n_per_m,
         "c1_ns_per_m": c1,
         "zeta": spec.zeta,
@@ -177,6 +182,7 @@ def run_truth(machine: Machine, passes: list[PassSpec], profile: RunProfile, seg
         "linear_contact": contact == "bilateral",
         "static_drum_load_n": w_load,
         "crossing_margin": CROSSING_MARGIN,
+        "marker_margin_s": ctx["margin"],
         "internal_steps_per_sample": sub if contact == "bilateral" else sub // 2,
         "integrator": ("modal first-order hold, 4th-order smooth-force correction"
                        if contact == "bilateral" else "classical RK4"),

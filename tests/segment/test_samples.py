@@ -31,6 +31,19 @@ def _read(path: Path):
     return io.read(path), truth_mod.read_truth(truth_mod.truth_path(path))
 
 
+def _unmarked(truth: dict) -> dict:
+    """The truth as a log without pass markers shows it: a pass marked inside its
+    steady part spans its whole vibration, run-up and run-down included."""
+    margin = truth["marker_margin_s"]
+    passes = []
+    for tp in truth["passes"]:
+        if tp["marked_span"] == "steady":
+            a, b = tp["vibration_s"]
+            tp = {**tp, **tp["profile_s"], "t_start_s": a - margin, "t_end_s": b + margin}
+        passes.append(tp)
+    return {**truth, "passes": passes}
+
+
 def _check(passes, truth, end_s, label):
     # A pass that a cut file never reached is not in the data.
     expected = [tp for tp in truth["passes"] if tp.get("vibration_s", [tp["t_start_s"]])[0] < end_s]
@@ -63,7 +76,7 @@ def test_sample_segments_like_its_truth(path):
     _check(split_passes(rec), truth, end, path.name)
     if rec.pass_markers and rec.speed is not None:
         # The same log without its markers: the speed alone must agree.
-        _check(split_passes(dataclasses.replace(rec, pass_markers=[])), truth, end,
+        _check(split_passes(dataclasses.replace(rec, pass_markers=[])), _unmarked(truth), end,
                f"{path.name} (speed only)")
 
 
@@ -74,6 +87,7 @@ def test_sample_energy_only_finds_the_passes(path):
     rec, truth = _read(path)
     end = file_end_s(rec)
     rec = dataclasses.replace(rec, pass_markers=[], speed=None)
+    truth = _unmarked(truth)
     passes = split_passes(rec)
     expected = [tp for tp in truth["passes"] if tp["vibration_s"][0] < end]
     assert [p.found_by for p in passes] == ["energy"] * len(expected)
