@@ -143,3 +143,22 @@ def test_without_pulses_the_phase_is_relative(tmp_path, sim):
     got, shift = _read(tmp_path, dataclasses.replace(rec, phase_pulse_t_s=None), "mcap")
     (ex,) = track_excitation(got, segment.split_passes(got))
     assert not ex.phase_absolute and np.isnan(ex.phase_std_rad)
+
+
+def test_omega_with_and_without_the_pulse(tmp_path, sim):
+    rec, truth = sim
+    tp = truth["phase_pulse"]
+    t, w = np.asarray(tp["theta_t_s"]), np.asarray(tp["omega_rad_s"])
+    rms = {}
+    for label, r in (("pulse", rec), ("pickup", dataclasses.replace(rec, phase_pulse_t_s=None))):
+        got, shift = _read(tmp_path, r, "mcap")
+        (ex,) = track_excitation(got, segment.split_passes(got))
+        for part in ("run_up_s", "steady_s"):
+            a, b = truth["passes"][0][part]
+            sel = (t > a + 0.3) & (t < b - 0.3) & (w > 60.0)  # vibrating, 0.3 s clear
+            rms[label, part] = np.sqrt(np.mean((ex.omega_at(t[sel] - shift) - w[sel]) ** 2))
+    print("\nomega RMS, rad/s: " + ", ".join(f"{lb} {pt[:-2]} {v:.4f}"
+                                             for (lb, pt), v in rms.items()))
+    # the pulses' spacing reads the speed on a sweep better than the late pickup does
+    assert rms["pulse", "run_up_s"] < rms["pickup", "run_up_s"]
+    assert rms["pulse", "steady_s"] < 0.1  # 0.04 % of omega_op
