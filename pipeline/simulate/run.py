@@ -13,9 +13,9 @@ import math
 
 import numpy as np
 
-from ..model import Machine, natural_modes
+from ..model import Machine
 from ..recording import PassMarker, Recording, SpeedSeries
-from .dynamics import SegmentResponse, linear_segment, unilateral_segment
+from .dynamics import SegmentResponse, linear_segment, unilateral_segment, varying_linear_segment
 from .profiles import (
     PassSpec,
     build_profile,
@@ -24,14 +24,19 @@ from .profiles import (
     speed,
     theta_on_grid,
 )
-from .sensors import SensorSpec, accel_channels, pickup_samples
+from .sensors import SensorSpec, accel_channels, phase_pulses, pickup_samples
+from .soil import soil_along_pass
+from .truth import marker_span, run_truth, theta_truth
 
-#: Operating speed over omega_n3 that counts as a clear crossing of the resonance.
-CROSSING_MARGIN = 1.2
 #: Largest omega h of the internal grid of the linear solution: the hold's
 #: amplitude error is about (omega h)^4 / 100, so 0.15 keeps it below 1e-5.
 MAX_OMEGA_H = 0.15
-TRUTH_VERSION = 1
+#: Longest stretch of constant soil when k1 varies along a pass (s). The drum-soil
+#: mode's envelope time constant 1 / (zeta omega_n3) is 25-100 ms on rollers
+#: (zeta 0.1-0.2, omega_n3 80-200 rad/s), so the response smooths a 10 ms
+#: staircase into the continuous profile; at 6 km/h it is 1.7 cm of travel,
+#: far below the drum's contact length that averages the real soil anyway.
+SOIL_PIECE_S = 0.01
 
 
 def _oversample(omega_max_rad_s: float, rate_hz: float) -> int:
@@ -112,6 +117,10 @@ def simulate_run(
     omega_f, domega_f = speed(profile, t_f)
     theta_f = theta_on_grid(omega_f, dt_f)
     force_f = eccentric_force_n(machine.m0r_kgm, omega_f, domega_f, theta_f)
+    pulses_true = (phase_pulses(theta_f, dt_f, machine.phase_ref_rad)
+                   if sensors.phase_pulse else None)
+    theta_true = (theta_truth(theta_f, omega_f, dt_f, n_out / rate) if sensors.phase_pulse
+                  else None)
     del omega_f, domega_f, theta_f
 
     cuts = _boundaries(profile, n_out, rate)
@@ -122,7 +131,11 @@ def simulate_run(
         c1 = soil_damping_ns_per_m(spec.k1_n_per_m, spec.zeta, machine.m1_kg)
         soils.append(c1)
         f_seg = force_f[cuts[i] * sub: cuts[i + 1] * sub + 1]
-        if contact == "bilateral":
+        if spec.k1_factor is not None:
+            seg = _varying_soil_segment(machine, spec, profile.passes[i], f_seg, cuts[i],
+                                        cuts[i + 1], rate, sub, dt_f, z, w_load, contact,
+                                        rk4_substeps)
+        elif contact == "bilateral":
             seg = linear_segment(machine, spec.k1_n_per_m, c1, f_seg, dt_f, z, w_load,
                                  decimate=sub)
         else:
@@ -138,84 +151,63 @@ def simulate_run(
     channels, clipped = accel_channels(sensors, accel, rng)
     t_sp, rpm = pickup_samples(sensors, n_out / rate,
                                lambda t: speed(profile, t)[0], rng)
+    pulses_logged = None
+    if pulses_true is not None:
+        # drawn last, so a log with the pulse has the same noise as one without
+        pulses_logged = (pulses_true + machine.phase_pulse_delay_s
+                         + sensors.phase_pulse_jitter_s * rng.standard_normal(pulses_true.size))
+        pulses_logged = pulses_logged[(pulses_logged >= 0.0) & (pulses_logged < n_out / rate)]
     markers = []
-    for k, p in enumerate(profile.passes, start=1):
-        markers.append(PassMarker(p.run_up_start_s - marker_margin_s, k, "start"))
-        markers.append(PassMarker(p.run_down_end_s + marker_margin_s, k, "end"))
+    for k, (spec, p) in enumerate(zip(passes, profile.passes, strict=True), start=1):
+        t_start, t_end = marker_span(spec, p, marker_margin_s)
+        markers.append(PassMarker(t_start, k, "start"))
+        markers.append(PassMarker(t_end, k, "end"))
     rec = Recording(
         source=source, path="", sha256="", format="mcap", t0_ns=int(t0_ns), machine=machine,
         machine_source="simulator", channels=channels, speed=SpeedSeries(t_sp, rpm),
         pass_markers=markers,
         sensors={name: ch.sensor for name, ch in channels.items()},
+        phase_pulse_t_s=pulses_logged,
     )
-    truth = _truth(machine, passes, profile, segs, soils, cuts, contact_n, rate, contact,
-                   w_load, marker_margin_s, sensors, seed, t0_ns, n_out, clipped, sub)
+    ctx = {"rate": rate, "contact": contact, "margin": marker_margin_s, "n_out": n_out,
+           "contact_n": contact_n, "cuts": cuts, "held_s": held_s(rate, contact),
+           "pulse": sensors.phase_pulse}
+    truth = run_truth(machine, passes, profile, segs, soils, ctx, sensors, seed, t0_ns,
+                      clipped, sub, w_load)
+    if pulses_true is not None:
+        truth["phase_pulse"] = {
+            "phase_ref_rad": machine.phase_ref_rad,
+            "delay_s": machine.phase_pulse_delay_s,
+            "jitter_s": sensors.phase_pulse_jitter_s,
+            "true_t_s": pulses_true.tolist(),
+            "logged_t_s": pulses_logged.tolist(),
+            **theta_true,
+        }
     return rec, truth
 
 
-def _status(crossed: bool, lifts_off: bool) -> str:
-    if lifts_off:
-        return "loss_of_contact"
-    return "ok" if crossed else "not_identifiable"
+def _varying_soil_segment(machine, spec, timing, f_seg, i0, i1, rate, sub, dt_f, z, w_load,
+                          contact, rk4_substeps) -> SegmentResponse:
+    """One pass's segment (output samples ``i0`` to ``i1``) on soil varying along it.
+
+    Bilateral: the soil is held over pieces of :data:`SOIL_PIECE_S` at its value
+    at each piece's middle. Unilateral: RK4 holds it over each output interval.
+    """
+    n_int = i1 - i0
+    if contact == "bilateral":
+        piece = round(held_s(rate, contact) * rate)
+        starts = np.arange(0, n_int, piece)
+        mids = i0 + 0.5 * (starts + np.minimum(starts + piece, n_int))
+        k1, c1 = soil_along_pass(spec, timing.run_up_start_s, mids / rate, machine.m1_kg)
+        return varying_linear_segment(machine, k1, c1, piece, f_seg, dt_f, z, w_load,
+                                      decimate=sub)
+    mids = i0 + np.arange(n_int) + 0.5
+    k1, c1 = soil_along_pass(spec, timing.run_up_start_s, mids / rate, machine.m1_kg)
+    return unilateral_segment(machine, k1, c1, f_seg, 2 * dt_f, rk4_substeps, z, w_load)
 
 
-def _truth(machine, passes, profile, segs, soils, cuts, contact_n, rate, contact, w_load,
-           margin, sensors, seed, t0_ns, n_out, clipped, sub) -> dict:
-    out_passes = []
-    for k, (spec, p, seg, c1) in enumerate(zip(passes, profile.passes, segs, soils,
-                                               strict=True)):
-        modes = natural_modes(machine, spec.k1_n_per_m).omega_n_rad_s
-        crossed = spec.omega_op_rad_s >= CROSSING_MARGIN * modes[2]
-        i0 = max(int(np.floor((p.run_up_start_s - margin) * rate)), 0)
-        i1 = min(int(np.ceil((p.run_down_end_s + margin) * rate)) + 1, n_out)
-        f_min = float(contact_n[i0:i1].min())
-        s0 = int(np.ceil(p.steady_start_s * rate))
-        s1 = int(np.ceil(p.run_down_start_s * rate))
-        air = float(np.mean(contact_n[s0:s1] <= 0.0)) if contact == "unilateral" else 0.0
-        lifts = contact == "unilateral" and seg.lifted_s > 0.0
-        first = None
-        if lifts and seg.first_lift_off_s is not None:
-            first = cuts[k] / rate + seg.first_lift_off_s
-        out_passes.append({
-            "index": k + 1,
-            "t_start_s": p.run_up_start_s - margin,
-            "t_end_s": p.run_down_end_s + margin,
-            "vibration_s": [p.run_up_start_s, p.run_down_end_s],
-            "run_up_s": [p.run_up_start_s, p.steady_start_s],
-            "steady_s": [p.steady_start_s, p.run_down_start_s],
-            "run_down_s": [p.run_down_start_s, p.run_down_end_s],
-            "k1_n_per_m": spec.k1_n_per_m,
-            "c1_ns_per_m": c1,
-            "zeta": spec.zeta,
-            "omega_n1_rad_s": float(modes[0]),
-            "omega_n2_rad_s": float(modes[1]),
-            "omega_n3_rad_s": float(modes[2]),
-            "omega_op_rad_s": spec.omega_op_rad_s,
-            "omega_op_over_omega_n3": spec.omega_op_rad_s / float(modes[2]),
-            "speed_wander_frac": spec.wander_frac,
-            "crossed_omega_n3": bool(crossed),
-            "lifts_off": bool(lifts),
-            "first_lift_off_s": first,
-            "lifted_time_s": seg.lifted_s if contact == "unilateral" else 0.0,
-            "contact_force_min_n": f_min,
-            "steady_air_fraction": air,
-            "expected_status": _status(bool(crossed), bool(lifts)),
-        })
-    return {
-        "truth_version": TRUTH_VERSION,
-        "seed": int(seed),
-        "t0_ns": int(t0_ns),
-        "duration_s": n_out / rate,
-        "contact": contact,
-        "linear_contact": contact == "bilateral",
-        "static_drum_load_n": w_load,
-        "crossing_margin": CROSSING_MARGIN,
-        "internal_steps_per_sample": sub if contact == "bilateral" else sub // 2,
-        "integrator": ("modal first-order hold, 4th-order smooth-force correction"
-                       if contact == "bilateral" else "classical RK4"),
-        "machine": machine.to_mapping(),
-        "sensors": sensors.as_dict(),
-        "clipped_samples": clipped,
-        "pass_count": len(out_passes),
-        "passes": out_passes,
-    }
+def held_s(rate_hz: float, contact: str) -> float:
+    """Time over which the simulation holds varying soil constant (s)."""
+    if contact == "bilateral":
+        return max(1, int(np.floor(SOIL_PIECE_S * rate_hz + 1e-9))) / rate_hz
+    return 1.0 / rate_hz
