@@ -47,6 +47,8 @@ class PassPlan:
     #: more of :class:`independent.Soil` as (name, value) pairs, its times in
     #: seconds from the pass's run-up start (``box_t0_s``, ``box_t1_s``)
     soil_extra: tuple = ()
+    #: markers inside the steady part: a pass with neither run-up nor run-down
+    steady_only: bool = False
 
 
 @dataclass(frozen=True)
@@ -68,6 +70,9 @@ class LogPlan:
     #: declared tolerances of the machine file (``calibrated`` keywords); None:
     #: the defaults
     tolerances: dict | None = None
+    #: the eccentric's phase pulse (theta = phase_ref_rad + 2 pi k) with this
+    #: timing jitter (s, 1-sigma); NaN: no pulse
+    pulse_jitter_s: float = math.nan
 
 
 def machine_file(kind: str):
@@ -130,7 +135,7 @@ def simulate_logs(plans: list[LogPlan]) -> tuple[list[Recording], list[list[dict
 
 def _assemble(lp: LogPlan, rollers, soils, drives, res: ind.BatchResult, idx):
     rng = np.random.default_rng(lp.seed)
-    pieces, speed_t, speed_w, markers, truth = [], [], [], [], []
+    pieces, speed_t, speed_w, markers, truth, pulses = [], [], [], [], [], []
     offset = 0.0
     for k, b in enumerate(idx):
         n = int(round(drives[k].duration_s * RATE_HZ))
@@ -140,9 +145,12 @@ def _assemble(lp: LogPlan, rollers, soils, drives, res: ind.BatchResult, idx):
         w = ind.drive_arrays([drives[k]], tp - lp.lag_s)[0][0]
         speed_t.append(tp + offset)
         speed_w.append(w)
-        t1, _, _, t4 = drives[k].edges
-        markers += [PassMarker(offset + t1 - 0.5, k + 1, "start"),
-                    PassMarker(offset + t4 + 0.5, k + 1, "end")]
+        t1, t2, t3, t4 = drives[k].edges
+        m0, m1 = (t2 + 0.5, t3 - 0.5) if lp.passes[k].steady_only else (t1 - 0.5, t4 + 0.5)
+        markers += [PassMarker(offset + m0, k + 1, "start"),
+                    PassMarker(offset + m1, k + 1, "end")]
+        if np.isfinite(lp.pulse_jitter_s):
+            pulses.append(offset + _pulse_times(drives[k], rng, lp.pulse_jitter_s))
         tr = _pass_truth(rollers[k], soils[k], drives[k], offset)
         tr.update(lifted_steady=float(res.lifted_fraction_steady[b]),
                   lifted_sweep=float(res.lifted_fraction_sweep[b]), plan=asdict(lp.passes[k]))
@@ -167,8 +175,18 @@ def _assemble(lp: LogPlan, rollers, soils, drives, res: ind.BatchResult, idx):
     rec = Recording(source=f"{lp.name}.mcap", path="", sha256="", format="mcap", t0_ns=T0_NS,
                     machine=machine, machine_source="test",
                     channels=channels, speed=SpeedSeries(np.concatenate(speed_t), rpm),
-                    pass_markers=markers if lp.markers else [])
+                    pass_markers=markers if lp.markers else [],
+                    phase_pulse_t_s=np.concatenate(pulses) if pulses else None)
     return rec, truth
+
+
+def _pulse_times(drive: ind.PassDrive, rng, jitter_s: float) -> np.ndarray:
+    """Instants where the true eccentric angle passes 0 (mod 2 pi), by
+    interpolation of the closed-form angle on a 10 us grid, plus jitter."""
+    t = np.arange(0.0, drive.duration_s, 1e-5)
+    th = ind.drive_arrays([drive], t)[2][0]
+    k = np.arange(1, int(th[-1] // (2 * np.pi)) + 1) * 2 * np.pi
+    return np.interp(k, th, t) + rng.normal(0.0, jitter_s, k.size)
 
 
 def write_logs(folder: Path, plans: list[LogPlan]) -> list[tuple[Path, list[dict]]]:
