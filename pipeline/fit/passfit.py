@@ -186,11 +186,11 @@ def _tracked(result: PassResult, r: _Row, machine, window, orders, excitation,
     pts = track_points(orders, excitation, window.steady, indicators)
     if pts is None or not pts.usable.any():
         return result
-    basis = basis_from_fit(r.fit) if result.status in ("ok", "model_misfit") else None
-    if result.status != "ok":
-        # a sweep the model does not reproduce (soil varying, say) biases its
-        # c1 and scale: the file's sound passes supply them, this one's only
-        # where the file has none
+    basis = basis_from_fit(r.fit)
+    if result.status != "ok" or basis is None:
+        # a sweep the model does not reproduce (soil varying, the drum in the
+        # air) biases its scale: the file's sound passes supply it, and this
+        # pass's c1 stands with a wider uncertainty (.track_file)
         return replace(result, track_points=pts, track_basis=basis)
     return attach_track(result, machine, pts, basis, no_sweep=False)
 

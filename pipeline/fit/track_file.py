@@ -22,8 +22,14 @@ from .track_pass import attach_track
 #: Prior of the soil's damping ratio without any sweep in the file, and its
 #: log standard deviation (compacted granular soils: 0.1 to 0.4).
 ZETA_PRIOR, ZETA_PRIOR_LOG_SD = 0.2, 0.5
-#: Least log standard deviation of a ``zeta`` carried from other passes.
-ZETA_LOG_SD_MIN = 0.25
+#: Least log standard deviation of a ``zeta`` carried from other passes: the
+#: soil's damping ratio changes from pass to pass (0.1 to 0.3 within one file
+#: of the robustness batch), so as wide as the prior.
+ZETA_LOG_SD_MIN = 0.5
+#: Least log standard deviation of ``c1`` from the pass's own sweep fit where
+#: the model did not reproduce that sweep (soil varying, lift-off): on the
+#: robustness batch such fits still found ``zeta`` within 10 % or so.
+OWN_C1_LOG_SD_MIN = 0.25
 
 
 def _declared_scale(machine) -> bool:
@@ -70,6 +76,18 @@ def _basis_for(machine, pts, fb) -> TrackBasis:
     return TrackBasis(c1, scale, cov, k1_ref, source, shift)
 
 
+def _with_own(own: TrackBasis, fb) -> TrackBasis:
+    """The pass's own ``c1`` (widened) with the file's scale, or its own scale
+    too where the file has no sound pass."""
+    var_c1 = max(float(own.cov[0, 0]), OWN_C1_LOG_SD_MIN**2)
+    if fb[4] != "file":
+        return TrackBasis(own.c1_ns_per_m, own.scale, np.diag([var_c1, own.cov[1, 1]]),
+                          own.k1_ref_n_per_m, "sweep", own.machine_shift)
+    scale, var_s, _, _, source, shift = fb
+    return TrackBasis(own.c1_ns_per_m, scale, np.diag([var_c1, var_s]), own.k1_ref_n_per_m,
+                      source, shift)
+
+
 def complete_tracks(results, machine, no_sweep) -> list:
     """Every pass result with a track: those still holding ``track_points``
     get one on the file's basis (:func:`file_basis`).
@@ -89,6 +107,6 @@ def complete_tracks(results, machine, no_sweep) -> list:
     out = list(results)
     for i in todo:
         pts, own = results[i].track_points, results[i].track_basis
-        basis = own if own is not None and fb[4] == "prior" else _basis_for(machine, pts, fb)
+        basis = _with_own(own, fb) if own is not None else _basis_for(machine, pts, fb)
         out[i] = attach_track(results[i], machine, pts, basis, no_sweep[i])
     return out

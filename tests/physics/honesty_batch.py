@@ -228,7 +228,30 @@ def _rows(path: str) -> list[dict]:
     single_threaded_blas()
     fr = analyze_file(path)
     assert fr.status == "read", fr.reason
-    return [dict(pa.result.row) for pa in fr.passes]
+    rows = []
+    for pa in fr.passes:
+        row = dict(pa.result.row)
+        tr = pa.result.track
+        # the stiffness track rides along for the tests (never written)
+        row["_track"] = None if tr is None else (tr.t_s, tr.k1_n_per_m, tr.k1_low_n_per_m,
+                                                 tr.k1_high_n_per_m, tr.flag)
+        rows.append(row)
+    return rows
+
+
+def track_coverage(row: dict, truth: dict) -> tuple[int, int, float]:
+    """Points of the row's track with a value, how many of their 95 % intervals
+    cover the soil's truth at the point, and their RMS log error."""
+    if row.get("_track") is None:
+        return 0, 0, math.nan
+    t, k, lo, hi, _ = (np.asarray(v) for v in row["_track"])
+    true = np.interp(t, truth["track_t_s"], truth["track_k1"])
+    have = np.isfinite(k)
+    if not have.any():
+        return 0, 0, math.nan
+    err = np.log(k[have] / true[have])
+    return int(have.sum()), int(np.sum((lo[have] <= true[have]) & (true[have] <= hi[have]))), \
+        float(np.sqrt(np.mean(err**2)))
 
 
 def analyze_logs(paths: list[Path], workers: int = 2) -> list[list[dict]]:

@@ -41,6 +41,7 @@ from .honesty_batch import (
     cache_folder,
     covered,
     machine_file,
+    track_coverage,
     write_logs,
 )
 
@@ -102,7 +103,8 @@ def outcomes(request):
                             contact_err=_contact_err(row, tr), scale=row["drum_scale"],
                             mode=row["operating_mode"],
                             air=(tr["lifted_sweep"], tr["lifted_steady"]),
-                            gof_limit=row["fit_gof_limit"], z=row["k1_ends_z"]))
+                            gof_limit=row["fit_gof_limit"], z=row["k1_ends_z"],
+                            track=track_coverage(row, tr)))
     _print(out)
     return out
 
@@ -202,3 +204,22 @@ def test_most_passes_get_a_number(outcomes):
 def test_no_ok_pass_is_far_off(outcomes):
     ok = [o for o in outcomes if o["status"] == "ok"]
     assert [o for o in ok if abs(o["err"]) > 2.0 * o["half"]] == []
+
+
+@pytest.mark.slow
+def test_tracks_cover_the_soil_on_a_real_site(outcomes):
+    """The stiffness track's points against the soil at each point, over the
+    whole batch: machine and sensors off their file, soil varying, lift-off."""
+    groups = {"in contact, even soil": lambda o: not o["in_air"] and not o["varying"],
+              "soil varying": lambda o: o["varying"], "drum in the air": lambda o: o["in_air"]}
+    print("\nstiffness tracks: points covered / with a value, median RMS error per pass")
+    for name, pick in groups.items():
+        sel = [o["track"] for o in outcomes if pick(o) and o["track"][0] > 0]
+        n, c = sum(t[0] for t in sel), sum(t[1] for t in sel)
+        print(f"  {name}: {len(sel)} passes with a track, {c}/{n} points covered "
+              f"({100 * c / max(n, 1):.1f} %), median RMS {100 * np.median([t[2] for t in sel]):.2f} %")
+    tracked = [o["track"] for o in outcomes if o["track"][0] > 0]
+    n, c = sum(t[0] for t in tracked), sum(t[1] for t in tracked)
+    print(f"  all: {len(tracked)} of {len(outcomes)} passes, {100 * c / n:.1f} % of points covered")
+    assert len(tracked) >= 0.8 * len(outcomes)
+    assert c / n >= 0.90
