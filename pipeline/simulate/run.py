@@ -124,25 +124,8 @@ def simulate_run(
     del omega_f, domega_f, theta_f
 
     cuts = _boundaries(profile, n_out, rate)
-    z = None
-    segs: list[SegmentResponse] = []
-    soils = []
-    for i, spec in enumerate(passes):
-        c1 = soil_damping_ns_per_m(spec.k1_n_per_m, spec.zeta, machine.m1_kg)
-        soils.append(c1)
-        f_seg = force_f[cuts[i] * sub: cuts[i + 1] * sub + 1]
-        if spec.k1_factor is not None:
-            seg = _varying_soil_segment(machine, spec, profile.passes[i], f_seg, cuts[i],
-                                        cuts[i + 1], rate, sub, dt_f, z, w_load, contact,
-                                        rk4_substeps)
-        elif contact == "bilateral":
-            seg = linear_segment(machine, spec.k1_n_per_m, c1, f_seg, dt_f, z, w_load,
-                                 decimate=sub)
-        else:
-            seg = unilateral_segment(machine, spec.k1_n_per_m, c1, f_seg, 2 * dt_f,
-                                     rk4_substeps, z, w_load)
-        z = seg.state_end
-        segs.append(seg)
+    segs, soils = _respond(machine, passes, profile, force_f, cuts, rate, sub, dt_f, w_load,
+                           contact, rk4_substeps)
     last = len(segs) - 1
     accel = np.concatenate([s.point_accel_mps2[:-1] if k < last else s.point_accel_mps2
                             for k, s in enumerate(segs)])
@@ -151,12 +134,9 @@ def simulate_run(
     channels, clipped = accel_channels(sensors, accel, rng)
     t_sp, rpm = pickup_samples(sensors, n_out / rate,
                                lambda t: speed(profile, t)[0], rng)
-    pulses_logged = None
-    if pulses_true is not None:
-        # drawn last, so a log with the pulse has the same noise as one without
-        pulses_logged = (pulses_true + machine.phase_pulse_delay_s
-                         + sensors.phase_pulse_jitter_s * rng.standard_normal(pulses_true.size))
-        pulses_logged = pulses_logged[(pulses_logged >= 0.0) & (pulses_logged < n_out / rate)]
+    # drawn last, so a log with the pulse has the same noise as one without
+    pulses_true, pulses_logged = _logged_pulses(pulses_true, machine, sensors, n_out / rate,
+                                                rng)
     markers = []
     for k, (spec, p) in enumerate(zip(passes, profile.passes, strict=True), start=1):
         t_start, t_end = marker_span(spec, p, marker_margin_s)
@@ -186,6 +166,32 @@ def simulate_run(
     return rec, truth
 
 
+def _respond(machine, passes, profile, force_f, cuts, rate, sub, dt_f, w_load, contact,
+             rk4_substeps) -> tuple[list[SegmentResponse], list[float]]:
+    """The response pass by pass, each on its soil, the state carried across;
+    and each pass's nominal ``c1`` (N s/m)."""
+    z = None
+    segs: list[SegmentResponse] = []
+    soils = []
+    for i, spec in enumerate(passes):
+        c1 = soil_damping_ns_per_m(spec.k1_n_per_m, spec.zeta, machine.m1_kg)
+        soils.append(c1)
+        f_seg = force_f[cuts[i] * sub: cuts[i + 1] * sub + 1]
+        if spec.k1_factor is not None:
+            seg = _varying_soil_segment(machine, spec, profile.passes[i], f_seg, cuts[i],
+                                        cuts[i + 1], rate, sub, dt_f, z, w_load, contact,
+                                        rk4_substeps)
+        elif contact == "bilateral":
+            seg = linear_segment(machine, spec.k1_n_per_m, c1, f_seg, dt_f, z, w_load,
+                                 decimate=sub)
+        else:
+            seg = unilateral_segment(machine, spec.k1_n_per_m, c1, f_seg, 2 * dt_f,
+                                     rk4_substeps, z, w_load)
+        z = seg.state_end
+        segs.append(seg)
+    return segs, soils
+
+
 def _varying_soil_segment(machine, spec, timing, f_seg, i0, i1, rate, sub, dt_f, z, w_load,
                           contact, rk4_substeps) -> SegmentResponse:
     """One pass's segment (output samples ``i0`` to ``i1``) on soil varying along it.
@@ -211,3 +217,15 @@ def held_s(rate_hz: float, contact: str) -> float:
     if contact == "bilateral":
         return max(1, int(np.floor(SOIL_PIECE_S * rate_hz + 1e-9))) / rate_hz
     return 1.0 / rate_hz
+
+
+def _logged_pulses(true_t_s, machine: Machine, sensors: SensorSpec, duration_s: float,
+                   rng: np.random.Generator) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """The pulses as the logger stamps them: late by the machine's delay, with the
+    sensors' jitter; those stamped within the log kept, with their true instants."""
+    if true_t_s is None:
+        return None, None
+    logged = (true_t_s + machine.phase_pulse_delay_s
+              + sensors.phase_pulse_jitter_s * rng.standard_normal(true_t_s.size))
+    inside = (logged >= 0.0) & (logged < duration_s)
+    return true_t_s[inside], logged[inside]

@@ -84,8 +84,13 @@ def test_tables_follow_the_contract(serial_run, samples_dir):
     for r in rows:
         assert r["status"] in STATUSES
         if r["status"] != "ok":
-            assert r["k1_n_per_m"] == "" or r["status"] == "not_identifiable"
+            # contract v2: an honest wide interval when not identifiable, and a
+            # model_misfit's k1 with an interval covering both ends of the pass
+            assert r["k1_n_per_m"] == "" or r["status"] in ("not_identifiable", "model_misfit")
             assert r["message"], r
+            if r["k1_n_per_m"] != "":
+                assert float(r["k1_low_n_per_m"]) <= float(r["k1_n_per_m"]) <= float(
+                    r["k1_high_n_per_m"])
         else:
             assert float(r["k1_low_n_per_m"]) <= float(r["k1_n_per_m"]) <= float(
                 r["k1_high_n_per_m"])
