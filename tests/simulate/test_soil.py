@@ -162,3 +162,33 @@ def test_a_gradient_meets_different_soil_at_the_two_crossings():
     assert 0.85 * 2e7 < up < grad(2.0) * 2e7 < 1.15 * 2e7
     assert grad(12.0) * 2e7 < down < 1.15 * 2e7
     assert p["expected_status"] == "model_misfit"
+
+
+def test_on_a_slow_random_field_the_drum_follows_the_local_soil():
+    # correlation length 4 m at 1.1 m/s: the soil changes over seconds, the drum
+    # mode settles in ~50 ms, so the drum's amplitude is the steady one of the
+    # soil under it at each instant
+    m = damped_paper()
+    v = 1.1
+    field = RandomField(0.25, 4.0, v, seed=12)
+    spec = _spec(k1_factor=field, travel_speed_m_s=v, steady_s=12.0)
+    rec, truth = simulate_run(m, [spec], QUIET, seed=8, t0_ns=T0_NS)
+    p = truth["passes"][0]
+    tr = p["k1_track"]
+    t_tr, k1_tr = np.asarray(tr["t_s"]), np.asarray(tr["k1_n_per_m"])
+    ch = rec.channels["drum_accel"]
+    t, y = ch.times_s(), ch.values.astype(float)
+    s0, s1 = p["steady_s"]
+    errs, spread = [], []
+    for a in np.arange(s0 + 1.0, s1 - 0.5, 0.5):
+        sel = (t >= a) & (t < a + 0.25)
+        k1 = float(np.mean(k1_tr[(t_tr >= a) & (t_tr <= a + 0.25)]))
+        c1 = soil_damping_ns_per_m(k1, spec.zeta, m.m1_kg)
+        want = abs(steady_response(m, k1, 264.0, c1).accel("drum")[0])
+        errs.append(_amplitude(t[sel], y[sel], 264.0) / want - 1)
+        spread.append(k1)
+    print(f"\nrandom field: k1 {min(spread):.3g} to {max(spread):.3g} N/m over the steady "
+          f"part; drum amplitude against the local steady response: worst "
+          f"{100 * np.max(np.abs(errs)):.3f} %")
+    assert max(spread) / min(spread) > 1.2  # the soil does vary: the check can fail
+    assert np.max(np.abs(errs)) < 0.01
