@@ -62,7 +62,14 @@ def test_statuses_match_the_truth(analysed, stem):
     for w, r in rows:
         tp = _truth_pass(truth, w)
         assert r.status == tp["expected_status"], (stem, w.index, r.message)
-        if r.status != "ok":
+        if r.status == "model_misfit" and np.isfinite(r.row["k1_n_per_m"]):
+            # contract v2: a misfit's k1 has an interval that covers both ends: here
+            # the soil the run-up and the run-down met at their crossings
+            assert r.message
+            for k1_end in tp["k1_at_crossings_n_per_m"]:
+                assert r.row["k1_low_n_per_m"] <= k1_end <= r.row["k1_high_n_per_m"], (
+                    stem, w.index, k1_end)
+        elif r.status != "ok":
             assert not np.isfinite(r.row["k1_n_per_m"]) and r.message
         if r.status == "loss_of_contact":
             # the message says when: near the simulated first lift-off
