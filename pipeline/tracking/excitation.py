@@ -213,7 +213,8 @@ def _track_one(window, t, dt, pk: PickupSamples, dr: DrumFrequency | None, lag, 
                           np.zeros(n, bool), float(lag), float(lag_std))
     phase, phase_std = (None, float("nan")) if pp is None else _phase_measurements(pp, t, dt)
     # with pulses the filter steps finely throughout: each pulse sits within
-    # half a step of its step, so the second-order phase model holds to 1e-4 rad
+    # 20 ms of its step, where the phase's second-order expansion leaves
+    # jerk * delta^3 / 6, 2e-4 rad on a 150 rad/s^3 run-up
     steps = filter_steps(n, None if pp is not None else _slow(ref, dt))
     x, P = smooth_speed(n, dt, m, delta, wp, var_pick, drum_w, drum_v, omega0, q_jerk,
                         steps=steps, phase=phase)
