@@ -8,5 +8,7 @@
 from .profiles import PassSpec, soil_damping_ns_per_m
 from .run import simulate_run
 from .sensors import SensorSpec
+from .soil import Gradient, RandomField, SoftSpot, Step
 
-__all__ = ["PassSpec", "SensorSpec", "simulate_run", "soil_damping_ns_per_m"]
+__all__ = ["Gradient", "PassSpec", "RandomField", "SensorSpec", "SoftSpot", "Step",
+           "simulate_run", "soil_damping_ns_per_m"]

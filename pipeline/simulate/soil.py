@@ -10,6 +10,9 @@ soil there is whatever the profile gives at that distance.
 The builders are frozen dataclasses: callable, and with :meth:`as_dict` for
 the truth sidecar, so a log's truth says which soil it was made on.
 
+:func:`soil_along_pass` gives ``k1(t)`` and ``c1(t)`` of a pass on the log's
+time axis, for the simulation and its truth alike.
+
 Edges: a sharp edge (``edge_m = 0``) is a jump; a smooth one is a raised
 cosine of width ``edge_m`` centred on the nominal position, so a soft spot's
 width at half depth is its ``length_m`` either way.
@@ -215,6 +218,8 @@ def describe_factor(factor) -> dict | None:
     if hasattr(factor, "as_dict"):
         return factor.as_dict()
     return {"kind": "callable", "name": getattr(factor, "__name__", type(factor).__name__)}
+
+
 def soil_along_pass(spec: PassSpec, run_up_start_s: float, t_s: np.ndarray,
                     m1_kg: float) -> tuple[np.ndarray, np.ndarray]:
     """``k1(t)`` (N/m) and ``c1(t) = 2 zeta sqrt(k1(t) m1)`` (N s/m) of a pass.
