@@ -145,7 +145,12 @@ def test_one_recording_per_input_read_back(serial_run, samples_dir):
                   "/compaction/k1_mn_per_m", "/roller/drum", "/log",
                   "/spectrogram/drum_accel/image"):
             assert e in entities, (log.name, e)
-        assert {f"/response_plot/pass_{r['pass']}/ticks" for r in mine} <= entities
+        # a pass without a sweep (its k1 stands on the phase pulse) has no response curve
+        swept = [r for r in mine if r.get("k1_evidence") != "pulse"]
+        assert {f"/response_plot/pass_{r['pass']}/ticks" for r in swept} <= entities
+        # every pass with a stiffness track has it in the viewer
+        tracked = [r for r in mine if r.get("k1_track_points") not in ("", "0", None)]
+        assert {f"/k1_track/pass_{r['pass']}/k1" for r in tracked} <= entities, log.name
         k1 = _scalars(rrd, "/compaction/k1_mn_per_m")
         want = np.array([float(r["k1_n_per_m"]) / 1e6 if r["k1_n_per_m"] else np.nan
                          for r in mine])

@@ -40,7 +40,10 @@ def analysed(tmp_path_factory):
             r = fit.fit_pass(rec, w, segment.pass_quality(rec, w), ex, orders, chassis, ind,
                              curves)
             rows.append((w, r))
-        results[path.stem] = (truth, rows)
+        # the file-level stage: stiffness tracks (and pulse k1) on the file's sweeps
+        done = fit.complete_tracks([r for _, r in rows], rec.machine,
+                                   [w.run_up is None and w.run_down is None for w, _ in rows])
+        results[path.stem] = (truth, [(w, r) for (w, _), r in zip(rows, done, strict=True)])
     return results
 
 
