@@ -20,6 +20,8 @@ ACCEL_ENTITIES = {
     "frame_front_accel": "/accel/front",
     "frame_rear_accel": "/accel/rear",
 }
+#: The recording's timeline: seconds from the file's first sample.
+TIMELINE = "time_since_first_sample"
 #: Height of a static plot relative to its x span (plot units).
 PLOT_ASPECT = 0.6
 

@@ -29,7 +29,7 @@ import rerun as rr
 
 from ..io.atomic import atomic_open
 from .file_result import FileResult
-from .rerun_layout import ACCEL_ENTITIES, blueprint, compaction_plot
+from .rerun_layout import ACCEL_ENTITIES, TIMELINE, blueprint, compaction_plot
 from .rerun_response import pass_columns, response_plot_strips, response_series
 from .rerun_sink import _fd_dir, _PipeCopy
 from .rerun_track import log_track
@@ -37,7 +37,6 @@ from .response_envelopes import sweep_envelopes
 from .viewer_data import nice_factor, order1_motion, roller_drawing, spectrogram_image, to_pixels
 
 #: The one timeline: what it holds, in its name (a duration, seconds).
-TIMELINE = "time_since_first_sample"
 ANIMATION_RATE_HZ = 60.0
 #: Upper bound on animation frames per file (lower rate for long logs).
 MAX_ANIMATION_FRAMES = 40_000
