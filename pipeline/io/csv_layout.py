@@ -26,6 +26,7 @@ from .input_map import (
     InputMap,
     unit_factor,
 )
+from .gnss import GNSS_COLUMNS
 from .refusals import csv_refusal
 
 TIME_COLUMN = "time_s"
@@ -149,6 +150,9 @@ def resolve_layout(path: Path, source: str, input_map: InputMap | None) -> Layou
             columns[contract] = hit
         elif name != PASS_NAME:
             wanted[name] = contract
+    for name in GNSS_COLUMNS:  # optional (v2), read as written
+        if name in sn.header:
+            columns[name] = name
     if not any(CSV_COLUMNS[n] in columns for n in ACCEL_CHANNELS):
         _refuse(source, "no accelerometer column (expected one of "
                 + ", ".join(CSV_COLUMNS.values()) + ")", sn, wanted, given)
@@ -175,7 +179,7 @@ def _with_units(source: str, sn: Sniffed, columns: dict[str, str],
     for contract, col in columns.items():
         if contract == TIME_COLUMN:
             continue
-        channel = by_contract[contract]
+        channel = by_contract.get(contract, contract)
         factor, offset, how = _unit(source, col, channel, input_map)
         scale[contract] = (factor, offset)
         if col != contract or how != "contract unit":

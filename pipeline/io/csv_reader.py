@@ -20,6 +20,8 @@ what was assumed goes into the processing record.
   sample, masked ``FLAG_NAN``; runs at the rail are masked ``FLAG_CLIPPED``.
 - ``vibrator_rpm`` blanks are gaps between pickup samples, not zeros.
 - ``pass`` (optional): changes of the pass number become start/end markers.
+- ``latitude_deg``, ``longitude_deg``, ``gnss_quality`` (optional, v2): GNSS
+  fixes where a row has them (:mod:`pipeline.io.gnss`).
 """
 
 from __future__ import annotations
@@ -57,6 +59,7 @@ from .csv_layout import (
     contract_header,
     resolve_layout,
 )
+from .gnss import GNSS_COLUMNS, csv_series
 from .grid import MAX_GRID_FACTOR, GridError, first_of_each, fit_grid
 from .input_map import InputMap
 from .limits import mask_absurd
@@ -144,7 +147,7 @@ def _read_columns(path: Path, source: str, layout: Layout) -> tuple[dict, dict]:
                 if factor != 1.0 or offset != 0.0:
                     num = num * factor - offset
                 # Samples and pass numbers fit float32 exactly: half the memory.
-                keep64 = c in (TIME_COLUMN, RPM_COLUMN)
+                keep64 = c in (TIME_COLUMN, RPM_COLUMN, *GNSS_COLUMNS)
                 parts[c].append(num if keep64 else num.astype(np.float32))
     except (ValueError, pd.errors.ParserError, UnicodeDecodeError) as err:
         raise InputError(source, f"not a readable CSV export: {err}") from None
@@ -266,6 +269,7 @@ def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None,
 
     rec.speed = _speed(data, t_rel, rec)
     rec.pass_markers = _markers(data, t_rel, rec)
+    rec.gnss = csv_series(data, t_rel, rec)
     rec.record(f"uniform grid {rate:g} Hz, {n_grid} samples")
     try:
         rec.machine, rec.machine_source = resolve_machine(p, machine_file, None)

@@ -1,7 +1,8 @@
 """Write a :class:`~pipeline.recording.Recording` as the contract's CSV export.
 
-``time_s,drum_accel_mps2,frame_front_accel_mps2,frame_rear_accel_mps2,vibrator_rpm[,pass]``,
-one row per accelerometer sample, plus ``<stem>.machine.toml`` beside it.
+``time_s,drum_accel_mps2,frame_front_accel_mps2,frame_rear_accel_mps2,vibrator_rpm[,pass]``
+(then ``latitude_deg,longitude_deg,gnss_quality`` when the recording has GNSS
+fixes, each at the row nearest its time), one row per accelerometer sample, plus ``<stem>.machine.toml`` beside it.
 
 Choices (a DAQ export's conventions):
 
@@ -32,6 +33,7 @@ from ..recording import (
     Recording,
 )
 from .atomic import atomic_open
+from .gnss import GNSS_COLUMNS, gga_code
 from .machine_file import beside_log_path, write_machine_toml
 
 HEADER = ("time_s", *(CSV_COLUMNS[c] for c in ACCEL_CHANNELS), "vibrator_rpm")
@@ -126,8 +128,10 @@ def write_csv(path: str | os.PathLike, recording: Recording, *, machine_file: bo
         rpm[j[inside][order]] = np.asarray(sp.rpm, dtype=float)[inside][order]
     with_pass = bool(recording.pass_markers)
     decimals = _time_decimals(t_start, rate)
+    gnss = _gnss_columns(recording, t_start, rate, n_rows)
 
-    header = list(HEADER) + ([PASS_COLUMN] if with_pass else [])
+    header = (list(HEADER) + ([PASS_COLUMN] if with_pass else [])
+              + (list(GNSS_COLUMNS) if gnss else []))
     with atomic_open(path, "w", encoding="utf-8", newline="") as fh:
         fh.write(",".join(header) + "\n")
         for i0 in range(0, n_rows, int(chunk_rows)):
@@ -139,10 +143,30 @@ def write_csv(path: str | os.PathLike, recording: Recording, *, machine_file: bo
             cols.append(_text(rpm[i0:i1]))
             if with_pass:
                 cols.append(_pass_column(recording, times).astype(str))
+            cols.extend(c[i0:i1] for c in gnss)
             rows = zip(*(c.tolist() for c in cols), strict=True)
             fh.write("\n".join(",".join(r) for r in rows) + "\n")
     if machine_file:
         write_machine_toml(beside_log_path(path), recording.machine)
+
+
+def _gnss_columns(rec: Recording, t_start: float, rate: float,
+                  n_rows: int) -> list[np.ndarray]:
+    """Text of ``latitude_deg``, ``longitude_deg``, ``gnss_quality``: each fix at
+    the row nearest its time (GGA 4 fixed, 5 float, 0 lost with no position),
+    empty elsewhere; none without fixes."""
+    g = rec.gnss
+    if g is None or not g.t_s.size:
+        return []
+    j = np.rint((np.asarray(g.t_s) - t_start) * rate).astype(np.int64)
+    inside = (j >= 0) & (j < n_rows)
+    lat, lon = np.full(n_rows, np.nan), np.full(n_rows, np.nan)
+    q = np.full(n_rows, np.nan)
+    lat[j[inside]] = g.latitude_deg[inside]
+    lon[j[inside]] = g.longitude_deg[inside]
+    q[j[inside]] = gga_code(g.horizontal_std_m, g.valid, g.latitude_deg)[inside]
+    quality = np.where(np.isfinite(q), np.nan_to_num(q).astype(np.int64).astype(str), "")
+    return [_text(lat), _text(lon), quality.astype(object)]
 
 
 def _text(v: np.ndarray) -> np.ndarray:

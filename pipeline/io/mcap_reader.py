@@ -44,6 +44,7 @@ from ..recording import (
 )
 from .assemble import BlockLog
 from .fast_protobuf import BatchCollector, FastProtobufDecoderFactory
+from .gnss import GNSS_TOPIC, LOCATION_FIX, GnssCollector, mcap_series
 from .input_map import InputMap
 from .limits import mask_absurd
 from .machine_file import METADATA_SOURCE, resolve_machine, unknown_metadata_keys
@@ -65,7 +66,7 @@ from .schemas import ACCEL_BLOCK, PASS_EVENT, SPEED_SAMPLE
 NAME = "mcap"
 SUFFIXES = (".mcap",)
 EXPECTED_SCHEMA = {**dict.fromkeys(ACCEL_TOPICS, ACCEL_BLOCK), SPEED_TOPIC: SPEED_SAMPLE,
-                   PASS_TOPIC: PASS_EVENT}
+                   PASS_TOPIC: PASS_EVENT, GNSS_TOPIC: LOCATION_FIX}
 METADATA_NAME = "roller"
 # What decoding and field extraction of one damaged message can raise.
 _DECODE_ERRORS = PARSE_ERRORS + (DecodeError, TypeError, AttributeError, KeyError)
@@ -126,6 +127,7 @@ class _Collector:
         self.speed_t_ns = array("q")
         self.speed_rpm = array("d")
         self.passes: list[tuple[int, int, str]] = []
+        self.gnss = GnssCollector()
         self.metadata: dict[str, str] | None = None
         #: (byte offset, log time of the last message before) of a differing copy
         self.metadata_conflict: tuple[int, int | None] | None = None
@@ -144,6 +146,8 @@ class _Collector:
         elif topic == PASS_TOPIC:
             self.passes.append((int(_field(obj, "t_ns")), int(_field(obj, "pass")),
                                 str(_field(obj, "event") or "")))
+        elif topic == GNSS_TOPIC:
+            self.gnss.add(obj)
 
 
 def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None,
@@ -237,6 +241,7 @@ def _recording(p: Path, sha: str, size: int, col: _Collector, state: ScanState,
                 rec.sensors[name] = built[name].sensor
     rec.speed = speed_series(col, t0_ns, rec)
     rec.pass_markers = markers(col, t0_ns, rec)
+    rec.gnss = mcap_series(col.gnss, t0_ns, rec)
     _cut(rec, state, size)
     if col.metadata_conflict is not None:
         offset, t_ns = col.metadata_conflict

@@ -2,7 +2,8 @@
 
 Topics ``/drum/accel``, ``/frame/front/accel``, ``/frame/rear/accel``
 (``roller.AccelBlock``), ``/vibrator/speed`` (``roller.SpeedSample``) and
-optionally ``/pass/event`` (``roller.PassEvent``), plus the ``roller``
+optionally ``/pass/event`` (``roller.PassEvent``) and ``/gnss/fix``
+(Foxglove's ``foxglove.LocationFix``, when the recording has GNSS fixes), plus the ``roller``
 metadata record, through the official ``mcap`` writer. The output is
 deterministic: the same recording and options give the same bytes.
 """
@@ -27,8 +28,9 @@ from ..recording import (
     SPEED_TOPIC,
     Recording,
 )
-from . import schemas
+from . import gnss_schema, schemas
 from .atomic import atomic_open
+from .gnss import GNSS_TOPIC, fix_json, fix_protobuf
 
 ENCODINGS = ("json", "protobuf")
 COMPRESSIONS = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4,
@@ -125,6 +127,22 @@ def _pass_messages(rec: Recording, rank: int,
     for i, m in enumerate(markers):
         t_ns = _ns(rec.t0_ns, m.t_s)
         yield max(0, t_ns), rank, i, enc.pass_event(t_ns, m.pass_no, m.event)
+
+
+def _gnss_messages(rec: Recording, rank: int,
+                   encoding: str) -> Iterator[tuple[int, int, int, bytes]]:
+    """``foxglove.LocationFix`` messages; a lost fix (no position) is not written,
+    as a receiver without a fix publishes nothing."""
+    g = rec.gnss
+    cls = gnss_schema.message_class() if encoding == "protobuf" else None
+    for i in np.argsort(g.t_s, kind="stable"):
+        if not (np.isfinite(g.latitude_deg[i]) and np.isfinite(g.longitude_deg[i])):
+            continue
+        t_ns = _ns(rec.t0_ns, g.t_s[i])
+        args = (t_ns, g.latitude_deg[i], g.longitude_deg[i], g.altitude_m[i],
+                g.horizontal_std_m[i])
+        yield max(0, t_ns), rank, int(i), (fix_json(*args) if cls is None
+                                           else fix_protobuf(cls, *args))
 
 
 def write_mcap(
@@ -237,6 +255,14 @@ def write_mcap(
             channel_ids[rank] = writer.register_channel(
                 PASS_TOPIC, msg_enc, schema_ids[schemas.PASS_EVENT])
             streams.append(_pass_messages(recording, rank, enc))
+        rank += 1
+        if recording.gnss is not None:
+            fix_schema = writer.register_schema(
+                gnss_schema.LOCATION_FIX, schema_enc,
+                gnss_schema.json_schema_bytes() if encoding == "json"
+                else gnss_schema.file_descriptor_set_bytes())
+            channel_ids[rank] = writer.register_channel(GNSS_TOPIC, msg_enc, fix_schema)
+            streams.append(_gnss_messages(recording, rank, encoding))
         for log_time, r, seq, payload in heapq.merge(*streams):
             writer.add_message(channel_ids[r], log_time=log_time, data=payload,
                                publish_time=log_time, sequence=seq & 0xFFFFFFFF)
