@@ -9,8 +9,8 @@ North standard deviations). CSV: ``latitude_deg``, ``longitude_deg`` and
 A lost fix (no position, or an absurd one) and a float fix (RTK float, or a
 horizontal 1-sigma above :data:`FIXED_STD_M`) are kept in the series with
 ``valid`` False and named in a warning with their times; the good fixes are
-never dropped. A gap in the fixes longer than :data:`GAP_S` (a logger writes
-nothing while it has no fix) is named too.
+never dropped. A gap in the fixes longer than :data:`GAP_INTERVALS` median
+fix intervals (a logger writes nothing while it has no fix) is named too.
 """
 
 from __future__ import annotations
@@ -29,8 +29,8 @@ LATITUDE_COLUMN, LONGITUDE_COLUMN, QUALITY_COLUMN = "latitude_deg", "longitude_d
 GNSS_COLUMNS = (LATITUDE_COLUMN, LONGITUDE_COLUMN, QUALITY_COLUMN)
 #: Horizontal 1-sigma (m) above which a fix is not an RTK fixed one (masked).
 FIXED_STD_M = 0.10
-#: No fix for this long (s) is a loss of fix, named in a warning.
-GAP_S = 1.0
+#: No fix for this many median fix intervals is a loss of fix, named in a warning.
+GAP_INTERVALS = 3.0
 #: Fixes timed this far outside the log's data (s) are not believed.
 STRAY_S = 60.0
 #: NMEA GGA fix quality codes.
@@ -121,13 +121,15 @@ def _warn_masked(rec: Recording, t_s: np.ndarray, mask: np.ndarray, why: str,
 
 
 def _warn_gaps(rec: Recording, t_s: np.ndarray, channel: str) -> None:
-    if t_s.size < 2:
+    if t_s.size < 3:
         return
-    gap = np.flatnonzero(np.diff(t_s) > GAP_S)
+    dt = np.diff(t_s)
+    limit = GAP_INTERVALS * float(np.median(dt))
+    gap = np.flatnonzero(dt > limit)
     if gap.size:
         listed = ", ".join(f"t={t_s[i]:.2f}-{t_s[i + 1]:.2f} s" for i in gap[:MAX_LISTED])
         more = gap.size - MAX_LISTED
-        rec.warn(f"GNSS fix lost (no fix for more than {GAP_S:g} s) {gap.size} time(s): "
+        rec.warn(f"GNSS fix lost (no fix for more than {limit:.3g} s) {gap.size} time(s): "
                  f"{listed}{f' and {more} more' if more > 0 else ''}", channel,
                  float(t_s[gap[0]]))
 
