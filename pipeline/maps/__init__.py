@@ -1,0 +1,128 @@
+"""The map of a lot: GNSS track, drum footprint, cells, lot statistics.
+
+Pure functions (numpy, scipy, pyproj): the GNSS series and the fit's results
+in, a :class:`LotMap` out; the outputs write it. See ``docs/map_method.md``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..recording import GnssSeries
+from .cells import CellPasses, attribute, last_k1_per_cell, last_per_cell
+from .drum_track import DrumTrack, drum_track
+from .footprint import Grid, grid_for, sweep
+from .projection import to_projected, utm_epsg
+from .stats import lot_statistics
+
+DEFAULT_CELL_M = 0.5
+
+__all__ = ["DEFAULT_CELL_M", "CellPasses", "DrumTrack", "Grid", "LotMap", "build_lot_map"]
+
+
+@dataclass(frozen=True)
+class LotMap:
+    """One log's map.
+
+    Attributes
+    ----------
+    grid : Grid
+        The cells and the projected CRS (``grid.epsg``).
+    track : DrumTrack
+    passes : CellPasses
+        One entry per cell and coverage.
+    cell : ndarray of int
+        The mapped cells (covered at least once), increasing.
+    easting_m, northing_m : ndarray
+        Their centres.
+    pass_count : ndarray of int
+    last : ndarray of int
+        Index into ``passes`` of each cell's last coverage.
+    last_k1 : ndarray of int
+        Index into ``passes`` of each cell's last coverage with a ``k1``; -1 none.
+    stats : dict
+        :func:`~.stats.lot_statistics`.
+    drum_width_m : float
+    notes : list of (str, float or None)
+        Warnings with their times (s).
+    """
+
+    grid: Grid
+    track: DrumTrack
+    passes: CellPasses
+    cell: np.ndarray
+    easting_m: np.ndarray
+    northing_m: np.ndarray
+    pass_count: np.ndarray
+    last: np.ndarray
+    last_k1: np.ndarray
+    stats: dict
+    drum_width_m: float
+    notes: list = field(default_factory=list)
+
+    def last_value(self, name: str) -> np.ndarray:
+        """A :class:`CellPasses` field at each cell's last coverage with a ``k1``
+        (NaN, or empty text, without)."""
+        v = getattr(self.passes, name)
+        ok = self.last_k1 >= 0
+        if v.dtype == object:
+            return np.where(ok, v[np.maximum(self.last_k1, 0)], "")
+        return np.where(ok, v[np.maximum(self.last_k1, 0)], np.nan)
+
+
+def build_lot_map(gnss: GnssSeries, machine, windows: Sequence, results: Sequence, *,
+                  cell_m: float = DEFAULT_CELL_M, target_k1_n_per_m: float | None = None,
+                  target_passes: int | None = None
+                  ) -> tuple[LotMap | None, list[tuple[str, float | None]]]:
+    """The map of one log from its GNSS fixes and its passes' results.
+
+    Parameters
+    ----------
+    gnss : GnssSeries
+    machine : Machine
+        ``antenna_forward_m``, ``antenna_left_m``, ``drum_width_m``.
+    windows, results : sequences of PassWindow and PassResult, in pass order.
+    cell_m : float
+        Cell size (m).
+    target_k1_n_per_m, target_passes : optional
+        The lot's targets for the statistics.
+
+    Returns
+    -------
+    lot_map : LotMap or None
+        None (with the reason in the notes) when no map can be made.
+    notes : list of (str, float or None)
+    """
+    if not cell_m > 0:
+        raise ValueError(f"cell size {cell_m!r} m must be > 0")
+    width = float(getattr(machine, "drum_width_m", np.nan))
+    if not width > 0:
+        return None, [("the machine has no drum_width_m: no map of the lot (add it to the "
+                       "machine file or the 'roller' record)", None)]
+    good = gnss.valid & np.isfinite(gnss.latitude_deg) & np.isfinite(gnss.longitude_deg)
+    if good.sum() < 3:
+        return None, [("fewer than 3 good GNSS fixes: no map of the lot", None)]
+    epsg = utm_epsg(gnss.latitude_deg[good], gnss.longitude_deg[good])
+    e, n = to_projected(epsg, gnss.latitude_deg[good], gnss.longitude_deg[good])
+    track, notes = drum_track(gnss.t_s[good], e, n, gnss.horizontal_std_m[good],
+                              float(machine.antenna_forward_m), float(machine.antenna_left_m))
+    if track is None:
+        return None, notes
+    grid = grid_for(track, epsg, cell_m, width)
+    cp, more = attribute(sweep(track, grid, width), windows, results)
+    notes += more
+    if not cp.cell.size:
+        return None, notes + [("the drum's footprint covers no cell: no map", None)]
+    last = last_per_cell(cp)
+    last_k1 = last_k1_per_cell(cp)
+    cell = cp.cell[last]
+    pass_count = cp.coverage[last]
+    k1_last = np.where(last_k1 >= 0, cp.k1_n_per_m[np.maximum(last_k1, 0)], np.nan)
+    stats = lot_statistics(pass_count, k1_last, cp, cell_m, target_k1_n_per_m, target_passes)
+    stats["crs"] = f"EPSG:{epsg}"
+    ce, cn = grid.centres(cell)
+    return LotMap(grid, track, cp, cell, ce, cn, pass_count, last, last_k1, stats, width,
+                  notes), notes
