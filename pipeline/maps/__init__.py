@@ -75,7 +75,7 @@ class LotMap:
 
 def build_lot_map(gnss: GnssSeries, machine, windows: Sequence, results: Sequence, *,
                   cell_m: float = DEFAULT_CELL_M, target_k1_n_per_m: float | None = None,
-                  target_passes: int | None = None
+                  target_passes: int | None = None, boundary_en: np.ndarray | None = None
                   ) -> tuple[LotMap | None, list[tuple[str, float | None]]]:
     """The map of one log from its GNSS fixes and its passes' results.
 
@@ -89,6 +89,10 @@ def build_lot_map(gnss: GnssSeries, machine, windows: Sequence, results: Sequenc
         Cell size (m).
     target_k1_n_per_m, target_passes : optional
         The lot's targets for the statistics.
+    boundary_en : ndarray (m, 2), optional
+        The lot's outline (easting, northing in the map's UTM zone, m): the
+        statistics are then over the cells whose centre lies inside; by
+        default over every mapped cell.
 
     Returns
     -------
@@ -121,8 +125,17 @@ def build_lot_map(gnss: GnssSeries, machine, windows: Sequence, results: Sequenc
     cell = cp.cell[last]
     pass_count = cp.coverage[last]
     k1_last = np.where(last_k1 >= 0, cp.k1_n_per_m[np.maximum(last_k1, 0)], np.nan)
-    stats = lot_statistics(pass_count, k1_last, cp, cell_m, target_k1_n_per_m, target_passes)
-    stats["crs"] = f"EPSG:{epsg}"
     ce, cn = grid.centres(cell)
+    inside = np.ones(cell.size, dtype=bool)
+    if boundary_en is not None:
+        import shapely
+
+        inside = shapely.contains_xy(shapely.Polygon(np.asarray(boundary_en, float)), ce, cn)
+    keep = np.isin(cp.cell, cell[inside])
+    sub = CellPasses(*(getattr(cp, f)[keep] for f in CellPasses.__dataclass_fields__))
+    stats = lot_statistics(pass_count[inside], k1_last[inside], sub, cell_m,
+                           target_k1_n_per_m, target_passes)
+    stats["crs"] = f"EPSG:{epsg}"
+    stats["within_boundary"] = boundary_en is not None
     return LotMap(grid, track, cp, cell, ce, cn, pass_count, last, last_k1, stats, width,
                   notes), notes

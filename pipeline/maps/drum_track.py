@@ -12,6 +12,9 @@ faces. The facing is inferred from continuity:
   off against the direction the previous one ended in is a reversal at
   standstill, which keeps the facing; one that sets off along it keeps the
   sense of travel;
+- the travel direction is that of the chord from :data:`CHORD_M` behind to
+  :data:`CHORD_M` ahead along the drive's path (steady at low speed, where
+  the velocity's direction is noise);
 - the facing is the travel direction times the sense, held through standstills.
 
 The drum centre lies ``antenna_forward_m`` ahead of and ``antenna_left_m`` left
@@ -27,7 +30,9 @@ import numpy as np
 from scipy.signal import savgol_filter
 
 #: Longest gap in the good fixes bridged by interpolation (s).
-MAX_GAP_S = 5.0
+MAX_GAP_S = 10.0
+#: Half the chord along the path that gives a drive's heading (m).
+CHORD_M = 1.0
 #: Speed above which the roller is moving (m/s).
 MOVING_M_S = 0.15
 #: Time over which the velocity is smoothed (s).
@@ -166,8 +171,7 @@ def drum_track(t_s: np.ndarray, easting_m: np.ndarray, northing_m: np.ndarray,
     drive = _drives(speed, piece, dt)
     if drive.max() < 0:
         return None, [("the GNSS fixes never show the roller moving: no map", None)]
-    with np.errstate(invalid="ignore", divide="ignore"):
-        ue, un = np.where(speed > 0, ve / speed, 0.0), np.where(speed > 0, vn / speed, 0.0)
+    ue, un = _chord_directions(e, n, drive)
     senses = _senses(ue, un, drive, dt)
     first = float(t[np.argmax(drive >= 0)])
     notes.append(("facing of the machine unknown at the first drive: its first motion is "
@@ -181,6 +185,25 @@ def drum_track(t_s: np.ndarray, easting_m: np.ndarray, northing_m: np.ndarray,
     drum_n = n + antenna_forward_m * fn + antenna_left_m * fe
     return DrumTrack(t, e, n, drum_e, drum_n, fe, fn, speed, drive, sense, std,
                      piece), notes
+
+
+def _chord_directions(e: np.ndarray, n: np.ndarray,
+                      drive: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Unit travel direction per sample of each drive: the chord over
+    ``+-CHORD_M`` of path (clipped at the drive's ends); 0 at standstill."""
+    ue, un = np.zeros_like(e), np.zeros_like(n)
+    for k in range(int(drive.max()) + 1):
+        idx = np.flatnonzero(drive == k)
+        s = np.concatenate(([0.0], np.cumsum(np.hypot(np.diff(e[idx]), np.diff(n[idx])))))
+        half = min(CHORD_M, 0.5 * s[-1])
+        back = idx[np.searchsorted(s, np.clip(s - half, 0, s[-1]), side="left")]
+        ahead = idx[np.minimum(np.searchsorted(s, np.clip(s + half, 0, s[-1]), side="left"),
+                               idx.size - 1)]
+        de, dn = e[ahead] - e[back], n[ahead] - n[back]
+        norm = np.hypot(de, dn)
+        norm[norm == 0] = 1.0
+        ue[idx], un[idx] = de / norm, dn / norm
+    return ue, un
 
 
 def _hold(v: np.ndarray) -> np.ndarray:

@@ -3,9 +3,12 @@
 The footprint is the drum's contact line: ``drum_width_m`` wide, across the
 facing, centred on the drum centre. A drive covers a cell when the cell's
 centre lies within half the drum width of the drum centre's path, measured
-across the facing at the path point nearest the cell, and not beyond the
-path's ends. The path is densified to a quarter cell (or 0.1 m) between its
-samples first, so the nearest point is the foot of the perpendicular.
+across the facing at the path point nearest the cell, and, where that point
+is one of the path's ends, not beyond it. The path is densified to a quarter
+cell (or 0.1 m) first. The drum passed the cell at the station of the nearest
+point plus the cell's offset along the facing (the nearest point itself is
+ill-defined along the path a drum's half-width away, where centimetres of
+GNSS noise across the path outweigh decimetres along it).
 """
 
 from __future__ import annotations
@@ -89,7 +92,7 @@ def _dense(track: DrumTrack, idx: np.ndarray, step_m: float):
     norm[norm == 0] = 1.0
     spacing = q[1] - q[0] if q.size > 1 else step_m
     return at(track.drum_e_m), at(track.drum_n_m), fe / norm, fn / norm, at(track.t_s), \
-        at(track.std_m), spacing
+        at(track.std_m), spacing, q
 
 
 def sweep(track: DrumTrack, grid: Grid, drum_width_m: float) -> Hits:
@@ -101,7 +104,8 @@ def sweep(track: DrumTrack, grid: Grid, drum_width_m: float) -> Hits:
         idx = np.flatnonzero(track.drive == k)
         if idx.size < 2:
             continue
-        e, n, fe, fn, t, std, spacing = _dense(track, idx, step)
+        e, n, fe, fn, t, std, spacing, q = _dense(track, idx, step)
+        sense = float(track.sense[idx[0]])
         reach = half + spacing + grid.cell_m
         c0 = max(int(np.floor((e.min() - reach - grid.e0_m) / grid.cell_m)), 0)
         c1 = min(int(np.ceil((e.max() + reach - grid.e0_m) / grid.cell_m)), grid.nx)
@@ -117,8 +121,12 @@ def sweep(track: DrumTrack, grid: Grid, drum_width_m: float) -> Hits:
         de, dn = ce - e[j], cn - n[j]
         along = de * fe[j] + dn * fn[j]
         across = -de * fn[j] + dn * fe[j]
-        cover = (np.abs(across) <= half) & (np.abs(along) <= spacing)
-        out.append((cells[cover], np.full(int(cover.sum()), k), t[j][cover], std[j][cover]))
+        # along the travel: beyond the last point or before the first is not swept
+        travel = along * sense
+        ends = ((j == 0) & (travel < -spacing)) | ((j == e.size - 1) & (travel > spacing))
+        cover = (np.abs(across) <= half) & ~ends
+        t_cell = np.interp(q[j] + travel, q, t)
+        out.append((cells[cover], np.full(int(cover.sum()), k), t_cell[cover], std[j][cover]))
     if not out:
         z = np.zeros(0)
         return Hits(z.astype(np.int64), z.astype(np.int64), z, z)
