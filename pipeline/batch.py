@@ -140,8 +140,30 @@ def _issues(rec) -> list[Issue]:
     return [Issue(w.t_s, "WARN", str(w)) for w in rec.warnings]
 
 
+def _lot_map(rec, passes, map_options: dict | None, noted) -> object | None:
+    """The map of a log with position (None without, or when it cannot be made;
+    the reason is then a warning). Imports the map stage only here."""
+    if rec.gnss is None:
+        return None
+    from .maps import build_lot_map
+
+    opts = dict(map_options or {})
+    try:
+        with numeric_warnings(noted(None), f"{rec.source}: map of the lot"):
+            lot_map, notes = build_lot_map(rec.gnss, rec.machine, [p.window for p in passes],
+                                           [p.result for p in passes], **opts)
+    except Exception as err:  # noqa: BLE001 - the map is not worth the file
+        noted(None)(f"{rec.source}: map of the lot failed: {type(err).__name__}: {err}")
+        return None
+    for text, t_s in notes:
+        where = "" if t_s is None else f" at t={t_s:.3f} s ({rec.iso(t_s)})"
+        noted(t_s)(f"{rec.source}: /gnss/fix{where}: {text}")
+    return lot_map
+
+
 def analyze_file(path: str, machine_file: str | None = None,
-                 keep_orders: bool = False, input_file: str | None = None) -> FileResult:
+                 keep_orders: bool = False, input_file: str | None = None,
+                 map_options: dict | None = None) -> FileResult:
     """Run the pipeline on one input file.
 
     Parameters
@@ -156,6 +178,9 @@ def analyze_file(path: str, machine_file: str | None = None,
         (dropped by default to bound memory).
     input_file : str or None
         ``--input FILE``: the input mapping for logs not written to the contract.
+    map_options : dict or None
+        ``cell_m``, ``target_k1_n_per_m``, ``target_passes`` for the map of a
+        log with position (:func:`pipeline.maps.build_lot_map`).
 
     Returns
     -------
@@ -241,6 +266,7 @@ def analyze_file(path: str, machine_file: str | None = None,
             w = f"{source}: compaction curve failed: {type(err).__name__}: {err}"
             pass_warnings.append(w)
             issues.append(Issue(None, "WARN", w))
+    lot_map = _lot_map(rec, passes, map_options, noted)
     traces: list[Trace] = [channel_trace(rec.channels[n]) for n in sorted(rec.channels)]
     if rec.speed is not None:
         traces.append(speed_trace(rec.speed))
@@ -254,7 +280,7 @@ def analyze_file(path: str, machine_file: str | None = None,
         passes=tuple(passes),
         warnings=tuple(str(w) for w in rec.warnings) + tuple(pass_warnings),
         issues=tuple(issues), traces=tuple(traces), spectrograms=tuple(spectrograms),
-        compaction=compaction, processing=tuple(rec.processing),
+        compaction=compaction, processing=tuple(rec.processing), lot_map=lot_map,
     )
 
 
@@ -268,20 +294,20 @@ def _ignore_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
-def _run_serial(tasks, machine, input_file=None):
+def _run_serial(tasks, machine, input_file=None, map_options=None):
     for i, path in tasks:
-        yield i, analyze_file(path, machine, input_file=input_file)
+        yield i, analyze_file(path, machine, input_file=input_file, map_options=map_options)
 
 
-def _run_local(tasks, machine, workers: int, input_file=None):
+def _run_local(tasks, machine, workers: int, input_file=None, map_options=None):
     """Inputs in ``workers`` local processes; yields (index, result) as they finish."""
     # fork: cheap start, the children need nothing but this module
     ctx = multiprocessing.get_context("fork")
     ex = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_ignore_sigint)
     done = False
     try:
-        futs = {ex.submit(analyze_file, path, machine, input_file=input_file): (i, path)
-                for i, path in tasks}
+        futs = {ex.submit(analyze_file, path, machine, input_file=input_file,
+                          map_options=map_options): (i, path) for i, path in tasks}
         for fut in as_completed(futs):
             i, path = futs[fut]
             try:
@@ -297,7 +323,7 @@ def _run_local(tasks, machine, workers: int, input_file=None):
         ex.shutdown(wait=done, cancel_futures=True)
 
 
-def _run_dask(tasks, machine, address: str, input_file=None):
+def _run_dask(tasks, machine, address: str, input_file=None, map_options=None):
     """Inputs as tasks on the Dask cluster at ``address``; the results come back here."""
     from dask.distributed import Client
     from dask.distributed import as_completed as dask_completed
@@ -313,7 +339,7 @@ def _run_dask(tasks, machine, address: str, input_file=None):
         for i, path in tasks:
             # workers may run elsewhere: absolute paths (the inputs must be visible there)
             fut = client.submit(analyze_file, os.path.abspath(path), machine,
-                                input_file=input_file, pure=False)
+                                input_file=input_file, map_options=map_options, pure=False)
             futs[fut.key] = (i, path)
             pending.append(fut)
         for fut in dask_completed(pending):
@@ -401,6 +427,17 @@ def _skipped_record(path: str, why: str) -> dict:
             "section": file_section(fr, [])}
 
 
+def _map_options(args) -> dict:
+    """``--cell``, ``--target-k1``, ``--target-passes`` as given (defaults left out)."""
+    out = {}
+    for attr, key in (("cell", "cell_m"), ("target_k1", "target_k1_n_per_m"),
+                      ("target_passes", "target_passes")):
+        value = getattr(args, attr, None)
+        if value is not None:
+            out[key] = value
+    return out
+
+
 def _run_analyze(args, found: discovery.Inputs, quiet: bool) -> int:
     """:func:`run_analyze` once the output folder is held."""
     from .outputs import files, writer
@@ -425,6 +462,9 @@ def _run_analyze(args, found: discovery.Inputs, quiet: bool) -> int:
     options = {"machine": None if machine is None else str(machine)}
     if input_file is not None:
         options["input"] = str(input_file)
+    map_options = _map_options(args)
+    if map_options:  # a resumed record must have been mapped the same way
+        options["map"] = dict(map_options)
     for i, (path, sha) in enumerate(zip(inputs, shas, strict=True)):
         rec = writer.resumed(out_dir, sha, options) if getattr(args, "resume", False) else None
         if rec is not None:
@@ -435,11 +475,11 @@ def _run_analyze(args, found: discovery.Inputs, quiet: bool) -> int:
     workers = int(getattr(args, "workers", 1) or 1)
     scheduler = getattr(args, "scheduler", None)
     if scheduler:
-        results = _run_dask(todo, machine, scheduler, input_file)
+        results = _run_dask(todo, machine, scheduler, input_file, map_options)
     elif workers > 1 and len(todo) > 1:
-        results = _run_local(todo, machine, workers, input_file)
+        results = _run_local(todo, machine, workers, input_file, map_options)
     else:
-        results = _run_serial(todo, machine, input_file)
+        results = _run_serial(todo, machine, input_file, map_options)
     say = Progress(len(inputs), out_dir, quiet, None if scheduler else workers)
     n_passes = sum(len(r["rows"]) for r in records.values())
     say.start([Path(p).name for _, p in todo], n_resumed)

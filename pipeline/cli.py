@@ -254,6 +254,13 @@ def build_parser() -> argparse.ArgumentParser:
                    help="local worker processes (default 1)")
     a.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="Dask scheduler address; runs on that cluster instead")
+    a.add_argument("--cell", type=_positive_float("--cell"), default=None, metavar="M",
+                   help="map cell size in metres, for logs with GNSS position (default 0.5)")
+    a.add_argument("--target-k1", type=_positive_float("--target-k1"), default=None,
+                   metavar="N_PER_M", help="the lot's target k1 (N/m): the map's statistics "
+                   "give the share of area at or above it")
+    a.add_argument("--target-passes", type=_positive_int, default=None, metavar="N",
+                   help="the lot's target pass count: the share of area with at least N passes")
     a.add_argument("--quiet", action="store_true", help="no progress output")
     a.add_argument("--resume", action="store_true",
                    help="skip inputs whose results in DIR are up to date")

@@ -98,6 +98,7 @@ class FileResult:
     compaction: object | None = None  # pipeline.fit.CompactionCurve
     processing: tuple[str, ...] = ()
     extra: dict[str, object] = field(default_factory=dict)
+    lot_map: object | None = None  # pipeline.maps.LotMap, for logs with position
 
     @property
     def ok(self) -> bool:

@@ -23,7 +23,7 @@ DONE_DIR = ".done"
 DONE_VERSION = 1
 #: A temporary file of :func:`atomic_path` for one of the run's outputs
 #: (``.NAME.XXXXXXXX.tmp``, possibly nested when a writer stages its own temp).
-_TEMP_NAME = re.compile(r"\..+\.(?:rrd|json|csv|parquet|html)(?:\.[a-z0-9_]{8}\.tmp)+")
+_TEMP_NAME = re.compile(r"\..+\.(?:rrd|json|geojson|csv|parquet|html)(?:\.[a-z0-9_]{8}\.tmp)+")
 
 
 def remove_stale_temps(out_dir: str | os.PathLike) -> list[Path]:

@@ -59,6 +59,8 @@ def input_entry(fr: FileResult, rrd_name: str) -> dict[str, object]:
         "processing": list(fr.processing),
         "rrd": rrd_name,
     }
+    if fr.lot_map is not None:  # the lot's statistics (logs with position)
+        entry["map"] = dict(fr.lot_map.stats)
     return _json_safe(entry)  # type: ignore[return-value]
 
 

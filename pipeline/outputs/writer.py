@@ -3,7 +3,8 @@
 Per finished input: ``DIR/<stem>.rrd``, then ``DIR/.done/<sha256>.json`` (its
 summary entry, table rows and report section). At the end of the run (or when
 it is interrupted): ``passes.csv``, ``passes.parquet``, ``summary.json`` and
-``report.html`` over every input finished so far, in input order.
+``report.html`` over every input finished so far, in input order, and for
+inputs with position the map files (:mod:`.map_files`).
 
 Every file is written atomically, so a failed write (full disk, no permission)
 or a killed run leaves each output either complete or as it was; a failure is
@@ -23,6 +24,8 @@ from .. import __version__
 from ..errors import PipelineError
 from .file_result import FileResult
 from .files import atomic_path, read_done, remove_stale_temps, write_done
+from .map_files import write_map_files
+from .map_tables import map_record
 from .report import file_section, write_report
 from .summary import input_entry, summary_doc, write_summary
 from .tables import pass_row, write_tables
@@ -129,6 +132,8 @@ def finish_input(out_dir: str | os.PathLike, fr: FileResult, stem: str,
     record = {"entry": input_entry(fr, rrd), "rows": rows, "rrd": rrd,
               "section": file_section(fr, rows), "pipeline_version": __version__,
               "options": dict(options or {})}
+    if fr.lot_map is not None:
+        record["map"] = map_record(fr.lot_map, fr.source, fr.t0_ns)
     if fr.ok and fr.sha256:
         try:
             write_done(out_dir, fr.sha256, record)
@@ -164,6 +169,7 @@ def finish_run(out_dir: str | os.PathLike, records: Sequence[dict[str, object]],
         write_tables(out_dir, rows)
         write_summary(out_dir, doc)
         write_report(out_dir, [str(rec["section"]) for rec in records])
+        write_map_files(out_dir, records)
     except OSError as err:
         raise OutputError.from_os_error(err, out_dir) from None
     return doc

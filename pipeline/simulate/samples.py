@@ -28,6 +28,9 @@ from ..io.mcap_writer import DEFAULT_CHUNK_SIZE, write_mcap
 from ..io.truth import truth_path, write_truth
 from ..model import Machine
 from ..recording import ACCEL_TOPICS
+from .lot import LotSpec
+from .lot_run import lot_machine, simulate_lot
+from .lot_soil import SoilSpec
 from .profiles import PassSpec
 from .run import simulate_run
 from .sensors import SensorSpec
@@ -118,6 +121,19 @@ def _low_speed():
                         t0_ns=EPOCH_NS + 7 * HOUR_NS, source="low_speed.mcap")
 
 
+def _small_lot():
+    # 3 lanes of 15 m, 3 passes each (forward, reverse, forward; the lane changes
+    # in the approaches), RTK fixes with one float and one lost episode
+    spec = LotSpec(lanes=3, lane_length_m=15.0, passes_per_lane=3, approach_m=5.0,
+                   lane_change_m=4.0, speed_range_m_s=(3.0 / 3.6, 6.0 / 3.6), float_episodes=1,
+                   float_s=4.0, lost_episodes=1, lost_s=2.5)
+    rec, truth, _ = simulate_lot(lot_machine(paper_damped(), spec), spec,
+                                 SoilSpec(k1_plateau_n_per_m=2.6e7),
+                                 SensorSpec(accel_rate_hz=500.0), seed=707,
+                                 t0_ns=EPOCH_NS + 8 * HOUR_NS, source="small_lot.mcap")
+    return rec, truth
+
+
 # -- writers -----------------------------------------------------------------------
 _MCAP_DEFAULTS = {"encoding": "json", "compression": "zstd", "chunked": True, "summary": True,
                   "pass_markers": True, "block_samples": 100, "chunk_size": DEFAULT_CHUNK_SIZE}
@@ -200,6 +216,8 @@ SAMPLES = (
     Sample("low_speed", _low_speed,
            _mcap_writer(encoding="protobuf", compression="none", chunked=False,
                         summary=False, pass_markers=True)),
+    Sample("small_lot", _small_lot,
+           _mcap_writer(encoding="protobuf", compression="zstd", pass_markers=True)),
 )
 SAMPLE_NAMES = tuple(s.stem for s in SAMPLES)
 

@@ -23,11 +23,14 @@ CONTRACT = {
     "/frame/rear/accel": "roller.AccelBlock",
     "/vibrator/speed": "roller.SpeedSample",
     "/pass/event": "roller.PassEvent",
+    "/gnss/fix": "foxglove.LocationFix",
 }
 FIELDS = {
     "roller.AccelBlock": {"t0_ns", "rate_hz", "samples", "seq"},
     "roller.SpeedSample": {"t_ns", "rpm"},
     "roller.PassEvent": {"t_ns", "pass", "event"},
+    "foxglove.LocationFix": {"timestamp", "latitude", "longitude", "altitude",
+                             "position_covariance", "position_covariance_type"},
 }
 MCAPS = [n for n in SAMPLE_NAMES if n != "csv_export"]
 
@@ -100,7 +103,10 @@ def test_mcap_samples_follow_the_contract_and_their_truth(stem):
     msgs = _messages(path, truncated)
     topics = {t for t, _, _ in msgs}
     assert topics <= set(CONTRACT)
-    assert set(CONTRACT) - topics == ({"/pass/event"} if not fmt["pass_markers"] else set())
+    optional = {"/pass/event"} if not fmt["pass_markers"] else set()
+    if "map" not in truth:  # position only in the lot samples
+        optional.add("/gnss/fix")
+    assert set(CONTRACT) - topics == optional
     for topic, schema, msg in msgs:
         assert schema == CONTRACT[topic]
         assert FIELDS[schema] <= _fields(msg), (topic, _fields(msg))
