@@ -28,6 +28,7 @@ from .file_result import FileResult, PassAnalysis
 from .files import atomic_write_text
 from .report_compaction import MAX_PASS_TICKS, figure_src, pass_points
 from .report_compaction import compaction_plot as _points_plot
+from .report_map import map_section
 from .report_response import ResponseCanvas
 from .report_summary import run_summary
 from .report_tables import all_columns_table, pass_table, row_warnings
@@ -169,6 +170,7 @@ def file_section(fr: FileResult, rows: Sequence[Mapping[str, object]]) -> str:
     src = compaction_figure(fr)
     out.append(f'<img alt="compaction curve" src="{src}">' if src else
                "<p>No compaction curve: no pass of this file has a k1.</p>")
+    out += map_section(fr)
     advice = advice_lines(fr)
     out.append("<h3>Operating advice</h3>")
     out.append("<ul>" + "".join(f"<li>{html.escape(a)}</li>" for a in advice) + "</ul>"

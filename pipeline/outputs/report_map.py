@@ -1,0 +1,103 @@
+"""The report's map of a lot: last ``k1`` and pass count per cell, and the
+lot's statistics and compaction curve, for a log with position."""
+
+from __future__ import annotations
+
+import html
+
+import numpy as np
+from matplotlib.colors import BoundaryNorm, ListedColormap
+
+from .report_canvas import new_figure, png
+from .report_units import fmt
+
+#: Width of the map figure (inches); its height follows the lot's shape.
+MAP_WIDTH_IN = 10.0
+
+
+def _raster(lot_map, values: np.ndarray) -> tuple[np.ndarray, list[float]]:
+    """Cell values on the grid (NaN where not mapped), extent in metres from
+    the grid's south-west corner."""
+    g = lot_map.grid
+    cols, rows = lot_map.cell % g.nx, lot_map.cell // g.nx
+    c0, c1, r0, r1 = cols.min(), cols.max() + 1, rows.min(), rows.max() + 1
+    img = np.full((r1 - r0, c1 - c0), np.nan)
+    img[rows - r0, cols - c0] = values
+    extent = [c0 * g.cell_m, c1 * g.cell_m, r0 * g.cell_m, r1 * g.cell_m]
+    return img, extent
+
+
+def map_figure(lot_map) -> str:
+    """Two panels side by side: last k1 (MN/m) and pass count, north up."""
+    k1, extent = _raster(lot_map, lot_map.last_value("k1_n_per_m") / 1e6)
+    passes, _ = _raster(lot_map, lot_map.pass_count.astype(float))
+    w, h = extent[1] - extent[0], extent[3] - extent[2]
+    fig = new_figure((MAP_WIDTH_IN, max(3.0, min(9.0, 0.4 * MAP_WIDTH_IN * h / max(w, 1e-9)
+                                                  + 1.0))))
+    fig.set_layout_engine("constrained")
+    ax1, ax2 = fig.subplots(1, 2)
+    im = ax1.imshow(k1, origin="lower", extent=extent, cmap="viridis", interpolation="nearest")
+    fig.colorbar(im, ax=ax1, label="last k1 (MN/m)", shrink=0.8)
+    n_max = int(lot_map.pass_count.max())
+    cmap = ListedColormap([f"C{i % 10}" for i in range(n_max)])
+    norm = BoundaryNorm(np.arange(0.5, n_max + 1.5), n_max)
+    im2 = ax2.imshow(passes, origin="lower", extent=extent, cmap=cmap, norm=norm,
+                     interpolation="nearest")
+    fig.colorbar(im2, ax=ax2, label="pass count", ticks=np.arange(1, n_max + 1), shrink=0.8)
+    epsg = lot_map.grid.epsg
+    for ax, title in ((ax1, "last k1 per cell"), (ax2, "passes per cell")):
+        ax.set_title(title)
+        ax.set_xlabel(f"easting (m, from {lot_map.grid.e0_m:.0f} m, EPSG:{epsg})")
+        ax.set_aspect("equal")
+        ax.set_ylabel(f"northing (m, from {lot_map.grid.n0_m:.0f} m)")
+    return png(fig)
+
+
+def _stats_rows(stats: dict) -> list[tuple[str, str]]:
+    def mn(v):
+        return "" if v is None else fmt(v / 1e6) + " MN/m"
+
+    rows = [("mapped area", f"{stats['area_m2']:.1f} m² ({stats['cells']} cells of "
+                            f"{stats['cell_m']:g} m)"),
+            ("cells with a k1", f"{fmt(stats['cells_with_k1_pct'] or 0.0)} %"),
+            ("k1 mean, SD", f"{mn(stats['k1_mean_n_per_m'])}, {mn(stats['k1_sd_n_per_m'])}"),
+            ("k1 coefficient of variation",
+             "" if stats["k1_cv_pct"] is None else f"{fmt(stats['k1_cv_pct'])} %")]
+    if "area_at_target_k1_pct" in stats:
+        rows.append((f"area with k1 ≥ {mn(stats['target_k1_n_per_m'])}",
+                     f"{fmt(stats['area_at_target_k1_pct'] or 0.0)} %"))
+    if "area_at_target_passes_pct" in stats:
+        rows.append((f"area with ≥ {stats['target_passes']} passes",
+                     f"{fmt(stats['area_at_target_passes_pct'] or 0.0)} %"))
+    by = stats.get("area_pct_by_min_passes", {})
+    rows.append(("area by passes", ", ".join(f"≥{k}: {fmt(v)} %" for k, v in by.items())))
+    return rows
+
+
+def map_section(fr) -> list[str]:
+    """HTML of the map: figure, statistics, the lot's compaction curve."""
+    m = fr.lot_map
+    if m is None:
+        return []
+    out = ["<h3>Map of the lot</h3>", f'<img alt="map of the lot" src="{map_figure(m)}">',
+           "<table><tbody>"]
+    out += [f"<tr><th>{html.escape(a)}</th><td>{html.escape(b)}</td></tr>"
+            for a, b in _stats_rows(m.stats)]
+    out.append("</tbody></table>")
+    curve = m.stats.get("compaction_curve", [])
+    if curve:
+        out.append("<p>The lot's compaction curve (mean k1 over the cells at their n-th "
+                   "pass):</p><table><thead><tr><th>pass</th><th>cells</th>"
+                   "<th>mean k1 (MN/m)</th><th>gain</th></tr></thead><tbody>")
+        for c in curve:
+            k1 = "" if c["k1_mean_n_per_m"] is None else fmt(c["k1_mean_n_per_m"] / 1e6)
+            gain = "" if c["gain_pct"] is None else f"{c['gain_pct']:+.1f} %"
+            out.append(f"<tr><td>{c['coverage']}</td><td>{c['cells']}</td><td>{k1}</td>"
+                       f"<td>{gain}</td></tr>")
+        out.append("</tbody></table>")
+    if m.stats.get("cells_with_k1_pct") is not None and any(
+            str(s) == "pass" for s in m.passes.k1_source):
+        out.append('<p class="warn">Cells carry their pass\'s single k1 where the pass has '
+                   "no stiffness track: the map then shows pass means, not the soil under "
+                   "each cell.</p>")
+    return out
