@@ -133,6 +133,21 @@ def roller_bounds(fr: FileResult) -> rrb.VisualBounds2D:
                               y_range=[-CHASSIS_HEIGHT_M - 0.6, 0.3])
 
 
+def map_tab() -> rrb.Horizontal:
+    """The lot's map (logs with position): geographic and top views."""
+    return rrb.Horizontal(
+        rrb.MapView(origin="/map/geo", name="Map: cells coloured by k1 (last; each pass on "
+                    "the timeline)", zoom=20.0),
+        rrb.Vertical(
+            rrb.Spatial2DView(origin="/map/top", name="Top view (m, north up): last k1, "
+                              "the drum's footprint moving"),
+            rrb.TextDocumentView(origin="/map/caption", name="About the map"),
+            row_shares=[5, 1]),
+        column_shares=[1, 1],
+        name="Map",
+    )
+
+
 def blueprint(fr: FileResult, active_tab: int = 0) -> rrb.Blueprint:
     """The layout the recording opens with: overview, spectrograms, response, compaction."""
     overview = rrb.Vertical(
@@ -178,7 +193,10 @@ def blueprint(fr: FileResult, active_tab: int = 0) -> rrb.Blueprint:
         row_shares=[3, 2, 1.5],
         name="Compaction",
     )
+    tabs = [overview, spectro, response, compaction]
+    if fr.lot_map is not None:
+        tabs.append(map_tab())
     return rrb.Blueprint(
-        rrb.Tabs(overview, spectro, response, compaction, active_tab=active_tab),
+        rrb.Tabs(*tabs, active_tab=active_tab),
         rrb.BlueprintPanel(state="collapsed"), rrb.SelectionPanel(state="collapsed"),
         rrb.TimePanel(state="collapsed"))

@@ -30,6 +30,7 @@ import rerun as rr
 from ..io.atomic import atomic_open
 from .file_result import FileResult
 from .rerun_layout import ACCEL_ENTITIES, blueprint, compaction_plot
+from .rerun_map import log_map
 from .rerun_response import pass_columns, response_plot_strips, response_series
 from .rerun_sink import _fd_dir, _PipeCopy
 from .response_envelopes import sweep_envelopes
@@ -336,6 +337,8 @@ def _log_all(rec: rr.RecordingStream, fr: FileResult) -> None:
     _log_passes(rec, fr)
     _log_spectrograms(rec, fr)
     _log_animation(rec, fr)
+    if fr.lot_map is not None:
+        log_map(rec, fr.lot_map, TIMELINE)
     _log_text(rec, fr)
 
 

@@ -1,0 +1,109 @@
+"""The map of a lot in the recording (logs with position).
+
+- ``/map/geo/last``: a GeoPoint per cell at its centre (WGS84), coloured by its
+  last ``k1`` (grey without); ``/map/geo/pass``: at the end of each drive, the
+  cells it covered, coloured by the ``k1`` it measured there, so the timeline
+  steps through the passes.
+- ``/map/top``: a top view in metres from the grid's south-west corner (north
+  up): the cells as discs coloured by last ``k1``, and ``/map/top/drum`` the
+  drum's footprint (its contact line, ``drum_width_m`` across the facing) and
+  centre moving along the track.
+
+The colour scale runs over the 2nd to 98th percentile of the lot's ``k1``;
+``/map/caption`` states it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import rerun as rr
+from matplotlib import colormaps
+
+#: Rerun's 2D views draw y downwards; the top view is drawn north up.
+FLIP_Y = np.array([1.0, -1.0])
+#: Frames per second of the moving footprint.
+FOOTPRINT_RATE_HZ = 5.0
+GREY = (150, 150, 150, 255)
+
+
+def k1_colors(k1: np.ndarray, lo: float, hi: float) -> np.ndarray:
+    """RGBA (uint8) of ``k1`` on viridis between ``lo`` and ``hi``; grey where NaN."""
+    span = hi - lo if hi > lo else 1.0
+    rgba = colormaps["viridis"](np.clip((np.nan_to_num(k1, nan=lo) - lo) / span, 0, 1),
+                                bytes=True)
+    rgba[~np.isfinite(k1)] = GREY
+    return rgba
+
+
+def _scale(lot_map) -> tuple[float, float]:
+    k1 = lot_map.passes.k1_n_per_m
+    k1 = k1[np.isfinite(k1)]
+    if not k1.size:
+        return 0.0, 1.0
+    return float(np.percentile(k1, 2)), float(np.percentile(k1, 98))
+
+
+def _top(lot_map, e: np.ndarray, n: np.ndarray) -> np.ndarray:
+    g = lot_map.grid
+    return np.column_stack([e - g.e0_m, n - g.n0_m]) * FLIP_Y
+
+
+def log_map(rec: rr.RecordingStream, lot_map, timeline: str) -> None:
+    """Log the map entities of one lot."""
+    from ..maps.projection import to_wgs84
+
+    lo, hi = _scale(lot_map)
+    g = lot_map.grid
+    lat, lon = to_wgs84(g.epsg, lot_map.easting_m, lot_map.northing_m)
+    last = lot_map.last_value("k1_n_per_m")
+    rec.log("/map/geo/last", rr.GeoPoints(lat_lon=np.column_stack([lat, lon]),
+                                          radii=g.cell_m / 2,
+                                          colors=k1_colors(last, lo, hi)), static=True)
+    rec.log("/map/top/cells", rr.Points2D(_top(lot_map, lot_map.easting_m, lot_map.northing_m),
+                                          radii=0.55 * g.cell_m, colors=k1_colors(last, lo, hi),
+                                          draw_order=0.0), static=True)
+    rec.log("/map/caption", rr.TextDocument(
+        f"Last k1 per cell ({g.cell_m:g} m cells, EPSG:{g.epsg}); colours viridis from "
+        f"{lo / 1e6:.1f} MN/m (dark) to {hi / 1e6:.1f} MN/m (yellow), grey without k1. "
+        "Scrub the timeline: the map view shows each pass's cells as the drive ends, the "
+        "top view (metres, north up) the drum's footprint moving."), static=True)
+    _log_passes(rec, lot_map, timeline, lo, hi)
+    _log_footprint(rec, lot_map, timeline)
+
+
+def _log_passes(rec: rr.RecordingStream, lot_map, timeline: str, lo: float,
+                hi: float) -> None:
+    from ..maps.projection import to_wgs84
+
+    cp = lot_map.passes
+    g = lot_map.grid
+    for k in np.unique(cp.drive):
+        at = cp.drive == k
+        e, n = g.centres(cp.cell[at])
+        lat, lon = to_wgs84(g.epsg, e, n)
+        rec.set_time(timeline, duration=float(cp.t_s[at].max()))
+        rec.log("/map/geo/pass", rr.GeoPoints(lat_lon=np.column_stack([lat, lon]),
+                                              radii=g.cell_m / 2,
+                                              colors=k1_colors(cp.k1_n_per_m[at], lo, hi)))
+
+
+def _log_footprint(rec: rr.RecordingStream, lot_map, timeline: str) -> None:
+    tr = lot_map.track
+    step = max(1, int(round(1.0 / (FOOTPRINT_RATE_HZ * np.median(np.diff(tr.t_s))))))
+    i = np.arange(0, tr.t_s.size, step)
+    half = lot_map.drum_width_m / 2
+    le, ln = -tr.facing_n[i], tr.facing_e[i]  # left of the facing
+    e, n = tr.drum_e_m[i], tr.drum_n_m[i]
+    a = _top(lot_map, e + half * le, n + half * ln)
+    b = _top(lot_map, e - half * le, n - half * ln)
+    strips = np.stack([a, b], axis=1)
+    times = [rr.TimeColumn(timeline, duration=tr.t_s[i])]
+    # the style alone is static: static strips or positions would hide the moving ones
+    rec.log("/map/top/drum", rr.LineStrips2D.from_fields(colors=[(220, 60, 50)], radii=[0.12],
+                                                         draw_order=10.0), static=True)
+    rec.send_columns("/map/top/drum", indexes=times,
+                     columns=rr.LineStrips2D.columns(strips=list(strips)))
+    rec.send_columns("/map/top/drum_centre", indexes=times,
+                     columns=rr.Points2D.columns(positions=_top(lot_map, e, n)))
+    rec.log("/map/top/drum_centre", rr.Points2D.from_fields(colors=[(30, 30, 30)], radii=[0.2],
+                                                            draw_order=11.0), static=True)
