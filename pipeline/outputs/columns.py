@@ -165,6 +165,9 @@ def markdown() -> str:
     ]
     lines += [f"| `{c.name}` | {c.unit or '-'} | `{c.pandas}` | {c.description} |"
               for c in COLUMNS]
+    from .map_columns import map_markdown  # the map files' tables (it imports Column)
+
+    lines += map_markdown()
     return "\n".join(lines) + "\n"
 
 

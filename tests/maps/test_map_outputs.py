@@ -87,3 +87,11 @@ def test_no_position_no_map_files_and_stale_ones_removed(tmp_path):
     (tmp_path / "cells.geojson").write_text("{}")
     assert write_map_files(tmp_path, [{"entry": {}}]) == []
     assert not any((tmp_path / n).exists() for n in MAP_FILES)
+
+
+def test_every_map_column_is_documented():
+    from pipeline.outputs.map_columns import CELL_DOCS, IC_DOCS
+    from pipeline.outputs.map_tables import CELL_COLUMNS, IC_COLUMNS
+
+    assert [c.name for c in CELL_DOCS] == [*CELL_COLUMNS, "geometry"]
+    assert [c.name for c in IC_DOCS] == list(IC_COLUMNS)
