@@ -17,6 +17,7 @@ from pathlib import Path
 from ..errors import InputError
 from ..recording import ACCEL_CHANNELS, CSV_COLUMNS
 from .csv_dialect import DELIMITERS, Sniffed, first_line_fields, is_iso_time, sniff, split_unit
+from .gnss import GNSS_COLUMNS
 from .input_map import (
     ACCEL_UNITS,
     PASS_NAME,
@@ -26,7 +27,6 @@ from .input_map import (
     InputMap,
     unit_factor,
 )
-from .gnss import GNSS_COLUMNS
 from .refusals import csv_refusal
 
 TIME_COLUMN = "time_s"
