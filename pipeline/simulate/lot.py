@@ -5,7 +5,9 @@ Geometry in lot coordinates ``(x, y)`` (m): lanes along ``x`` from ``0`` to
 drive (a traversal) runs the whole lane plus an approach of ``approach_m``
 beyond both ends, where the vibrator runs up and down; a drive into a new lane
 changes lanes by a smooth S-curve over the first ``lane_change_m`` of its
-approach. The roller never
+approach. The vibrator runs only between ``lane_change_m`` from either end of a
+drive, so every pass's run-up and run-down lie on ground that every vibrating
+pass of its lane covers. The roller never
 turns: it drives forward along ``+x`` and reverses along ``-x``, its facing
 ``+x`` (along the path's tangent) throughout, so every other drive is a
 reverse pass. Between drives it stands still for ``idle_s``.
@@ -70,7 +72,8 @@ class Drive:
     ``x_m, y_m`` are lot coordinates along the path at stations ``s_m`` (m,
     in travel order); ``t0_s, t1_s`` the start and end of motion (s from the
     recording's first sample); ``speed_m_s`` the cruise speed; ``sense`` +1
-    forward, -1 reverse; ``lane`` its lane.
+    forward, -1 reverse; ``lane`` its lane; ``vibration_from_m``,
+    ``vibration_to_m`` the stations where the vibrator starts and stops.
     """
 
     lane: int
@@ -81,6 +84,18 @@ class Drive:
     t0_s: float
     t1_s: float
     speed_m_s: float
+    vibration_from_m: float = 0.0
+    vibration_to_m: float = np.inf
+
+    @property
+    def vibration_start_s(self) -> float:
+        """When the vibrator starts (s)."""
+        return float(self.time_at(np.array([self.vibration_from_m]))[0])
+
+    @property
+    def vibration_end_s(self) -> float:
+        """When the vibrator stops (s)."""
+        return float(self.time_at(np.array([min(self.vibration_to_m, self.s_m[-1])]))[0])
 
     def station_at(self, t_s: np.ndarray) -> np.ndarray:
         """Distance travelled (m) at times ``t_s`` (raised-cosine ramps at both ends)."""
@@ -132,7 +147,8 @@ def plan(spec: LotSpec, rng: np.random.Generator) -> list[Drive]:
             v = float(rng.uniform(*spec.speed_range_m_s))
             t0 = t + spec.idle_s
             t1 = t0 + s[-1] / v + spec.ramp_s
-            drives.append(Drive(lane, sense, x, yy, s, t0, t1, v))
+            off = spec.lane_change_m
+            drives.append(Drive(lane, sense, x, yy, s, t0, t1, v, off, s[-1] - off))
             t = t1
             y_prev = y
     return drives

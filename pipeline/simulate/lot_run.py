@@ -28,6 +28,8 @@ from .sensors import SensorSpec
 
 #: Longest vibrator run-up and run-down at a drive's ends (s).
 RAMP_MAX_S = 3.0
+#: How far into its vibrating part a pass's reference k1 is taken (m).
+REF_IN_M = 1.0
 
 
 @dataclass(frozen=True)
@@ -37,7 +39,8 @@ class Lot:
     spec: LotSpec
     drives: list[Drive]
     field: Field
-    polygons: list
+    polygons: list  # per drive, its swept area
+    vib_polygons: list  # per drive, the area it swept vibrating
     k1_along: list  # per drive (stations_m, k1_n_per_m)
 
     def drum_k1_at(self, m: int, t_s: np.ndarray) -> np.ndarray:
@@ -46,34 +49,39 @@ class Lot:
         return np.interp(self.drives[m].station_at(t_s), s, k)
 
     def truth_cells(self, easting_m: np.ndarray, northing_m: np.ndarray) -> dict:
-        return truth_cells(self.spec, self.drives, self.polygons, self.k1_along,
-                           easting_m, northing_m)
+        return truth_cells(self.spec, self.drives, self.polygons, self.vib_polygons,
+                           self.k1_along, easting_m, northing_m)
 
 
 def build_lot(spec: LotSpec, soil: SoilSpec, rng: np.random.Generator) -> Lot:
     drives = plan(spec, rng)
     field = draw_field(soil, spec, rng)
     polys = [swept_polygon(spec, d) for d in drives]
-    return Lot(spec, drives, field, polys, drum_k1(spec, field, drives, polys))
+    vib = [swept_polygon(spec, d, d.vibration_from_m, d.vibration_to_m) for d in drives]
+    return Lot(spec, drives, field, polys, vib, drum_k1(spec, field, drives, vib))
 
 
 def pass_specs(lot: Lot, omega_op_rad_s: float, zeta: float) -> list[PassSpec]:
-    """One vibration pass per drive: run-up and run-down within its motion."""
+    """One vibration pass per drive, between its vibration stations: run-up as
+    the drum passes the first, run-down ending at the second."""
     out = []
     prev_end = 0.0
     for m, d in enumerate(lot.drives):
-        duration = d.t1_s - d.t0_s
+        t_on, t_off = d.vibration_start_s, d.vibration_end_s
+        duration = t_off - t_on
         ramp = min(RAMP_MAX_S, duration / 4)
+        # the pass's k1 is the soil where it runs up, a metre in (the approaches are
+        # alike at both ends, so the sweeps see it); k1_factor carries the lot's field
         s, k = lot.k1_along[m]
-        mean = float(k.mean())
+        ref = float(np.interp(d.vibration_from_m + REF_IN_M, s, k))
 
-        def factor(t, _m=m, _d=d, _mean=mean):
-            return lot.drum_k1_at(_m, _d.t0_s + np.asarray(t, float)) / _mean
+        def factor(t, _m=m, _t_on=t_on, _ref=ref):
+            return lot.drum_k1_at(_m, _t_on + np.asarray(t, float)) / _ref
 
-        out.append(PassSpec(mean, zeta, omega_op_rad_s, idle_before_s=d.t0_s - prev_end,
+        out.append(PassSpec(ref, zeta, omega_op_rad_s, idle_before_s=t_on - prev_end,
                             run_up_s=ramp, steady_s=duration - 2 * ramp, run_down_s=ramp,
                             k1_factor=factor, travel_speed_m_s=d.speed_m_s))
-        prev_end = d.t1_s
+        prev_end = t_off
     return out
 
 
@@ -110,8 +118,10 @@ def simulate_lot(machine: Machine, spec: LotSpec, soil: SoilSpec, sensors: Senso
     passes = pass_specs(lot, omega_op_rad_s, zeta)
     duration = lot.drives[-1].t1_s + 2.0
     gnss, gnss_info = gnss_fixes(spec, lot.drives, duration, rng)
+    # the log runs on until the roller has stopped after its last pass, and 2 s more
+    tail = duration - lot.drives[-1].vibration_end_s
     rec, truth = simulate_run(machine, passes, sensors, int(rng.integers(2**31)), t0_ns,
-                              tail_idle_s=2.0, source=source)
+                              tail_idle_s=tail, source=source)
     rec = dataclasses.replace(rec, gnss=gnss)
     truth = {**truth, "map": map_truth(lot, cell_m, gnss_info)}
     return rec, truth, lot
@@ -127,6 +137,8 @@ def map_truth(lot: Lot, cell_m: float, gnss_info: dict) -> dict:
         drives.append({"pass": m + 1, "lane": d.lane + 1,
                        "direction": "forward" if d.sense > 0 else "reverse",
                        "t_start_s": d.t0_s, "t_end_s": d.t1_s, "speed_m_s": d.speed_m_s,
+                       "vibration_m": [d.vibration_from_m, d.vibration_to_m],
+                       "vibration_s": [d.vibration_start_s, d.vibration_end_s],
                        "station_m": s, "easting_m": e, "northing_m": n, "k1_n_per_m": k})
     e0, n0, e1, n1 = np.array([p.bounds for p in lot.polygons]).T
     ce = np.arange(np.floor(e0.min() / cell_m), np.ceil(e1.max() / cell_m)) * cell_m + cell_m / 2

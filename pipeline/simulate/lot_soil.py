@@ -7,11 +7,15 @@ compaction law that reaches a plateau::
 
 ``log k_inf`` is a spatial random field: a sum of random Fourier modes whose
 correlation lengths are log-uniform in ``correlation_m`` (1-10 m), of log
-standard deviation ``field_sd``, minus Gaussian soft spots. The drum measures
-the mean over its width: the point values across the footprint, each at its
-own coverage count (the lane overlaps see more passes), averaged. That drum
-value, at the instant the drum centre passes a cell, is the truth of the
-cell's ``k1`` for that pass ("the stiffness under the footprint").
+standard deviation ``field_sd``, minus Gaussian soft spots; it tapers to the
+plateau's mean over the lot's first and last metre, so that the approaches,
+where the vibrator runs up and down, are alike at both ends. ``j`` counts the
+vibrating coverages (a static pass, such as a lane change with the vibration
+off, compacts little and is not counted). The drum measures the mean over its
+width: the point values across the footprint, each at its own coverage count
+(the lane overlaps see more passes), averaged. That drum value, at the instant
+the drum centre passes a cell, is the truth of the cell's ``k1`` for that pass
+("the stiffness under the footprint").
 
 Swept areas are shapely polygons (the union of the footprint's quadrilaterals
 between path stations), so the truth's pass counts do not share code with the
@@ -58,6 +62,7 @@ class Field:
     amp: float
     spots: np.ndarray
     soil: SoilSpec
+    lot_length_m: float
 
     def k_inf(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Plateau stiffness (N/m) at lot coordinates."""
@@ -67,7 +72,8 @@ class Field:
         for sx, sy in self.spots:
             r2 = (x - sx) ** 2 + (y - sy) ** 2
             g = g - self.soil.soft_depth * np.exp(-r2 / (2 * self.soil.soft_radius_m ** 2))
-        return self.soil.k1_plateau_n_per_m * np.exp(g)
+        u = np.clip(np.minimum(x, self.lot_length_m - x), 0.0, 1.0)
+        return self.soil.k1_plateau_n_per_m * np.exp(g * u * u * (3 - 2 * u))
 
     def k1(self, x: np.ndarray, y: np.ndarray, coverage: np.ndarray) -> np.ndarray:
         """``k1`` (N/m) of points at their ``coverage``-th pass (1 = the first)."""
@@ -84,11 +90,13 @@ def draw_field(soil: SoilSpec, spec: LotSpec, rng: np.random.Generator) -> Field
     spots = np.column_stack([rng.uniform(0.15, 0.85, soil.soft_spots) * spec.lane_length_m,
                              rng.uniform(0.1, 0.9, soil.soft_spots) * width])
     return Field(k * np.cos(ang), k * np.sin(ang), rng.uniform(0, 2 * np.pi, soil.modes),
-                 soil.field_sd * np.sqrt(2.0 / soil.modes), spots, soil)
+                 soil.field_sd * np.sqrt(2.0 / soil.modes), spots, soil, spec.lane_length_m)
 
 
-def swept_polygon(spec: LotSpec, d: Drive) -> shapely.Geometry:
-    """The drive's swept area in the projected CRS (union of footprint quads)."""
+def swept_polygon(spec: LotSpec, d: Drive, from_m: float = 0.0,
+                  to_m: float = np.inf) -> shapely.Geometry:
+    """The drive's swept area in the projected CRS (union of footprint quads),
+    between stations ``from_m`` and ``to_m``."""
     e, n = to_projected(spec, d.x_m, d.y_m)
     fe, fn = np.gradient(e) * d.sense, np.gradient(n) * d.sense
     norm = np.hypot(fe, fn)
@@ -97,12 +105,14 @@ def swept_polygon(spec: LotSpec, d: Drive) -> shapely.Geometry:
     left = np.column_stack([e + h * le, n + h * ln])
     right = np.column_stack([e - h * le, n - h * ln])
     quads = [shapely.Polygon([left[i], left[i + 1], right[i + 1], right[i]])
-             for i in range(e.size - 1)]
-    return shapely.union_all(quads)
+             for i in range(e.size - 1) if d.s_m[i + 1] > from_m and d.s_m[i] < to_m]
+    # on a tight curve the inner side folds back: a quad may cross itself
+    return shapely.union_all(shapely.make_valid(np.array(quads, dtype=object)))
 
 
 def drum_k1(spec: LotSpec, field: Field, drives: list[Drive], polys: list) -> list[tuple]:
-    """Per drive ``(stations_m, k1_n_per_m)``: the drum's value along its path."""
+    """Per drive ``(stations_m, k1_n_per_m)``: the drum's value along its path
+    (``polys``: the drives' vibrating swept areas)."""
     out = []
     h = spec.drum_width_m / 2
     for m, d in enumerate(drives):
@@ -121,16 +131,17 @@ def drum_k1(spec: LotSpec, field: Field, drives: list[Drive], polys: list) -> li
     return out
 
 
-def truth_cells(spec: LotSpec, drives: list[Drive], polys: list, k1_along: list,
-                easting_m: np.ndarray, northing_m: np.ndarray) -> dict[str, np.ndarray]:
-    """The truth at cell centres: pass count, and per drive the drum's ``k1``
-    when it passed the cell (NaN where the drive does not cover it)."""
+def truth_cells(spec: LotSpec, drives: list[Drive], polys: list, vib_polys: list,
+                k1_along: list, easting_m: np.ndarray,
+                northing_m: np.ndarray) -> dict[str, np.ndarray]:
+    """The truth at cell centres: pass count (every drive), and per drive the
+    drum's ``k1`` when it passed the cell vibrating (NaN elsewhere)."""
     pts = shapely.points(easting_m, northing_m)
     count = np.zeros(easting_m.size, dtype=np.int64)
     k1 = np.full((len(drives), easting_m.size), np.nan)
     for m, (d, poly, (s, k)) in enumerate(zip(drives, polys, k1_along, strict=True)):
-        inside = shapely.contains_xy(poly, easting_m, northing_m)
-        count += inside
+        count += shapely.contains_xy(poly, easting_m, northing_m)
+        inside = shapely.contains_xy(vib_polys[m], easting_m, northing_m)
         e, n = to_projected(spec, d.x_m, d.y_m)
         line = shapely.LineString(np.column_stack([e, n]))
         st = shapely.line_locate_point(line, pts[inside])

@@ -8,6 +8,7 @@ k1 under the footprint.
 
 from __future__ import annotations
 
+import csv
 import json
 import time
 
@@ -82,17 +83,20 @@ def test_sample_map_against_its_truth(lot_run):
     print(f"\nsample lot: pass count exact in {share:.2f} % of {(inside & away).sum()} lot cells "
           f"away from footprint edges; {100 * exact[inside].mean():.2f} % of all lot cells")
     assert share >= 99.0
-    # k1 of each cell's last pass against the drum's k1 there (truth per pass)
+    # k1 of each cell's last pass with one against the drum's k1 there: the drive
+    # is the analysis pass of that row of cells_ic.csv (one pass per drive)
     k1_true = np.asarray(cells["k1_per_pass_n_per_m"], dtype=float)
+    with open(out / "cells_ic.csv", newline="") as fh:
+        drive_of = {(int(r["cell_id"]), int(r["pass"])): int(r["analysis_pass"]) - 1
+                    for r in csv.DictReader(fh)}
     last = np.array([np.nan if v is None else v for v in t["k1_last_n_per_m"]])
-    which = np.array(t["k1_last_pass"])
     got = []
-    for i, (j, c) in enumerate(zip(idx, which, strict=True)):
+    for i, (j, c) in enumerate(zip(idx, t["k1_last_pass"], strict=True)):
         if j < 0 or c < 1 or not np.isfinite(last[i]) or not inside[i]:
             continue
-        passes = np.flatnonzero(np.isfinite(k1_true[:, j]))
-        if c <= passes.size:
-            got.append(last[i] / k1_true[passes[c - 1], j] - 1)
+        drive = drive_of[(t["cell_id"][i], c)]
+        if drive >= 0 and np.isfinite(k1_true[drive, j]):
+            got.append(last[i] / k1_true[drive, j] - 1)
     rms = float(np.sqrt(np.mean(np.square(got))))
     sources = set(t["k1_last_source"]) - {""}
     print(f"sample lot: last k1 RMS {100 * rms:.1f} % over {len(got)} lot cells "

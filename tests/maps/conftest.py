@@ -32,10 +32,11 @@ def windows_and_results(lot, rng, with_track: bool = True):
     """One pass per drive; ``k1`` along its steady part from the truth, with noise."""
     windows, results = [], []
     for m, d in enumerate(lot.drives):
-        ramp = min(RAMP_MAX_S, (d.t1_s - d.t0_s) / 4)
-        steady = (d.t0_s + ramp, d.t1_s - ramp)
-        w = PassWindow(m + 1, d.t0_s - 0.5, d.t1_s + 0.5, (d.t0_s, steady[0]), steady,
-                       (steady[1], d.t1_s))
+        t_on, t_off = d.vibration_start_s, d.vibration_end_s
+        ramp = min(RAMP_MAX_S, (t_off - t_on) / 4)
+        steady = (t_on + ramp, t_off - ramp)
+        w = PassWindow(m + 1, t_on - 0.5, t_off + 0.5, (t_on, steady[0]), steady,
+                       (steady[1], t_off))
         t = np.arange(steady[0], steady[1], TRACK_RESOLUTION_S)
         k1 = lot.drum_k1_at(m, t) * (1 + rng.normal(0, TRACK_NOISE, t.size))
         track = StiffnessTrack(t, k1, 0.94 * k1, 1.06 * k1, np.full(t.size, 4e4),
