@@ -10,17 +10,20 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+import shapely
 
 from ..recording import GnssSeries
 from .cells import CellPasses, attribute, last_k1_per_cell, last_per_cell
 from .drum_track import DrumTrack, drum_track
 from .footprint import Grid, grid_for, sweep
 from .projection import to_projected, utm_epsg
+from .spots import SpotTests, spot_regression
 from .stats import lot_statistics
 
 DEFAULT_CELL_M = 0.5
 
-__all__ = ["DEFAULT_CELL_M", "CellPasses", "DrumTrack", "Grid", "LotMap", "build_lot_map"]
+__all__ = ["DEFAULT_CELL_M", "CellPasses", "DrumTrack", "Grid", "LotMap", "SpotTests",
+           "build_lot_map"]
 
 
 @dataclass(frozen=True)
@@ -75,7 +78,8 @@ class LotMap:
 
 def build_lot_map(gnss: GnssSeries, machine, windows: Sequence, results: Sequence, *,
                   cell_m: float = DEFAULT_CELL_M, target_k1_n_per_m: float | None = None,
-                  target_passes: int | None = None, boundary_en: np.ndarray | None = None
+                  target_passes: int | None = None, boundary_en: np.ndarray | None = None,
+                  spot_tests: SpotTests | None = None
                   ) -> tuple[LotMap | None, list[tuple[str, float | None]]]:
     """The map of one log from its GNSS fixes and its passes' results.
 
@@ -126,16 +130,30 @@ def build_lot_map(gnss: GnssSeries, machine, windows: Sequence, results: Sequenc
     pass_count = cp.coverage[last]
     k1_last = np.where(last_k1 >= 0, cp.k1_n_per_m[np.maximum(last_k1, 0)], np.nan)
     ce, cn = grid.centres(cell)
+    stats = _statistics(cp, cell, ce, cn, pass_count, k1_last, cell_m, target_k1_n_per_m,
+                        target_passes, boundary_en)
+    stats["crs"] = f"EPSG:{epsg}"
+    lot_map = LotMap(grid, track, cp, cell, ce, cn, pass_count, last, last_k1, stats, width,
+                     notes)
+    if spot_tests is not None:
+        stats["spot_tests"] = spot_regression(lot_map, spot_tests)
+        left = spot_tests.modulus_pa.size - stats["spot_tests"]["matched"]
+        if left:
+            notes.append((f"{spot_tests.source}: {left} spot test(s) outside the mapped cells "
+                          "or on cells without k1: left out of the regression", None))
+    return lot_map, notes
+
+
+def _statistics(cp: CellPasses, cell, ce, cn, pass_count, k1_last, cell_m, target_k1,
+                target_passes, boundary_en) -> dict:
+    """:func:`~.stats.lot_statistics` over the cells inside ``boundary_en`` (all
+    without one)."""
     inside = np.ones(cell.size, dtype=bool)
     if boundary_en is not None:
-        import shapely
-
         inside = shapely.contains_xy(shapely.Polygon(np.asarray(boundary_en, float)), ce, cn)
     keep = np.isin(cp.cell, cell[inside])
     sub = CellPasses(*(getattr(cp, f)[keep] for f in CellPasses.__dataclass_fields__))
-    stats = lot_statistics(pass_count[inside], k1_last[inside], sub, cell_m,
-                           target_k1_n_per_m, target_passes)
-    stats["crs"] = f"EPSG:{epsg}"
+    stats = lot_statistics(pass_count[inside], k1_last[inside], sub, cell_m, target_k1,
+                           target_passes)
     stats["within_boundary"] = boundary_en is not None
-    return LotMap(grid, track, cp, cell, ce, cn, pass_count, last, last_k1, stats, width,
-                  notes), notes
+    return stats
