@@ -148,6 +148,8 @@ def _lot_map(rec, passes, map_options: dict | None, noted) -> object | None:
     from .maps import build_lot_map
 
     opts = dict(map_options or {})
+    if opts.get("spot_tests"):
+        opts["spot_tests"] = _spot_tests(str(opts["spot_tests"]), noted)
     try:
         with numeric_warnings(noted(None), f"{rec.source}: map of the lot"):
             lot_map, notes = build_lot_map(rec.gnss, rec.machine, [p.window for p in passes],
@@ -159,6 +161,20 @@ def _lot_map(rec, passes, map_options: dict | None, noted) -> object | None:
         where = "" if t_s is None else f" at t={t_s:.3f} s ({rec.iso(t_s)})"
         noted(t_s)(f"{rec.source}: /gnss/fix{where}: {text}")
     return lot_map
+
+
+def _spot_tests(path: str, noted):
+    """``--spot-tests FILE`` read (None, with a warning, when it cannot be)."""
+    from .io.spot_tests import read_spot_tests
+
+    try:
+        spots, notes = read_spot_tests(path)
+    except PipelineError as err:
+        noted(None)(f"{err}: no spot tests in the map")
+        return None
+    for text in notes:
+        noted(None)(text)
+    return spots
 
 
 def analyze_file(path: str, machine_file: str | None = None,
@@ -428,13 +444,14 @@ def _skipped_record(path: str, why: str) -> dict:
 
 
 def _map_options(args) -> dict:
-    """``--cell``, ``--target-k1``, ``--target-passes`` as given (defaults left out)."""
+    """``--cell``, ``--target-k1``, ``--target-passes``, ``--spot-tests`` as given
+    (defaults left out; the spot tests' path absolute, for workers elsewhere)."""
     out = {}
     for attr, key in (("cell", "cell_m"), ("target_k1", "target_k1_n_per_m"),
-                      ("target_passes", "target_passes")):
+                      ("target_passes", "target_passes"), ("spot_tests", "spot_tests")):
         value = getattr(args, attr, None)
         if value is not None:
-            out[key] = value
+            out[key] = os.path.abspath(value) if key == "spot_tests" else value
     return out
 
 

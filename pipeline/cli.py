@@ -261,6 +261,9 @@ def build_parser() -> argparse.ArgumentParser:
                    "give the share of area at or above it")
     a.add_argument("--target-passes", type=_positive_int, default=None, metavar="N",
                    help="the lot's target pass count: the share of area with at least N passes")
+    a.add_argument("--spot-tests", default=None, metavar="FILE",
+                   help="CSV of spot tests (latitude_deg, longitude_deg, test_type, "
+                   "modulus_mpa): their cells' k1 and a regression of the modulus on it")
     a.add_argument("--quiet", action="store_true", help="no progress output")
     a.add_argument("--resume", action="store_true",
                    help="skip inputs whose results in DIR are up to date")

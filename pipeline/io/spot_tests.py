@@ -67,5 +67,5 @@ def write_spot_tests(path: str | os.PathLike, spots: SpotTests) -> None:
     lines = [",".join(COLUMNS)]
     for a, b, t, m in zip(spots.latitude_deg, spots.longitude_deg, spots.test_type,
                           spots.modulus_pa, strict=True):
-        lines.append(f"{a!r},{b!r},{t},{m / 1e6!r}")
+        lines.append(f"{float(a)!r},{float(b)!r},{t},{float(m) / 1e6!r}")
     atomic_write_text(path, "\n".join(lines) + "\n")

@@ -8,6 +8,7 @@ import html
 import numpy as np
 from matplotlib.colors import BoundaryNorm, ListedColormap
 
+from ..maps.spots import prediction_interval
 from .report_canvas import new_figure, png
 from .report_units import fmt
 
@@ -74,6 +75,47 @@ def _stats_rows(stats: dict) -> list[tuple[str, str]]:
     return rows
 
 
+def spot_figure(reg: dict) -> str | None:
+    """Modulus against the cell's k1 per spot test, the regression over all of
+    them and its 95 % prediction interval."""
+    fit = reg.get("all")
+    pts = [p for p in reg.get("points", []) if p["k1_n_per_m"] is not None]
+    if fit is None or not pts:
+        return None
+    fig = new_figure((6.5, 4.0))
+    fig.set_layout_engine("constrained")
+    ax = fig.subplots()
+    for i, kind in enumerate(sorted({p["test_type"] for p in pts})):
+        sel = [p for p in pts if p["test_type"] == kind]
+        ax.plot([p["k1_n_per_m"] / 1e6 for p in sel], [p["modulus_pa"] / 1e6 for p in sel],
+                "o", color=f"C{i}", label=kind)
+    k = np.linspace(min(p["k1_n_per_m"] for p in pts), max(p["k1_n_per_m"] for p in pts), 50)
+    mid, lo, hi = prediction_interval(fit, k)
+    ax.plot(k / 1e6, mid / 1e6, "k-", lw=1, label=f"fit, R² {fit['r2']:.2f}")
+    ax.fill_between(k / 1e6, lo / 1e6, hi / 1e6, color="0.8", alpha=0.6,
+                    label="95 % prediction interval")
+    ax.set_xlabel("k1 of the test's cell, last pass (MN/m)")
+    ax.set_ylabel("spot test modulus (MPa)")
+    ax.legend(fontsize="small")
+    return png(fig)
+
+
+def _spot_lines(reg: dict) -> list[str]:
+    out = ["<h3>Spot tests against k1</h3>",
+           f"<p>{reg['matched']} of {reg['tests']} spot tests lie on mapped cells with a k1.</p>"]
+    src = spot_figure(reg)
+    if src:
+        out.append(f'<img alt="spot tests against k1" src="{src}">')
+    for name, fit in [("all", reg.get("all")), *sorted(reg.get("by_type", {}).items())]:
+        if fit is None:
+            continue
+        r2 = "" if fit["r2"] is None else f", R² {fit['r2']:.2f}"
+        out.append(f"<p>{html.escape(name)}: modulus = {fit['intercept_pa'] / 1e6:.1f} MPa + "
+                   f"{fit['slope_pa_per_n_per_m']:.3g} Pa per N/m × k1{r2} (n = {fit['n']}, "
+                   f"residual SD {fit['residual_sd_pa'] / 1e6:.1f} MPa)</p>")
+    return out
+
+
 def map_section(fr) -> list[str]:
     """HTML of the map: figure, statistics, the lot's compaction curve."""
     m = fr.lot_map
@@ -100,4 +142,6 @@ def map_section(fr) -> list[str]:
         out.append('<p class="warn">Cells carry their pass\'s single k1 where the pass has '
                    "no stiffness track: the map then shows pass means, not the soil under "
                    "each cell.</p>")
+    if m.stats.get("spot_tests"):
+        out += _spot_lines(m.stats["spot_tests"])
     return out

@@ -156,3 +156,33 @@ def edge_distance(polys: list, easting_m: np.ndarray, northing_m: np.ndarray) ->
     for poly in polys:
         dist = np.minimum(dist, shapely.distance(shapely.boundary(poly), pts))
     return dist
+
+
+#: Modulus of a spot test per ``k1`` of the soil at its point (Pa per N/m): a
+#: proportional stand-in for the layered soil under the plate, whose scatter
+#: is ``SPOT_SCATTER`` (log SD).
+SPOT_FACTOR = {"plate": 4.0, "LWD": 3.0}
+SPOT_SCATTER = 0.08
+
+
+def spot_tests(spec: LotSpec, field: Field, vib_polys: list, rng: np.random.Generator,
+               per_type: int = 10) -> dict[str, np.ndarray]:
+    """Spot tests at random points of the lot proper after the last pass.
+
+    Each point's ``k1`` is the soil's after its vibrating coverages (what the
+    last pass over it measured); the modulus is ``SPOT_FACTOR[type]`` times it,
+    with a log-normal scatter of ``SPOT_SCATTER``.
+    """
+    width = (spec.drum_width_m - spec.overlap_m) * (spec.lanes - 1) + spec.drum_width_m
+    kinds = np.repeat(np.array(list(SPOT_FACTOR), dtype=object), per_type)
+    x = rng.uniform(1.0, spec.lane_length_m - 1.0, kinds.size)
+    y = rng.uniform(0.5, width - 0.5, kinds.size)
+    e, n = to_projected(spec, x, y)
+    cov = np.zeros(kinds.size)
+    for poly in vib_polys:
+        cov += shapely.contains_xy(poly, e, n)
+    k1 = field.k1(x, y, np.maximum(cov, 1))
+    factor = np.array([SPOT_FACTOR[k] for k in kinds])
+    modulus = factor * k1 * np.exp(rng.normal(0.0, SPOT_SCATTER, kinds.size))
+    return {"easting_m": e, "northing_m": n, "test_type": kinds, "k1_point_n_per_m": k1,
+            "modulus_pa": modulus}

@@ -18,6 +18,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 from mcap.exceptions import EndOfFile
 from mcap.reader import NonSeekingReader, make_reader
 
@@ -26,11 +27,12 @@ from ..io.csv_writer import write_csv
 from ..io.machine_file import write_machine_toml
 from ..io.mcap_writer import DEFAULT_CHUNK_SIZE, write_mcap
 from ..io.truth import truth_path, write_truth
+from ..maps.projection import to_wgs84
 from ..model import Machine
 from ..recording import ACCEL_TOPICS
 from .lot import LotSpec
 from .lot_run import lot_machine, simulate_lot
-from .lot_soil import SoilSpec
+from .lot_soil import SoilSpec, spot_tests
 from .profiles import PassSpec
 from .run import simulate_run
 from .sensors import SensorSpec
@@ -151,14 +153,19 @@ def _soft_spot():
 
 def _small_lot():
     # 3 lanes of 15 m, 3 passes each (forward, reverse, forward; the lane changes
-    # in the approaches), RTK fixes with one float and one lost episode
+    # in the approaches), RTK fixes with one float and one lost episode; 16 spot
+    # tests (plate, LWD) from the soil after the last pass, in the truth
     spec = LotSpec(lanes=3, lane_length_m=15.0, passes_per_lane=3, approach_m=9.0,
                    lane_change_m=4.0, speed_range_m_s=(3.0 / 3.6, 6.0 / 3.6), float_episodes=1,
                    float_s=4.0, lost_episodes=1, lost_s=2.5)
-    rec, truth, _ = simulate_lot(lot_machine(paper_damped(), spec), spec,
+    rec, truth, lot = simulate_lot(lot_machine(paper_damped(), spec), spec,
                                  SoilSpec(k1_plateau_n_per_m=2.6e7),
                                  SensorSpec(accel_rate_hz=500.0), seed=1010,
                                  t0_ns=EPOCH_NS + 10 * HOUR_NS, source="small_lot.mcap")
+    spots = spot_tests(lot.spec, lot.field, lot.vib_polygons,
+                       np.random.Generator(np.random.PCG64(1011)), per_type=8)
+    lat, lon = to_wgs84(spec.epsg, spots["easting_m"], spots["northing_m"])
+    truth["map"]["spot_tests"] = {"latitude_deg": lat, "longitude_deg": lon, **spots}
     return rec, truth
 
 

@@ -19,7 +19,8 @@ import shapely
 
 from pipeline import batch
 from pipeline.io.truth import read_truth
-from pipeline.maps import build_lot_map
+from pipeline.io.spot_tests import write_spot_tests
+from pipeline.maps import SpotTests, build_lot_map
 
 from .conftest import REPO, analyze
 
@@ -30,10 +31,17 @@ EDGE_M = 0.10
 @pytest.fixture(scope="module")
 def lot_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("lot")
+    truth = read_truth(LOT.with_name("small_lot.truth.json"))
+    spots = truth["map"]["spot_tests"]
+    spot_file = out.parent / "spots.csv"
+    write_spot_tests(spot_file, SpotTests(np.array(spots["latitude_deg"]),
+                                          np.array(spots["longitude_deg"]),
+                                          np.array(spots["test_type"], dtype=object),
+                                          np.array(spots["modulus_pa"])))
     proc = analyze(LOT, "--out", out, "--cell", "0.5", "--target-passes", "3",
-                   "--target-k1", "2e7")
+                   "--target-k1", "2e7", "--spot-tests", spot_file)
     assert proc.returncode == 0, proc.stderr
-    return out, read_truth(LOT.with_name("small_lot.truth.json"))
+    return out, truth
 
 
 def _lot_cells(truth: dict, e: np.ndarray, n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -66,6 +74,11 @@ def test_map_files_and_statistics_are_written(lot_run):
     assert any("GNSS fix" in w and "masked" in w for w in entry["warnings"])
     html = (out / "report.html").read_text()
     assert "Map of the lot" in html and 'alt="map of the lot"' in html
+    spots = stats["spot_tests"]
+    print(f"\nsample lot spot tests: {spots['matched']} of {spots['tests']} on cells with k1, "
+          f"R2 {spots['all']['r2']:.2f}")
+    assert spots["matched"] == spots["tests"] == 16
+    assert 'alt="spot tests against k1"' in html
 
 
 def test_sample_map_against_its_truth(lot_run):
