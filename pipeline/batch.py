@@ -157,9 +157,10 @@ def _lot_map(rec, passes, map_options: dict | None, noted) -> object | None:
     except Exception as err:  # noqa: BLE001 - the map is not worth the file
         noted(None)(f"{rec.source}: map of the lot failed: {type(err).__name__}: {err}")
         return None
+    channel = "/gnss/fix" if rec.format == "mcap" else "latitude_deg"
     for text, t_s in notes:
         where = "" if t_s is None else f" at t={t_s:.3f} s ({rec.iso(t_s)})"
-        noted(t_s)(f"{rec.source}: /gnss/fix{where}: {text}")
+        noted(t_s)(f"{rec.source}: {channel}{where}: {text}")
     return lot_map
 
 

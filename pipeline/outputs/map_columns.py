@@ -85,7 +85,9 @@ def map_markdown() -> list[str]:
         "`area_at_target_passes_pct` (`--target-passes`), `area_at_target_k1_pct` "
         "(`--target-k1`, share of the cells with a k1), `compaction_curve` (per pass "
         "number n: cells, mean and SD of k1 at their n-th pass, gain over pass n-1 on the "
-        "same cells), `crs`.",
+        "same cells), `crs`; with `--spot-tests FILE`, `spot_tests`: per test its cell's "
+        "k1, and the regression of the modulus on k1 (`all`, `by_type`: `n`, "
+        "`slope_pa_per_n_per_m`, `intercept_pa`, `r2`, `residual_sd_pa`).",
         "", "## cells.parquet and cells.geojson", "", *_table(CELL_DOCS),
         "", "## cells_ic.csv", "", *_table(IC_DOCS),
     ]
