@@ -18,8 +18,8 @@ import pytest
 import shapely
 
 from pipeline import batch
-from pipeline.io.truth import read_truth
 from pipeline.io.spot_tests import write_spot_tests
+from pipeline.io.truth import read_truth
 from pipeline.maps import SpotTests, build_lot_map
 
 from .conftest import REPO, analyze
