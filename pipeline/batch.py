@@ -157,41 +157,13 @@ def _issues(rec) -> list[Issue]:
 
 
 def _lot_map(rec, passes, map_options: dict | None, noted) -> object | None:
-    """The map of a log with position (None without, or when it cannot be made;
-    the reason is then a warning). Imports the map stage only here."""
+    """The map of a log with position (None without); the map stage is imported
+    only for such a log."""
     if rec.gnss is None:
         return None
-    from .maps import build_lot_map
+    from .batch_map import lot_map
 
-    opts = dict(map_options or {})
-    if opts.get("spot_tests"):
-        opts["spot_tests"] = _spot_tests(str(opts["spot_tests"]), noted)
-    try:
-        with numeric_warnings(noted(None), f"{rec.source}: map of the lot"):
-            lot_map, notes = build_lot_map(rec.gnss, rec.machine, [p.window for p in passes],
-                                           [p.result for p in passes], **opts)
-    except Exception as err:  # noqa: BLE001 - the map is not worth the file
-        noted(None)(f"{rec.source}: map of the lot failed: {type(err).__name__}: {err}")
-        return None
-    channel = "/gnss/fix" if rec.format == "mcap" else "latitude_deg"
-    for text, t_s in notes:
-        where = "" if t_s is None else f" at t={t_s:.3f} s ({rec.iso(t_s)})"
-        noted(t_s)(f"{rec.source}: {channel}{where}: {text}")
-    return lot_map
-
-
-def _spot_tests(path: str, noted):
-    """``--spot-tests FILE`` read (None, with a warning, when it cannot be)."""
-    from .io.spot_tests import read_spot_tests
-
-    try:
-        spots, notes = read_spot_tests(path)
-    except PipelineError as err:
-        noted(None)(f"{err}: no spot tests in the map")
-        return None
-    for text in notes:
-        noted(None)(text)
-    return spots
+    return lot_map(rec, passes, map_options, noted)
 
 
 def analyze_file(path: str, machine_file: str | None = None,
