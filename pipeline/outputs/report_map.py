@@ -8,7 +8,6 @@ import html
 import numpy as np
 from matplotlib.colors import BoundaryNorm, ListedColormap
 
-from ..maps.spots import prediction_interval
 from .report_canvas import new_figure, png
 from .report_units import fmt
 
@@ -78,6 +77,9 @@ def _stats_rows(stats: dict) -> list[tuple[str, str]]:
 def spot_figure(reg: dict) -> str | None:
     """Modulus against the cell's k1 per spot test, the regression over all of
     them and its 95 % prediction interval."""
+    # the map stage (pyproj, shapely) loads only for a log with spot tests
+    from ..maps.spots import prediction_interval
+
     fit = reg.get("all")
     pts = [p for p in reg.get("points", []) if p["k1_n_per_m"] is not None]
     if fit is None or not pts:

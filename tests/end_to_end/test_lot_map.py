@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import csv
 import json
+import subprocess
+import sys
 import time
 
 import numpy as np
@@ -147,3 +149,16 @@ def test_log_without_position_has_no_map(tmp_path):
                                                      "cells_ic.csv"))
     entry = json.loads((tmp_path / "summary.json").read_text())["inputs"][0]
     assert "map" not in entry
+
+
+def test_log_without_position_does_not_load_the_map_stage(tmp_path):
+    """Start-up and run time of logs without position: no pyproj, shapely or maps."""
+    code = ("import sys; from pipeline.cli import main; "
+            f"rc = main(['analyze', {str(REPO / 'data_samples' / 'low_speed.mcap')!r}, "
+            f"'--out', {str(tmp_path)!r}, '--quiet']); "
+            "print(sorted(m for m in ('pyproj', 'shapely', 'pipeline.maps') "
+            "if m in sys.modules)); sys.exit(rc)")
+    proc = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True,
+                          text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip().splitlines()[-1] == "[]"
