@@ -17,6 +17,7 @@ from pathlib import Path
 from ..errors import InputError
 from ..recording import ACCEL_CHANNELS, CSV_COLUMNS
 from .csv_dialect import DELIMITERS, Sniffed, first_line_fields, is_iso_time, sniff, split_unit
+from .gnss import GNSS_COLUMNS
 from .input_map import (
     ACCEL_UNITS,
     PASS_NAME,
@@ -152,6 +153,9 @@ def resolve_layout(path: Path, source: str, input_map: InputMap | None) -> Layou
             columns[contract] = hit
         elif name not in (PASS_NAME, PHASE_NAME):
             wanted[name] = contract
+    for name in GNSS_COLUMNS:  # optional (v2), read as written
+        if name in sn.header:
+            columns[name] = name
     if not any(CSV_COLUMNS[n] in columns for n in ACCEL_CHANNELS):
         _refuse(source, "no accelerometer column (expected one of "
                 + ", ".join(CSV_COLUMNS.values()) + ")", sn, wanted, given)
@@ -178,7 +182,7 @@ def _with_units(source: str, sn: Sniffed, columns: dict[str, str],
     for contract, col in columns.items():
         if contract == TIME_COLUMN:
             continue
-        channel = by_contract[contract]
+        channel = by_contract.get(contract, contract)
         factor, offset, how = _unit(source, col, channel, input_map)
         scale[contract] = (factor, offset)
         if col != contract or how != "contract unit":

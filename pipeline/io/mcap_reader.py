@@ -45,6 +45,7 @@ from ..recording import (
 )
 from .assemble import BlockLog
 from .fast_protobuf import BatchCollector, FastProtobufDecoderFactory
+from .gnss import GNSS_TOPIC, LOCATION_FIX, GnssCollector, mcap_series
 from .input_map import InputMap
 from .limits import mask_absurd
 from .machine_file import METADATA_SOURCE, resolve_machine, unknown_metadata_keys
@@ -67,7 +68,8 @@ from .schemas import ACCEL_BLOCK, PASS_EVENT, PHASE_PULSE, SPEED_SAMPLE
 NAME = "mcap"
 SUFFIXES = (".mcap",)
 EXPECTED_SCHEMA = {**dict.fromkeys(ACCEL_TOPICS, ACCEL_BLOCK), SPEED_TOPIC: SPEED_SAMPLE,
-                   PASS_TOPIC: PASS_EVENT, PHASE_TOPIC: PHASE_PULSE}
+                   PASS_TOPIC: PASS_EVENT, PHASE_TOPIC: PHASE_PULSE,
+                   GNSS_TOPIC: LOCATION_FIX}
 METADATA_NAME = "roller"
 # What decoding and field extraction of one damaged message can raise.
 _DECODE_ERRORS = PARSE_ERRORS + (DecodeError, TypeError, AttributeError, KeyError)
@@ -130,6 +132,7 @@ class _Collector:
         self.passes: list[tuple[int, int, str]] = []
         self.phase_t_ns = array("q")
         self.phase_seen = False  # a /vibrator/phase channel (or mapped topic) exists
+        self.gnss = GnssCollector()
         self.metadata: dict[str, str] | None = None
         #: (byte offset, log time of the last message before) of a differing copy
         self.metadata_conflict: tuple[int, int | None] | None = None
@@ -150,6 +153,8 @@ class _Collector:
                                 str(_field(obj, "event") or "")))
         elif topic == PHASE_TOPIC:
             self.phase_t_ns.append(int(_field(obj, "t_ns")))
+        elif topic == GNSS_TOPIC:
+            self.gnss.add(obj)
 
 
 def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None,
@@ -245,6 +250,7 @@ def _recording(p: Path, sha: str, size: int, col: _Collector, state: ScanState,
     rec.pass_markers = markers(col, t0_ns, rec)
     rec.phase_pulse_t_s = phase_pulses(col, t0_ns, rec, mapped.topic_of("phase_pulse",
                                                                         PHASE_TOPIC))
+    rec.gnss = mcap_series(col.gnss, t0_ns, rec)
     _cut(rec, state, size)
     if col.metadata_conflict is not None:
         offset, t_ns = col.metadata_conflict

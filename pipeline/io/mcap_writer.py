@@ -2,8 +2,9 @@
 
 Topics ``/drum/accel``, ``/frame/front/accel``, ``/frame/rear/accel``
 (``roller.AccelBlock``), ``/vibrator/speed`` (``roller.SpeedSample``),
-optionally ``/pass/event`` (``roller.PassEvent``) and ``/vibrator/phase``
-(``roller.PhasePulse``, when the recording has phase pulses), plus the
+optionally ``/pass/event`` (``roller.PassEvent``), ``/vibrator/phase``
+(``roller.PhasePulse``, when the recording has phase pulses) and ``/gnss/fix``
+(Foxglove's ``foxglove.LocationFix``, when it has GNSS fixes), plus the
 ``roller`` metadata record, through the official ``mcap`` writer. The output is
 deterministic: the same recording and options give the same bytes.
 """
@@ -29,8 +30,9 @@ from ..recording import (
     SPEED_TOPIC,
     Recording,
 )
-from . import schemas
+from . import gnss_schema, schemas
 from .atomic import atomic_open
+from .gnss import GNSS_TOPIC, fix_json, fix_protobuf
 
 ENCODINGS = ("json", "protobuf")
 COMPRESSIONS = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4,
@@ -143,6 +145,22 @@ def _phase_messages(rec: Recording, rank: int,
     for i, t_s in enumerate(np.asarray(rec.phase_pulse_t_s, dtype=float)):
         t_ns = _ns(rec.t0_ns, t_s)
         yield max(0, t_ns), rank, i, enc.phase_pulse(t_ns)
+
+
+def _gnss_messages(rec: Recording, rank: int,
+                   encoding: str) -> Iterator[tuple[int, int, int, bytes]]:
+    """``foxglove.LocationFix`` messages; a lost fix (no position) is not written,
+    as a receiver without a fix publishes nothing."""
+    g = rec.gnss
+    cls = gnss_schema.message_class() if encoding == "protobuf" else None
+    for i in np.argsort(g.t_s, kind="stable"):
+        if not (np.isfinite(g.latitude_deg[i]) and np.isfinite(g.longitude_deg[i])):
+            continue
+        t_ns = _ns(rec.t0_ns, g.t_s[i])
+        args = (t_ns, g.latitude_deg[i], g.longitude_deg[i], g.altitude_m[i],
+                g.horizontal_std_m[i])
+        yield max(0, t_ns), rank, int(i), (fix_json(*args) if cls is None
+                                           else fix_protobuf(cls, *args))
 
 
 def write_mcap(
@@ -265,6 +283,14 @@ def write_mcap(
             channel_ids[rank] = writer.register_channel(
                 PHASE_TOPIC, msg_enc, schema_ids[schemas.PHASE_PULSE])
             streams.append(_phase_messages(recording, rank, enc))
+        rank += 1
+        if recording.gnss is not None:
+            fix_schema = writer.register_schema(
+                gnss_schema.LOCATION_FIX, schema_enc,
+                gnss_schema.json_schema_bytes() if encoding == "json"
+                else gnss_schema.file_descriptor_set_bytes())
+            channel_ids[rank] = writer.register_channel(GNSS_TOPIC, msg_enc, fix_schema)
+            streams.append(_gnss_messages(recording, rank, encoding))
         for log_time, r, seq, payload in heapq.merge(*streams):
             writer.add_message(channel_ids[r], log_time=log_time, data=payload,
                                publish_time=log_time, sequence=seq & 0xFFFFFFFF)

@@ -25,12 +25,15 @@ CONTRACT = {
     "/vibrator/speed": "roller.SpeedSample",
     "/pass/event": "roller.PassEvent",
     "/vibrator/phase": "roller.PhasePulse",
+    "/gnss/fix": "foxglove.LocationFix",
 }
 FIELDS = {
     "roller.AccelBlock": {"t0_ns", "rate_hz", "samples", "seq"},
     "roller.SpeedSample": {"t_ns", "rpm"},
     "roller.PassEvent": {"t_ns", "pass", "event"},
     "roller.PhasePulse": {"t_ns"},
+    "foxglove.LocationFix": {"timestamp", "latitude", "longitude", "altitude",
+                             "position_covariance", "position_covariance_type"},
 }
 MCAPS = [n for n in SAMPLE_NAMES if n != "csv_export"]
 
@@ -105,6 +108,8 @@ def test_mcap_samples_follow_the_contract_and_their_truth(stem):
     assert topics <= set(CONTRACT)
     absent = ({"/pass/event"} if not fmt["pass_markers"] else set()) | (
         set() if truth["sensors"].get("phase_pulse") else {"/vibrator/phase"})
+    if "map" not in truth:  # position only in the lot samples
+        absent.add("/gnss/fix")
     assert set(CONTRACT) - topics == absent
     pulses = [(_get(m, "t_ns") - truth["t0_ns"]) / 1e9 for t, _, m in msgs
               if t == "/vibrator/phase"]
