@@ -257,41 +257,53 @@ def write_mcap(
         if metadata and recording.machine is not None:
             # Written first so that a log cut short still names its machine.
             writer.add_metadata(METADATA_NAME, dict(recording.machine.to_mapping()))
-        names = schemas.SCHEMA_NAMES + ((schemas.PHASE_PULSE,) if pulses else ())
-        schema_ids = {name: writer.register_schema(name, schema_enc, schema_data(name))
-                      for name in names}
-        streams = []
-        rank = 0
-        channel_ids: dict[int, int] = {}
-        for topic, name in ACCEL_TOPICS.items():
-            if name in recording.channels:
-                channel_ids[rank] = writer.register_channel(
-                    topic, msg_enc, schema_ids[schemas.ACCEL_BLOCK])
-                streams.append(_accel_messages(recording, name, rank, enc, int(block_samples)))
-            rank += 1
-        if recording.speed is not None:
-            channel_ids[rank] = writer.register_channel(
-                SPEED_TOPIC, msg_enc, schema_ids[schemas.SPEED_SAMPLE])
-            streams.append(_speed_messages(recording, rank, enc))
-        rank += 1
-        if pass_markers and recording.pass_markers:
-            channel_ids[rank] = writer.register_channel(
-                PASS_TOPIC, msg_enc, schema_ids[schemas.PASS_EVENT])
-            streams.append(_pass_messages(recording, rank, enc))
-        rank += 1
-        if pulses:
-            channel_ids[rank] = writer.register_channel(
-                PHASE_TOPIC, msg_enc, schema_ids[schemas.PHASE_PULSE])
-            streams.append(_phase_messages(recording, rank, enc))
-        rank += 1
-        if recording.gnss is not None:
-            fix_schema = writer.register_schema(
-                gnss_schema.LOCATION_FIX, schema_enc,
-                gnss_schema.json_schema_bytes() if encoding == "json"
-                else gnss_schema.file_descriptor_set_bytes())
-            channel_ids[rank] = writer.register_channel(GNSS_TOPIC, msg_enc, fix_schema)
-            streams.append(_gnss_messages(recording, rank, encoding))
+        channel_ids, streams = _register(writer, recording, enc, encoding, schema_enc, msg_enc,
+                                         schema_data, pass_markers, int(block_samples))
         for log_time, r, seq, payload in heapq.merge(*streams):
             writer.add_message(channel_ids[r], log_time=log_time, data=payload,
                                publish_time=log_time, sequence=seq & 0xFFFFFFFF)
         writer.finish()
+
+
+def _register(writer, recording: Recording, enc, encoding: str, schema_enc: str, msg_enc: str,
+              schema_data, pass_markers: bool, block_samples: int):
+    """Register the schemas and one channel per topic the recording fills; the
+    channel ids by stream rank and each topic's message stream (``(log_time,
+    rank, seq, payload)`` in time order; the rank keeps the topics' order
+    among equal times)."""
+    pulses = recording.phase_pulse_t_s is not None
+    names = schemas.SCHEMA_NAMES + ((schemas.PHASE_PULSE,) if pulses else ())
+    schema_ids = {name: writer.register_schema(name, schema_enc, schema_data(name))
+                  for name in names}
+    streams = []
+    rank = 0
+    channel_ids: dict[int, int] = {}
+    for topic, name in ACCEL_TOPICS.items():
+        if name in recording.channels:
+            channel_ids[rank] = writer.register_channel(
+                topic, msg_enc, schema_ids[schemas.ACCEL_BLOCK])
+            streams.append(_accel_messages(recording, name, rank, enc, block_samples))
+        rank += 1
+    if recording.speed is not None:
+        channel_ids[rank] = writer.register_channel(
+            SPEED_TOPIC, msg_enc, schema_ids[schemas.SPEED_SAMPLE])
+        streams.append(_speed_messages(recording, rank, enc))
+    rank += 1
+    if pass_markers and recording.pass_markers:
+        channel_ids[rank] = writer.register_channel(
+            PASS_TOPIC, msg_enc, schema_ids[schemas.PASS_EVENT])
+        streams.append(_pass_messages(recording, rank, enc))
+    rank += 1
+    if pulses:
+        channel_ids[rank] = writer.register_channel(
+            PHASE_TOPIC, msg_enc, schema_ids[schemas.PHASE_PULSE])
+        streams.append(_phase_messages(recording, rank, enc))
+    rank += 1
+    if recording.gnss is not None:
+        fix_schema = writer.register_schema(
+            gnss_schema.LOCATION_FIX, schema_enc,
+            gnss_schema.json_schema_bytes() if encoding == "json"
+            else gnss_schema.file_descriptor_set_bytes())
+        channel_ids[rank] = writer.register_channel(GNSS_TOPIC, msg_enc, fix_schema)
+        streams.append(_gnss_messages(recording, rank, encoding))
+    return channel_ids, streams
