@@ -1,14 +1,14 @@
 """The benchmark's input logs, generated once and cached under ``benchmarks/inputs/``.
 
 - ``hour.json.mcap``, ``hour.protobuf.mcap``: one simulated hour of the paper's
-  (damped) machine, 60 passes on soil stiffening from 1e7 to 6e7 N/m, three
+  (damped) machine, 100 passes on soil stiffening from 1e7 to 6e7 N/m, three
   accelerometers at 1 kHz, the speed pickup at 20 Hz, pass markers, zstd chunks;
 - ``hour.csv`` (+ ``hour.machine.toml``): the CSV export of the same hour;
 - ``ten_hours.protobuf.mcap``: ten hours, protobuf. Simulating ten hours would
   take minutes, so the simulated hour is repeated ten times end to end (samples,
   flags, speed samples and pass markers shifted by the hour's length) and
   written through the same MCAP writer, which numbers the blocks afresh: the
-  log is continuous, ten times as long, with 600 passes.
+  log is continuous, ten times as long, with 1000 passes.
 
 A file is regenerated only when it is missing; writes are atomic (the writers'),
 so an interrupted run leaves no half file behind.
@@ -29,9 +29,10 @@ from pipeline.simulate import PassSpec, SensorSpec, simulate_run
 from pipeline.simulate.samples import EPOCH_NS, paper_damped
 
 INPUTS_DIR = Path(__file__).resolve().parent / "inputs"
-N_PASSES = 60
-#: Per pass: 22 s idle, 4 s run-up, 30 s steady, 4 s run-down = 60 s.
-PASS_TIMING = {"idle_before_s": 22.0, "run_up_s": 4.0, "steady_s": 30.0, "run_down_s": 4.0}
+#: About a hundred passes an hour, as a site's logs have them (lanes of ~40 m at ~2 m/s).
+N_PASSES = 100
+#: Per pass: 8 s idle, 3 s run-up, 22 s steady, 3 s run-down = 36 s.
+PASS_TIMING = {"idle_before_s": 8.0, "run_up_s": 3.0, "steady_s": 22.0, "run_down_s": 3.0}
 OMEGA_OP_RAD_S = 264.0
 SPEED_RATE_HZ = 20.0
 SEED = 808
@@ -48,7 +49,7 @@ FILES = {
 
 
 def hour_passes() -> list[PassSpec]:
-    """60 passes on soil stiffening geometrically from 1e7 to 6e7 N/m."""
+    """``N_PASSES`` passes on soil stiffening geometrically from 1e7 to 6e7 N/m."""
     k1 = 1e7 * 6.0 ** (np.arange(N_PASSES) / (N_PASSES - 1))
     zeta = np.linspace(0.18, 0.12, N_PASSES)
     return [PassSpec(float(k), float(z), OMEGA_OP_RAD_S, **PASS_TIMING)

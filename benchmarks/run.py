@@ -128,7 +128,7 @@ def main(argv: list[str] | None = None) -> int:
                              "duration_s": dur[k], "what": WHAT[k]} for k, p in paths.items()}
     results["inputs_note"] = (
         f"Simulated with `pipeline.simulate.simulate_run` (paper machine with c2 = c3 = 1e4 N s/m, "
-        f"{inputs.N_PASSES} passes of 60 s, k1 from 1e7 to 6e7 N/m, omega_op "
+        f"{inputs.N_PASSES} passes of {sum(inputs.PASS_TIMING.values()):g} s, k1 from 1e7 to 6e7 N/m, omega_op "
         f"{inputs.OMEGA_OP_RAD_S:g} rad/s, 3 accelerometers at 1 kHz, speed at "
         f"{inputs.SPEED_RATE_HZ:g} Hz, seed {inputs.SEED}) and written with "
         "`pipeline.io.mcap_writer.write_mcap` (100-sample blocks) and "
