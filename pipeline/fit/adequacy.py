@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.optimize
 
-from .envelope import SIGMA_S, FrameEnvelope
+from .envelope import SIGMA_S, envelope_once
 from .problem import EnvelopeProblem
 
 #: Orders between the excitation's harmonics and half-orders.
@@ -82,8 +82,8 @@ def envelope_noise_var(t_s, meas, valid, theta, omega, sigma_s: float = SIGMA_S)
     x = np.where(valid, meas, 0.0)
     nyquist_ok = [k for k in NOISE_ORDERS
                   if (k + 0.25) * float(np.max(omega[idx])) / (2 * np.pi) < 0.5 * rate]
-    a2 = np.concatenate([np.abs(FrameEnvelope(valid, rate, k * theta, idx, sigma_n)
-                                .complex(x)) ** 2 for k in nyquist_ok] or [np.zeros(0)])
+    a2 = np.concatenate([np.abs(envelope_once(x, valid, rate, k * theta, idx, sigma_n)) ** 2
+                         for k in nyquist_ok] or [np.zeros(0)])
     a2 = a2[np.isfinite(a2)]
     if a2.size < 8:
         return float("nan")

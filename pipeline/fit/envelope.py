@@ -11,6 +11,7 @@ signals.
 from __future__ import annotations
 
 import numpy as np
+import scipy.fft
 import scipy.sparse
 
 from pipeline.recording import Channel
@@ -69,6 +70,53 @@ def envelope(values: np.ndarray, valid: np.ndarray, t0_s: float, rate_hz: float,
     return 2j * dem.z[:, 0]
 
 
+def envelope_once(values: np.ndarray, valid: np.ndarray, rate_hz: float,
+                  theta_rad: np.ndarray, frame_index: np.ndarray,
+                  sigma_s: float = SIGMA_S) -> np.ndarray:
+    """``FrameEnvelope(valid, rate_hz, theta_rad, frame_index, sigma_s).complex(values)``,
+    for a signal taken once.
+
+    Building the operator costs frames x kernel complex products, worth it
+    when many signals share it (the fit); for one signal and a wide kernel
+    (the noise estimate's, a few hundred ms wide) the normalized convolution
+    over the whole span by FFT is cheaper. The same quantity, to rounding.
+
+    Parameters
+    ----------
+    values, valid, theta_rad : ndarray (n,)
+        Samples (m/s^2), their usability and the demodulation phase (rad).
+    rate_hz : float
+        Sample rate (Hz).
+    frame_index : ndarray of int
+        Samples (indices into the span) at which to evaluate.
+    sigma_s : float, optional
+        Gaussian low-pass width (s).
+
+    Returns
+    -------
+    ndarray, complex
+        ``A`` (m/s^2) at the frames after removing the valid mean; NaN at
+        frames without valid samples.
+    """
+    g, _ = gaussian_kernel(sigma_s, rate_hz)
+    half = g.size // 2
+    v = np.asarray(valid, bool)
+    n = v.size
+    x = np.where(v, values, 0.0)
+    mean = float(np.sum(x)) / max(int(v.sum()), 1)
+    y = np.where(v, x - mean, 0.0) * np.exp(-1j * np.asarray(theta_rad, float))
+    n_fft = scipy.fft.next_fast_len(n + g.size - 1)
+    g_f = scipy.fft.fft(g, n_fft)
+    # g is symmetric: convolution is correlation, and the full output shifted
+    # by ``half`` is the kernel centred on each sample, zero beyond the span
+    idx = np.asarray(frame_index, np.int64) + half
+    num = scipy.fft.ifft(scipy.fft.fft(y, n_fft) * g_f)[idx]
+    den = np.clip(scipy.fft.ifft(scipy.fft.fft(v.astype(float), n_fft) * g_f)[idx].real,
+                  0.0, None)
+    ok = den > 1e-6
+    return np.where(ok, 2j * num / np.where(ok, den, 1.0), np.nan)
+
+
 def variance_inflation(frame_step_s: float, sigma_s: float = SIGMA_S) -> float:
     """``1 + 2 sum_l rho(l dt)`` of white noise through the Gaussian low-pass.
 
@@ -113,29 +161,40 @@ class FrameEnvelope:
         v = np.asarray(valid, bool)
         n = v.size
         idx = np.asarray(frame_index, np.int64)
-        cols = idx[:, None] + np.arange(-half, half + 1)[None, :]
-        used = (cols >= 0) & (cols < n)
-        used[used] = v[cols[used]]
-        weight = np.where(used, g[None, :], 0.0)
+        # Every row spans the kernel's full width in a zero-padded sample axis
+        # (``half`` zeros each side): the rows are contiguous and sorted, so the
+        # CSR arrays are written directly, with no COO sort, and the padding's
+        # and the invalid samples' weights are explicit zeros, which add
+        # nothing to any sum (the signals are zero there), so each product
+        # is the same, bit for bit, as with those entries left out.
+        v_pad = np.zeros(n + 2 * half)
+        v_pad[half:half + n] = v
+        cols = idx[:, None] + np.arange(g.size)[None, :]
+        weight = g[None, :] * v_pad[cols]
         den = np.clip(weight.sum(axis=1), 0.0, None)
         ok = den > 1e-6
         # A = 2i z (convention a = Im(A exp(i theta))), the normalization folded in
         scale = np.where(ok, 2j / np.where(ok, den, 1.0), 0.0)
-        rows = np.broadcast_to(np.arange(idx.size)[:, None], cols.shape)
-        mixer = np.exp(-1j * np.asarray(theta_rad, float))
-        data = weight[used] * mixer[cols[used]] * scale[rows[used]]
-        self._op = scipy.sparse.csr_matrix((data, (rows[used], cols[used])),
-                                           shape=(idx.size, n))
+        mixer = np.zeros(n + 2 * half, complex)
+        mixer[half:half + n] = np.exp(-1j * np.asarray(theta_rad, float))
+        data = weight * mixer[cols] * scale[:, None]
+        indptr = np.arange(idx.size + 1, dtype=np.int64) * g.size
+        self._op = scipy.sparse.csr_matrix((data.ravel(), cols.ravel(), indptr),
+                                           shape=(idx.size, n + 2 * half))
+        self._half = half
         self._valid = v
         self._n_valid = max(int(v.sum()), 1)
-        self._of_ones = self._op @ v.astype(float)
+        self._of_ones = self._op @ v_pad
         self._nan = ~ok
 
     def complex(self, values: np.ndarray) -> np.ndarray:
         """``A`` (m/s^2, complex) of ``values`` (n,) after removing their valid
         mean; NaN at frames without valid samples."""
         x = np.where(self._valid, values, 0.0)
-        out = self._op @ x - (float(np.sum(x)) / self._n_valid) * self._of_ones
+        h = self._half
+        x_pad = np.zeros(x.size + 2 * h)
+        x_pad[h:h + x.size] = x
+        out = self._op @ x_pad - (float(np.sum(x)) / self._n_valid) * self._of_ones
         out[self._nan] = np.nan
         return out
 
