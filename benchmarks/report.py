@@ -11,7 +11,8 @@ GOAL_RTF = 1500.0
 GOAL_FLOOR_RATIO = 1.6
 GOAL_10H_MB = 2048.0
 STAGE_LABELS = {"ingest": "ingest (`pipeline.io.read`)", "Rerun": "Rerun (`.rrd`)",
-                "tables": "tables (CSV, Parquet), summary, report",
+                "report": "report section (`file_section`: figures)",
+                "tables": "tables (CSV, Parquet), summary, report page",
                 "viewer data": "viewer data (traces)"}
 
 

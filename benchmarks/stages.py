@@ -36,14 +36,17 @@ STAGE_FUNCTIONS = (
     ("spectrogram", "pipeline.spectral", "spectrogram"),
     ("fit", "pipeline.fit", "fit_pass"),
     ("fit", "pipeline.fit", "compaction_curve"),
-    ("viewer data", "pipeline.batch", "channel_trace"),
-    ("viewer data", "pipeline.batch", "speed_trace"),
+    ("viewer data", "pipeline.outputs.viewer_data", "channel_trace"),
+    ("viewer data", "pipeline.outputs.viewer_data", "speed_trace"),
     ("Rerun", "pipeline.outputs.rerun_log", "write_rrd"),
+    ("report", "pipeline.outputs.writer", "file_section"),  # the input's report section
     ("tables", "pipeline.outputs.writer", "finish_input"),
     ("tables", "pipeline.outputs.writer", "finish_run"),  # tables, summary, report
 )
 STAGES = ("ingest", "segment", "tracking", "orders", "spectral", "spectrogram", "fit",
-          "viewer data", "Rerun", "tables")
+          "viewer data", "Rerun", "report", "tables")
+#: Stages timed inside ``tables`` (``finish_input``) and charged to themselves.
+NESTED_IN_TABLES = ("Rerun", "report")
 
 
 class _Timers:
@@ -59,21 +62,22 @@ class _Timers:
     def wrap(self, stage: str, fn: Callable) -> Callable:
         def timed(*args, **kwargs):
             if self.active is not None:
-                if self.active == "tables" and stage == "Rerun":
-                    # write_rrd runs inside finish_input: charge it to Rerun, not tables
+                if self.active == "tables" and stage in NESTED_IN_TABLES:
+                    # write_rrd and the report section run inside finish_input:
+                    # charge them to themselves, not to tables
                     t, c = time.perf_counter(), time.process_time()
                     try:
                         return fn(*args, **kwargs)
                     finally:
                         dt = time.perf_counter() - t
                         dc = time.process_time() - c
-                        self.seconds["Rerun"] += dt
+                        self.seconds[stage] += dt
                         self.seconds["tables"] -= dt
-                        self.cpu_s["Rerun"] += dc
+                        self.cpu_s[stage] += dc
                         self.cpu_s["tables"] -= dc
-                        self.calls["Rerun"] += 1
+                        self.calls[stage] += 1
                         if self.keep_args:
-                            self.saved["Rerun"].append((fn, args, kwargs))
+                            self.saved[stage].append((fn, args, kwargs))
                 return fn(*args, **kwargs)
             self.active = stage
             peak0 = _peak_mb()

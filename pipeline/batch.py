@@ -164,12 +164,11 @@ def analyze_file(path: str, machine_file: str | None = None,
         ``"failed"`` with the reason when the input cannot be read. Never raises
         for a bad input; an unexpected exception is reported with its type.
     """
-    from . import fit, io, segment, spectral, tracking
+    # reading first: the readers need numpy and the machine only, and the
+    # stages' imports (scipy, filterpy, matplotlib) need not delay it
+    from . import io
     from .model import MachineError
-    from .outputs.file_result import STATUS_READ, FileResult, Issue, PassAnalysis, Trace
-    from .outputs.viewer_data import MAX_IMAGE_COLUMNS, channel_trace, speed_trace
 
-    single_threaded_blas()
     why = discovery.not_regular(path)
     if why is not None:  # never opened: a named pipe would block the run
         return _failed(path, "", f"{Path(path).name}: {why}")
@@ -185,6 +184,11 @@ def analyze_file(path: str, machine_file: str | None = None,
     except Exception as err:  # noqa: BLE001 - last resort: one input must not stop the batch
         return _failed(path, _sha_or_empty(path),
                        f"unexpected {type(err).__name__} while reading: {err}")
+    from . import fit, segment, spectral, tracking
+    from .outputs.file_result import STATUS_READ, FileResult, Issue, PassAnalysis, Trace
+    from .outputs.viewer_data import MAX_IMAGE_COLUMNS, channel_trace, speed_trace
+
+    single_threaded_blas()
     source = rec.source
     try:
         with numeric_warnings(notes.append, f"{source}: pass finding and excitation tracking"):
@@ -403,7 +407,8 @@ def _skipped_record(path: str, why: str) -> dict:
 
 def _run_analyze(args, found: discovery.Inputs, quiet: bool) -> int:
     """:func:`run_analyze` once the output folder is held."""
-    from .outputs import files, writer
+    # the writer (pyarrow, matplotlib) loads once the first input has been read
+    from .outputs import files, outdir
     from .outputs.terminal import Progress
 
     t_start = time.monotonic()
@@ -412,8 +417,8 @@ def _run_analyze(args, found: discovery.Inputs, quiet: bool) -> int:
         if not quiet:
             sys.stderr.write(f"skipped: {path}: {why}\n")
     try:
-        out_dir = writer.prepare_out_dir(args.out)
-    except writer.OutputError as err:
+        out_dir = outdir.prepare_out_dir(args.out)
+    except outdir.OutputError as err:
         return _write_failed(err, 0, len(inputs), quiet)
     shas = [_sha_or_empty(p) for p in inputs]
     stems = files.output_stems(inputs, shas)
@@ -426,7 +431,7 @@ def _run_analyze(args, found: discovery.Inputs, quiet: bool) -> int:
     if input_file is not None:
         options["input"] = str(input_file)
     for i, (path, sha) in enumerate(zip(inputs, shas, strict=True)):
-        rec = writer.resumed(out_dir, sha, options) if getattr(args, "resume", False) else None
+        rec = outdir.resumed(out_dir, sha, options) if getattr(args, "resume", False) else None
         if rec is not None:
             records[i] = rec
         else:
@@ -447,11 +452,15 @@ def _run_analyze(args, found: discovery.Inputs, quiet: bool) -> int:
     write_error = None
     try:
         for i, fr in results:
+            # loaded with the first finished input: its reading did not wait for
+            # the writer's imports (pyarrow, matplotlib, rerun)
+            from .outputs import writer
+
             try:
                 # Ctrl-C waits for the input's files: its .rrd and record exist together
                 with _sigint_deferred():
                     records[i] = writer.finish_input(out_dir, fr, stems[i], options)
-            except writer.OutputError as err:
+            except outdir.OutputError as err:
                 write_error = err  # a full disk fails every input after it: stop here
                 break
             n_passes += len(fr.passes)
@@ -469,11 +478,13 @@ def _run_analyze(args, found: discovery.Inputs, quiet: bool) -> int:
     ordered = [records[i] for i in sorted(records)] + [_skipped_record(p, why)
                                                        for p, why in found.skipped]
     not_run = [Path(p).name for i, p in enumerate(inputs) if i not in records]
+    from .outputs import writer
+
     try:
         with _sigint_deferred():
             doc = writer.finish_run(out_dir, ordered, run_time_s=time.monotonic() - t_start,
                                     interrupted=interrupted, not_run=not_run)
-    except writer.OutputError as err:
+    except outdir.OutputError as err:
         return _write_failed(err, n_done, len(inputs), quiet)
     except KeyboardInterrupt:  # the deferred Ctrl-C, delivered once the files are whole
         interrupted = True

@@ -7,7 +7,9 @@ it is interrupted): ``passes.csv``, ``passes.parquet``, ``summary.json`` and
 
 Every file is written atomically, so a failed write (full disk, no permission)
 or a killed run leaves each output either complete or as it was; a failure is
-raised as :class:`OutputError` naming the file.
+raised as :class:`OutputError` naming the file. The output folder's checks and
+the resume records live in the light :mod:`.outdir` (re-exported here), so a
+run reaches its first input before the tables' and the report's imports.
 """
 
 from __future__ import annotations
@@ -20,51 +22,18 @@ from pathlib import Path
 import numpy as np
 
 from .. import __version__
-from ..errors import PipelineError
 from .file_result import FileResult
-from .files import atomic_path, read_done, remove_stale_temps, write_done
+from .files import atomic_path, write_done
+from .outdir import OutputError, prepare_out_dir, resumed
 from .report import file_section, write_report
 from .summary import input_entry, summary_doc, write_summary
 from .tables import pass_row, write_tables
 
+__all__ = ["OutputError", "finish_input", "finish_run", "prepare_out_dir", "resumed"]
+
 
 def _plain_row(row: dict[str, object]) -> dict[str, object]:
     return {k: (v.item() if isinstance(v, np.generic) else v) for k, v in row.items()}
-
-
-class OutputError(PipelineError):
-    """An output that cannot be written: ``cannot write PATH: REASON``."""
-
-    def __init__(self, path: str | os.PathLike, reason: str):
-        self.path = os.fspath(path)
-        self.reason = reason
-        super().__init__(f"cannot write {self.path}: {reason}")
-
-    @classmethod
-    def from_os_error(cls, err: OSError, default_path: str | os.PathLike) -> OutputError:
-        path = err.filename if isinstance(err.filename, str) else default_path
-        return cls(path, err.strerror or str(err))
-
-
-def prepare_out_dir(out_dir: str | os.PathLike) -> Path:
-    """Create the output folder (and parents) and remove what a killed run left there.
-
-    Raises
-    ------
-    OutputError
-        The folder cannot be made, is a file, or is not writable.
-    """
-    d = Path(out_dir)
-    if d.exists() and not d.is_dir():
-        raise OutputError(d, "it is a file, not a folder")
-    try:
-        d.mkdir(parents=True, exist_ok=True)
-    except OSError as err:
-        raise OutputError.from_os_error(err, d) from None
-    if not os.access(d, os.W_OK | os.X_OK):
-        raise OutputError(d, "the output folder is not writable")
-    remove_stale_temps(d)
-    return d
 
 
 def _rrd_complete(path: Path) -> bool:
@@ -135,16 +104,6 @@ def finish_input(out_dir: str | os.PathLike, fr: FileResult, stem: str,
         except OSError as err:
             raise OutputError.from_os_error(err, Path(out_dir) / ".done") from None
     return record
-
-
-def resumed(out_dir: str | os.PathLike, sha256: str,
-            options: dict[str, object] | None = None) -> dict[str, object] | None:
-    """The record of an input finished by an earlier run, if its outputs are complete
-    and it was made with the same ``options``."""
-    rec = read_done(out_dir, sha256, __version__) if sha256 else None
-    if rec is None or rec.get("options", {}) != dict(options or {}):
-        return None
-    return rec
 
 
 def finish_run(out_dir: str | os.PathLike, records: Sequence[dict[str, object]], *,
