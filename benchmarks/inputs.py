@@ -37,6 +37,8 @@ OMEGA_OP_RAD_S = 264.0
 SPEED_RATE_HZ = 20.0
 SEED = 808
 REPEATS_10H = 10
+#: The 24-hour log (``--full`` only): the hour repeated 24 times.
+REPEATS_24H = 24
 MCAP_OPTIONS = {"compression": "zstd", "chunked": True, "summary": True, "pass_markers": True,
                 "block_samples": 100}
 
@@ -46,6 +48,8 @@ FILES = {
     "hour_csv": "hour.csv",
     "ten_hours_protobuf": "ten_hours.protobuf.mcap",
 }
+#: Made only when asked for (``ensure_inputs(day=True)``): 600 MB and minutes to write.
+DAY_FILE = ("day_protobuf", "day.protobuf.mcap")
 
 
 def hour_passes() -> list[PassSpec]:
@@ -85,7 +89,7 @@ def repeat_recording(rec: Recording, times: int) -> Recording:
     return dataclasses.replace(rec, channels=channels, speed=speed, pass_markers=markers)
 
 
-def ensure_inputs(folder: Path = INPUTS_DIR, log=print) -> dict[str, Path]:
+def ensure_inputs(folder: Path = INPUTS_DIR, log=print, day: bool = False) -> dict[str, Path]:
     """Paths of the benchmark inputs, generating the missing ones.
 
     Parameters
@@ -94,6 +98,8 @@ def ensure_inputs(folder: Path = INPUTS_DIR, log=print) -> dict[str, Path]:
         Where the inputs live (created if needed).
     log : callable
         Progress messages.
+    day : bool
+        Also the 24-hour log (``DAY_FILE``).
 
     Returns
     -------
@@ -101,7 +107,8 @@ def ensure_inputs(folder: Path = INPUTS_DIR, log=print) -> dict[str, Path]:
         ``FILES`` keys to paths; ``"generation_s"`` timings are logged.
     """
     folder.mkdir(parents=True, exist_ok=True)
-    paths = {key: folder / name for key, name in FILES.items()}
+    files = {**FILES, **dict([DAY_FILE])} if day else FILES
+    paths = {key: folder / name for key, name in files.items()}
     missing = [k for k, p in paths.items() if not p.exists()]
     if "hour_csv" not in missing and not paths["hour_csv"].with_suffix(".machine.toml").exists():
         missing.append("hour_csv")  # the export reads its machine from the file beside it
@@ -118,8 +125,9 @@ def ensure_inputs(folder: Path = INPUTS_DIR, log=print) -> dict[str, Path]:
             write_mcap(paths[key], rec, encoding="protobuf", **MCAP_OPTIONS)
         elif key == "hour_csv":
             write_csv(paths[key], rec, machine_file=True)
-        elif key == "ten_hours_protobuf":
-            write_mcap(paths[key], repeat_recording(rec, REPEATS_10H), encoding="protobuf",
+        elif key in ("ten_hours_protobuf", "day_protobuf"):
+            times = REPEATS_10H if key == "ten_hours_protobuf" else REPEATS_24H
+            write_mcap(paths[key], repeat_recording(rec, times), encoding="protobuf",
                        **MCAP_OPTIONS)
         log(f"wrote {paths[key].name} ({paths[key].stat().st_size / 1e6:.1f} MB) "
             f"in {time.perf_counter() - t:.1f} s")

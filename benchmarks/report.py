@@ -8,8 +8,11 @@ from pathlib import Path
 from pipeline.io.atomic import atomic_open
 
 GOAL_RTF = 1500.0
-GOAL_FLOOR_RATIO = 1.6
-GOAL_10H_MB = 2048.0
+GOAL_E2E_OVER_FLOOR = 4.0
+GOAL_OVER_NOTEBOOK = 1.5
+GOAL_STARTUP_S = 0.6
+GOAL_10H_OVER_1H = 2.0
+GOAL_DAY_MB = 4096.0
 STAGE_LABELS = {"ingest": "ingest (`pipeline.io.read`)", "Rerun": "Rerun (`.rrd`)",
                 "report": "report section (`file_section`: figures)",
                 "tables": "tables (CSV, Parquet), summary, report page",
@@ -20,40 +23,60 @@ def _f(v, fmt: str = ".2f", none: str = "n/a") -> str:
     return none if v is None else format(v, fmt)
 
 
+def _met(ok: bool | None) -> str:
+    return "not measured" if ok is None else ("yes" if ok else "no")
+
+
+def _peak_text(e: dict | None) -> str:
+    if not e or e.get("maxrss_mb") is None:
+        return "not measured (`python -m benchmarks.run --full`)"
+    when = f", from the `--full` run of {e.get('measured_utc', '?')}" if e.get("carried") else ""
+    return f"{e['maxrss_mb']:.0f} MB ({e['wall_s']:.0f} s{when})"
+
+
 def _goal_rows(r: dict) -> list[str]:
-    e2e = r.get("end_to_end", {})
-    pb = e2e.get("hour_protobuf", {})
-    staged = r.get("stages", {})
-    floor = r.get("floor", {}).get("hour_protobuf", {})
+    """The issue's goals, each against its figure from this run (or the last ``--full``)."""
+    side = r.get("side_by_side", {})
+    a, nb, fl = side.get("analyze", {}), side.get("notebook", {}), side.get("floor", {})
+    ra = side.get("ratios", {})
+    up = r.get("startup_first_read", {})
     mem = r.get("memory", {})
+    hour_s = r.get("inputs", {}).get("hour_protobuf", {}).get("duration_s")
     rows = ["| goal | measured | met |", "|---|---|---|"]
-    rtf = pb.get("rtf")
-    rtf_warm = staged.get("rtf")
-    rows.append(f"| >= {GOAL_RTF:.0f}x real time end to end, one core, protobuf hour | "
-                f"{_f(rtf, '.0f')}x (`analyze` command, {_f(pb.get('wall_s'))} s); "
-                f"{_f(rtf_warm, '.0f')}x in process ({_f(staged.get('total_s'))} s) | "
-                f"{'yes' if rtf and rtf >= GOAL_RTF else 'no'} |")
-    ratio = r.get("ratios", {}).get("end_to_end_over_floor")
-    rows.append(f"| <= {GOAL_FLOOR_RATIO}x the decode floor | {_f(ratio)}x "
-                f"(floor {_f(floor.get('floor_s'))} s, {floor.get('floor_reader', '')}) | "
-                f"{'yes' if ratio and ratio <= GOAL_FLOOR_RATIO else 'no'} |")
-    ten = mem.get("ten_hours_analyze") or {}
-    ten_read = mem.get("ten_hours_read") or {}
-    if ten.get("maxrss_mb") is not None:
-        peak, what = ten["maxrss_mb"], "`analyze` of the 10-hour log"
-    else:
-        peak, what = None, "`analyze` not run (see below)"
-    shown = f"{peak:.0f} MB peak RSS" if peak is not None else "no peak"
-    rows.append(f"| 10 hours within {GOAL_10H_MB:.0f} MB | {shown}, {what}; "
-                f"reading alone {_f(ten_read.get('maxrss_mb'), '.0f')} MB | "
-                f"{'yes' if peak and peak <= GOAL_10H_MB else ('no' if peak else 'not measured')} |")
-    growth = mem.get("growth")
-    if growth:
-        rows.append(f"| memory not growing beyond the recording's own arrays | "
-                    f"peak grows {growth['peak_growth_mb']:.0f} MB from 1 h to 10 h, the "
-                    f"recording's arrays {growth['array_growth_mb']:.0f} MB "
-                    f"(ratio {growth['ratio']:.2f}; {growth['what']}) | "
-                    f"{'yes' if growth['ratio'] <= 1.25 else 'no'} |")
+    fo = ra.get("analyze_over_floor")
+    rng = ra.get("analyze_over_floor_range") or [None, None]
+    rows.append(f"| end to end by command <= {GOAL_E2E_OVER_FLOOR:g}x the `mcap` library's "
+                f"decode of the same file, same run | {_f(fo)}x: `analyze` {_f(a.get('median_s'))}"
+                f" s, decode {_f(fl.get('median_s'))} s (medians of {len(a.get('times_s', []))} "
+                f"alternating rounds; per round {_f(rng[0])}-{_f(rng[1])}x) | "
+                f"{_met(None if fo is None else fo <= GOAL_E2E_OVER_FLOOR)} |")
+    on = ra.get("analyze_over_notebook")
+    rng = ra.get("analyze_over_notebook_range") or [None, None]
+    speedup = None if not on else 1.0 / on
+    rows.append(f"| at least {GOAL_OVER_NOTEBOOK:g}x faster than the notebook-style baseline, "
+                f"same file, same run | {_f(speedup)}x (`analyze` {_f(a.get('median_s'))} s, "
+                f"notebook {_f(nb.get('median_s'))} s; `analyze` takes {_f(on)}x the notebook's "
+                f"time, per round {_f(rng[0])}-{_f(rng[1])}x) | "
+                f"{_met(None if speedup is None else speedup >= GOAL_OVER_NOTEBOOK)} |")
+    fr = up.get("first_read_s")
+    top = ", ".join(f"`{m}` {s:.2f} s" for m, s in up.get("top_imports", [])[:3])
+    rows.append(f"| start-up <= {GOAL_STARTUP_S:g} s from the command to the first byte read | "
+                f"{_f(fr)} s (best of {len(up.get('times_s', []))}; imports before it "
+                f"{_f(up.get('imports_before_s'))} s, the largest: {top}) | "
+                f"{_met(None if fr is None else fr <= GOAL_STARTUP_S)} |")
+    p1 = a.get("maxrss_mb")
+    ten, day = mem.get("ten_hours_peak"), mem.get("day_peak")
+    ratio = ten["maxrss_mb"] / p1 if ten and p1 and ten.get("maxrss_mb") else None
+    rows.append(f"| memory: 10 h peak <= {GOAL_10H_OVER_1H:g}x the 1 h peak "
+                f"(`/usr/bin/time -v`) | 1 h {_f(p1, '.0f')} MB; 10 h {_peak_text(ten)}; "
+                f"ratio {_f(ratio)} | {_met(None if ratio is None else ratio <= GOAL_10H_OVER_1H)} |")
+    dp = day.get("maxrss_mb") if day else None
+    rows.append(f"| memory: a 24 h log (by repetition) within {GOAL_DAY_MB / 1024:g} GB | "
+                f"{_peak_text(day)} | {_met(None if dp is None else dp <= GOAL_DAY_MB)} |")
+    rtf = None if not (hour_s and a.get("median_s")) else hour_s / a["median_s"]
+    rows.append(f"| moonshot: {GOAL_RTF:.0f}x real time by command | {_f(rtf, '.0f')}x "
+                f"({_f(a.get('median_s'))} s for the hour) | "
+                f"{_met(None if rtf is None else rtf >= GOAL_RTF)} |")
     return rows
 
 
@@ -74,6 +97,23 @@ def render(r: dict) -> str:
              f"- load average at start {m['load_average_start']}, at end {r['load_average_end']}",
              "", "## Goals", ""]
     lines += _goal_rows(r)
+    side = r.get("side_by_side")
+    if side:
+        lines += ["", "Measured on the protobuf hour with everything on (tables, report, `.rrd`, "
+                  "the uncertainty budget). The map is not measured: the pipeline draws none yet. "
+                  "The notebook-style baseline (`benchmarks/notebook.py`) decodes with the `mcap` "
+                  "library, demodulates the drum and frame at the pickup's speed in 0.1 s "
+                  "windows and fits the damped 3-DOF steady state per pass with "
+                  "`least_squares`; it writes one CSV.", "",
+                  "## Side by side (protobuf hour, alternating rounds)", "",
+                  "| what | times (s) | median (s) | peak RSS (MB) | command |",
+                  "|---|---|---|---|---|"]
+        for kind in ("analyze", "notebook", "floor"):
+            e = side[kind]
+            lines.append(f"| {kind} | {', '.join(f'{t:.2f}' for t in e['times_s'])} | "
+                         f"{e['median_s']:.2f} | {_f(e['maxrss_mb'], '.0f')} | "
+                         f"`{side['commands'][kind]}` |")
+        lines.append(f"\nLoad average after the rounds: {side.get('load')}.")
     lines += ["", "## Inputs", "",
               "| log | size | duration | what |", "|---|---|---|---|"]
     for inp in r["inputs"].values():
@@ -140,10 +180,17 @@ def render(r: dict) -> str:
     mem = r["memory"]
     lines += ["", "## Memory", "",
               "| what | peak RSS (MB) | wall (s) |", "|---|---|---|"]
-    for key in ("hour_read", "ten_hours_read", "ten_hours_analyze"):
+    for key in ("hour_read", "ten_hours_read"):
         e = mem.get(key)
         if e:
             lines.append(f"| {e['what']} | {e['maxrss_mb']:.0f} | {e['wall_s']:.1f} |")
+    for key, what in (("ten_hours_peak", "`analyze` of the 10-hour log"),
+                      ("day_peak", "`analyze` of the 24-hour log")):
+        e = mem.get(key)
+        if e:
+            dated = f" (from the `--full` run of {e.get('measured_utc')})" if e.get("carried") else ""
+            lines.append(f"| {what}, `/usr/bin/time -v`{dated} | {e['maxrss_mb']:.0f} | "
+                         f"{e['wall_s']:.1f} |")
     ten = mem.get("ten_hours_analyze") or {}
     if ten.get("stages"):
         s10 = ten["stages"]

@@ -2,16 +2,22 @@
 
 Generates the inputs once (:mod:`benchmarks.inputs`), then measures
 
-1. end to end: the ``analyze`` command on the protobuf hour, the JSON hour and
-   the CSV export, each in a child process (wall time, peak resident memory);
+0. side by side on the protobuf hour, alternating: the ``analyze`` command,
+   the notebook-style baseline (:mod:`benchmarks.notebook`) and the ``mcap``
+   library's decode (:mod:`benchmarks.sidebyside`); the start-up to the first
+   byte read (:mod:`benchmarks.startup`);
+1. end to end: the ``analyze`` command on the JSON hour and the CSV export,
+   each in a child process (wall time, peak resident memory);
 2. stage shares: one in-process ``run_analyze`` of the protobuf hour with the
    stage functions timed (:mod:`benchmarks.stages`), and the slowest stage
    again under cProfile;
 3. the decode floor with the ``mcap`` library (:mod:`benchmarks.floor`);
 4. the protobuf fast path against the generic reader (:mod:`benchmarks.fastpath`);
 5. memory: reading the hour and the ten hours in child processes; with
-   ``--full``, the whole ``analyze`` of the ten hours too (about ten times the
-   hour's time, beyond the default run's ten-minute budget);
+   ``--full``, the whole ``analyze`` of the ten hours and of a 24-hour log
+   under ``/usr/bin/time -v`` (ten and 24 times the hour's time, beyond the
+   default run's ten-minute budget; the default run reports the last
+   ``--full`` figures, with their date);
 6. the sample logs' folder with ``--workers 1`` and ``--workers 2``.
 
 and writes ``benchmarks/results.json`` and ``benchmarks/RESULTS.md``.
@@ -31,7 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import fastpath, floor, inputs, machine, report, stages
+from . import fastpath, floor, inputs, machine, report, sidebyside, stages, startup
 
 ROOT = Path(__file__).resolve().parent.parent
 HERE = Path(__file__).resolve().parent
@@ -41,6 +47,7 @@ WHAT = {
     "hour_protobuf": "1 h, protobuf, zstd chunks",
     "hour_csv": "CSV export of the same hour (+ machine file)",
     "ten_hours_protobuf": "10 h, protobuf, the hour repeated ten times",
+    "day_protobuf": "24 h, protobuf, the hour repeated 24 times (`--full` only)",
 }
 
 
@@ -89,7 +96,7 @@ def _array_mb(n_samples_per_channel: int, n_channels: int, n_speed: int) -> floa
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m benchmarks.run", description=__doc__.splitlines()[0])
     ap.add_argument("--full", action="store_true",
-                    help="also run analyze on the 10-hour log (about 10x the hour's time)")
+                    help="also run analyze on the 10-hour and 24-hour logs (34x the hour's time)")
     ap.add_argument("--repeats", type=int, default=3, help="repetitions of the cheap timings")
     ap.add_argument("--out", metavar="DIR", default=None,
                     help="write RESULTS.md and results.json here (default: benchmarks/)")
@@ -107,7 +114,7 @@ def main(argv: list[str] | None = None) -> int:
                  "hour_protobuf": d / "heavy_roller.mcap", "hour_csv": d / "csv_export.csv",
                  "ten_hours_protobuf": d / "heavy_roller.mcap"}
     else:
-        paths = inputs.ensure_inputs(log=_log)
+        paths = inputs.ensure_inputs(log=_log, day=args.full)
     results: dict = {"machine": desc, "commands": [], "bounds": [],
                      "invocation": " ".join(["python -m benchmarks.run", *(argv if argv is not None
                                                                             else sys.argv[1:])])}
@@ -123,7 +130,8 @@ def main(argv: list[str] | None = None) -> int:
     n_speed = 0 if rec.speed is None else int(rec.speed.t_s.size)
     del rec
     dur = {"hour_json": hour_s, "hour_protobuf": hour_s, "hour_csv": hour_s,
-           "ten_hours_protobuf": (1 if args.smoke else inputs.REPEATS_10H) * hour_s}
+           "ten_hours_protobuf": (1 if args.smoke else inputs.REPEATS_10H) * hour_s,
+           "day_protobuf": inputs.REPEATS_24H * hour_s}
     results["inputs"] = {k: {"file": _rel(p), "size_mb": p.stat().st_size / 1e6,
                              "duration_s": dur[k], "what": WHAT[k]} for k, p in paths.items()}
     results["inputs_note"] = (
@@ -138,9 +146,28 @@ def main(argv: list[str] | None = None) -> int:
         "`benchmarks/inputs/` (git-ignored) and regenerated only when missing.")
 
     with tempfile.TemporaryDirectory(prefix="bench-") as tmp:
-        # 1. end to end, child processes
-        e2e = {}
-        for key in ("hour_protobuf", "hour_json", "hour_csv"):
+        # 0. the hour side by side with the notebook and the decode floor; start-up
+        hour = _rel(paths["hour_protobuf"])
+        side = sidebyside.run(hour, str(ROOT), args.repeats, _log)
+        side["load"] = machine.load_average()
+        results["side_by_side"] = side
+        results["commands"] += list(side["commands"].values())
+        _log("start-up to the first byte read")
+        ups = [startup.first_read(hour, os.path.join(tmp, f"startup{i}")) for i in range(2)]
+        best = min(ups, key=lambda u: u["first_read_s"])
+        results["startup_first_read"] = {**best, "times_s": [u["first_read_s"] for u in ups],
+                                         "median_s": float(np.median([u["first_read_s"]
+                                                                      for u in ups]))}
+        results["commands"].append(f"python -X importtime -m pipeline analyze {hour} --out OUT "
+                                   "--quiet, with an audit hook noting the log's first open "
+                                   "(benchmarks/startup.py)")
+
+        # 1. end to end, child processes (the protobuf hour: the side-by-side rounds)
+        e2e = {"hour_protobuf": {"wall_s": side["analyze"]["median_s"],
+                                 "maxrss_mb": side["analyze"]["maxrss_mb"], "rc": 0,
+                                 "command": side["commands"]["analyze"], "load": side["load"],
+                                 "rtf": dur["hour_protobuf"] / side["analyze"]["median_s"]}}
+        for key in ("hour_json", "hour_csv"):
             cmd, shown = _analyze_cmd(paths[key], os.path.join(tmp, f"e2e-{key}"))
             _log(f"end to end: {shown}")
             e = _child(cmd, shown)
@@ -173,20 +200,19 @@ def main(argv: list[str] | None = None) -> int:
         fl = {}
         for key in ("hour_protobuf", "hour_json"):
             _log(f"decode floor: {key}")
-            f = floor.time_floor(_rel(paths[key]), args.repeats if key == "hour_protobuf" else 1)
+            f = floor.time_floor(_rel(paths[key]), 1)
             f["load"] = machine.load_average()
             fl[key] = f
         results["floor"] = fl
         results["commands"].append("floor: benchmarks.floor.decode_to_arrays(path, reader), "
-                                   f"median of {args.repeats} (NonSeekingReader, protobuf) "
-                                   "or 1 run")
+                                   "1 run each reader, in the benchmark's own process")
 
         # 4. fast path
         _log("protobuf fast path")
         fpth = fastpath.measure(_rel(paths["hour_protobuf"]), args.repeats)
         fpth["load"] = machine.load_average()
         results["fast_path"] = fpth
-        f_pb = fl["hour_protobuf"]["floor_s"]
+        f_pb = side["floor"]["median_s"]  # the floor measured alternating with analyze
         read_s = fpth.get("fast_read_s")  # the pipeline's reader as it runs
         results["ratios"] = {
             "end_to_end_over_floor": e2e["hour_protobuf"]["wall_s"] / f_pb,
@@ -208,23 +234,21 @@ def main(argv: list[str] | None = None) -> int:
         arrays_10h = inputs.REPEATS_10H * arrays_1h
         mem["recording_arrays_mb"] = {"hour": arrays_1h, "ten_hours": arrays_10h}
         if args.full:
-            out10 = os.path.join(tmp, "ten")
-            res10 = os.path.join(tmp, "ten.json")
-            cmd = [sys.executable, "-m", "benchmarks.stages", _rel(paths["ten_hours_protobuf"]),
-                   out10, res10]
-            shown = (f"python -m benchmarks.stages {_rel(paths['ten_hours_protobuf'])} OUT "
-                     "(run_analyze with stage timers)")
-            _log(f"memory: {shown}")
-            e = _child(cmd, shown)
-            with open(res10, encoding="utf-8") as fh:
-                staged10 = json.load(fh)
-            e["what"] = f"`analyze` (in a child, stage-timed) of `{_rel(paths['ten_hours_protobuf'])}`"
-            e["rtf"] = dur["ten_hours_protobuf"] / e["wall_s"]
-            e["stages"] = staged10
-            mem["ten_hours_analyze"] = e
-            results["commands"].append(shown)
-            g_peak = e["maxrss_mb"] - e2e["hour_protobuf"]["maxrss_mb"]
-            what = "`analyze`, 10 h against 1 h"
+            for key, label in (("ten_hours_protobuf", "ten_hours_peak"),
+                               ("day_protobuf", "day_peak")):
+                _log(f"memory: analyze {_rel(paths[key])} under /usr/bin/time -v")
+                e = sidebyside.peak_of_analyze(_rel(paths[key]), str(ROOT))
+                e["rtf"] = dur[key] / e["wall_s"]
+                e["measured_utc"] = dt.datetime.now(dt.UTC).strftime("%Y-%m-%d %H:%M UTC")
+                mem[label] = e
+                results["commands"].append(e["command"])
+        else:
+            mem.update(_carried_peaks(args.out))
+        ten = mem.get("ten_hours_peak")
+        if ten and ten.get("maxrss_mb") and e2e["hour_protobuf"]["maxrss_mb"]:
+            g_peak = ten["maxrss_mb"] - e2e["hour_protobuf"]["maxrss_mb"]
+            what = "`analyze`, 10 h against 1 h" + (" (10 h carried from the last `--full` run)"
+                                                    if ten.get("carried") else "")
         else:
             g_peak = mem["ten_hours_read"]["maxrss_mb"] - mem["hour_read"]["maxrss_mb"]
             what = "reading alone; `analyze` of 10 h runs with `--full`"
@@ -236,9 +260,9 @@ def main(argv: list[str] | None = None) -> int:
             f"for ten hours. Peak RSS of `analyze` on the protobuf hour: "
             f"{e2e['hour_protobuf']['maxrss_mb']:.0f} MB; JSON hour "
             f"{e2e['hour_json']['maxrss_mb']:.0f} MB; CSV export {e2e['hour_csv']['maxrss_mb']:.0f} MB."
-            + ("" if args.full else " The 10-hour `analyze` (about ten times the hour's wall "
-               "time) is left to `python -m benchmarks.run --full` to keep `make bench` within "
-               "ten minutes."))
+            + ("" if args.full else " The 10-hour and 24-hour `analyze` runs (ten and 24 times "
+               "the hour's wall time) are left to `python -m benchmarks.run --full` to keep "
+               "`make bench` within ten minutes; their figures here are that run's, dated."))
         results["memory"] = mem
 
         # 6. local scale-out over the sample logs
@@ -259,9 +283,10 @@ def main(argv: list[str] | None = None) -> int:
                               "identical_tables": tables[0] is not None and tables[0] == tables[1]}
 
     results["bounds"] = _bounds(results, hour_s)
-    ten = results["memory"].get("ten_hours_analyze")
+    long_runs = [results["memory"].get(k) for k in ("ten_hours_peak", "day_peak")]
     results["default_run_s_estimate"] = (time.perf_counter() - t_bench
-                                         - (ten["wall_s"] if ten else 0.0))
+                                         - sum(e["wall_s"] for e in long_runs
+                                               if e and not e.get("carried")))
     results["load_average_end"] = machine.load_average()
     results["bench_wall_s"] = time.perf_counter() - t_bench
     results["finished_utc"] = dt.datetime.now(dt.UTC).strftime("%Y-%m-%d %H:%M UTC")
@@ -269,6 +294,17 @@ def main(argv: list[str] | None = None) -> int:
     report.write(results, dest)
     _log(f"wrote {_rel(dest / 'RESULTS.md')} in {results['bench_wall_s']:.0f} s")
     return 0
+
+
+def _carried_peaks(out: str | None) -> dict:
+    """The last ``--full`` run's 10-hour and 24-hour peaks, from ``results.json``."""
+    prev = Path(out or HERE) / "results.json"
+    try:
+        mem = json.loads(prev.read_text(encoding="utf-8")).get("memory", {})
+    except (OSError, ValueError):
+        return {}
+    got = {k: {**mem[k], "carried": True} for k in ("ten_hours_peak", "day_peak") if k in mem}
+    return got
 
 
 #: Why a stage's peak rises with the log's length (as of this code; checked by reading it).
@@ -296,7 +332,7 @@ def _bounds(r: dict, hour_s: float) -> list[str]:
     if prof.get("top_tottime"):
         fns = "; ".join(f"`{fn}` {tt:.2f} s own" for fn, _, tt, _ in prof["top_tottime"][:5])
         out.append(f"Inside the slowest stage ({prof['stage']}), most own time goes to: {fns}.")
-    f_pb = r["floor"]["hour_protobuf"]["floor_s"]
+    f_pb = r["side_by_side"]["floor"]["median_s"]
     verdict = ("so on this machine the 1500x goal is below the library's decode floor"
                if f_pb > budget else "within the 1500x budget")
     out.append(f"The `mcap` library alone needs {f_pb:.2f} s to decode the protobuf hour into "
