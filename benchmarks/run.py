@@ -177,9 +177,9 @@ def main(argv: list[str] | None = None) -> int:
         startup_cmd = [sys.executable, "-c", "import pipeline.batch, pipeline.outputs.writer, "
                        "pipeline.outputs.rerun_log, pipeline.fit, pipeline.tracking, "
                        "pipeline.spectral, pandas, pyarrow"]
-        startup = [_child(startup_cmd, "imports")["wall_s"] for _ in range(2)]
+        import_s = [_child(startup_cmd, "imports")["wall_s"] for _ in range(2)]
         results["end_to_end"] = e2e
-        results["startup_s"] = float(np.median(startup))
+        results["startup_s"] = float(np.median(import_s))
 
         # 2. stage shares in process
         _log("stage shares (in process)")

@@ -3,7 +3,7 @@
 ``analyze`` runs in a child under ``python -X importtime`` with an audit hook
 (:func:`sys.addaudithook`) that notes the wall-clock time of the first
 ``open`` of the log; the parent notes the time just before starting the
-child. The modules imported before that moment are read from the
+child, and stops it once the log is opened. The modules imported before that moment are read from the
 ``-X importtime`` lines printed before the hook's line.
 """
 
@@ -40,29 +40,36 @@ def first_read(log: str, out_dir: str, extra: tuple[str, ...] = ("--quiet",)) ->
     dict
         ``first_read_s``; ``imports_before_s`` (the top-level ``-X importtime``
         cumulative times before the read, s) and ``top_imports`` (the five
-        largest, ``(module, s)``); ``wall_s`` of the whole command.
+        largest, ``(module, s)``). The child is stopped once it has read.
     """
     cmd = [sys.executable, "-X", "importtime", "-c", _CHILD, log, "--out", out_dir, *extra]
     env = {**os.environ, "OPENBLAS_NUM_THREADS": "1"}
     t0 = time.time()
-    p = subprocess.run(cmd, capture_output=True, text=True, env=env)
-    wall = time.time() - t0
+    p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                         env=env)
     t_read = None
     top: list[tuple[str, float]] = []
-    for line in p.stderr.splitlines():
-        if line.startswith(MARK):
-            t_read = float(line[len(MARK):])
-            break
-        if line.startswith("import time:") and "|" in line:
-            _, cum, name = (x.strip() for x in line[len("import time:"):].split("|"))
-            indent = len(line.split("|")[2]) - len(line.split("|")[2].lstrip()) - 1
-            if cum.isdigit() and indent == 0:
-                top.append((name, int(cum) / 1e6))
+    tail: list[str] = []
+    try:
+        for line in p.stderr:
+            tail = (tail + [line])[-20:]
+            if line.startswith(MARK):
+                t_read = float(line[len(MARK):])
+                break
+            parts = line.split("|")
+            if line.startswith("import time:") and len(parts) == 3:
+                cum, name = parts[1].strip(), parts[2]
+                # a top-level import: one space after the bar, no indentation
+                if cum.isdigit() and name.startswith(" ") and not name.startswith("  "):
+                    top.append((name.strip(), int(cum) / 1e6))
+    finally:
+        p.kill()  # the rest of the analysis is not what this measures
+        p.wait()
     if t_read is None:
-        raise RuntimeError(f"the log was never opened: {p.stderr[-2000:]}")
+        raise RuntimeError(f"the log was never opened: {''.join(tail)}")
     top.sort(key=lambda kv: -kv[1])
     return {"first_read_s": t_read - t0, "imports_before_s": sum(s for _, s in top),
-            "top_imports": top[:5], "wall_s": wall, "rc": p.returncode}
+            "top_imports": top[:5]}
 
 
 if __name__ == "__main__":
