@@ -85,7 +85,7 @@ def render(r: dict) -> str:
     lines = ["# Benchmark results", "",
              f"Written by `{r.get('invocation', 'python -m benchmarks.run')}` "
              f"(`make bench` runs it without `--full`) at {r['finished_utc']}, "
-             f"in {r['bench_wall_s']:.0f} s (without `--full`'s 10-hour `analyze`: about "
+             f"in {r['bench_wall_s']:.0f} s (without `--full`'s 10-hour and 24-hour `analyze`: about "
              f"{r['default_run_s_estimate']:.0f} s); pipeline {r.get('pipeline_version', '')}.",
              "Raw numbers: `benchmarks/results.json`. Timings are wall-clock seconds on a "
              "machine shared with other work; the load average is recorded with each figure.", "",
