@@ -297,13 +297,18 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _carried_peaks(out: str | None) -> dict:
-    """The last ``--full`` run's 10-hour and 24-hour peaks, from ``results.json``."""
-    prev = Path(out or HERE) / "results.json"
-    try:
-        mem = json.loads(prev.read_text(encoding="utf-8")).get("memory", {})
-    except (OSError, ValueError):
-        return {}
-    got = {k: {**mem[k], "carried": True} for k in ("ten_hours_peak", "day_peak") if k in mem}
+    """The last measured 10-hour and 24-hour peaks: ``results.json`` of the last
+    ``--full`` run, or ``peaks.json`` (``python -m benchmarks.peaks``), the newer."""
+    got: dict = {}
+    for name, sub in (("results.json", "memory"), ("peaks.json", None)):
+        try:
+            doc = json.loads((Path(out or HERE) / name).read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            continue
+        mem = doc.get(sub, {}) if sub else doc
+        for k in ("ten_hours_peak", "day_peak"):
+            if k in mem and mem[k].get("measured_utc", "") >= got.get(k, {}).get("measured_utc", ""):
+                got[k] = {**mem[k], "carried": True}
     return got
 
 
