@@ -30,7 +30,8 @@ def _met(ok: bool | None) -> str:
 def _peak_text(e: dict | None) -> str:
     if not e or e.get("maxrss_mb") is None:
         return "not measured (`python -m benchmarks.run --full`)"
-    when = f", from the `--full` run of {e.get('measured_utc', '?')}" if e.get("carried") else ""
+    when = (f", measured apart at {e.get('measured_utc', '?')} (`--full` or `benchmarks.peaks`)"
+            if e.get("carried") else "")
     return f"{e['maxrss_mb']:.0f} MB ({e['wall_s']:.0f} s{when})"
 
 
@@ -188,7 +189,7 @@ def render(r: dict) -> str:
                       ("day_peak", "`analyze` of the 24-hour log")):
         e = mem.get(key)
         if e:
-            dated = f" (from the `--full` run of {e.get('measured_utc')})" if e.get("carried") else ""
+            dated = f" (measured apart at {e.get('measured_utc')})" if e.get("carried") else ""
             lines.append(f"| {what}, `/usr/bin/time -v`{dated} | {e['maxrss_mb']:.0f} | "
                          f"{e['wall_s']:.1f} |")
     ten = mem.get("ten_hours_analyze") or {}
