@@ -40,6 +40,8 @@ __all__ = [
 
 
 def __getattr__(name: str):
+    if name in _ON_FIRST_USE.values():  # ``pipeline.model.modes`` as an attribute, as before
+        return importlib.import_module(f".{name}", __name__)
     sub = _ON_FIRST_USE.get(name)
     if sub is None:
         raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
