@@ -1,14 +1,14 @@
 """The benchmark's input logs, generated once and cached under ``benchmarks/inputs/``.
 
 - ``hour.json.mcap``, ``hour.protobuf.mcap``: one simulated hour of the paper's
-  (damped) machine, 60 passes on soil stiffening from 1e7 to 6e7 N/m, three
+  (damped) machine, 100 passes on soil stiffening from 1e7 to 6e7 N/m, three
   accelerometers at 1 kHz, the speed pickup at 20 Hz, pass markers, zstd chunks;
 - ``hour.csv`` (+ ``hour.machine.toml``): the CSV export of the same hour;
 - ``ten_hours.protobuf.mcap``: ten hours, protobuf. Simulating ten hours would
   take minutes, so the simulated hour is repeated ten times end to end (samples,
   flags, speed samples and pass markers shifted by the hour's length) and
   written through the same MCAP writer, which numbers the blocks afresh: the
-  log is continuous, ten times as long, with 600 passes.
+  log is continuous, ten times as long, with 1000 passes.
 
 A file is regenerated only when it is missing; writes are atomic (the writers'),
 so an interrupted run leaves no half file behind.
@@ -29,13 +29,16 @@ from pipeline.simulate import PassSpec, SensorSpec, simulate_run
 from pipeline.simulate.samples import EPOCH_NS, paper_damped
 
 INPUTS_DIR = Path(__file__).resolve().parent / "inputs"
-N_PASSES = 60
-#: Per pass: 22 s idle, 4 s run-up, 30 s steady, 4 s run-down = 60 s.
-PASS_TIMING = {"idle_before_s": 22.0, "run_up_s": 4.0, "steady_s": 30.0, "run_down_s": 4.0}
+#: About a hundred passes an hour, as a site's logs have them (lanes of ~40 m at ~2 m/s).
+N_PASSES = 100
+#: Per pass: 8 s idle, 3 s run-up, 22 s steady, 3 s run-down = 36 s.
+PASS_TIMING = {"idle_before_s": 8.0, "run_up_s": 3.0, "steady_s": 22.0, "run_down_s": 3.0}
 OMEGA_OP_RAD_S = 264.0
 SPEED_RATE_HZ = 20.0
 SEED = 808
 REPEATS_10H = 10
+#: The 24-hour log (``--full`` only): the hour repeated 24 times.
+REPEATS_24H = 24
 MCAP_OPTIONS = {"compression": "zstd", "chunked": True, "summary": True, "pass_markers": True,
                 "block_samples": 100}
 
@@ -45,10 +48,12 @@ FILES = {
     "hour_csv": "hour.csv",
     "ten_hours_protobuf": "ten_hours.protobuf.mcap",
 }
+#: Made only when asked for (``ensure_inputs(day=True)``): 600 MB and minutes to write.
+DAY_FILE = ("day_protobuf", "day.protobuf.mcap")
 
 
 def hour_passes() -> list[PassSpec]:
-    """60 passes on soil stiffening geometrically from 1e7 to 6e7 N/m."""
+    """``N_PASSES`` passes on soil stiffening geometrically from 1e7 to 6e7 N/m."""
     k1 = 1e7 * 6.0 ** (np.arange(N_PASSES) / (N_PASSES - 1))
     zeta = np.linspace(0.18, 0.12, N_PASSES)
     return [PassSpec(float(k), float(z), OMEGA_OP_RAD_S, **PASS_TIMING)
@@ -84,7 +89,7 @@ def repeat_recording(rec: Recording, times: int) -> Recording:
     return dataclasses.replace(rec, channels=channels, speed=speed, pass_markers=markers)
 
 
-def ensure_inputs(folder: Path = INPUTS_DIR, log=print) -> dict[str, Path]:
+def ensure_inputs(folder: Path = INPUTS_DIR, log=print, day: bool = False) -> dict[str, Path]:
     """Paths of the benchmark inputs, generating the missing ones.
 
     Parameters
@@ -93,6 +98,8 @@ def ensure_inputs(folder: Path = INPUTS_DIR, log=print) -> dict[str, Path]:
         Where the inputs live (created if needed).
     log : callable
         Progress messages.
+    day : bool
+        Also the 24-hour log (``DAY_FILE``).
 
     Returns
     -------
@@ -100,7 +107,8 @@ def ensure_inputs(folder: Path = INPUTS_DIR, log=print) -> dict[str, Path]:
         ``FILES`` keys to paths; ``"generation_s"`` timings are logged.
     """
     folder.mkdir(parents=True, exist_ok=True)
-    paths = {key: folder / name for key, name in FILES.items()}
+    files = {**FILES, **dict([DAY_FILE])} if day else FILES
+    paths = {key: folder / name for key, name in files.items()}
     missing = [k for k, p in paths.items() if not p.exists()]
     if "hour_csv" not in missing and not paths["hour_csv"].with_suffix(".machine.toml").exists():
         missing.append("hour_csv")  # the export reads its machine from the file beside it
@@ -117,8 +125,9 @@ def ensure_inputs(folder: Path = INPUTS_DIR, log=print) -> dict[str, Path]:
             write_mcap(paths[key], rec, encoding="protobuf", **MCAP_OPTIONS)
         elif key == "hour_csv":
             write_csv(paths[key], rec, machine_file=True)
-        elif key == "ten_hours_protobuf":
-            write_mcap(paths[key], repeat_recording(rec, REPEATS_10H), encoding="protobuf",
+        elif key in ("ten_hours_protobuf", "day_protobuf"):
+            times = REPEATS_10H if key == "ten_hours_protobuf" else REPEATS_24H
+            write_mcap(paths[key], repeat_recording(rec, times), encoding="protobuf",
                        **MCAP_OPTIONS)
         log(f"wrote {paths[key].name} ({paths[key].stat().st_size / 1e6:.1f} MB) "
             f"in {time.perf_counter() - t:.1f} s")
