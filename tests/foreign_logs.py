@@ -104,16 +104,6 @@ def write_ros2(path: Path, rec, topics=None, metadata=True, extra_metadata=None)
         t_sp, rpm = _speed(rec)
         streams += [(int(t), ROS2_RPM_TOPIC, f64, {"data": float(r)})
                     for t, r in zip(t_sp, rpm, strict=True)]
-        if rec.phase_pulse_t_s is not None:
-            mark = w.register_schema("vendor.Nullmarke", "jsonschema", json.dumps(
-                {"type": "object", "properties": {"ts_us": {"type": "integer"},
-                                                  "kontakt": {"type": "integer"}}}).encode())
-            mark_ch = w.register_channel(VENDOR_PULSE_TOPIC, "json", mark)
-            t_p = rec.t0_ns + np.round(np.asarray(rec.phase_pulse_t_s) * 1e9).astype(np.int64)
-            opens = t_p[:-1] + np.diff(t_p) // 2
-            streams += [(int(t), mark_ch, {"ts_us": int(t // 1000), "kontakt": 1}) for t in t_p]
-            streams += [(int(t), mark_ch, {"ts_us": int(t // 1000), "kontakt": 0})
-                        for t in opens]
         streams.sort(key=lambda s: s[0])
         for t, topic, schema, msg in streams:
             w.write_message(topic, schema, msg, log_time=t, publish_time=t)
@@ -122,6 +112,16 @@ def write_ros2(path: Path, rec, topics=None, metadata=True, extra_metadata=None)
 
 #: The vendor's topic of the eccentric's reference-mark switch (one message per edge).
 VENDOR_PULSE_TOPIC = "/sensors/nullmarke"
+PULSE_MARK_SCHEMA = json.dumps({"type": "object", "properties": {
+    "ts_us": {"type": "integer"}, "kontakt": {"type": "integer"}}}).encode()
+
+
+def _pulse_marks(rec) -> list[tuple[int, dict]]:
+    """The vendor's switch: closing at each phase pulse, opening half-way to the next."""
+    t_p = rec.t0_ns + np.round(np.asarray(rec.phase_pulse_t_s) * 1e9).astype(np.int64)
+    opens = t_p[:-1] + np.diff(t_p) // 2
+    return ([(int(t), {"ts_us": int(t // 1000), "kontakt": 1}) for t in t_p]
+            + [(int(t), {"ts_us": int(t // 1000), "kontakt": 0}) for t in opens])
 
 
 def write_vendor_json(path: Path, rec) -> None:
@@ -152,15 +152,9 @@ def write_vendor_json(path: Path, rec) -> None:
         streams += [(int(t), rpm_ch, {"ts_us": int(t // 1000), "u_min": float(r)})
                     for t, r in zip(t_sp, rpm, strict=True)]
         if rec.phase_pulse_t_s is not None:
-            mark = w.register_schema("vendor.Nullmarke", "jsonschema", json.dumps(
-                {"type": "object", "properties": {"ts_us": {"type": "integer"},
-                                                  "kontakt": {"type": "integer"}}}).encode())
-            mark_ch = w.register_channel(VENDOR_PULSE_TOPIC, "json", mark)
-            t_p = rec.t0_ns + np.round(np.asarray(rec.phase_pulse_t_s) * 1e9).astype(np.int64)
-            opens = t_p[:-1] + np.diff(t_p) // 2
-            streams += [(int(t), mark_ch, {"ts_us": int(t // 1000), "kontakt": 1}) for t in t_p]
-            streams += [(int(t), mark_ch, {"ts_us": int(t // 1000), "kontakt": 0})
-                        for t in opens]
+            mark_ch = w.register_channel(VENDOR_PULSE_TOPIC, "json", w.register_schema(
+                "vendor.Nullmarke", "jsonschema", PULSE_MARK_SCHEMA))
+            streams += [(t, mark_ch, msg) for t, msg in _pulse_marks(rec)]
         streams.sort(key=lambda s: s[0])
         for t, ch, msg in streams:
             w.add_message(ch, log_time=t, publish_time=t, data=json.dumps(msg).encode())

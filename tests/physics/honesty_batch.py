@@ -265,6 +265,20 @@ def analyze_logs(paths: list[Path], workers: int = 2) -> list[list[dict]]:
         return list(ex.map(_rows, [str(p) for p in paths]))
 
 
+def analyzed_passes(folder: Path, plans: list[LogPlan]) -> dict[str, list]:
+    """Per log name, ``(PassResult, truth)`` of each pass: the logs written (or
+    reused) in ``folder`` and analyzed by ``analyze_file``, the whole chain."""
+    from pipeline.batch import analyze_file, single_threaded_blas
+
+    single_threaded_blas()
+    out = {}
+    for path, truth in write_logs(folder, plans):
+        fr = analyze_file(str(path))
+        assert fr.status == "read", fr.reason
+        out[path.stem] = [(pa.result, tr) for pa, tr in zip(fr.passes, truth, strict=True)]
+    return out
+
+
 def cache_folder(request, name: str) -> Path:
     """pytest's cache folder for the generated logs (kept between runs), or a
     temporary one when the cache plugin is off."""

@@ -16,9 +16,13 @@ import math
 import numpy as np
 import pytest
 
-from pipeline.batch import analyze_file, single_threaded_blas
-
-from .honesty_batch import LogPlan, PassPlan, cache_folder, machine_file, write_logs
+from .honesty_batch import (
+    LogPlan,
+    PassPlan,
+    analyzed_passes,
+    cache_folder,
+    machine_file,
+)
 
 pytestmark = pytest.mark.slow
 
@@ -41,13 +45,7 @@ PLANS = [
 
 @pytest.fixture(scope="module")
 def logs(request):
-    single_threaded_blas()
-    out = {}
-    for path, truth in write_logs(cache_folder(request, "k1-pulse"), PLANS):
-        fr = analyze_file(str(path))
-        assert fr.status == "read", fr.reason
-        out[path.stem] = [(pa.result, tr) for pa, tr in zip(fr.passes, truth, strict=True)]
-    return out
+    return analyzed_passes(cache_folder(request, "k1-pulse"), PLANS)
 
 
 def _errors(result, truth):

@@ -14,9 +14,7 @@ import math
 import numpy as np
 import pytest
 
-from pipeline.batch import analyze_file, single_threaded_blas
-
-from .honesty_batch import LogPlan, PassPlan, cache_folder, write_logs
+from .honesty_batch import LogPlan, PassPlan, analyzed_passes, cache_folder
 
 pytestmark = pytest.mark.slow
 
@@ -61,13 +59,7 @@ PLANS = [
 
 @pytest.fixture(scope="module")
 def tracks(request):
-    single_threaded_blas()
-    out = {}
-    for path, truth in write_logs(cache_folder(request, "k1-track"), PLANS):
-        fr = analyze_file(str(path))
-        assert fr.status == "read", fr.reason
-        out[path.stem] = [(pa.result, tr) for pa, tr in zip(fr.passes, truth, strict=True)]
-    return out
+    return analyzed_passes(cache_folder(request, "k1-track"), PLANS)
 
 
 def _against_truth(result, truth):
