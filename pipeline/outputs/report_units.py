@@ -22,7 +22,8 @@ STATUS_WORDS = {
     "ok": "k1 reported with its 95 % interval",
     "not_identifiable": "k1 cannot be told from this pass",
     "loss_of_contact": "the drum lost contact with the soil: no linear k1",
-    "model_misfit": "the model does not reproduce the measured response: no k1",
+    "model_misfit": "the model does not reproduce the pass: k1, if any, with an interval over "
+                    "both ends (see the message)",
     "bad_data": "the data of the pass are unusable",
     "incomplete": "the log ends inside the pass",
 }

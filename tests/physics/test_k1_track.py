@@ -14,6 +14,8 @@ import math
 import numpy as np
 import pytest
 
+from pipeline.fit import track as track_module
+
 from .honesty_batch import LogPlan, PassPlan, analyzed_passes, cache_folder
 
 pytestmark = pytest.mark.slow
@@ -146,3 +148,16 @@ def test_every_track_covers_its_truth(tracks):
     for log, n, c, r, k in rows:
         print(f"  {log} {n}: {100 * c:.1f} %, {100 * r:.2f} %, {k}")
     assert all(c >= 0.9 for _, _, c, _, _ in rows)
+
+
+def test_a_wrong_drum_model_fails_the_bar(request, monkeypatch):
+    """The gradient bar can fail: with the track's drum dynamic stiffness 1 % off
+    (a deliberate error in the engine the fit shares), the same logs miss it."""
+    true_d = track_module.drum_dynamic_stiffness
+    monkeypatch.setattr(track_module, "drum_dynamic_stiffness",
+                        lambda machine, omega: 1.01 * true_d(machine, omega))
+    wrong = analyzed_passes(cache_folder(request, "k1-track"), PLANS)
+    rms = [float(np.sqrt(np.mean(_against_truth(r, t)[3] ** 2)))
+           for log in wrong.values() for r, t in log if t["plan"]["gradient"]]
+    print(f"\nwith D 1 % off: gradient track RMS {', '.join(f'{100 * x:.1f} %' for x in rms)}")
+    assert max(rms) > 0.03
