@@ -10,6 +10,7 @@ from dataclasses import replace
 import numpy as np
 
 from pipeline.model import Machine, k1_for_omega_n3, natural_modes, omega_n3
+from pipeline.model.tolerances import scale_tolerance
 from pipeline.spectral import find_peaks
 
 from .advice import operating_advice
@@ -265,7 +266,7 @@ def _fit_and_judge(r: _Row, recording, window, excitation, indicators, arrays, o
         # above resonance): the fit still corrects the time base, from the
         # run-up's and run-down's opposite shifts, under a broad prior
         lag_std = UNKNOWN_LAG_STD_S
-    scale_std = float(np.hypot(machine.tolerance("drum_gain"), machine.tolerance("m0r_kgm")))
+    scale_std = scale_tolerance(machine)
     fit = fit_k1(machine, t, acc, valid, theta, omega, domega, segments, k1_init,
                  lag_std_s=lag_std,
                  omega_std_rad_s=np.interp(t, excitation.t_s, excitation.omega_std_rad_s),
@@ -331,7 +332,7 @@ def _contact_k1(r: _Row, machine, arrays, indicators, fit) -> None:
     if window is None or not fit.converged:
         return
     t, acc, valid, theta, omega, domega = arrays
-    scale_std = float(np.hypot(machine.tolerance("drum_gain"), machine.tolerance("m0r_kgm")))
+    scale_std = scale_tolerance(machine)
     cf = fit_k1_contact(machine, t, acc, valid, theta, omega, domega, window, fit.k1_n_per_m,
                         fit.zeta1, 1.0, scale_std, fit.budget.get("machine", 0.0))
     if cf is None:

@@ -24,6 +24,7 @@ import numpy as np
 import scipy.optimize
 
 from pipeline.model import Machine, omega_n3
+from pipeline.model.tolerances import scale_tolerance
 
 from .adequacy import ends_agreement, envelope_noise_var, segment_fit
 from .drum_model import simulate_drum_accel
@@ -129,8 +130,7 @@ def fit_k1(
     theta = np.asarray(theta_rad, float)
     omega = np.asarray(omega_rad_s, float)
     if scale_std is None:
-        scale_std = float(np.hypot(machine.tolerance("drum_gain"),
-                                   machine.tolerance("m0r_kgm")))
+        scale_std = scale_tolerance(machine)
     broad = np.geomspace(*BROAD_GRID_N_PER_M, 13)
     local = None if k1_init_n_per_m is None else k1_init_n_per_m * np.geomspace(0.7, 1.4, 7)
     k1_low = broad[0] if local is None else local[0]

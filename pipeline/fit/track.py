@@ -185,6 +185,14 @@ def _variances(machine, pts, basis, branch, pulse, base):
     }, g_amp
 
 
+def track_k1(machine, pts: TrackPoints, basis: TrackBasis) -> np.ndarray:
+    """``k1`` at each point (N/m, NaN where none), without its interval."""
+    pulse = bool(pts.phase_absolute)
+    k, _ = _solve(machine, pts.omega_rad_s, pts.x1_m, basis.scale, basis.c1_ns_per_m,
+                  _branch(machine, pts, basis), pulse)
+    return np.where(pts.usable & ~pts.lifted & (k > 0), k, np.nan)
+
+
 def stiffness_track(machine, pts: TrackPoints, basis: TrackBasis) -> StiffnessTrack:
     """``k1`` at each of ``pts`` with its 95 % interval (see the module notes).
 

@@ -16,7 +16,9 @@ import math
 
 import numpy as np
 
-from .track import TrackBasis, stiffness_track
+from pipeline.model.tolerances import scale_tolerance
+
+from .track import TrackBasis, track_k1
 from .track_pass import attach_track
 
 #: Prior of the soil's damping ratio without any sweep in the file, and its
@@ -42,7 +44,7 @@ def file_basis(results, machine) -> tuple[float, float, float, float, str, dict]
     the file's passes without a sweep; None without any basis at all."""
     bases = [(r.track_basis, r.row) for r in results
              if r.status == "ok" and getattr(r.track_basis, "source", "") == "sweep"]
-    scale_sd = math.hypot(machine.tolerance("drum_gain"), machine.tolerance("m0r_kgm"))
+    scale_sd = scale_tolerance(machine)
     if not bases:
         source = "declared" if _declared_scale(machine) else "prior"
         return 1.0, scale_sd**2, ZETA_PRIOR, ZETA_PRIOR_LOG_SD**2, source, {}
@@ -68,10 +70,12 @@ def _basis_for(machine, pts, fb) -> TrackBasis:
     c1 = 0.0
     for _ in range(2):
         b = TrackBasis(c1, scale, cov, k1_ref, source, shift)
-        k = np.nanmedian(stiffness_track(machine, pts, b).k1_n_per_m) \
-            if np.any(pts.usable) else math.nan
-        if not np.isfinite(k):
+        with np.errstate(invalid="ignore"):
+            ks = track_k1(machine, pts, b)
+        ks = ks[np.isfinite(ks)]
+        if ks.size == 0:
             break
+        k = float(np.median(ks))
         k1_ref, c1 = float(k), 2.0 * zeta * math.sqrt(float(k) * machine.m1_kg)
     return TrackBasis(c1, scale, cov, k1_ref, source, shift)
 

@@ -80,6 +80,19 @@ def default_tolerance(key: str) -> float:
     return DEFAULTS.get(key, (ABSOLUTE, 0.0))[1]
 
 
+def scale_tolerance(machine) -> float:
+    """Relative 1-sigma of the drum's amplitude scale against the machine file:
+    the drum accelerometer's gain and ``m0r`` enter as one factor.
+
+    Examples
+    --------
+    >>> from pipeline.model import Machine
+    >>> round(scale_tolerance(Machine.paper()), 4)
+    0.0283
+    """
+    return float(math.hypot(machine.tolerance("drum_gain"), machine.tolerance("m0r_kgm")))
+
+
 def perturbed_value(value: float, key: str, step: float) -> float:
     """``value`` of ``key`` moved by ``step`` of its tolerance's kind: a
     relative step, a log-factor step or an absolute one (for sensitivities).

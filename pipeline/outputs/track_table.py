@@ -26,7 +26,7 @@ def track_columns(fr: FileResult) -> dict[str, list]:
     """The track points of one input's passes as columns (JSON-safe lists;
     NaN where empty)."""
     cols: dict[str, list] = {n: [] for n in _NAMES if n != "t_utc"}
-    cols["t0_ns"] = []
+    cols["t0_ns"] = int(fr.t0_ns)  # the file's: one value for its every point
     for p in fr.passes:
         tr = p.result.track
         if tr is None:
@@ -34,7 +34,6 @@ def track_columns(fr: FileResult) -> dict[str, list]:
         n = tr.t_s.size
         cols["source"] += [fr.source] * n
         cols["pass"] += [int(p.result.pass_no)] * n
-        cols["t0_ns"] += [int(fr.t0_ns)] * n
         for name in ("t_s", "k1_n_per_m", "k1_low_n_per_m", "k1_high_n_per_m", "c1_ns_per_m",
                      "omega_rad_s", "k1_rel_std_pass", "k1_rel_std_shared"):
             v = getattr(tr, name)
@@ -54,8 +53,8 @@ def _utc(t0_ns: np.ndarray, t_s: np.ndarray) -> pa.Array:
 
 def track_table(parts: Sequence[dict[str, list]]) -> pa.Table:
     """One Arrow table of the inputs' track columns, typed and described."""
-    cat = {k: [v for p in parts for v in p.get(k, [])] for k in (*_NAMES, "t0_ns")
-           if k != "t_utc"}
+    cat = {k: [v for p in parts for v in p.get(k, [])] for k in _NAMES if k != "t_utc"}
+    cat["t0_ns"] = [p["t0_ns"] for p in parts if p.get("t_s") for _ in p["t_s"]]
     t_s = np.asarray(cat["t_s"], float)
     arrays = {}
     for c in TRACK_TABLE:
