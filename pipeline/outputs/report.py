@@ -29,10 +29,10 @@ from .files import atomic_write_text
 from .report_compaction import MAX_PASS_TICKS, figure_src, pass_points
 from .report_compaction import compaction_plot as _points_plot
 from .report_map import map_section
-from .report_response import ResponseCanvas
+from .report_response import ResponseCanvas, response_title
 from .report_summary import run_summary
 from .report_tables import all_columns_table, pass_table, row_warnings
-from .report_track import TrackCanvas
+from .report_track import TrackCanvas, has_track, track_title
 from .report_units import plural, status_counts_text, without_source
 from .response_envelopes import sweep_envelopes
 
@@ -45,7 +45,9 @@ td,th{border:1px solid #ccc;padding:2px 6px;text-align:right;vertical-align:top}
 td.t{text-align:left}th{background:#eee}.warn{color:#8a5a00}.fail{color:#b03030}
 td.notes{max-width:26em;font-size:0.95em}.wide{overflow-x:auto}
 img{max-width:100%}h2{border-bottom:2px solid #ccc;margin-top:2em}.story{font-size:1.05em}
-.caption{font-size:0.85em;color:#444;max-width:60em}:target{background:#fff3c4}"""
+.caption{font-size:0.85em;color:#444;max-width:60em}:target{background:#fff3c4}
+figure.pass{display:inline-block;vertical-align:top;margin:0.4em 1em 0.4em 0}
+figure.pass figcaption{font-size:0.85em;max-width:38em;margin-bottom:0.2em}"""
 #: Marks a section's summary data (base64 JSON) inside an HTML comment.
 DATA_MARK = "report-data:"
 _DATA = re.compile(r"<!-- " + DATA_MARK + r"([A-Za-z0-9+/=]*) -->")
@@ -151,6 +153,14 @@ TRACK_CAPTION = ("Beside each: the stiffness track, k1 every 0.1 s of steady ope
                  "depends on k1.")
 
 
+def _figure(src: str | None, alt: str, caption: str) -> list[str]:
+    """An embedded figure under its caption (the title, as text a reader can search)."""
+    if not src:
+        return []
+    return [f'<figure class="pass"><figcaption>{html.escape(caption)}</figcaption>'
+            f'<img alt="{html.escape(alt)}" src="{src}"></figure>']
+
+
 def _responses(fr: FileResult) -> list[str]:
     sweeps = [sweep_envelopes(fr, p) for p in fr.passes]
     canvas = ResponseCanvas(fr.passes, sweeps)
@@ -158,12 +168,10 @@ def _responses(fr: FileResult) -> list[str]:
     out = ["<h3>Response curves: what the fit compares, and k1 along each pass</h3>",
            f'<p class="caption">{html.escape(RESPONSE_CAPTION)} {html.escape(TRACK_CAPTION)}</p>']
     for p, s in zip(fr.passes, sweeps, strict=True):
-        src = canvas.draw(p, s)
-        if src:
-            out.append(f'<img alt="pass {p.result.pass_no} response" src="{src}">')
-        src = tracks.draw(p)
-        if src:
-            out.append(f'<img alt="pass {p.result.pass_no} stiffness track" src="{src}">')
+        n = p.result.pass_no
+        out += _figure(canvas.draw(p, s), f"pass {n} response", response_title(p))
+        if has_track(p):
+            out += _figure(tracks.draw(p), f"pass {n} stiffness track", track_title(p))
     return out
 
 

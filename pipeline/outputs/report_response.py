@@ -16,13 +16,13 @@ from collections.abc import Sequence
 import numpy as np
 
 from .file_result import PassAnalysis
-from .report_canvas import encode, new_figure
+from .report_canvas import Patch, Stamp, encode, new_figure
 from .report_units import TWO_PI, mn_per_m, number
 from .response_envelopes import SweepEnvelopes
 
 #: Axes margins (figure fractions): fixed, so a figure is drawn once (a tight
 #: bounding box draws it twice).
-RESPONSE_MARGINS = {"left": 0.1, "right": 0.98, "bottom": 0.14, "top": 0.8}
+RESPONSE_MARGINS = {"left": 0.1, "right": 0.98, "bottom": 0.14, "top": 0.86}
 #: Measured points and model lines by sweep direction.
 MEASURED_COLORS = {"run_up": "#5fb6ff", "run_down": "#ffb36b"}
 MODEL_COLORS = {"run_up": "#0b3d91", "run_down": "#a33f00"}
@@ -59,14 +59,24 @@ def _extent(items) -> tuple[float, float]:
     return f_max, a_max
 
 
+def response_title(p: PassAnalysis) -> str:
+    """The pass's response figure in a line (its HTML caption): status and k1."""
+    r = p.result
+    what = (f"k1 = {mn_per_m(number(r.row.get('k1_n_per_m'))):.1f} MN/m" if _has_k1(p)
+            else "no k1 reported: measured only, no model")
+    return f"pass {r.pass_no}: {r.status}; {what}"
+
+
 class ResponseCanvas:
     """The response figures of one file, on the same axes.
 
     Every pass of a file is drawn against the same frequency and a1 scales, so
     the passes compare at a glance. The axes, ticks, labels, grid and legend
     are drawn once and kept as a background; each pass restores it and draws
-    only its own lines, natural-frequency markers and title (matplotlib
-    blitting).
+    only its own lines and natural-frequency markers (matplotlib blitting).
+    No text is laid out per pass (see :mod:`.report_canvas`): the legend's
+    pixels are pasted back over the lines, the ``f_n`` labels are stamps, and
+    the pass's title is its caption (:func:`response_title`).
 
     Parameters
     ----------
@@ -91,7 +101,21 @@ class ResponseCanvas:
         f_max, a_max = _extent(zip(passes, sweeps, strict=True))
         ax.set_xlim(0.0, 1.02 * f_max if f_max > 0 else 1.0)
         ax.set_ylim(0.0, 1.08 * a_max if a_max > 0 else 1.0)
-        d = ("run_up", "run_down")
+        legend = self._add_lines()
+        self._wn = [(ax.axvline(0.0, color=NATURAL_COLOR, ls=":", lw=0.8), _natural_label(ax, j))
+                    for j in (1, 2, 3)]
+        self._dynamic = [*self._measured.values(), *self._model.values(), self._steady,
+                         *(a for pair in self._wn for a in pair)]
+        for a in self._dynamic:
+            a.set_animated(True)
+        self.fig.canvas.draw()
+        self._background = self.fig.canvas.copy_from_bbox(self.fig.bbox)
+        self._legend = Patch(self.fig, legend)
+        self._stamps = [Stamp(self.fig, note) for _, note in self._wn]
+
+    def _add_lines(self):
+        """The pass's (empty) lines and their legend."""
+        ax, d = self.ax, ("run_up", "run_down")
         # a thin model line over broad light points (zorder): where the two agree
         # both stay visible, the line inside the band of points
         self._measured = {k: ax.plot([], [], ".", ms=5, color=MEASURED_COLORS[k],
@@ -101,25 +125,11 @@ class ResponseCanvas:
                                   label=f"{k.replace('_', '-')}: model envelope (fitted)")[0]
                        for k in d}
         (self._steady,) = ax.plot([], [], "--", lw=1.0, color="#888888", label=STEADY_LABEL)
-        # low right stays clear: above resonance a1 tends to m0r/m1, well up the axis
-        legend = ax.legend(handles=[self._measured[d[0]], self._model[d[0]], self._measured[d[1]],
-                                    self._model[d[1]], self._steady], fontsize=6.5,
-                           loc="lower right")
-        self._wn = []
-        for j in (1, 2, 3):
-            line = ax.axvline(0.0, color=NATURAL_COLOR, ls=":", lw=0.8)
-            # staggered: f_n1 and f_n2 lie a fraction of a hertz apart
-            note = ax.annotate(f"f_n{j}", (0.0, 1), xycoords=("data", "axes fraction"),
-                               xytext=(2, -10 - 10 * (j - 1)), textcoords="offset points",
-                               fontsize=7, color=NATURAL_COLOR)
-            self._wn.append((line, note))
-        ax.set_title("pass", fontsize=9)  # placed now; its text changes per pass
-        self._dynamic = [*self._measured.values(), *self._model.values(), self._steady,
-                         *(a for pair in self._wn for a in pair), ax.title, legend]
-        for a in self._dynamic:
-            a.set_animated(True)
-        self.fig.canvas.draw()
-        self._background = self.fig.canvas.copy_from_bbox(self.fig.bbox)
+        # low right stays clear: above resonance a1 tends to m0r/m1, well up the axis;
+        # an opaque frame, so that its pixels can be pasted over the lines
+        return ax.legend(handles=[self._measured[d[0]], self._model[d[0]], self._measured[d[1]],
+                                  self._model[d[1]], self._steady], fontsize=6.5,
+                         loc="lower right", framealpha=1.0)
 
     def _lines(self, p: PassAnalysis, sweeps: Sequence[SweepEnvelopes]) -> list:
         """Set the pass's data on its lines; the lines to draw."""
@@ -145,15 +155,23 @@ class ResponseCanvas:
             drawn.append(self._steady)
         return drawn
 
-    def _natural(self, p: PassAnalysis) -> list:
-        drawn = []
-        for j, (line, note) in enumerate(self._wn, start=1):
+    def _natural(self, p: PassAnalysis) -> tuple[list, list[tuple[Stamp, int]]]:
+        """The natural-frequency lines to draw, and their labels' stamps with
+        their shifts (pixels) from where the stamps were rendered."""
+        lines, labels = [], []
+        to_px = self.ax.transData.transform
+        x_ref = to_px((0.0, 0.0))[0]  # the stamps were rendered at f = 0
+        for j, ((line, note), stamp) in enumerate(zip(self._wn, self._stamps, strict=True), 1):
             wn = number(p.result.row.get(f"omega_n{j}_rad_s"))
-            if math.isfinite(wn) and _has_k1(p):
-                line.set_xdata([wn / TWO_PI] * 2)
-                note.xy = (wn / TWO_PI, 1)
-                drawn += [line, note]
-        return drawn
+            if not (math.isfinite(wn) and _has_k1(p)):
+                continue
+            line.set_xdata([wn / TWO_PI] * 2)
+            dx = round(to_px((wn / TWO_PI, 0.0))[0] - x_ref)
+            # the label at the whole pixel it is pasted at: what a full draw shows
+            note.xy = (self.ax.transData.inverted().transform((x_ref + dx, 0.0))[0], 1)
+            lines.append(line)
+            labels.append((stamp, dx))
+        return lines, labels
 
     def draw(self, p: PassAnalysis, sweeps: Sequence[SweepEnvelopes] = ()) -> str | None:
         """The pass's figure as a PNG data URL, or None with nothing to show."""
@@ -161,14 +179,20 @@ class ResponseCanvas:
             return None
         canvas, ax = self.fig.canvas, self.ax
         canvas.restore_region(self._background)
-        # in the order a whole draw stacks them (zorder, then as added)
-        drawn = sorted(self._lines(p, sweeps) + self._natural(p), key=lambda a: a.get_zorder())
-        r = p.result
-        k1 = number(r.row.get("k1_n_per_m"))
-        what = (f"k1 = {mn_per_m(k1):.1f} MN/m" if _has_k1(p)
-                else "no k1 reported: measured only, no model")
-        ax.title.set_text(f"pass {r.pass_no}: {r.status}; {what}")
-        # the legend last, over the lines, as a whole draw stacks it
-        for a in [*drawn, ax.title, ax.get_legend()]:
+        lines, labels = self._natural(p)
+        # in the order a whole draw stacks them (zorder, then as added); the
+        # labels (text, zorder 3) above the lines, the legend (5) above all
+        for a in sorted(self._lines(p, sweeps) + lines, key=lambda a: a.get_zorder()):
             ax.draw_artist(a)
+        for stamp, dx in labels:
+            stamp.paste(canvas, dx)
+        self._legend.paste(canvas)
         return encode(canvas)
+
+
+def _natural_label(ax, j: int):
+    """The label of the j-th natural frequency's line, at the axes' top (f = 0 until set)."""
+    # staggered: f_n1 and f_n2 lie a fraction of a hertz apart
+    return ax.annotate(f"f_n{j}", (0.0, 1), xycoords=("data", "axes fraction"),
+                       xytext=(2, -10 - 10 * (j - 1)), textcoords="offset points",
+                       fontsize=7, color=NATURAL_COLOR)

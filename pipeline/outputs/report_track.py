@@ -1,5 +1,6 @@
 """The report's stiffness-track figures: ``k1`` along each pass with its 95 %
-band, weak points marked, on one scale per file (drawn once, blitted per pass)."""
+band, weak points marked, on one scale per file (drawn once, blitted per pass;
+the title is the figure's HTML caption, :func:`track_title`)."""
 
 from __future__ import annotations
 
@@ -8,9 +9,9 @@ from collections.abc import Sequence
 import numpy as np
 
 from .file_result import PassAnalysis
-from .report_canvas import encode, new_figure
+from .report_canvas import Patch, encode, new_figure
 
-TRACK_MARGINS = {"left": 0.11, "right": 0.98, "bottom": 0.16, "top": 0.88}
+TRACK_MARGINS = {"left": 0.11, "right": 0.98, "bottom": 0.16, "top": 0.96}
 K1_COLOR, BAND_COLOR, WEAK_COLOR = "#146e3c", "#8cc8a0", "#d08020"
 
 
@@ -18,17 +19,33 @@ def _extent(passes: Sequence[PassAnalysis]) -> tuple[float, float, float]:
     """Longest track (s) and the k1 range (MN/m) over the file's tracks."""
     t_max, lo, hi = 0.0, np.inf, 0.0
     for p in passes:
-        tr = p.result.track
-        if tr is None or not np.isfinite(tr.k1_n_per_m).any():
+        if not has_track(p):
             continue
+        tr = p.result.track
         t_max = max(t_max, float(tr.t_s[-1] - tr.t_s[0]))
         lo = min(lo, float(np.nanmin(tr.k1_low_n_per_m)) / 1e6)
         hi = max(hi, float(np.nanmax(tr.k1_high_n_per_m)) / 1e6)
     return t_max, (lo if np.isfinite(lo) else 0.0), hi
 
 
+def has_track(p: PassAnalysis) -> bool:
+    """Whether the pass has a stiffness track with a k1 to show."""
+    tr = p.result.track
+    return tr is not None and bool(np.isfinite(tr.k1_n_per_m).any())
+
+
+def track_title(p: PassAnalysis) -> str:
+    """The pass's track figure in a line (its HTML caption): evidence, basis, CV."""
+    tr = p.result.track
+    cv = p.result.row.get("k1_track_cv", float("nan"))
+    return (f"pass {p.result.pass_no}: k1 along the pass ({tr.evidence}, c1 and scale from "
+            f"{tr.basis}; CV {100 * float(cv):.1f} %)")
+
+
 class TrackCanvas:
-    """The track figures of one file on common axes (see :class:`ResponseCanvas`)."""
+    """The track figures of one file on common axes (see :class:`ResponseCanvas`):
+    the axes and the legend drawn once, each pass's lines on the kept background
+    and the legend's pixels pasted back over them."""
 
     def __init__(self, passes: Sequence[PassAnalysis]) -> None:
         self.fig = new_figure((6.2, 2.4))
@@ -47,20 +64,21 @@ class TrackCanvas:
         (self._hi,) = ax.plot([], [], "-", lw=0.7, color=BAND_COLOR)
         (self._weak,) = ax.plot([], [], ".", ms=3, color=WEAK_COLOR,
                                 label="weak point (1 % of amplitude > 4 % of k1)")
+        # an opaque frame, so that its pixels can be pasted over the lines
         legend = ax.legend(handles=[self._k1, self._lo, self._weak], fontsize=6.5,
-                           loc="upper right")
-        ax.set_title("track", fontsize=9)
-        self._dynamic = [self._k1, self._lo, self._hi, self._weak, ax.title, legend]
+                           loc="upper right", framealpha=1.0)
+        self._dynamic = [self._k1, self._lo, self._hi, self._weak]
         for a in self._dynamic:
             a.set_animated(True)
         self.fig.canvas.draw()
         self._background = self.fig.canvas.copy_from_bbox(self.fig.bbox)
+        self._legend = Patch(self.fig, legend)
 
     def draw(self, p: PassAnalysis) -> str | None:
         """The pass's track as a PNG data URL, or None without one."""
-        tr = p.result.track
-        if tr is None or not np.isfinite(tr.k1_n_per_m).any():
+        if not has_track(p):
             return None
+        tr = p.result.track
         canvas, ax = self.fig.canvas, self.ax
         canvas.restore_region(self._background)
         t = tr.t_s - tr.t_s[0]
@@ -69,9 +87,7 @@ class TrackCanvas:
         self._hi.set_data(t, tr.k1_high_n_per_m / 1e6)
         weak = tr.flag == "weak"
         self._weak.set_data(t[weak], tr.k1_n_per_m[weak] / 1e6)
-        cv = p.result.row.get("k1_track_cv", float("nan"))
-        ax.title.set_text(f"pass {p.result.pass_no}: k1 along the pass ({tr.evidence}, c1 and "
-                          f"scale from {tr.basis}; CV {100 * float(cv):.1f} %)")
         for a in self._dynamic:
             ax.draw_artist(a)
+        self._legend.paste(canvas)
         return encode(canvas)

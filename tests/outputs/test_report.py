@@ -223,7 +223,7 @@ def test_model_envelope_matches_the_measured_one_at_the_true_k1(file_result):
 def test_no_model_is_drawn_where_no_k1_is_reported(file_result):
     """A loss_of_contact pass keeps the fit's steady-state curve as an extra, but
     reports no k1: its figure shows the measured envelope only."""
-    from pipeline.outputs.report_response import ResponseCanvas
+    from pipeline.outputs.report_response import ResponseCanvas, response_title
     from pipeline.outputs.response_envelopes import sweep_envelopes
 
     fr = _with_rows(file_result, p1={"status": "loss_of_contact", "k1_n_per_m": np.nan,
@@ -233,7 +233,10 @@ def test_no_model_is_drawn_where_no_k1_is_reported(file_result):
     canvas = ResponseCanvas(fr.passes)
     drawn = canvas._lines(p, ())
     assert drawn and all(line.get_linestyle() == "None" for line in drawn)  # points only
-    assert "no k1 reported" in (canvas.draw(p) and canvas.ax.title.get_text())
+    assert canvas.draw(p) is not None
+    assert "no k1 reported" in response_title(p)
+    # the figure's title is its caption in the page
+    assert "<figcaption>pass 1: loss_of_contact; no k1 reported" in _section(fr)
 
 
 def test_a_reused_response_canvas_leaves_no_trace_of_the_previous_pass(file_result):
@@ -267,9 +270,54 @@ def test_blitted_pass_figure_shows_what_a_full_draw_shows(file_result):
         a.set_animated(False)
     canvas.fig.canvas.draw()
     full = np.asarray(canvas.fig.canvas.buffer_rgba())
+    assert np.all(full[..., 3] == 255)  # opaque: the PNG keeps RGB only
+    full = full[..., :3]
     assert blit.shape == full.shape
     differ = np.any(blit != full, axis=2)
     assert differ.mean() < 0.002, differ.mean()
     # and the pass's data are in it: the run-up model line's dark blue pixels
     rgb = blit[..., :3].astype(int)
     assert np.count_nonzero(np.abs(rgb - (11, 61, 145)).sum(axis=2) < 60) > 200
+
+
+def _with_track(fr: FileResult, k1_n_per_m: float) -> FileResult:
+    """``fr`` with a stiffness track on each pass: k1 rising by half along the pass
+    (up under the legend, upper right), a ±5 % band, some weak points."""
+    from pipeline.fit.types import StiffnessTrack
+
+    passes = []
+    for p in fr.passes:
+        t = 5.0 + 0.1 * np.arange(40)
+        k1 = (k1_n_per_m * (1.0 + 0.5 * np.arange(40) / 39)
+              * (1.0 + 0.02 * np.sin(p.result.pass_no * t)))
+        flag = np.where(np.arange(40) % 7 == 0, "weak", "good")
+        tr = StiffnessTrack(t_s=t, k1_n_per_m=k1, k1_low_n_per_m=0.95 * k1,
+                            k1_high_n_per_m=1.05 * k1, c1_ns_per_m=np.full(40, 1e5),
+                            omega_rad_s=np.full(40, 180.0), evidence="amplitude", flag=flag,
+                            resolution_s=0.1)
+        passes.append(dataclasses.replace(p, result=dataclasses.replace(p.result, track=tr)))
+    return dataclasses.replace(fr, passes=tuple(passes))
+
+
+def test_blitted_track_figure_shows_what_a_full_draw_shows(file_result):
+    """A track figure on the file's shared canvas is what matplotlib draws whole
+    with the same artists, legend over the lines; its title is the caption."""
+    from PIL import Image
+
+    from pipeline.outputs.report_track import TrackCanvas, track_title
+
+    fr = _with_track(file_result, synthetic.K1)
+    canvas = TrackCanvas(fr.passes)
+    for p in (*fr.passes, fr.passes[0]):  # the first again: nothing left of the others
+        blit = np.asarray(Image.open(io.BytesIO(base64.b64decode(
+            canvas.draw(p).split(",", 1)[1]))))
+    for a in canvas._dynamic:
+        a.set_animated(False)
+    canvas.fig.canvas.draw()
+    full = np.asarray(canvas.fig.canvas.buffer_rgba())[..., :3]
+    differ = np.any(blit != full, axis=2)
+    assert differ.mean() < 0.002, differ.mean()
+    rgb = blit.astype(int)  # the k1 line's dark green pixels
+    assert np.count_nonzero(np.abs(rgb - (20, 110, 60)).sum(axis=2) < 60) > 100
+    assert track_title(fr.passes[0]).startswith("pass 1: k1 along the pass (amplitude")
+    assert "<figcaption>pass 1: k1 along the pass (amplitude" in _section(fr)
