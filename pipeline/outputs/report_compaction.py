@@ -57,6 +57,9 @@ def _draw_series(ax, points, color: str | None, label: str | None, labels: bool)
                 color=color or "#555555")
     if color and label:  # the legend's entry: the file's marker and line
         ax.plot([], [], "o-", color=color, label=label)
+    # one errorbar call per look (colour, fill): a call per pass costs more than
+    # drawing it, and the points of one file never overlap
+    groups: dict[tuple[str, str], list[tuple[float, float, float, float]]] = {}
     for p in points:
         if not _has_k1(p):
             continue
@@ -65,11 +68,14 @@ def _draw_series(ax, points, color: str | None, label: str | None, labels: bool)
         down, up = (k1 - lo if math.isfinite(lo) else 0.0), (hi - k1 if math.isfinite(hi) else 0.0)
         # a k1 outside ok (a wide, honest interval) is drawn hollow
         face = c if p["status"] == "ok" else "white"
-        ax.errorbar([p["pass"]], [k1], yerr=[[down], [up]], fmt="o", color=c, mfc=face,
-                    capsize=6, elinewidth=2.2, capthick=2.2, ms=6, ls="none")
+        groups.setdefault((c, face), []).append((float(p["pass"]), k1, down, up))  # type: ignore[arg-type]
         if labels:
             ax.annotate(f"{k1:.1f} {interval_pct(k1, lo, hi)}", (p["pass"], k1),
                         textcoords="offset points", xytext=(8, 4), fontsize=7, color=c)
+    for (c, face), pts in groups.items():
+        x, k1s, down, up = zip(*pts, strict=True)
+        ax.errorbar(x, k1s, yerr=[down, up], fmt="o", color=c, mfc=face,
+                    capsize=6, elinewidth=2.2, capthick=2.2, ms=6, ls="none")
 
 
 def _draw_gaps(ax, points) -> None:
