@@ -9,9 +9,9 @@ from collections.abc import Sequence
 import numpy as np
 
 from .file_result import PassAnalysis
-from .report_canvas import Patch, encode, new_figure
+from .report_canvas import encode, new_figure
 
-TRACK_MARGINS = {"left": 0.11, "right": 0.98, "bottom": 0.16, "top": 0.96}
+TRACK_MARGINS = {"left": 0.11, "right": 0.98, "bottom": 0.16, "top": 0.9}
 K1_COLOR, BAND_COLOR, WEAK_COLOR = "#146e3c", "#8cc8a0", "#d08020"
 
 
@@ -44,8 +44,7 @@ def track_title(p: PassAnalysis) -> str:
 
 class TrackCanvas:
     """The track figures of one file on common axes (see :class:`ResponseCanvas`):
-    the axes and the legend drawn once, each pass's lines on the kept background
-    and the legend's pixels pasted back over them."""
+    the axes and the legend drawn once, each pass's lines on the kept background."""
 
     def __init__(self, passes: Sequence[PassAnalysis]) -> None:
         self.fig = new_figure((6.2, 2.4))
@@ -64,15 +63,16 @@ class TrackCanvas:
         (self._hi,) = ax.plot([], [], "-", lw=0.7, color=BAND_COLOR)
         (self._weak,) = ax.plot([], [], ".", ms=3, color=WEAK_COLOR,
                                 label="weak point (1 % of amplitude > 4 % of k1)")
-        # an opaque frame, so that its pixels can be pasted over the lines
-        legend = ax.legend(handles=[self._k1, self._lo, self._weak], fontsize=6.5,
-                           loc="upper right", framealpha=1.0)
+        # in a row above the axes: it hides no part of a track, and stays in the
+        # background drawn once
+        ax.legend(handles=[self._k1, self._lo, self._weak], fontsize=6.5, ncols=3,
+                  loc="lower right", bbox_to_anchor=(1.0, 1.0), borderaxespad=0.2,
+                  frameon=False)
         self._dynamic = [self._k1, self._lo, self._hi, self._weak]
         for a in self._dynamic:
             a.set_animated(True)
         self.fig.canvas.draw()
         self._background = self.fig.canvas.copy_from_bbox(self.fig.bbox)
-        self._legend = Patch(self.fig, legend)
 
     def draw(self, p: PassAnalysis) -> str | None:
         """The pass's track as a PNG data URL, or None without one."""
@@ -89,5 +89,4 @@ class TrackCanvas:
         self._weak.set_data(t[weak], tr.k1_n_per_m[weak] / 1e6)
         for a in self._dynamic:
             ax.draw_artist(a)
-        self._legend.paste(canvas)
         return encode(canvas)

@@ -282,7 +282,7 @@ def test_blitted_pass_figure_shows_what_a_full_draw_shows(file_result):
 
 def _with_track(fr: FileResult, k1_n_per_m: float) -> FileResult:
     """``fr`` with a stiffness track on each pass: k1 rising by half along the pass
-    (up under the legend, upper right), a ±5 % band, some weak points."""
+    (up to the axes' upper right corner), a ±5 % band, some weak points."""
     from pipeline.fit.types import StiffnessTrack
 
     passes = []
@@ -301,7 +301,7 @@ def _with_track(fr: FileResult, k1_n_per_m: float) -> FileResult:
 
 def test_blitted_track_figure_shows_what_a_full_draw_shows(file_result):
     """A track figure on the file's shared canvas is what matplotlib draws whole
-    with the same artists, legend over the lines; its title is the caption."""
+    with the same artists; its title is the caption."""
     from PIL import Image
 
     from pipeline.outputs.report_track import TrackCanvas, track_title
