@@ -6,9 +6,9 @@ a report of many passes stays quick. The per-pass figures go further (see
 background; each pass draws only its lines. Text is what costs: matplotlib's
 Agg backend lays out and rasterizes every glyph of a text artist on each draw
 (about 0.1 ms a glyph), so text that does not change is never drawn again:
-a legend is kept as a patch of pixels (:class:`Patch`), a label that moves
-with the data is pasted from a stamp rendered once (:class:`Stamp`), and a
-pass's title is the figure's HTML caption.
+a legend over the data is kept as a patch of pixels (:class:`Patch`), a label
+that moves with the data is pasted from a stamp rendered once (:class:`Stamp`),
+and a pass's title is the figure's HTML caption.
 """
 
 from __future__ import annotations
@@ -51,30 +51,28 @@ def _chunk(kind: bytes, data: bytes) -> bytes:
             + struct.pack(">I", zlib.crc32(kind + data)))
 
 
-def png_bytes(rgb: np.ndarray) -> bytes:
-    """An 8-bit RGB image (rows, columns, 3) as PNG file bytes.
+def png_bytes(rgba: np.ndarray) -> bytes:
+    """An 8-bit RGBA image (rows, columns, 4) as PNG file bytes.
 
     Every row is written unfiltered: on these line plots (mostly flat white,
     thin antialiased lines) zlib alone packs them smaller than Pillow's
-    per-row filter choice does, in about half the time.
+    per-row filter choice does, in less than half the time. The alpha channel
+    stays: dropping it is a strided copy that costs more than compressing it.
     """
-    h, w = rgb.shape[:2]
-    rows = np.zeros((h, 1 + 3 * w), np.uint8)  # the first byte of a row: filter 0, none
-    rows[:, 1:] = rgb.reshape(h, 3 * w)
-    header = struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0)  # 8 bits, RGB, not interlaced
+    h, w = rgba.shape[:2]
+    rows = np.empty((h, 1 + 4 * w), np.uint8)
+    rows[:, 0] = 0  # each row's filter type: none
+    rows[:, 1:] = rgba.reshape(h, 4 * w)
+    header = struct.pack(">IIBBBBB", w, h, 8, 6, 0, 0, 0)  # 8 bits, RGBA, not interlaced
     return (b"\x89PNG\r\n\x1a\n" + _chunk(b"IHDR", header)
             + _chunk(b"IDAT", zlib.compress(rows.tobytes(), PNG_COMPRESS_LEVEL))
             + _chunk(b"IEND", b""))
 
 
 def encode(canvas: FigureCanvasAgg) -> str:
-    """What the Agg canvas holds, as a base64 PNG data URL.
-
-    The figures are opaque (a white figure patch), so the alpha channel is
-    dropped: a quarter less to compress.
-    """
-    rgb = np.asarray(canvas.buffer_rgba())[..., :3]
-    return "data:image/png;base64," + base64.b64encode(png_bytes(rgb)).decode("ascii")
+    """What the Agg canvas holds, as a base64 PNG data URL."""
+    rgba = np.asarray(canvas.buffer_rgba())
+    return "data:image/png;base64," + base64.b64encode(png_bytes(rgba)).decode("ascii")
 
 
 def _pixels(fig: Figure, artist: Artist, renderer) -> tuple[slice, slice]:

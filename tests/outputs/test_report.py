@@ -270,8 +270,6 @@ def test_blitted_pass_figure_shows_what_a_full_draw_shows(file_result):
         a.set_animated(False)
     canvas.fig.canvas.draw()
     full = np.asarray(canvas.fig.canvas.buffer_rgba())
-    assert np.all(full[..., 3] == 255)  # opaque: the PNG keeps RGB only
-    full = full[..., :3]
     assert blit.shape == full.shape
     differ = np.any(blit != full, axis=2)
     assert differ.mean() < 0.002, differ.mean()
@@ -314,10 +312,11 @@ def test_blitted_track_figure_shows_what_a_full_draw_shows(file_result):
     for a in canvas._dynamic:
         a.set_animated(False)
     canvas.fig.canvas.draw()
-    full = np.asarray(canvas.fig.canvas.buffer_rgba())[..., :3]
+    full = np.asarray(canvas.fig.canvas.buffer_rgba())
+    assert blit.shape == full.shape
     differ = np.any(blit != full, axis=2)
     assert differ.mean() < 0.002, differ.mean()
-    rgb = blit.astype(int)  # the k1 line's dark green pixels
+    rgb = blit[..., :3].astype(int)  # the k1 line's dark green pixels
     assert np.count_nonzero(np.abs(rgb - (20, 110, 60)).sum(axis=2) < 60) > 100
     assert track_title(fr.passes[0]).startswith("pass 1: k1 along the pass (amplitude")
     assert "<figcaption>pass 1: k1 along the pass (amplitude" in _section(fr)
