@@ -82,8 +82,11 @@ def envelope_noise_var(t_s, meas, valid, theta, omega, sigma_s: float = SIGMA_S)
     x = np.where(valid, meas, 0.0)
     nyquist_ok = [k for k in NOISE_ORDERS
                   if (k + 0.25) * float(np.max(omega[idx])) / (2 * np.pi) < 0.5 * rate]
-    a2 = np.concatenate([np.abs(envelope_once(x, valid, rate, k * theta, idx, sigma_n)) ** 2
-                         for k in nyquist_ok] or [np.zeros(0)])
+    if not nyquist_ok:
+        return float("nan")
+    # every order in one call: the kernel's and the mask's transforms are shared
+    orders = np.asarray(nyquist_ok, float)[:, None]
+    a2 = (np.abs(envelope_once(x, valid, rate, orders * theta, idx, sigma_n)) ** 2).ravel()
     a2 = a2[np.isfinite(a2)]
     if a2.size < 8:
         return float("nan")
@@ -169,23 +172,32 @@ class SegmentFit:
     dlogk1_dtheta: dict
 
 
-def segment_fit(prob: EnvelopeProblem, p0: np.ndarray, j: int, bounds, d_theta: dict
-                ) -> SegmentFit | None:
+def segment_fit(prob: EnvelopeProblem, p0: np.ndarray, j: int, bounds, d_theta: dict,
+                joint=None) -> SegmentFit | None:
     """Refit segment ``j`` alone from the joint optimum ``p0``.
 
     The time-base correction and the scale keep their priors, so a single
     segment stays determined; the result's ``dlogk1_dtheta`` lets the
     comparison of the two ends carry the part of the machine tolerances that
-    does not move both alike.
+    does not move both alike. ``joint``: the joint solve's ``(jac, fun)`` at
+    ``p0``, whose rows of this segment give the solve a Gauss-Newton start
+    (one model evaluation and Jacobian fewer, typically).
     """
     n_before = sum(prob.segs[i].idx.size for i in prob.active if i < j)
     m = prob.segs[j].idx.size
+    n_all = prob.n_data()
+    lo, hi, xs = bounds
+    start = np.clip(p0, np.add(lo, 1e-9), np.subtract(hi, 1e-9))
+    if joint is not None:
+        rows = np.r_[n_before:n_before + m, n_all:len(joint[1])]
+        step = np.linalg.lstsq(joint[0][rows], -joint[1][rows], rcond=None)[0]
+        if np.all(np.isfinite(step)):
+            start = np.clip(start + step, np.add(lo, 1e-9), np.subtract(hi, 1e-9))
     saved = prob.active
     prob.active = [j]
-    lo, hi, xs = bounds
     try:
         sol = scipy.optimize.least_squares(
-            prob.residuals, np.clip(p0, np.add(lo, 1e-9), np.subtract(hi, 1e-9)),
+            prob.residuals, start,
             bounds=(lo, hi), x_scale=xs, diff_step=1e-6, method="trf", xtol=1e-6,
             ftol=1e-10, max_nfev=60)
         J = sol.jac

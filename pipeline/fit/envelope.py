@@ -74,17 +74,20 @@ def envelope_once(values: np.ndarray, valid: np.ndarray, rate_hz: float,
                   theta_rad: np.ndarray, frame_index: np.ndarray,
                   sigma_s: float = SIGMA_S) -> np.ndarray:
     """``FrameEnvelope(valid, rate_hz, theta_rad, frame_index, sigma_s).complex(values)``,
-    for a signal taken once.
+    for a signal taken once, at one demodulation phase or several.
 
     Building the operator costs frames x kernel complex products, worth it
     when many signals share it (the fit); for one signal and a wide kernel
     (the noise estimate's, a few hundred ms wide) the normalized convolution
     over the whole span by FFT is cheaper. The same quantity, to rounding.
+    Several phases (orders) share the kernel's and the mask's transforms.
 
     Parameters
     ----------
-    values, valid, theta_rad : ndarray (n,)
-        Samples (m/s^2), their usability and the demodulation phase (rad).
+    values, valid : ndarray (n,)
+        Samples (m/s^2) and their usability.
+    theta_rad : ndarray (n,) or (k, n)
+        The demodulation phase (rad), or one per row.
     rate_hz : float
         Sample rate (Hz).
     frame_index : ndarray of int
@@ -94,9 +97,19 @@ def envelope_once(values: np.ndarray, valid: np.ndarray, rate_hz: float,
 
     Returns
     -------
-    ndarray, complex
+    ndarray, complex, (frames,) or (k, frames)
         ``A`` (m/s^2) at the frames after removing the valid mean; NaN at
         frames without valid samples.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = np.arange(4000) / 1000.0
+    >>> theta = 2 * np.pi * 30.0 * t
+    >>> a = envelope_once(3.0 * np.cos(theta), np.ones(t.size, bool), 1000.0,
+    ...                   np.stack([theta, 1.25 * theta]), np.array([2000]), sigma_s=0.3)
+    >>> np.round(np.abs(a[:, 0]), 3)
+    array([3., 0.])
     """
     g, _ = gaussian_kernel(sigma_s, rate_hz)
     half = g.size // 2
@@ -110,7 +123,7 @@ def envelope_once(values: np.ndarray, valid: np.ndarray, rate_hz: float,
     # g is symmetric: convolution is correlation, and the full output shifted
     # by ``half`` is the kernel centred on each sample, zero beyond the span
     idx = np.asarray(frame_index, np.int64) + half
-    num = scipy.fft.ifft(scipy.fft.fft(y, n_fft) * g_f)[idx]
+    num = scipy.fft.ifft(scipy.fft.fft(y, n_fft, axis=-1) * g_f, axis=-1)[..., idx]
     den = np.clip(scipy.fft.ifft(scipy.fft.fft(v.astype(float), n_fft) * g_f)[idx].real,
                   0.0, None)
     ok = den > 1e-6

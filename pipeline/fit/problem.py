@@ -179,7 +179,9 @@ class EnvelopeProblem:
             th = th + np.concatenate([[0.0], np.cumsum(0.5 * (w[1:] * bump[1:]
                                                               + w[:-1] * bump[:-1]) * dt)])
             w = w * (1.0 + bump)
-        elif machine is None:
+        elif machine is None or machine.m0r_kgm == self.machine.m0r_kgm:
+            # the force is the unbalance's alone (m0r and the drive): a machine
+            # file perturbed in any other value shares it
             fkey = (j, tau)
             if fkey not in self._force:
                 if len(self._force) > 16:

@@ -174,7 +174,7 @@ def fit_k1(
     omega_std = None if omega_std_rad_s is None else np.asarray(omega_std_rad_s, float)
     fit = summarize_fit(prob, sol, inflation, omega_std, noise_var, phase_from_drum, t_s)
     if fit is not None and len(segs) == 2 and not phase_from_drum:
-        fit = _with_ends(prob, sol.x, bounds, fit)
+        fit = _with_ends(prob, sol, bounds, fit)
     return fit
 
 
@@ -240,11 +240,12 @@ def _solve(prob: EnvelopeProblem, p_start, bounds, xtol):
         method="trf", xtol=xtol, ftol=FTOL, max_nfev=200)
 
 
-def _with_ends(prob: EnvelopeProblem, p, bounds, fit: K1Fit) -> K1Fit:
+def _with_ends(prob: EnvelopeProblem, sol, bounds, fit: K1Fit) -> K1Fit:
     """The run-up and run-down fitted apart, and their agreement."""
     fits = {}
     for j, seg in enumerate(prob.segs):
-        f = segment_fit(prob, p, j, bounds, fit.budget.get("_d_theta", {}))
+        f = segment_fit(prob, sol.x, j, bounds, fit.budget.get("_d_theta", {}),
+                        joint=(sol.jac, sol.fun))
         if f is not None:
             fits[seg.name] = f
     ends: dict[str, object] = {}

@@ -190,9 +190,13 @@ def _conjugate_halves(lam: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     upper = np.flatnonzero(lam.imag > 1e-9 * scale)
     lower = np.flatnonzero(lam.imag < -1e-9 * scale)
     real = np.flatnonzero(np.abs(lam.imag) <= 1e-9 * scale)
-    paired = upper.size == lower.size and np.allclose(
-        np.sort_complex(lam[upper]), np.sort_complex(np.conj(lam[lower])),
-        rtol=1e-9, atol=0.0)
+    paired = upper.size == lower.size
+    if paired:
+        # np.allclose(rtol=1e-9, atol=0) written out: this runs once per
+        # decomposition, thousands of times in a fit, and allclose's checks
+        # cost more than the comparison
+        a, b = np.sort_complex(lam[upper]), np.sort_complex(np.conj(lam[lower]))
+        paired = bool(np.all(np.abs(a - b) <= 1e-9 * np.abs(b)))
     if not paired:
         return np.arange(lam.size), np.ones(lam.size)
     modes = np.concatenate([upper, real])
