@@ -24,7 +24,7 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from . import discovery
+from . import discovery, pass_pool
 from .errors import PipelineError
 from .numeric import numeric_warnings
 from .outlock import LockedError, out_dir_lock
@@ -134,6 +134,23 @@ def _analyze_pass(rec, window, excitation, machine, keep_orders: bool = False):
                         chassis, curves, peaks, indic)
 
 
+def _pass_job(rec, window, excitation, keep_orders: bool):
+    """One pass, as a worker runs it: its analysis (without the excitation,
+    which the caller holds) and the numeric warnings met on the way."""
+    from .outputs.file_result import PassAnalysis
+
+    notes: list[str] = []
+    what = (f"{rec.source}: pass {window.index} (t={window.t_start_s:.3f}.."
+            f"{window.t_end_s:.3f} s, {rec.iso(window.t_start_s)})")
+    try:
+        with numeric_warnings(notes.append, what):
+            pa = _analyze_pass(rec, window, excitation, rec.machine, keep_orders)
+    except Exception as err:  # noqa: BLE001 - one pass must not sink the file
+        result, _ = failed_pass(rec.source, window, err)
+        pa = PassAnalysis(window, result)
+    return dataclasses.replace(pa, excitation=None), notes
+
+
 def _complete_tracks(passes, machine, note, source: str):
     """The stiffness tracks of passes without a sweep fit of their own, on the
     file's other passes (:func:`pipeline.fit.complete_tracks`)."""
@@ -168,7 +185,7 @@ def _lot_map(rec, passes, map_options: dict | None, noted) -> object | None:
 
 def analyze_file(path: str, machine_file: str | None = None,
                  keep_orders: bool = False, input_file: str | None = None,
-                 map_options: dict | None = None) -> FileResult:
+                 map_options: dict | None = None, pass_workers: int = 1) -> FileResult:
     """Run the pipeline on one input file.
 
     Parameters
@@ -186,6 +203,9 @@ def analyze_file(path: str, machine_file: str | None = None,
     map_options : dict or None
         ``cell_m``, ``target_k1_n_per_m``, ``target_passes`` for the map of a
         log with position (:func:`pipeline.maps.build_lot_map`).
+    pass_workers : int
+        Local processes sharing the passes (:mod:`pipeline.pass_pool`); the
+        results do not depend on it.
 
     Returns
     -------
@@ -242,15 +262,13 @@ def analyze_file(path: str, machine_file: str | None = None,
 
     for w in notes:
         noted(None)(w)
-    for window, exc in zip(windows, excitations, strict=True):
-        what = (f"{source}: pass {window.index} (t={window.t_start_s:.3f}..{window.t_end_s:.3f} "
-                f"s, {rec.iso(window.t_start_s)})")
-        try:
-            with numeric_warnings(noted(window.t_start_s), what):
-                pa = _analyze_pass(rec, window, exc, rec.machine, keep_orders)
-        except Exception as err:  # noqa: BLE001 - one pass must not sink the file
-            result, warning = failed_pass(source, window, err)
-            pa = PassAnalysis(window, result, excitation=exc)
+    jobs = [(rec, window, exc, keep_orders) for window, exc in zip(windows, excitations,
+                                                                    strict=True)]
+    for (_, window, exc, _), (pa, pass_notes) in zip(
+            jobs, pass_pool.map_passes(_pass_job, jobs, pass_workers), strict=True):
+        for text in pass_notes:
+            noted(window.t_start_s)(text)
+        pa = dataclasses.replace(pa, excitation=exc)  # not sent back by a worker
         passes.append(pa)
         for w in pa.result.warnings:
             pass_warnings.append(w)
@@ -309,9 +327,10 @@ def _ignore_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
-def _run_serial(tasks, machine, input_file=None, map_options=None):
+def _run_serial(tasks, machine, input_file=None, map_options=None, pass_workers: int = 1):
     for i, path in tasks:
-        yield i, analyze_file(path, machine, input_file=input_file, map_options=map_options)
+        yield i, analyze_file(path, machine, input_file=input_file, map_options=map_options,
+                              pass_workers=pass_workers)
 
 
 def _run_local(tasks, machine, workers: int, input_file=None, map_options=None):
@@ -496,7 +515,9 @@ def _run_analyze(args, found: discovery.Inputs, quiet: bool) -> int:
     elif workers > 1 and len(todo) > 1:
         results = _run_local(todo, machine, workers, input_file, map_options)
     else:
-        results = _run_serial(todo, machine, input_file, map_options)
+        # one input: the workers share its passes (pipeline.pass_pool)
+        results = _run_serial(todo, machine, input_file, map_options,
+                              pass_workers=workers if len(todo) == 1 else 1)
     say = Progress(len(inputs), out_dir, quiet, None if scheduler else workers)
     n_passes = sum(len(r["rows"]) for r in records.values())
     say.start([Path(p).name for _, p in todo], n_resumed)

@@ -251,7 +251,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="input mapping (TOML, [input] table) for logs not written to the "
                         "contract; wins over an [input] table in the machine file")
     a.add_argument("--workers", type=_positive_int, default=1, metavar="N",
-                   help="local worker processes (default 1)")
+                   help="local worker processes: several inputs in parallel, or the passes of a "
+                        "single input (default 1)")
     a.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="Dask scheduler address; runs on that cluster instead")
     a.add_argument("--cell", type=_positive_float("--cell"), default=None, metavar="M",

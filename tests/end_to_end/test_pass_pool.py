@@ -1,0 +1,52 @@
+"""One log's passes in worker processes: the serial run's results, in order,
+even when a worker dies."""
+
+from __future__ import annotations
+
+import math
+import os
+
+import numpy as np
+
+from pipeline import batch
+from pipeline.pass_pool import map_passes
+
+_PARENT = os.getpid()
+
+
+def _square_or_die(i: int) -> tuple[int, int]:
+    # item 3 kills the worker that takes it; the parent then does the rest
+    if i == 3 and os.getpid() != _PARENT:
+        os._exit(1)
+    return i, os.getpid()
+
+
+def test_results_come_in_order_and_a_dead_worker_loses_no_pass():
+    out = list(map_passes(_square_or_die, [(i,) for i in range(8)], workers=2))
+    assert [i for i, _ in out] == list(range(8))
+    pids = {pid for _, pid in out}
+    assert pids - {_PARENT}, "no pass ran in a worker"
+    assert dict(out)[3] == _PARENT  # the dead worker's pass, done here
+
+
+def _same(a, b) -> bool:
+    if isinstance(a, float) and isinstance(b, float):
+        return a == b or (math.isnan(a) and math.isnan(b))
+    return a == b
+
+
+def test_workers_on_one_log_give_the_serial_results(samples_dir):
+    log = samples_dir / "paper_compaction_run.mcap"
+    serial = batch.analyze_file(str(log))
+    pooled = batch.analyze_file(str(log), pass_workers=2)
+    assert len(serial.passes) >= 3 and len(pooled.passes) == len(serial.passes)
+    for a, b in zip(serial.passes, pooled.passes, strict=True):
+        assert a.result.status == b.result.status
+        assert a.result.row.keys() == b.result.row.keys()
+        diff = [k for k in a.result.row if not _same(a.result.row[k], b.result.row[k])]
+        assert not diff, f"pass {a.window.index}: {diff}"
+        assert b.excitation is not None  # given back by the parent
+        if a.result.track is not None:
+            np.testing.assert_array_equal(a.result.track.k1_n_per_m, b.result.track.k1_n_per_m)
+    assert serial.warnings == pooled.warnings
+    assert [i.text for i in serial.issues] == [i.text for i in pooled.issues]
