@@ -227,5 +227,49 @@ def drum_accel_response(
     """
     f_raw = np.asarray(force_n, dtype=float)
     modes, w, direct = ss.drum_output
-    eta = _modal_coordinates(ss, f_raw, dt_s, z0, smooth_force, modes)[:, ::every]
-    return f_raw[::every] * direct - (w @ eta).real
+    if modes.size > 3 or f_raw.size < 2:
+        eta = _modal_coordinates(ss, f_raw, dt_s, z0, smooth_force, modes)[:, ::every]
+        return f_raw[::every] * direct - (w @ eta).real
+    b, a, gain_g1, to_zi = _drum_filter(ss, dt_s)
+    f = _held_force(f_raw, smooth_force)
+    eta0 = np.zeros(modes.size, complex) if z0 is None \
+        else np.linalg.solve(ss.vectors, z0)[modes]
+    # each mode's free part from sample 0 on is E^n (eta0 - gain g1 f[0]) (the
+    # filter's own output at 0 is b0 f[0]); the state that carries it is linear in it
+    zi = to_zi @ (w * (eta0 - gain_g1 * f[0]))
+    y = scipy.signal.lfilter(b, a, f, zi=zi)[0]
+    return f_raw[::every] * direct - y.real[::every]
+
+
+def _drum_filter(ss: ModalStateSpace, dt_s: float):
+    """The drum output's modes as one filter, kept per step: ``b / a`` is
+    ``sum_m w_m gain_m (g1_m + g0_m z^-1) / (1 - E_m z^-1)`` over the (at most
+    three) modes run, one recursion in place of one per mode.
+
+    With three complex poles (one of each conjugate pair) the polynomial form
+    keeps the modal sum to about 1e-11 of the response; the real sixth-order
+    form over both halves of each pair would lose about 1e-7, so it is not used.
+
+    Returns ``(b, a, gain g1, to_zi)``: ``to_zi @ c`` is the filter state whose
+    free response is ``sum_m c_m E_m^n``.
+    """
+    cache = ss.__dict__.setdefault("_drum_filter_cache", {})
+    key = float(dt_s)
+    if key not in cache:
+        modes, w, _ = ss.drum_output
+        E, g0, g1 = (x[modes] for x in ss.foh(key))
+        gain = ss.input_gains[modes]
+        a = np.poly(E)
+        b = np.zeros(modes.size + 1, complex)
+        for j in range(modes.size):
+            b += w[j] * gain[j] * np.convolve([g1[j], g0[j]], np.poly(np.delete(E, j)))
+        # past outputs y[-q] = sum_m c_m E_m^-q (q = 1..order) with no past input
+        # give the transposed direct form's state zi[i] = -sum_{k>i} a_k y[i-k]
+        order = modes.size
+        past = E[None, :] ** -np.arange(1, order + 1)[:, None]
+        shift = np.zeros((order, order), complex)
+        for i in range(order):
+            for k in range(i + 1, order + 1):
+                shift[i, k - i - 1] = -a[k]
+        cache[key] = (b, a, gain * g1, shift @ past)
+    return cache[key]
