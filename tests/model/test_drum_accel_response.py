@@ -44,3 +44,23 @@ def test_overdamped_drum_mode_and_decimation_match_full_response():
     for every in (1, 4):
         got = drum_accel_response(ss, force, dt, z0=z0, every=every)
         assert np.max(np.abs(got - full[::every])) < 1e-10 * np.max(np.abs(full))
+
+
+def test_three_modes_as_one_recursion_match_the_full_response():
+    # the usual case: three conjugate pairs, run as one third-order recursion
+    machine = _machine()
+    dt = 1e-3
+    t = np.arange(6000) * dt
+    for k1, c1 in [(5e6, 1e4), (3e7, 5e4), (1.5e8, 2e5)]:
+        ss = modal_state_space(machine, k1, c1)
+        assert ss.drum_output[0].size == 3
+        _, z0 = _steady(machine, k1, c1, 80.0, t)
+        theta = 80.0 * t + 15 * t**2
+        force = machine.m0r_kgm * (80.0 + 30 * t) ** 2 * np.sin(theta)
+        full = linear_response(ss, force, dt, z0=z0).point_accel_mps2[:, 0]
+        for every in (1, 3):
+            got = drum_accel_response(ss, force, dt, z0=z0, every=every)
+            assert np.max(np.abs(got - full[::every])) < 1e-9 * np.max(np.abs(full))
+        rest = drum_accel_response(ss, force, dt)  # from rest: no free part
+        full0 = linear_response(ss, force, dt).point_accel_mps2[:, 0]
+        assert np.max(np.abs(rest - full0)) < 1e-9 * np.max(np.abs(full0))
