@@ -227,7 +227,7 @@ def drum_accel_response(
     """
     f_raw = np.asarray(force_n, dtype=float)
     modes, w, direct = ss.drum_output
-    if modes.size > 3 or f_raw.size < 2:
+    if modes.size != 3 or f_raw.size < 2:
         eta = _modal_coordinates(ss, f_raw, dt_s, z0, smooth_force, modes)[:, ::every]
         return f_raw[::every] * direct - (w @ eta).real
     b, a, gain_g1, to_zi = _drum_filter(ss, dt_s)
@@ -242,13 +242,15 @@ def drum_accel_response(
 
 
 def _drum_filter(ss: ModalStateSpace, dt_s: float):
-    """The drum output's modes as one filter, kept per step: ``b / a`` is
-    ``sum_m w_m gain_m (g1_m + g0_m z^-1) / (1 - E_m z^-1)`` over the (at most
-    three) modes run, one recursion in place of one per mode.
+    """The drum output's three modes as one filter, kept per step: ``b / a`` is
+    ``sum_m w_m gain_m (g1_m + g0_m z^-1) / (1 - E_m z^-1)``, one recursion in
+    place of one per mode.
 
     With three complex poles (one of each conjugate pair) the polynomial form
     keeps the modal sum to about 1e-11 of the response; the real sixth-order
     form over both halves of each pair would lose about 1e-7, so it is not used.
+    A fit makes a new decomposition for most simulations, so the coefficients
+    are written out for three poles rather than built by ``np.poly``.
 
     Returns ``(b, a, gain g1, to_zi)``: ``to_zi @ c`` is the filter state whose
     free response is ``sum_m c_m E_m^n``.
@@ -259,17 +261,17 @@ def _drum_filter(ss: ModalStateSpace, dt_s: float):
         modes, w, _ = ss.drum_output
         E, g0, g1 = (x[modes] for x in ss.foh(key))
         gain = ss.input_gains[modes]
-        a = np.poly(E)
-        b = np.zeros(modes.size + 1, complex)
-        for j in range(modes.size):
-            b += w[j] * gain[j] * np.convolve([g1[j], g0[j]], np.poly(np.delete(E, j)))
-        # past outputs y[-q] = sum_m c_m E_m^-q (q = 1..order) with no past input
-        # give the transposed direct form's state zi[i] = -sum_{k>i} a_k y[i-k]
-        order = modes.size
-        past = E[None, :] ** -np.arange(1, order + 1)[:, None]
-        shift = np.zeros((order, order), complex)
-        for i in range(order):
-            for k in range(i + 1, order + 1):
-                shift[i, k - i - 1] = -a[k]
+        e_sum, e_prod = E.sum(), E.prod()
+        a = np.array([1.0, -e_sum, E[0] * E[1] + E[0] * E[2] + E[1] * E[2], -e_prod])
+        # (g1 + g0 z^-1)(1 - S z^-1 + P z^-2), S and P of the two other poles
+        S, P = e_sum - E, e_prod / E
+        r = w * gain
+        b = np.array([np.sum(r * g1), np.sum(r * (g0 - g1 * S)),
+                      np.sum(r * (g1 * P - g0 * S)), np.sum(r * g0 * P)])
+        # past outputs y[-q] = sum_m c_m E_m^-q (no past input) give the
+        # transposed direct form's state zi[i] = -sum_{k>i} a_k y[i-k]
+        inv = 1.0 / E
+        past = np.stack([inv, inv**2, inv**3])
+        shift = -np.array([[a[1], a[2], a[3]], [a[2], a[3], 0.0], [a[3], 0.0, 0.0]])
         cache[key] = (b, a, gain * g1, shift @ past)
     return cache[key]
