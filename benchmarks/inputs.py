@@ -8,7 +8,10 @@
   take minutes, so the simulated hour is repeated ten times end to end (samples,
   flags, speed samples and pass markers shifted by the hour's length) and
   written through the same MCAP writer, which numbers the blocks afresh: the
-  log is continuous, ten times as long, with 1000 passes.
+  log is continuous, ten times as long, with 1000 passes;
+- ``lot_hour.protobuf.mcap`` and ``lot_hour_no_position.protobuf.mcap``: about
+  an hour on a simulated lot with GNSS fixes, and the same log without them
+  (the map's cost).
 
 A file is regenerated only when it is missing; writes are atomic (the writers'),
 so an interrupted run leaves no half file behind.
@@ -26,6 +29,9 @@ from pipeline.io.csv_writer import write_csv
 from pipeline.io.mcap_writer import write_mcap
 from pipeline.recording import PassMarker, Recording, SpeedSeries
 from pipeline.simulate import PassSpec, SensorSpec, simulate_run
+from pipeline.simulate.lot import LotSpec
+from pipeline.simulate.lot_run import lot_machine, simulate_lot
+from pipeline.simulate.lot_soil import SoilSpec
 from pipeline.simulate.samples import EPOCH_NS, paper_damped
 
 INPUTS_DIR = Path(__file__).resolve().parent / "inputs"
@@ -50,6 +56,12 @@ FILES = {
 }
 #: Made only when asked for (``ensure_inputs(day=True)``): 600 MB and minutes to write.
 DAY_FILE = ("day_protobuf", "day.protobuf.mcap")
+#: The map's cost: an hour on a lot with GNSS position, and the same log without
+#: it (``ensure_lot_inputs``; simulating the lot takes a few minutes, once).
+LOT_FILES = {"lot_hour": "lot_hour.protobuf.mcap",
+             "lot_hour_no_position": "lot_hour_no_position.protobuf.mcap"}
+#: 8 lanes of 50 m, 6 passes each, back and forth at 2-6 km/h: about an hour.
+LOT_LANES, LOT_PASSES_PER_LANE, LOT_SEED = 8, 6, 909
 
 
 def hour_passes() -> list[PassSpec]:
@@ -65,6 +77,31 @@ def simulate_hour() -> Recording:
     rec, _ = simulate_run(paper_damped(), hour_passes(), SensorSpec(speed_rate_hz=SPEED_RATE_HZ),
                           seed=SEED, t0_ns=EPOCH_NS, source="hour.mcap")
     return rec
+
+
+def simulate_lot_hour() -> Recording:
+    """About an hour on a lot (:func:`pipeline.simulate.lot_run.simulate_lot`):
+    the paper's machine on a compacting random soil field, RTK fixes at 10 Hz."""
+    spec = LotSpec(lanes=LOT_LANES, passes_per_lane=LOT_PASSES_PER_LANE)
+    rec, _, _ = simulate_lot(lot_machine(paper_damped(), spec), spec, SoilSpec(),
+                             SensorSpec(speed_rate_hz=SPEED_RATE_HZ), seed=LOT_SEED,
+                             t0_ns=EPOCH_NS, source="lot_hour.mcap")
+    return rec
+
+
+def ensure_lot_inputs(folder: Path = INPUTS_DIR, log=print) -> dict[str, Path]:
+    """Paths of the lot hour with and without its position, made when missing."""
+    folder.mkdir(parents=True, exist_ok=True)
+    paths = {key: folder / name for key, name in LOT_FILES.items()}
+    if all(p.exists() for p in paths.values()):
+        return paths
+    t = time.perf_counter()
+    rec = simulate_lot_hour()
+    log(f"simulated the lot hour ({rec.t_end_s:.0f} s) in {time.perf_counter() - t:.1f} s")
+    write_mcap(paths["lot_hour"], rec, encoding="protobuf", **MCAP_OPTIONS)
+    write_mcap(paths["lot_hour_no_position"], dataclasses.replace(rec, gnss=None),
+               encoding="protobuf", **MCAP_OPTIONS)
+    return paths
 
 
 def repeat_recording(rec: Recording, times: int) -> Recording:
@@ -136,3 +173,4 @@ def ensure_inputs(folder: Path = INPUTS_DIR, log=print, day: bool = False) -> di
 
 if __name__ == "__main__":
     ensure_inputs()
+    ensure_lot_inputs()

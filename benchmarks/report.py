@@ -35,6 +35,44 @@ def _peak_text(e: dict | None) -> str:
     return f"{e['maxrss_mb']:.0f} MB ({e['wall_s']:.0f} s{when})"
 
 
+def _speed_rows(a: dict, nb: dict, fl: dict, ra: dict, key: str, how: str) -> list[str]:
+    """The two speed goals for one way of running ``analyze``."""
+    fo = ra.get(f"{key}_over_floor")
+    rng = ra.get(f"{key}_over_floor_range") or [None, None]
+    rows = [f"| end to end by command <= {GOAL_E2E_OVER_FLOOR:g}x the `mcap` library's "
+            f"decode of the same file, same run; {how} | {_f(fo)}x: `analyze` "
+            f"{_f(a.get('median_s'))} s, decode {_f(fl.get('median_s'))} s (medians of "
+            f"{len(a.get('times_s', []))} alternating rounds; per round {_f(rng[0])}-"
+            f"{_f(rng[1])}x) | {_met(None if fo is None else fo <= GOAL_E2E_OVER_FLOOR)} |"]
+    on = ra.get(f"{key}_over_notebook")
+    rng = ra.get(f"{key}_over_notebook_range") or [None, None]
+    speedup = None if not on else 1.0 / on
+    rows.append(f"| at least {GOAL_OVER_NOTEBOOK:g}x faster than the notebook-style baseline "
+                f"(one process), same file, same run; {how} | {_f(speedup)}x (`analyze` "
+                f"{_f(a.get('median_s'))} s, notebook {_f(nb.get('median_s'))} s; `analyze` "
+                f"takes {_f(on)}x the notebook's time, per round {_f(rng[0])}-{_f(rng[1])}x) | "
+                f"{_met(None if speedup is None else speedup >= GOAL_OVER_NOTEBOOK)} |")
+    return rows
+
+
+def _map_cost(r: dict) -> list[str]:
+    mc = r.get("map_cost")
+    if not mc:
+        return []
+    t, med = mc["times_s"], mc["median_s"]
+    files = mc.get("files", {})
+    return ["", "## The map's cost (an hour on a lot)", "",
+            "| log | times (s) | median (s) |", "|---|---|---|",
+            f"| `{files.get('lot_hour', {}).get('file', 'lot_hour')}` (with GNSS position) | "
+            f"{', '.join(f'{x:.2f}' for x in t['with_map'])} | {med['with_map']:.2f} |",
+            f"| `{files.get('lot_hour_no_position', {}).get('file', '')}` (the same log without "
+            f"it) | {', '.join(f'{x:.2f}' for x in t['without_map'])} | "
+            f"{med['without_map']:.2f} |", "",
+            f"The map (drum track, footprint, cells, statistics, its report figures, Rerun "
+            f"views and files) adds {mc['extra_pct']:.1f} % to the run (`--workers 1`, "
+            f"alternating rounds; load {mc.get('load')}). {mc.get('what', '')}"]
+
+
 def _goal_rows(r: dict) -> list[str]:
     """The issue's goals, each against its figure from this run (or the last ``--full``)."""
     side = r.get("side_by_side", {})
@@ -44,21 +82,11 @@ def _goal_rows(r: dict) -> list[str]:
     mem = r.get("memory", {})
     hour_s = r.get("inputs", {}).get("hour_protobuf", {}).get("duration_s")
     rows = ["| goal | measured | met |", "|---|---|---|"]
-    fo = ra.get("analyze_over_floor")
-    rng = ra.get("analyze_over_floor_range") or [None, None]
-    rows.append(f"| end to end by command <= {GOAL_E2E_OVER_FLOOR:g}x the `mcap` library's "
-                f"decode of the same file, same run | {_f(fo)}x: `analyze` {_f(a.get('median_s'))}"
-                f" s, decode {_f(fl.get('median_s'))} s (medians of {len(a.get('times_s', []))} "
-                f"alternating rounds; per round {_f(rng[0])}-{_f(rng[1])}x) | "
-                f"{_met(None if fo is None else fo <= GOAL_E2E_OVER_FLOOR)} |")
-    on = ra.get("analyze_over_notebook")
-    rng = ra.get("analyze_over_notebook_range") or [None, None]
-    speedup = None if not on else 1.0 / on
-    rows.append(f"| at least {GOAL_OVER_NOTEBOOK:g}x faster than the notebook-style baseline, "
-                f"same file, same run | {_f(speedup)}x (`analyze` {_f(a.get('median_s'))} s, "
-                f"notebook {_f(nb.get('median_s'))} s; `analyze` takes {_f(on)}x the notebook's "
-                f"time, per round {_f(rng[0])}-{_f(rng[1])}x) | "
-                f"{_met(None if speedup is None else speedup >= GOAL_OVER_NOTEBOOK)} |")
+    for key, how in (("analyze", "one process (`--workers 1`)"),
+                     ("analyze_w2", "the passes on two processes (`--workers 2`)")):
+        if key not in side:
+            continue
+        rows += _speed_rows(side[key], nb, fl, ra, key, how)
     fr = up.get("first_read_s")
     top = ", ".join(f"`{m}` {s:.2f} s" for m, s in up.get("top_imports", [])[:3])
     rows.append(f"| start-up <= {GOAL_STARTUP_S:g} s from the command to the first byte read | "
@@ -101,7 +129,7 @@ def render(r: dict) -> str:
     side = r.get("side_by_side")
     if side:
         lines += ["", "Measured on the protobuf hour with everything on (tables, report, `.rrd`, "
-                  "the uncertainty budget). The map is not measured: the pipeline draws none yet. "
+                  "the uncertainty budget, the stiffness track); the map's cost is measured apart, below. "
                   "The notebook-style baseline (`benchmarks/notebook.py`) decodes with the `mcap` "
                   "library, demodulates the drum and frame at the pickup's speed in 0.1 s "
                   "windows and fits the damped 3-DOF steady state per pass with "
@@ -109,12 +137,13 @@ def render(r: dict) -> str:
                   "## Side by side (protobuf hour, alternating rounds)", "",
                   "| what | times (s) | median (s) | peak RSS (MB) | command |",
                   "|---|---|---|---|---|"]
-        for kind in ("analyze", "notebook", "floor"):
+        for kind in [k for k in ("analyze", "analyze_w2", "notebook", "floor") if k in side]:
             e = side[kind]
             lines.append(f"| {kind} | {', '.join(f'{t:.2f}' for t in e['times_s'])} | "
                          f"{e['median_s']:.2f} | {_f(e['maxrss_mb'], '.0f')} | "
                          f"`{side['commands'][kind]}` |")
         lines.append(f"\nLoad average after the rounds: {side.get('load')}.")
+    lines += _map_cost(r)
     lines += ["", "## Inputs", "",
               "| log | size | duration | what |", "|---|---|---|---|"]
     for inp in r["inputs"].values():

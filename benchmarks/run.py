@@ -282,6 +282,22 @@ def main(argv: list[str] | None = None) -> int:
         results["workers"] = {"folder": SAMPLES, "n_files": n_files, "runs": runs,
                               "identical_tables": tables[0] is not None and tables[0] == tables[1]}
 
+        # 7. the map's cost: a lot hour with position against the same log without
+        if not args.smoke:
+            lot = inputs.ensure_lot_inputs(log=_log)
+            mc = sidebyside.map_cost(_rel(lot["lot_hour"]), _rel(lot["lot_hour_no_position"]),
+                                     str(ROOT), 2, _log)
+            mc["load"] = machine.load_average()
+            mc["what"] = (f"The lot: {inputs.LOT_LANES} lanes of 50 m, "
+                          f"{inputs.LOT_PASSES_PER_LANE} passes each, RTK fixes at 10 Hz, "
+                          "simulated by `pipeline.simulate.lot_run.simulate_lot` (seed "
+                          f"{inputs.LOT_SEED}); the log without position is the same recording "
+                          "written without its fixes.")
+            mc["files"] = {k: {"file": _rel(p), "size_mb": p.stat().st_size / 1e6}
+                           for k, p in lot.items()}
+            results["map_cost"] = mc
+            results["commands"] += mc["commands"]
+
     results["bounds"] = _bounds(results, hour_s)
     long_runs = [results["memory"].get(k) for k in ("ten_hours_peak", "day_peak")]
     results["default_run_s_estimate"] = (time.perf_counter() - t_bench
