@@ -190,9 +190,13 @@ def _conjugate_halves(lam: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     upper = np.flatnonzero(lam.imag > 1e-9 * scale)
     lower = np.flatnonzero(lam.imag < -1e-9 * scale)
     real = np.flatnonzero(np.abs(lam.imag) <= 1e-9 * scale)
-    paired = upper.size == lower.size and np.allclose(
-        np.sort_complex(lam[upper]), np.sort_complex(np.conj(lam[lower])),
-        rtol=1e-9, atol=0.0)
+    paired = upper.size == lower.size
+    if paired:
+        # np.allclose(rtol=1e-9, atol=0) written out: this runs once per
+        # decomposition, thousands of times in a fit, and allclose's checks
+        # cost more than the comparison
+        a, b = np.sort_complex(lam[upper]), np.sort_complex(np.conj(lam[lower]))
+        paired = bool(np.all(np.abs(a - b) <= 1e-9 * np.abs(b)))
     if not paired:
         return np.arange(lam.size), np.ones(lam.size)
     modes = np.concatenate([upper, real])
@@ -223,5 +227,51 @@ def drum_accel_response(
     """
     f_raw = np.asarray(force_n, dtype=float)
     modes, w, direct = ss.drum_output
-    eta = _modal_coordinates(ss, f_raw, dt_s, z0, smooth_force, modes)[:, ::every]
-    return f_raw[::every] * direct - (w @ eta).real
+    if modes.size != 3 or f_raw.size < 2:
+        eta = _modal_coordinates(ss, f_raw, dt_s, z0, smooth_force, modes)[:, ::every]
+        return f_raw[::every] * direct - (w @ eta).real
+    b, a, gain_g1, to_zi = _drum_filter(ss, dt_s)
+    f = _held_force(f_raw, smooth_force)
+    eta0 = np.zeros(modes.size, complex) if z0 is None \
+        else np.linalg.solve(ss.vectors, z0)[modes]
+    # each mode's free part from sample 0 on is E^n (eta0 - gain g1 f[0]) (the
+    # filter's own output at 0 is b0 f[0]); the state that carries it is linear in it
+    zi = to_zi @ (w * (eta0 - gain_g1 * f[0]))
+    y = scipy.signal.lfilter(b, a, f, zi=zi)[0]
+    return f_raw[::every] * direct - y.real[::every]
+
+
+def _drum_filter(ss: ModalStateSpace, dt_s: float):
+    """The drum output's three modes as one filter, kept per step: ``b / a`` is
+    ``sum_m w_m gain_m (g1_m + g0_m z^-1) / (1 - E_m z^-1)``, one recursion in
+    place of one per mode.
+
+    With three complex poles (one of each conjugate pair) the polynomial form
+    keeps the modal sum to about 1e-11 of the response; the real sixth-order
+    form over both halves of each pair would lose about 1e-7, so it is not used.
+    A fit makes a new decomposition for most simulations, so the coefficients
+    are written out for three poles rather than built by ``np.poly``.
+
+    Returns ``(b, a, gain g1, to_zi)``: ``to_zi @ c`` is the filter state whose
+    free response is ``sum_m c_m E_m^n``.
+    """
+    cache = ss.__dict__.setdefault("_drum_filter_cache", {})
+    key = float(dt_s)
+    if key not in cache:
+        modes, w, _ = ss.drum_output
+        E, g0, g1 = (x[modes] for x in ss.foh(key))
+        gain = ss.input_gains[modes]
+        e_sum, e_prod = E.sum(), E.prod()
+        a = np.array([1.0, -e_sum, E[0] * E[1] + E[0] * E[2] + E[1] * E[2], -e_prod])
+        # (g1 + g0 z^-1)(1 - S z^-1 + P z^-2), S and P of the two other poles
+        S, P = e_sum - E, e_prod / E
+        r = w * gain
+        b = np.array([np.sum(r * g1), np.sum(r * (g0 - g1 * S)),
+                      np.sum(r * (g1 * P - g0 * S)), np.sum(r * g0 * P)])
+        # past outputs y[-q] = sum_m c_m E_m^-q (no past input) give the
+        # transposed direct form's state zi[i] = -sum_{k>i} a_k y[i-k]
+        inv = 1.0 / E
+        past = np.stack([inv, inv**2, inv**3])
+        shift = -np.array([[a[1], a[2], a[3]], [a[2], a[3], 0.0], [a[3], 0.0, 0.0]])
+        cache[key] = (b, a, gain * g1, shift @ past)
+    return cache[key]
