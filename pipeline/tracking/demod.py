@@ -17,7 +17,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.signal import oaconvolve, upfirdn
+from scipy import fft as sp_fft
+from scipy.signal import oaconvolve
 
 from ..recording import Channel
 
@@ -202,6 +203,40 @@ def _mix_into(out: np.ndarray, values: np.ndarray, theta: np.ndarray,
             out[wanted[m]] = power
 
 
+def _stage1_width(n_taps: int, step: int, n_out: int) -> int:
+    """Samples :func:`_stage1` reads for ``n_out`` outputs (a multiple of ``step``)."""
+    return (n_out + -(-n_taps // step) - 1) * step
+
+
+def _stage1(x: np.ndarray, g: np.ndarray, step: int, n_out: int) -> np.ndarray:
+    """``y[:, m] = sum_u g[u] x[:, m step + u]`` for ``m < n_out``, polyphase.
+
+    With ``g`` cut into blocks of ``step`` taps, ``G[p, s] = g[p step + s]``,
+    and ``x`` (rows of :func:`_stage1_width` samples, zero beyond the data)
+    into blocks, ``X[:, b, s] = x[:, b step + s]``: ``y[:, m] = sum_p (X
+    G^T)[:, m + p, p]``, one matrix product for all rows, then
+    ``ceil(len(g) / step)`` shifted sums.
+    """
+    n_blocks = -(-g.size // step)
+    G = np.zeros(n_blocks * step)
+    G[:g.size] = g
+    G = G.reshape(n_blocks, step).T.astype(x.dtype)
+    M = x.reshape(x.shape[0], -1, step) @ G
+    y = M[:, :n_out, 0].copy()
+    for p in range(1, n_blocks):
+        y += M[:, p:p + n_out, p]
+    return y
+
+
+def _stage2(x: np.ndarray, g: np.ndarray) -> np.ndarray:
+    """The valid part of ``x`` (rows) convolved with the symmetric ``g``, by FFT."""
+    n_valid = x.shape[1] - g.size + 1
+    size = sp_fft.next_fast_len(x.shape[1], real=False)
+    gf = sp_fft.fft(g, size)
+    y = sp_fft.ifft(sp_fft.fft(x, size, axis=1) * gf[None, :], axis=1)
+    return y[:, g.size - 1:g.size - 1 + n_valid]
+
+
 def demodulate_decimated(
     channel: Channel,
     theta_of_t,
@@ -242,34 +277,29 @@ def demodulate_decimated(
     g1 = _kernel(sigma1, fs, _CASCADE_TRUNCATE)
     g2 = _kernel(float(np.sqrt(sigma_s**2 - sigma1**2)), fs / step, _CASCADE_TRUNCATE)
     h1, h2 = g1.size // 2, g2.size // 2
-    # Stage 1 at the centres c_m = idx[0] + (m - h2) step, m < n_out. On the
-    # span x[i] = sample[i + base] it is sum_u g1[u] x[m step + u], which is
-    # upfirdn's (g1 * x)[m step + 2 h1] (g1 is symmetric); r leading zeros put
-    # 2 h1 + r = k0 step on upfirdn's output grid. Samples beyond the piece
-    # are zeros with zero mask, as in the single-kernel convolution.
+    # Stage 1 at the centres c_m = idx[0] + (m - h2) step, m < n_out: on the
+    # span x[i] = sample[i + base] it is sum_u g1[u] x[m step + u]. Samples
+    # beyond the piece are zeros with zero mask, as in the single-kernel
+    # convolution.
     n = piece.values.size
     n_out = n_frames + 2 * h2
     base = int(idx[0]) - h2 * step - h1
-    r = (-2 * h1) % step
     span = (n_out - 1) * step + 2 * h1 + 1
     a, b = max(0, base), min(n, base + span)
-    rows = np.zeros((n_ord + 1, r + span), dtype=complex)  # orders, then the mask
+    # orders, then the mask; zeros up to the width the polyphase stage reads
+    rows = np.zeros((n_ord + 1, _stage1_width(g1.size, step, n_out)), dtype=complex)
     if b > a:
         v = piece.values[a:b].astype(float)
         mask = (piece.flags[a:b] == 0) & np.isfinite(v)
-        sl = slice(r + a - base, r + b - base)
+        sl = slice(a - base, b - base)
         theta = theta_of_t(piece.t0_s + np.arange(a, b) / fs)
         _mix_into(rows[:n_ord, sl], np.where(mask, v, 0.0), theta, orders)
         rows[n_ord, sl] = mask
-    k0 = (2 * h1 + r) // step
-    # complex rows as (re, im) pairs: upfirdn's real path is the fast one
-    pairs = rows.view(float).reshape(n_ord + 1, r + span, 2)
-    s1 = upfirdn(g1, pairs, down=step, axis=1)[:, k0:k0 + n_out, :]
-    s2 = oaconvolve(s1, g2[None, :, None], mode="valid", axes=1)
+    s2 = _stage2(_stage1(rows, g1, step, n_out), g2)
     inside = (idx >= 0) & (idx < n)
-    den = np.where(inside, np.clip(s2[n_ord, :, 0], 0.0, None), 0.0)
+    den = np.where(inside, np.clip(s2[n_ord].real, 0.0, None), 0.0)
     safe = np.where(den > 1e-6, den, np.nan)
     with np.errstate(invalid="ignore"):
-        z = (s2[:n_ord, :, 0] + 1j * s2[:n_ord, :, 1]).T / safe[:, None]
+        z = s2[:n_ord].T / safe[:, None]
     z[~inside] = np.nan
     return Demodulated(z, None, den)
