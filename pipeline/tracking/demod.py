@@ -183,24 +183,61 @@ def _kernel(sigma_s: float, rate_hz: float, truncate: float) -> np.ndarray:
     return g / g.sum()
 
 
-def _mix_into(out: np.ndarray, values: np.ndarray, theta: np.ndarray,
+#: Orders mixed through powers of one exponential are multiples of ``1 / _QUARTER``.
+_QUARTER = 4
+
+
+class OrderMixer:
+    """A phase ``theta(t)`` with its order exponentials kept for one sample grid.
+
+    Channels sampled on the same grid (the three accelerometers of a log) and
+    a second set of orders on it share one phase evaluation and one complex
+    exponential: ``exp(-i m theta / 4)``, ``m = 1, 2, ...``, as successive
+    products with ``exp(-i theta / 4)``.
+
+    Parameters
+    ----------
+    theta_of_t : callable
+        Excitation phase (rad) at times (s).
+    """
+
+    def __init__(self, theta_of_t) -> None:
+        self.theta_of_t = theta_of_t
+        self._key: tuple | None = None
+        self._powers: list[np.ndarray] = []
+
+    def __call__(self, t_s: np.ndarray) -> np.ndarray:
+        return self.theta_of_t(t_s)
+
+    def powers(self, t0_s: float, rate_hz: float, n: int, m_max: int) -> list[np.ndarray]:
+        """``exp(-i m theta / 4)`` at ``t0_s + arange(n) / rate_hz`` for ``m <=
+        m_max`` (index ``m - 1``)."""
+        key = (float(t0_s), float(rate_hz), int(n))
+        if key != self._key:
+            self._key = key
+            theta = self.theta_of_t(t0_s + np.arange(n) / rate_hz)
+            self._powers = [np.exp(-1j / _QUARTER * theta)]
+        while len(self._powers) < m_max:
+            self._powers.append(self._powers[-1] * self._powers[0])
+        return self._powers
+
+
+def _mix_into(out: np.ndarray, values: np.ndarray, theta_of_t, t0_s: float, rate_hz: float,
               orders: tuple[float, ...]) -> None:
-    """``out[j] = values exp(-i k_j theta)``; orders that are multiples of 0.5
-    as successive products with one ``exp(-i theta / 2)`` (one complex
-    exponential for all orders)."""
-    halves = [2.0 * float(k) for k in orders]
-    if not all(h == round(h) and h > 0 for h in halves):
+    """``out[j] = values exp(-i k_j theta)`` at the samples ``t0_s + arange(n) /
+    rate_hz``; orders that are multiples of 0.25 from :class:`OrderMixer`'s
+    powers of one exponential."""
+    quarters = [_QUARTER * float(k) for k in orders]
+    if not all(q == round(q) and q > 0 for q in quarters):
+        theta = theta_of_t(t0_s + np.arange(values.size) / rate_hz)
         for j, k in enumerate(orders):
             np.multiply(values, np.exp(-1j * float(k) * theta), out=out[j])
         return
-    base = np.exp(-0.5j * theta)
-    power = values * base  # values exp(-i m theta / 2), m = 1, 2, ...
-    wanted = {int(round(h)): j for j, h in enumerate(halves)}
-    for m in range(1, max(wanted) + 1):
-        if m > 1:
-            power *= base
-        if m in wanted:
-            out[wanted[m]] = power
+    mixer = theta_of_t if isinstance(theta_of_t, OrderMixer) else OrderMixer(theta_of_t)
+    m = [int(round(q)) for q in quarters]
+    powers = mixer.powers(t0_s, rate_hz, values.size, max(m))
+    for j, mj in enumerate(m):
+        np.multiply(values, powers[mj - 1], out=out[j])
 
 
 def _stage1_width(n_taps: int, step: int, n_out: int) -> int:
@@ -260,7 +297,9 @@ def demodulate_decimated(
 
     Parameters and result as for :func:`demodulate` (``dz_dt`` is None); where
     the frames are not evenly spaced samples apart (see
-    :func:`decimation_factor`) it is :func:`demodulate` itself.
+    :func:`decimation_factor`) it is :func:`demodulate` itself. An
+    :class:`OrderMixer` as ``theta_of_t`` shares its exponentials between calls
+    on the same samples.
     """
     fs = channel.rate_hz
     t_frames_s = np.asarray(t_frames_s, dtype=float)
@@ -292,8 +331,8 @@ def demodulate_decimated(
         v = piece.values[a:b].astype(float)
         mask = (piece.flags[a:b] == 0) & np.isfinite(v)
         sl = slice(a - base, b - base)
-        theta = theta_of_t(piece.t0_s + np.arange(a, b) / fs)
-        _mix_into(rows[:n_ord, sl], np.where(mask, v, 0.0), theta, orders)
+        _mix_into(rows[:n_ord, sl], np.where(mask, v, 0.0), theta_of_t, piece.t0_s + a / fs,
+                  fs, orders)
         rows[n_ord, sl] = mask
     s2 = _stage2(_stage1(rows, g1, step, n_out), g2)
     inside = (idx >= 0) & (idx < n)

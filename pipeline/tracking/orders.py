@@ -35,7 +35,12 @@ from __future__ import annotations
 import numpy as np
 
 from ..recording import Channel, PassWindow, Recording
-from .demod import demodulate_decimated, gaussian_bandwidth_hz, gaussian_sigma_for_rejection
+from .demod import (
+    OrderMixer,
+    demodulate_decimated,
+    gaussian_bandwidth_hz,
+    gaussian_sigma_for_rejection,
+)
 from .types import ORDERS, Excitation, OrderAmplitudes
 
 #: Lowest speed the bandwidth is designed for (rad/s; 10 Hz).
@@ -130,7 +135,9 @@ def order_amplitudes(
     out: dict[str, np.ndarray | None] = {}
     valid = excitation.vibrating.copy()
     noise = float("nan")
-    theta_of_t = excitation.phase_spline()  # built once for the three channels
+    # the phase and its order exponentials computed once for the three
+    # channels and the noise orders (one sample grid in a log)
+    theta_of_t = OrderMixer(excitation.phase_spline())
     for field, name in _CHANNELS:
         ch = recording.channels.get(name)
         if ch is None:
