@@ -128,20 +128,58 @@ class PhaseMeasurements:
     theta_start_rad: float
 
 
-def _phase_per_step(phase: PhaseMeasurements | None, steps: np.ndarray, dt_s: float,
-                    n_steps: int) -> dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]]:
-    """Per filter step, its phase measurements: values, variances, rows of ``H``."""
+def _phase_rows(phase: PhaseMeasurements | None, steps: np.ndarray, dt_s: float
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The phase measurements as rows: step, ``H`` row, value, variance."""
     if phase is None or phase.frame.size == 0:
-        return {}
+        return np.zeros(0, np.int64), np.zeros((0, 3)), np.zeros(0), np.zeros(0)
     k = _nearest_step(np.asarray(phase.frame), steps)
     delta = np.asarray(phase.delta_s, float) + (steps[k] - np.asarray(phase.frame)) * dt_s
+    # theta at t_step - delta, to second order in delta
     H = np.stack([np.ones_like(delta), -delta, 0.5 * delta * delta], axis=1)
-    out = {}
-    for m in np.unique(k):
-        sel = k == m
-        out[int(m)] = (np.asarray(phase.theta_rad, float)[sel],
-                       np.asarray(phase.var_rad2, float)[sel], H[sel])
-    return out
+    return k, H, np.asarray(phase.theta_rad, float), np.asarray(phase.var_rad2, float)
+
+
+def _speed_rows(step: np.ndarray, delta_s: np.ndarray, omega: np.ndarray, var: np.ndarray
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Speed readings ``omega(t_step - delta)`` as rows: step, ``H``, value, variance."""
+    H = np.zeros((step.size, 3))
+    H[:, 1], H[:, 2] = 1.0, -delta_s
+    return step, H, omega, var
+
+
+def stacked_measurements(n_steps: int, *groups) -> tuple[list, np.ndarray, np.ndarray]:
+    """Each step's measurement rows stacked to one ``dim_z`` for all steps.
+
+    ``groups`` are (step, H, z, var) row sets, kept in their order within a
+    step. A step with fewer rows is padded with rows ``H = 0``, ``z = 0``,
+    ``R = 1``: they carry no information (the gain's column for them is
+    zero), so the update is that of the step's own rows.
+
+    Returns
+    -------
+    zs : list
+        Per step ``(dim_z, 1)`` values (column vectors, see the library
+        notes), None for a step without measurements.
+    Hs, Rs : ndarray (n_steps, dim_z, 3), (n_steps, dim_z, dim_z)
+    """
+    step = np.concatenate([g[0] for g in groups]).astype(np.int64)
+    H = np.concatenate([g[1] for g in groups])
+    z = np.concatenate([g[2] for g in groups])
+    var = np.concatenate([g[3] for g in groups])
+    order = np.argsort(step, kind="stable")
+    step, H, z, var = step[order], H[order], z[order], var[order]
+    count = np.bincount(step, minlength=n_steps)
+    dim_z = max(1, int(count.max(initial=0)))
+    slot = np.arange(step.size) - np.repeat(np.cumsum(count) - count, count)
+    Hs = np.zeros((n_steps, dim_z, 3))
+    Zs = np.zeros((n_steps, dim_z, 1))
+    Rs = np.broadcast_to(np.eye(dim_z), (n_steps, dim_z, dim_z)).copy()
+    Hs[step, slot] = H
+    Zs[step, slot, 0] = z
+    Rs[step, slot, slot] = var
+    zs = [Zs[m] if count[m] else None for m in range(n_steps)]
+    return zs, Hs, Rs
 
 
 def smooth_speed(
@@ -210,40 +248,24 @@ def smooth_speed(
     trans = {h: transition(h) for h in np.unique(h_step[1:])}
     Fs = [np.eye(3)] + [trans[h][0] for h in h_step[1:]]
     Qs = [np.zeros((3, 3))] + [q_jerk * trans[h][1] for h in h_step[1:]]
-    kf = KalmanFilter(dim_x=3, dim_z=1)
-    theta0 = 0.0 if phase is None else phase.theta_start_rad
-    kf.x = np.array([[theta0], [float(omega0)], [0.0]])
-    kf.P = np.diag([1e-12 if phase is None else THETA_FREE_VAR, 50.0**2, 200.0**2])
     # each pickup sample to its nearest step, its offset re-measured from it
     pickup_frame = np.asarray(pickup_frame)
     pk_step = _nearest_step(pickup_frame, steps)
     pk_delta = np.asarray(pickup_delta_s, float) + (steps[pk_step] - pickup_frame) * dt_s
-    order = np.argsort(pk_step, kind="stable")
-    ps, pdl = pk_step[order], pk_delta[order]
-    pw, pv = np.asarray(pickup_omega, float)[order], np.asarray(pickup_var, float)[order]
-    starts = np.searchsorted(ps, np.arange(n_steps + 1))
     dw, dv, dd = _drum_per_step(drum_omega, drum_var, n_frames, steps, dt_s)
-    theta_rows = _phase_per_step(phase, steps, dt_s, n_steps)
-    Xs = np.empty((n_steps, 3, 1))
-    Ps = np.empty((n_steps, 3, 3))
-    for m in range(n_steps):
-        if m:
-            kf.predict(F=Fs[m], Q=Qs[m])
-        rows = [(pw[j], pv[j], pdl[j]) for j in range(starts[m], starts[m + 1])]
-        if np.isfinite(dw[m]) and np.isfinite(dv[m]):
-            rows.append((dw[m], dv[m], dd[m]))
-        extra = theta_rows.get(m)
-        if rows or extra is not None:
-            r = np.asarray(rows).reshape(-1, 3)
-            H = np.zeros((r.shape[0], 3))
-            H[:, 1], H[:, 2] = 1.0, -r[:, 2]
-            z, var = r[:, 0], r[:, 1]
-            if extra is not None:  # theta at t_step - delta, to second order in delta
-                H = np.vstack([H, extra[2]])
-                z, var = np.concatenate([z, extra[0]]), np.concatenate([var, extra[1]])
-            kf.update(z[:, None], R=np.diag(var), H=H)
-        Xs[m] = kf.x
-        Ps[m] = kf.P
+    drum = np.flatnonzero(np.isfinite(dw) & np.isfinite(dv))
+    zs, Hs, Rs = stacked_measurements(
+        n_steps,
+        _speed_rows(pk_step, pk_delta, np.asarray(pickup_omega, float),
+                    np.asarray(pickup_var, float)),
+        _speed_rows(drum, dd[drum], dw[drum], dv[drum]),
+        _phase_rows(phase, steps, dt_s))
+    kf = KalmanFilter(dim_x=3, dim_z=Hs.shape[1])
+    theta0 = 0.0 if phase is None else phase.theta_start_rad
+    kf.x = np.array([[theta0], [float(omega0)], [0.0]])
+    kf.P = np.diag([1e-12 if phase is None else THETA_FREE_VAR, 50.0**2, 200.0**2])
+    # the first step's predict is the identity (F = I, Q = 0)
+    Xs, Ps, _, _ = kf.batch_filter(zs, Fs=Fs, Qs=Qs, Hs=Hs, Rs=Rs)
     xs, ps_, _, _ = kf.rts_smoother(Xs, Ps, Fs=Fs, Qs=Qs)
     xs = xs[:, :, 0]
     if n_steps == n_frames or n_steps < 2:
