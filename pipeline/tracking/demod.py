@@ -7,7 +7,8 @@ how much of the kernel's weight was valid (``support``). A Gaussian kernel is
 positive (the division never meets a near-zero denominator, unlike a filter
 with negative lobes) and has no side lobes in frequency.
 
-:func:`demodulate` convolves at the full sample rate (FFT);
+:func:`demodulate` evaluates the convolution at the frames alone when they
+are evenly spaced samples apart (else at every sample, by FFT);
 :func:`demodulate_decimated` gives the same low-pass at frames a few samples
 apart as a cascade of two Gaussians, the second at the frame rate.
 """
@@ -116,27 +117,21 @@ def demodulate(
     v = piece.values.astype(float)
     mask = (piece.flags == 0) & np.isfinite(v)
     v = np.where(mask, v, 0.0)
-    mask_f = mask.astype(float)
     theta = theta_of_t(t)
     g, dg = gaussian_kernel(sigma_s, fs)
     # sample index nearest each frame; frames off the piece get no support
     idx = np.rint((t_frames_s - piece.t0_s) * fs).astype(np.int64)
     inside = (idx >= 0) & (idx < t.size)
-    idx_c = np.clip(idx, 0, t.size - 1)
-    den = oaconvolve(mask_f, g, mode="same")[idx_c]
+    den = _filter_at(mask.astype(float)[None, :], g, idx)[0]
     den = np.where(inside, np.clip(den, 0.0, None), 0.0)
-    dden = oaconvolve(mask_f, dg, mode="same")[idx_c] if derivative else None
     safe = np.where(den > 1e-6, den, np.nan)
-    z = np.empty((n_frames, n_ord), dtype=complex)
-    dz = np.empty_like(z) if derivative else None
-    for j, k in enumerate(orders):
-        y = v * np.exp(-1j * float(k) * theta)
-        num = oaconvolve(y, g, mode="same")[idx_c]
-        with np.errstate(invalid="ignore"):
-            z[:, j] = num / safe
-            if derivative:
-                dnum = oaconvolve(y, dg, mode="same")[idx_c]
-                dz[:, j] = (dnum - z[:, j] * dden) / safe
+    y = v[None, :] * np.exp(-1j * np.asarray(orders, float)[:, None] * theta[None, :])
+    with np.errstate(invalid="ignore"):
+        z = (_filter_at(y, g, idx) / safe).T
+        dz = None
+        if derivative:
+            dden = _filter_at(mask.astype(float)[None, :], dg, idx)[0]
+            dz = ((_filter_at(y, dg, idx) - z.T * dden) / safe).T
     z[~inside] = np.nan
     if derivative:
         dz[~inside] = np.nan
@@ -272,6 +267,24 @@ def _stage2(x: np.ndarray, g: np.ndarray) -> np.ndarray:
     gf = sp_fft.fft(g, size)
     y = sp_fft.ifft(sp_fft.fft(x, size, axis=1) * gf[None, :], axis=1)
     return y[:, g.size - 1:g.size - 1 + n_valid]
+
+
+def _filter_at(rows: np.ndarray, kernel: np.ndarray, idx: np.ndarray) -> np.ndarray:
+    """Each row convolved with ``kernel`` (centred, odd length) at the samples
+    ``idx``, zero beyond the row: by :func:`_stage1` at those samples alone
+    when they are evenly spaced, else by FFT at every sample."""
+    half = kernel.size // 2
+    d = np.diff(idx)
+    if idx.size < 2 or d[0] < 2 or np.any(d != d[0]):
+        full = oaconvolve(rows, kernel[None, :], mode="same", axes=1)
+        return full[:, np.clip(idx, 0, rows.shape[1] - 1)]
+    step = int(d[0])
+    x = np.zeros((rows.shape[0], _stage1_width(kernel.size, step, idx.size)), rows.dtype)
+    base = int(idx[0]) - half
+    a, b = max(0, base), min(rows.shape[1], base + x.shape[1])
+    if b > a:
+        x[:, a - base:b - base] = rows[:, a:b]
+    return _stage1(x, kernel[::-1], step, idx.size)
 
 
 def demodulate_decimated(
