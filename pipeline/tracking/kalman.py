@@ -148,6 +148,22 @@ def _speed_rows(step: np.ndarray, delta_s: np.ndarray, omega: np.ndarray, var: n
     return step, H, omega, var
 
 
+class _KnownInverses:
+    """``inv`` for filterpy's ``rts_smoother``: the smoother inverts each
+    step's predicted covariance ``F P F' + Q``, the very matrix the forward
+    pass's predict gave (same operations, same bits), so all of them are
+    inverted beforehand in one call and looked up by their bytes; any other
+    matrix is inverted as it comes."""
+
+    def __init__(self, matrices: np.ndarray) -> None:
+        matrices = np.ascontiguousarray(matrices)
+        self._known = {m.tobytes(): i for m, i in zip(matrices, np.linalg.inv(matrices))}
+
+    def __call__(self, a: np.ndarray) -> np.ndarray:
+        known = self._known.get(np.ascontiguousarray(a).tobytes())
+        return np.linalg.inv(a) if known is None else known
+
+
 def stacked_measurements(n_steps: int, *groups) -> tuple[list, np.ndarray, np.ndarray]:
     """Each step's measurement rows stacked to one ``dim_z`` for all steps.
 
@@ -265,8 +281,8 @@ def smooth_speed(
     kf.x = np.array([[theta0], [float(omega0)], [0.0]])
     kf.P = np.diag([1e-12 if phase is None else THETA_FREE_VAR, 50.0**2, 200.0**2])
     # the first step's predict is the identity (F = I, Q = 0)
-    Xs, Ps, _, _ = kf.batch_filter(zs, Fs=Fs, Qs=Qs, Hs=Hs, Rs=Rs)
-    xs, ps_, _, _ = kf.rts_smoother(Xs, Ps, Fs=Fs, Qs=Qs)
+    Xs, Ps, _, Pps = kf.batch_filter(zs, Fs=Fs, Qs=Qs, Hs=Hs, Rs=Rs)
+    xs, ps_, _, _ = kf.rts_smoother(Xs, Ps, Fs=Fs, Qs=Qs, inv=_KnownInverses(Pps[1:]))
     xs = xs[:, :, 0]
     if n_steps == n_frames or n_steps < 2:
         return xs[:n_frames], ps_[:n_frames]
