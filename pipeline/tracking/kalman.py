@@ -15,7 +15,9 @@ step). The smoothed states are brought back onto the frames by cubic Hermite
 interpolation (``theta`` with ``omega`` as its derivative, ``omega`` with
 ``domega/dt``), whose error for a 3 s run-up is below 1e-5 rad/s. Built on
 filterpy 2.0 with ``F`` and ``H`` by hand and column-vector measurements (see
-the project's library notes).
+the project's library notes): the steps' measurements are stacked to one size
+beforehand (:func:`stacked_measurements`) so that ``batch_filter`` and
+``rts_smoother`` run the whole pass, with no Python of ours per step.
 """
 
 from __future__ import annotations
@@ -157,7 +159,8 @@ class _KnownInverses:
 
     def __init__(self, matrices: np.ndarray) -> None:
         matrices = np.ascontiguousarray(matrices)
-        self._known = {m.tobytes(): i for m, i in zip(matrices, np.linalg.inv(matrices))}
+        inverses = np.linalg.inv(matrices)
+        self._known = {m.tobytes(): i for m, i in zip(matrices, inverses, strict=True)}
 
     def __call__(self, a: np.ndarray) -> np.ndarray:
         known = self._known.get(np.ascontiguousarray(a).tobytes())

@@ -1,0 +1,60 @@
+"""The tracker's batch form against step-by-step filterpy, and the demodulator's
+frame-only convolutions against full-rate ones: equal to rounding."""
+
+from __future__ import annotations
+
+import numpy as np
+from filterpy.kalman import KalmanFilter
+from scipy.signal import oaconvolve
+
+from pipeline.tracking.demod import _filter_at, _stage1, _stage1_width
+from pipeline.tracking.kalman import stacked_measurements, transition
+
+
+def test_padded_rows_carry_no_information():
+    """Steps of 0, 1 and 3 rows stacked to one size give the updates of the
+    unpadded rows, step by step."""
+    rng = np.random.default_rng(3)
+    counts = [1, 0, 3, 2, 1, 3, 0, 1]
+    step = np.repeat(np.arange(len(counts)), counts)
+    delta = rng.uniform(-0.02, 0.02, step.size)
+    H = np.stack([np.zeros_like(delta), np.ones_like(delta), -delta], axis=1)
+    z = 100.0 + rng.standard_normal(step.size)
+    var = rng.uniform(0.01, 1.0, step.size)
+    zs, Hs, Rs = stacked_measurements(len(counts), (step, H, z, var))
+    F, Q = transition(0.04)
+    batch, single = KalmanFilter(3, Hs.shape[1]), KalmanFilter(3, 1)
+    for kf in (batch, single):
+        kf.x, kf.P = np.array([[0.0], [100.0], [0.0]]), np.diag([1e-12, 2500.0, 4e4])
+    xs, _, _, _ = batch.batch_filter(zs, Fs=[F] * len(counts), Qs=[2e4 * Q] * len(counts),
+                                     Hs=Hs, Rs=Rs)
+    for m in range(len(counts)):
+        single.predict(F=F, Q=2e4 * Q)
+        sel = step == m
+        if sel.any():
+            single.update(z[sel][:, None], R=np.diag(var[sel]), H=H[sel])
+        np.testing.assert_allclose(xs[m], single.x, rtol=1e-13, atol=1e-11)
+    assert zs[1] is None and zs[6] is None
+
+
+def test_frame_only_convolution_matches_full_rate():
+    rng = np.random.default_rng(5)
+    rows = rng.standard_normal((2, 3000)) + 1j * rng.standard_normal((2, 3000))
+    g = np.exp(-0.5 * (np.arange(-120, 121) / 30.0) ** 2)
+    dg = -np.arange(-120, 121) * g  # odd: the convolution reverses it
+    idx = np.arange(-40, 3100, 10)  # reaches beyond both ends
+    for kernel in (g, dg):
+        full = oaconvolve(rows, kernel[None, :], mode="same", axes=1)
+        inside = (idx >= 0) & (idx < rows.shape[1])
+        got = _filter_at(rows, kernel, idx)
+        np.testing.assert_allclose(got[:, inside], full[:, idx[inside]], rtol=0, atol=1e-10)
+
+
+def test_polyphase_stage_is_the_strided_correlation():
+    rng = np.random.default_rng(7)
+    g = rng.uniform(size=23)
+    step, n_out = 4, 50
+    x = np.zeros((1, _stage1_width(g.size, step, n_out)))
+    x[0, :180] = rng.standard_normal(180)
+    want = [np.dot(g, x[0, m * step:m * step + g.size]) for m in range(n_out)]
+    np.testing.assert_allclose(_stage1(x, g, step, n_out)[0], want, rtol=1e-13, atol=1e-13)
