@@ -180,6 +180,9 @@ def _kernel(sigma_s: float, rate_hz: float, truncate: float) -> np.ndarray:
 
 #: Orders mixed through powers of one exponential are multiples of ``1 / _QUARTER``.
 _QUARTER = 4
+#: :class:`OrderMixer` keeps at most this many complex samples (256 MB): a
+#: long pass's exponentials are computed afresh instead.
+_MIXER_KEEP = 16_000_000
 
 
 class OrderMixer:
@@ -199,22 +202,30 @@ class OrderMixer:
     def __init__(self, theta_of_t) -> None:
         self.theta_of_t = theta_of_t
         self._key: tuple | None = None
-        self._powers: list[np.ndarray] = []
+        self._kept: dict[int, np.ndarray] = {}
 
     def __call__(self, t_s: np.ndarray) -> np.ndarray:
         return self.theta_of_t(t_s)
 
-    def powers(self, t0_s: float, rate_hz: float, n: int, m_max: int) -> list[np.ndarray]:
-        """``exp(-i m theta / 4)`` at ``t0_s + arange(n) / rate_hz`` for ``m <=
-        m_max`` (index ``m - 1``)."""
+    def powers(self, t0_s: float, rate_hz: float, n: int, wanted: list[int]
+               ) -> dict[int, np.ndarray]:
+        """``exp(-i m theta / 4)`` at ``t0_s + arange(n) / rate_hz`` for each ``m``
+        in ``wanted``."""
         key = (float(t0_s), float(rate_hz), int(n))
         if key != self._key:
-            self._key = key
-            theta = self.theta_of_t(t0_s + np.arange(n) / rate_hz)
-            self._powers = [np.exp(-1j / _QUARTER * theta)]
-        while len(self._powers) < m_max:
-            self._powers.append(self._powers[-1] * self._powers[0])
-        return self._powers
+            self._key, self._kept = key, {}
+        if all(m in self._kept for m in wanted):
+            return self._kept
+        base = np.exp(-1j / _QUARTER * self.theta_of_t(t0_s + np.arange(n) / rate_hz))
+        out, power = {}, base
+        for m in range(1, max(wanted + list(self._kept)) + 1):
+            if m > 1:
+                power = power * base
+            if m in wanted or m in self._kept:
+                out[m] = power
+        if n * len(out) <= _MIXER_KEEP:
+            self._kept = out
+        return out
 
 
 def _mix_into(out: np.ndarray, values: np.ndarray, theta_of_t, t0_s: float, rate_hz: float,
@@ -230,9 +241,9 @@ def _mix_into(out: np.ndarray, values: np.ndarray, theta_of_t, t0_s: float, rate
         return
     mixer = theta_of_t if isinstance(theta_of_t, OrderMixer) else OrderMixer(theta_of_t)
     m = [int(round(q)) for q in quarters]
-    powers = mixer.powers(t0_s, rate_hz, values.size, max(m))
+    powers = mixer.powers(t0_s, rate_hz, values.size, m)
     for j, mj in enumerate(m):
-        np.multiply(values, powers[mj - 1], out=out[j])
+        np.multiply(values, powers[mj], out=out[j])
 
 
 def _stage1_width(n_taps: int, step: int, n_out: int) -> int:
