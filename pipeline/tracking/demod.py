@@ -251,23 +251,33 @@ def _stage1_width(n_taps: int, step: int, n_out: int) -> int:
     return (n_out + -(-n_taps // step) - 1) * step
 
 
+#: Outputs of :func:`_stage1` per matrix product: bounds its working memory
+#: (``len(g) / step`` products per output) on a long pass.
+_STAGE1_CHUNK = 16384
+
+
 def _stage1(x: np.ndarray, g: np.ndarray, step: int, n_out: int) -> np.ndarray:
     """``y[:, m] = sum_u g[u] x[:, m step + u]`` for ``m < n_out``, polyphase.
 
     With ``g`` cut into blocks of ``step`` taps, ``G[p, s] = g[p step + s]``,
     and ``x`` (rows of :func:`_stage1_width` samples, zero beyond the data)
     into blocks, ``X[:, b, s] = x[:, b step + s]``: ``y[:, m] = sum_p (X
-    G^T)[:, m + p, p]``, one matrix product for all rows, then
-    ``ceil(len(g) / step)`` shifted sums.
+    G^T)[:, m + p, p]``, one matrix product for all rows (per chunk of
+    outputs), then ``ceil(len(g) / step)`` shifted sums.
     """
     n_blocks = -(-g.size // step)
     G = np.zeros(n_blocks * step)
     G[:g.size] = g
     G = G.reshape(n_blocks, step).T.astype(x.dtype)
-    M = x.reshape(x.shape[0], -1, step) @ G
-    y = M[:, :n_out, 0].copy()
-    for p in range(1, n_blocks):
-        y += M[:, p:p + n_out, p]
+    y = np.empty((x.shape[0], n_out), dtype=x.dtype)
+    for c0 in range(0, n_out, _STAGE1_CHUNK):
+        c1 = min(n_out, c0 + _STAGE1_CHUNK)
+        block = x[:, c0 * step:(c1 + n_blocks - 1) * step]
+        M = block.reshape(x.shape[0], -1, step) @ G
+        part = M[:, :c1 - c0, 0].copy()
+        for p in range(1, n_blocks):
+            part += M[:, p:p + c1 - c0, p]
+        y[:, c0:c1] = part
     return y
 
 

@@ -4,9 +4,11 @@ frame-only convolutions against full-rate ones: equal to rounding."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from filterpy.kalman import KalmanFilter
 from scipy.signal import oaconvolve
 
+from pipeline.tracking import demod
 from pipeline.tracking.demod import _filter_at, _stage1, _stage1_width
 from pipeline.tracking.kalman import stacked_measurements, transition
 
@@ -50,7 +52,10 @@ def test_frame_only_convolution_matches_full_rate():
         np.testing.assert_allclose(got[:, inside], full[:, idx[inside]], rtol=0, atol=1e-10)
 
 
-def test_polyphase_stage_is_the_strided_correlation():
+@pytest.mark.parametrize("chunk", [16384, 7])
+def test_polyphase_stage_is_the_strided_correlation(chunk, monkeypatch):
+    """In one product and in chunks of outputs (as on a long pass)."""
+    monkeypatch.setattr(demod, "_STAGE1_CHUNK", chunk)
     rng = np.random.default_rng(7)
     g = rng.uniform(size=23)
     step, n_out = 4, 50
