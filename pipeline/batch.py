@@ -20,6 +20,7 @@ import sys
 import threading
 import time
 import traceback
+import warnings
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -134,21 +135,36 @@ def _analyze_pass(rec, window, excitation, machine, keep_orders: bool = False):
                         chassis, curves, peaks, indic)
 
 
-def _pass_job(rec, window, excitation, keep_orders: bool):
-    """One pass, as a worker runs it: its analysis (without the excitation,
-    which the caller holds) and the numeric warnings met on the way."""
+def _readings_job(rec, window):
+    """The tracker's readings of one pass, and the warnings met on the way
+    (message, category, file, line), for the caller to raise again."""
+    from . import tracking
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        r = tracking.pass_readings(rec, window)
+    return r, [(w.message, w.category, w.filename, w.lineno) for w in caught]
+
+
+def _pass_job(rec, window, readings, shared, keep_orders: bool):
+    """One pass, as a worker runs it: the excitation tracker's filter on the
+    pass's readings and the file's lag, the pass's analysis, and the numeric
+    warnings met on the way."""
+    from . import tracking
     from .outputs.file_result import PassAnalysis
 
     notes: list[str] = []
     what = (f"{rec.source}: pass {window.index} (t={window.t_start_s:.3f}.."
             f"{window.t_end_s:.3f} s, {rec.iso(window.t_start_s)})")
+    excitation = None
     try:
         with numeric_warnings(notes.append, what):
+            excitation = tracking.track_pass(rec, window, readings, shared)
             pa = _analyze_pass(rec, window, excitation, rec.machine, keep_orders)
     except Exception as err:  # noqa: BLE001 - one pass must not sink the file
         result, _ = failed_pass(rec.source, window, err)
-        pa = PassAnalysis(window, result)
-    return dataclasses.replace(pa, excitation=None), notes
+        pa = PassAnalysis(window, result, excitation=excitation)
+    return pa, notes
 
 
 def _complete_tracks(passes, machine, note, source: str):
@@ -243,7 +259,15 @@ def analyze_file(path: str, machine_file: str | None = None,
     try:
         with numeric_warnings(notes.append, f"{source}: pass finding and excitation tracking"):
             windows = list(segment.split_passes(rec))
-            excitations = list(tracking.track_excitation(rec, windows)) if windows else []
+            # the tracker's per-pass readings, then the file's pickup lag; each
+            # pass's filter runs with the rest of its analysis (_pass_job)
+            readings = []
+            for r, caught in pass_pool.map_passes(_readings_job, [(rec, w) for w in windows],
+                                                  pass_workers):
+                readings.append(r)
+                for w in caught:  # told here, as if met here (numeric_warnings above)
+                    warnings.warn_explicit(*w)
+            shared = tracking.file_lag(readings) if windows else None
     except Exception as err:  # noqa: BLE001 - a defect in a file-wide stage
         return dataclasses.replace(
             _failed(path, rec.sha256, f"{ANALYSIS_FAILED}: {type(err).__name__}: {err}"),
@@ -262,13 +286,12 @@ def analyze_file(path: str, machine_file: str | None = None,
 
     for w in notes:
         noted(None)(w)
-    jobs = [(rec, window, exc, keep_orders) for window, exc in zip(windows, excitations,
-                                                                    strict=True)]
-    for (_, window, exc, _), (pa, pass_notes) in zip(
-            jobs, pass_pool.map_passes(_pass_job, jobs, pass_workers), strict=True):
+    jobs = [(rec, window, r, shared, keep_orders) for window, r in zip(windows, readings,
+                                                                        strict=True)]
+    for window, (pa, pass_notes) in zip(
+            windows, pass_pool.map_passes(_pass_job, jobs, pass_workers), strict=True):
         for text in pass_notes:
             noted(window.t_start_s)(text)
-        pa = dataclasses.replace(pa, excitation=exc)  # not sent back by a worker
         passes.append(pa)
         for w in pa.result.warnings:
             pass_warnings.append(w)
@@ -303,13 +326,12 @@ def analyze_file(path: str, machine_file: str | None = None,
     traces: list[Trace] = [channel_trace(rec.channels[n]) for n in sorted(rec.channels)]
     if rec.speed is not None:
         traces.append(speed_trace(rec.speed))
-    lag = excitations[0] if excitations else None
     return FileResult(
         source=source, path=path, sha256=rec.sha256, status=STATUS_READ, format=rec.format,
         t0_ns=int(rec.t0_ns), duration_s=float(rec.t_end_s),
         machine=_machine_mapping(rec.machine), machine_source=rec.machine_source,
-        pickup_lag_s=None if lag is None else _finite(lag.pickup_lag_s),
-        pickup_lag_std_s=None if lag is None else _finite(lag.pickup_lag_std_s),
+        pickup_lag_s=None if shared is None else _finite(shared.lag_s),
+        pickup_lag_std_s=None if shared is None else _finite(shared.lag_std_s),
         passes=tuple(passes),
         warnings=tuple(str(w) for w in rec.warnings) + tuple(pass_warnings),
         issues=tuple(issues), traces=tuple(traces), spectrograms=tuple(spectrograms),

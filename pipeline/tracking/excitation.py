@@ -29,6 +29,8 @@ smoothed pickup alone is the estimate. In both cases the lag is not estimated
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from scipy.ndimage import (
     binary_closing,
@@ -97,6 +99,68 @@ def _slow(ref: np.ndarray, dt_s: float) -> np.ndarray:
     return ~(maximum_filter1d(fast.astype(np.uint8), k, mode="nearest") > 0)
 
 
+@dataclass(frozen=True)
+class PassReadings:
+    """What the tracker reads from one pass before the file-wide lag: the
+    frame grid (s), the pickup's samples and the drum's phase rate (None
+    without a drum channel or a reference)."""
+
+    t_s: np.ndarray
+    pickup: PickupSamples
+    drum: DrumFrequency | None
+    drum_only: bool
+
+
+@dataclass(frozen=True)
+class FileLag:
+    """The pickup lag and noise shared by a file's passes (:func:`file_lag`)."""
+
+    lag_s: float
+    lag_std_s: float
+    lag_std_used_s: float
+    pickup_var: float
+
+
+def pass_readings(recording: Recording, window: PassWindow,
+                  frame_rate_hz: float = FRAME_RATE_HZ) -> PassReadings:
+    """Step 1 for one pass: its frames, pickup samples and drum phase rate."""
+    drum = recording.channels.get("drum_accel")
+    t = _frames(window, frame_rate_hz)
+    pk = PickupSamples.from_speed(recording.speed, window.t_start_s - 1.0, window.t_end_s + 1.0)
+    ref = pk
+    if pk.t_s.size < 3 and drum is not None:
+        # no pickup: the drum's own spectral line is the reference, and the
+        # drum reading the only measurement (resonance bias not weighted down)
+        ref = drum_reference(drum, window.t_start_s - 1.0, window.t_end_s + 1.0)
+        pk = PickupSamples(np.zeros(0), np.zeros(0))
+    dr = drum_frequency(drum, ref, t) if drum is not None and ref.t_s.size else None
+    return PassReadings(t, pk, dr, ref is not pk)
+
+
+def file_lag(readings: list[PassReadings]) -> FileLag:
+    """Step 2: the pickup lag from every pass with both readings, and the
+    pickup's noise."""
+    with_drum = [r for r in readings if r.drum is not None and not r.drum_only]
+    lag, lag_std, _zeta = estimate_lag([r.drum for r in with_drum],
+                                       [r.pickup for r in with_drum])
+    var_p = pickup_noise_var([r.pickup for r in readings if r.pickup.t_s.size])
+    if np.isfinite(lag_std):
+        lag_std = float(np.hypot(lag_std, LAG_MODEL_STD_S))
+    used = lag_std if np.isfinite(lag_std) else FALLBACK_LAG_STD_S
+    return FileLag(float(lag), float(lag_std), float(used), float(var_p))
+
+
+def track_pass(recording: Recording, window: PassWindow, readings: PassReadings,
+               shared: FileLag, frame_rate_hz: float = FRAME_RATE_HZ,
+               omega_on_rad_s: float = OMEGA_ON_RAD_S, q_jerk: float = Q_JERK) -> Excitation:
+    """Steps 3-4 for one pass: the filter and smoother on its readings."""
+    pk, lag = readings.pickup, shared.lag_s
+    pp = _pulses(recording, readings.t_s, pk, lag)
+    return _track_one(window, readings.t_s, 1.0 / frame_rate_hz, pk, readings.drum, lag,
+                      shared.lag_std_s, shared.lag_std_used_s, shared.pickup_var,
+                      omega_on_rad_s, q_jerk, pp)
+
+
 def track_excitation(
     recording: Recording,
     windows: list[PassWindow],
@@ -105,6 +169,10 @@ def track_excitation(
     q_jerk: float = Q_JERK,
 ) -> list[Excitation]:
     """Track the excitation speed and phase over each pass.
+
+    The composition of :func:`pass_readings` (per pass), :func:`file_lag`
+    (per file) and :func:`track_pass` (per pass), which a caller may also run
+    apart (the passes in parallel).
 
     Parameters
     ----------
@@ -125,36 +193,10 @@ def track_excitation(
         The pickup lag is estimated once from all windows and stored in each;
         ``omega_std_rad_s`` is meaningful only where ``vibrating``.
     """
-    drum = recording.channels.get("drum_accel")
-    dt = 1.0 / frame_rate_hz
-    frames, pickups, drums = [], [], []
-    drum_only = []
-    for w in windows:
-        t = _frames(w, frame_rate_hz)
-        pk = PickupSamples.from_speed(recording.speed, w.t_start_s - 1.0, w.t_end_s + 1.0)
-        ref = pk
-        if pk.t_s.size < 3 and drum is not None:
-            # no pickup: the drum's own spectral line is the reference, and the
-            # drum reading the only measurement (resonance bias not weighted down)
-            ref = drum_reference(drum, w.t_start_s - 1.0, w.t_end_s + 1.0)
-            pk = PickupSamples(np.zeros(0), np.zeros(0))
-        frames.append(t)
-        pickups.append(pk)
-        drum_only.append(ref is not pk)
-        drums.append(drum_frequency(drum, ref, t) if drum is not None and ref.t_s.size else None)
-    with_drum = [(d, p) for d, p, o in zip(drums, pickups, drum_only, strict=True)
-                 if d is not None and not o]
-    lag, lag_std, _zeta = estimate_lag([d for d, _ in with_drum], [p for _, p in with_drum])
-    var_p = pickup_noise_var([p for p in pickups if p.t_s.size])
-    if np.isfinite(lag_std):
-        lag_std = float(np.hypot(lag_std, LAG_MODEL_STD_S))
-    lag_std_used = lag_std if np.isfinite(lag_std) else FALLBACK_LAG_STD_S
-    out = []
-    for w, t, pk, dr in zip(windows, frames, pickups, drums, strict=True):
-        pp = _pulses(recording, t, pk, lag)
-        out.append(_track_one(w, t, dt, pk, dr, lag, lag_std, lag_std_used, var_p,
-                              omega_on_rad_s, q_jerk, pp))
-    return out
+    readings = [pass_readings(recording, w, frame_rate_hz) for w in windows]
+    shared = file_lag(readings)
+    return [track_pass(recording, w, r, shared, frame_rate_hz, omega_on_rad_s, q_jerk)
+            for w, r in zip(windows, readings, strict=True)]
 
 
 def _pulses(recording: Recording, t: np.ndarray, pk: PickupSamples,
