@@ -135,6 +135,26 @@ def _analyze_pass(rec, window, excitation, machine, keep_orders: bool = False):
                         chassis, curves, peaks, indic)
 
 
+def _call(fn, *args):
+    return fn(*args)
+
+
+def _spectrogram_job(rec, name: str):
+    """A channel's spectrogram for the viewer, the numeric warnings met, and
+    the failure in words (None when it was made)."""
+    from . import spectral
+    from .outputs.viewer_data import MAX_IMAGE_COLUMNS
+
+    notes: list[str] = []
+    try:
+        # no more frames than the viewer's image has columns: bounded memory
+        with numeric_warnings(notes.append, f"{rec.source}: {name}: spectrogram"):
+            spec = spectral.spectrogram(rec.channels[name], max_frames=MAX_IMAGE_COLUMNS)
+    except Exception as err:  # noqa: BLE001 - the viewer picture is not worth the file
+        return None, notes, f"{rec.source}: {name}: spectrogram failed: {type(err).__name__}: {err}"
+    return spec, notes, None
+
+
 def _readings_job(rec, window):
     """The tracker's readings of one pass, and the warnings met on the way
     (message, category, file, line), for the caller to raise again."""
@@ -250,9 +270,9 @@ def analyze_file(path: str, machine_file: str | None = None,
     except Exception as err:  # noqa: BLE001 - last resort: one input must not stop the batch
         return _failed(path, _sha_or_empty(path),
                        f"unexpected {type(err).__name__} while reading: {err}")
-    from . import fit, segment, spectral, tracking
+    from . import fit, segment, tracking
     from .outputs.file_result import STATUS_READ, FileResult, Issue, PassAnalysis, Trace
-    from .outputs.viewer_data import MAX_IMAGE_COLUMNS, channel_trace, speed_trace
+    from .outputs.viewer_data import channel_trace, speed_trace
 
     single_threaded_blas()
     source = rec.source
@@ -286,10 +306,14 @@ def analyze_file(path: str, machine_file: str | None = None,
 
     for w in notes:
         noted(None)(w)
-    jobs = [(rec, window, r, shared, keep_orders) for window, r in zip(windows, readings,
-                                                                        strict=True)]
-    for window, (pa, pass_notes) in zip(
-            windows, pass_pool.map_passes(_pass_job, jobs, pass_workers), strict=True):
+    # the passes, then the channels' spectrograms (which need no pass), in one pool
+    jobs = [(_pass_job, rec, window, r, shared, keep_orders)
+            for window, r in zip(windows, readings, strict=True)]
+    names = sorted(rec.channels)
+    jobs += [(_spectrogram_job, rec, name) for name in names]
+    results = pass_pool.map_passes(_call, jobs, pass_workers)
+    for window in windows:
+        pa, pass_notes = next(results)
         for text in pass_notes:
             noted(window.t_start_s)(text)
         passes.append(pa)
@@ -303,16 +327,15 @@ def analyze_file(path: str, machine_file: str | None = None,
             issues.append(Issue(after.window.t_start_s, "WARN", w.splitlines()[0]))
     passes = tracked
     spectrograms = []
-    for name in sorted(rec.channels):
-        try:
-            # no more frames than the viewer's image has columns: bounded memory
-            with numeric_warnings(noted(None), f"{source}: {name}: spectrogram"):
-                spectrograms.append(spectral.spectrogram(rec.channels[name],
-                                                         max_frames=MAX_IMAGE_COLUMNS))
-        except Exception as err:  # noqa: BLE001 - the viewer picture is not worth the file
-            w = f"{source}: {name}: spectrogram failed: {type(err).__name__}: {err}"
-            pass_warnings.append(w)
-            issues.append(Issue(None, "WARN", w))
+    for _name in names:  # in the order submitted
+        spec, spec_notes, failure = next(results)
+        for text in spec_notes:
+            noted(None)(text)
+        if spec is not None:
+            spectrograms.append(spec)
+        else:
+            pass_warnings.append(failure)
+            issues.append(Issue(None, "WARN", failure))
     compaction = None
     if passes:
         try:
