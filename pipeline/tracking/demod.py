@@ -7,7 +7,8 @@ how much of the kernel's weight was valid (``support``). A Gaussian kernel is
 positive (the division never meets a near-zero denominator, unlike a filter
 with negative lobes) and has no side lobes in frequency.
 
-:func:`demodulate` convolves at the full sample rate (FFT);
+:func:`demodulate` evaluates the convolution at the frames alone when they
+are evenly spaced samples apart (else at every sample, by FFT);
 :func:`demodulate_decimated` gives the same low-pass at frames a few samples
 apart as a cascade of two Gaussians, the second at the frame rate.
 """
@@ -17,7 +18,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.signal import oaconvolve, upfirdn
+from scipy import fft as sp_fft
+from scipy.signal import oaconvolve
 
 from ..recording import Channel
 
@@ -115,27 +117,21 @@ def demodulate(
     v = piece.values.astype(float)
     mask = (piece.flags == 0) & np.isfinite(v)
     v = np.where(mask, v, 0.0)
-    mask_f = mask.astype(float)
     theta = theta_of_t(t)
     g, dg = gaussian_kernel(sigma_s, fs)
     # sample index nearest each frame; frames off the piece get no support
     idx = np.rint((t_frames_s - piece.t0_s) * fs).astype(np.int64)
     inside = (idx >= 0) & (idx < t.size)
-    idx_c = np.clip(idx, 0, t.size - 1)
-    den = oaconvolve(mask_f, g, mode="same")[idx_c]
+    den = _filter_at(mask.astype(float)[None, :], g, idx)[0]
     den = np.where(inside, np.clip(den, 0.0, None), 0.0)
-    dden = oaconvolve(mask_f, dg, mode="same")[idx_c] if derivative else None
     safe = np.where(den > 1e-6, den, np.nan)
-    z = np.empty((n_frames, n_ord), dtype=complex)
-    dz = np.empty_like(z) if derivative else None
-    for j, k in enumerate(orders):
-        y = v * np.exp(-1j * float(k) * theta)
-        num = oaconvolve(y, g, mode="same")[idx_c]
-        with np.errstate(invalid="ignore"):
-            z[:, j] = num / safe
-            if derivative:
-                dnum = oaconvolve(y, dg, mode="same")[idx_c]
-                dz[:, j] = (dnum - z[:, j] * dden) / safe
+    y = v[None, :] * np.exp(-1j * np.asarray(orders, float)[:, None] * theta[None, :])
+    with np.errstate(invalid="ignore"):
+        z = (_filter_at(y, g, idx) / safe).T
+        dz = None
+        if derivative:
+            dden = _filter_at(mask.astype(float)[None, :], dg, idx)[0]
+            dz = ((_filter_at(y, dg, idx) - z.T * dden) / safe).T
     z[~inside] = np.nan
     if derivative:
         dz[~inside] = np.nan
@@ -182,24 +178,134 @@ def _kernel(sigma_s: float, rate_hz: float, truncate: float) -> np.ndarray:
     return g / g.sum()
 
 
-def _mix_into(out: np.ndarray, values: np.ndarray, theta: np.ndarray,
+#: Orders mixed through powers of one exponential are multiples of ``1 / _QUARTER``.
+_QUARTER = 4
+#: :class:`OrderMixer` keeps at most this many complex samples (256 MB): a
+#: long pass's exponentials are computed afresh instead.
+_MIXER_KEEP = 16_000_000
+
+
+class OrderMixer:
+    """A phase ``theta(t)`` with its order exponentials kept for one sample grid.
+
+    Channels sampled on the same grid (the three accelerometers of a log) and
+    a second set of orders on it share one phase evaluation and one complex
+    exponential: ``exp(-i m theta / 4)``, ``m = 1, 2, ...``, as successive
+    products with ``exp(-i theta / 4)``.
+
+    Parameters
+    ----------
+    theta_of_t : callable
+        Excitation phase (rad) at times (s).
+    """
+
+    def __init__(self, theta_of_t) -> None:
+        self.theta_of_t = theta_of_t
+        self._key: tuple | None = None
+        self._kept: dict[int, np.ndarray] = {}
+
+    def __call__(self, t_s: np.ndarray) -> np.ndarray:
+        return self.theta_of_t(t_s)
+
+    def powers(self, t0_s: float, rate_hz: float, n: int, wanted: list[int]
+               ) -> dict[int, np.ndarray]:
+        """``exp(-i m theta / 4)`` at ``t0_s + arange(n) / rate_hz`` for each ``m``
+        in ``wanted``."""
+        key = (float(t0_s), float(rate_hz), int(n))
+        if key != self._key:
+            self._key, self._kept = key, {}
+        if all(m in self._kept for m in wanted):
+            return self._kept
+        base = np.exp(-1j / _QUARTER * self.theta_of_t(t0_s + np.arange(n) / rate_hz))
+        out, power = {}, base
+        for m in range(1, max(wanted + list(self._kept)) + 1):
+            if m > 1:
+                power = power * base
+            if m in wanted or m in self._kept:
+                out[m] = power
+        if n * len(out) <= _MIXER_KEEP:
+            self._kept = out
+        return out
+
+
+def _mix_into(out: np.ndarray, values: np.ndarray, theta_of_t, t0_s: float, rate_hz: float,
               orders: tuple[float, ...]) -> None:
-    """``out[j] = values exp(-i k_j theta)``; orders that are multiples of 0.5
-    as successive products with one ``exp(-i theta / 2)`` (one complex
-    exponential for all orders)."""
-    halves = [2.0 * float(k) for k in orders]
-    if not all(h == round(h) and h > 0 for h in halves):
+    """``out[j] = values exp(-i k_j theta)`` at the samples ``t0_s + arange(n) /
+    rate_hz``; orders that are multiples of 0.25 from :class:`OrderMixer`'s
+    powers of one exponential."""
+    quarters = [_QUARTER * float(k) for k in orders]
+    if not all(q == round(q) and q > 0 for q in quarters):
+        theta = theta_of_t(t0_s + np.arange(values.size) / rate_hz)
         for j, k in enumerate(orders):
             np.multiply(values, np.exp(-1j * float(k) * theta), out=out[j])
         return
-    base = np.exp(-0.5j * theta)
-    power = values * base  # values exp(-i m theta / 2), m = 1, 2, ...
-    wanted = {int(round(h)): j for j, h in enumerate(halves)}
-    for m in range(1, max(wanted) + 1):
-        if m > 1:
-            power *= base
-        if m in wanted:
-            out[wanted[m]] = power
+    mixer = theta_of_t if isinstance(theta_of_t, OrderMixer) else OrderMixer(theta_of_t)
+    m = [int(round(q)) for q in quarters]
+    powers = mixer.powers(t0_s, rate_hz, values.size, m)
+    for j, mj in enumerate(m):
+        np.multiply(values, powers[mj], out=out[j])
+
+
+def _stage1_width(n_taps: int, step: int, n_out: int) -> int:
+    """Samples :func:`_stage1` reads for ``n_out`` outputs (a multiple of ``step``)."""
+    return (n_out + -(-n_taps // step) - 1) * step
+
+
+#: Outputs of :func:`_stage1` per matrix product: bounds its working memory
+#: (``len(g) / step`` products per output) on a long pass.
+_STAGE1_CHUNK = 16384
+
+
+def _stage1(x: np.ndarray, g: np.ndarray, step: int, n_out: int) -> np.ndarray:
+    """``y[:, m] = sum_u g[u] x[:, m step + u]`` for ``m < n_out``, polyphase.
+
+    With ``g`` cut into blocks of ``step`` taps, ``G[p, s] = g[p step + s]``,
+    and ``x`` (rows of :func:`_stage1_width` samples, zero beyond the data)
+    into blocks, ``X[:, b, s] = x[:, b step + s]``: ``y[:, m] = sum_p (X
+    G^T)[:, m + p, p]``, one matrix product for all rows (per chunk of
+    outputs), then ``ceil(len(g) / step)`` shifted sums.
+    """
+    n_blocks = -(-g.size // step)
+    G = np.zeros(n_blocks * step)
+    G[:g.size] = g
+    G = G.reshape(n_blocks, step).T.astype(x.dtype)
+    y = np.empty((x.shape[0], n_out), dtype=x.dtype)
+    for c0 in range(0, n_out, _STAGE1_CHUNK):
+        c1 = min(n_out, c0 + _STAGE1_CHUNK)
+        block = x[:, c0 * step:(c1 + n_blocks - 1) * step]
+        M = block.reshape(x.shape[0], -1, step) @ G
+        part = M[:, :c1 - c0, 0].copy()
+        for p in range(1, n_blocks):
+            part += M[:, p:p + c1 - c0, p]
+        y[:, c0:c1] = part
+    return y
+
+
+def _stage2(x: np.ndarray, g: np.ndarray) -> np.ndarray:
+    """The valid part of ``x`` (rows) convolved with the symmetric ``g``, by FFT."""
+    n_valid = x.shape[1] - g.size + 1
+    size = sp_fft.next_fast_len(x.shape[1], real=False)
+    gf = sp_fft.fft(g, size)
+    y = sp_fft.ifft(sp_fft.fft(x, size, axis=1) * gf[None, :], axis=1)
+    return y[:, g.size - 1:g.size - 1 + n_valid]
+
+
+def _filter_at(rows: np.ndarray, kernel: np.ndarray, idx: np.ndarray) -> np.ndarray:
+    """Each row convolved with ``kernel`` (centred, odd length) at the samples
+    ``idx``, zero beyond the row: by :func:`_stage1` at those samples alone
+    when they are evenly spaced, else by FFT at every sample."""
+    half = kernel.size // 2
+    d = np.diff(idx)
+    if idx.size < 2 or d[0] < 2 or np.any(d != d[0]):
+        full = oaconvolve(rows, kernel[None, :], mode="same", axes=1)
+        return full[:, np.clip(idx, 0, rows.shape[1] - 1)]
+    step = int(d[0])
+    x = np.zeros((rows.shape[0], _stage1_width(kernel.size, step, idx.size)), rows.dtype)
+    base = int(idx[0]) - half
+    a, b = max(0, base), min(rows.shape[1], base + x.shape[1])
+    if b > a:
+        x[:, a - base:b - base] = rows[:, a:b]
+    return _stage1(x, kernel[::-1], step, idx.size)
 
 
 def demodulate_decimated(
@@ -225,7 +331,9 @@ def demodulate_decimated(
 
     Parameters and result as for :func:`demodulate` (``dz_dt`` is None); where
     the frames are not evenly spaced samples apart (see
-    :func:`decimation_factor`) it is :func:`demodulate` itself.
+    :func:`decimation_factor`) it is :func:`demodulate` itself. An
+    :class:`OrderMixer` as ``theta_of_t`` shares its exponentials between calls
+    on the same samples.
     """
     fs = channel.rate_hz
     t_frames_s = np.asarray(t_frames_s, dtype=float)
@@ -242,34 +350,29 @@ def demodulate_decimated(
     g1 = _kernel(sigma1, fs, _CASCADE_TRUNCATE)
     g2 = _kernel(float(np.sqrt(sigma_s**2 - sigma1**2)), fs / step, _CASCADE_TRUNCATE)
     h1, h2 = g1.size // 2, g2.size // 2
-    # Stage 1 at the centres c_m = idx[0] + (m - h2) step, m < n_out. On the
-    # span x[i] = sample[i + base] it is sum_u g1[u] x[m step + u], which is
-    # upfirdn's (g1 * x)[m step + 2 h1] (g1 is symmetric); r leading zeros put
-    # 2 h1 + r = k0 step on upfirdn's output grid. Samples beyond the piece
-    # are zeros with zero mask, as in the single-kernel convolution.
+    # Stage 1 at the centres c_m = idx[0] + (m - h2) step, m < n_out: on the
+    # span x[i] = sample[i + base] it is sum_u g1[u] x[m step + u]. Samples
+    # beyond the piece are zeros with zero mask, as in the single-kernel
+    # convolution.
     n = piece.values.size
     n_out = n_frames + 2 * h2
     base = int(idx[0]) - h2 * step - h1
-    r = (-2 * h1) % step
     span = (n_out - 1) * step + 2 * h1 + 1
     a, b = max(0, base), min(n, base + span)
-    rows = np.zeros((n_ord + 1, r + span), dtype=complex)  # orders, then the mask
+    # orders, then the mask; zeros up to the width the polyphase stage reads
+    rows = np.zeros((n_ord + 1, _stage1_width(g1.size, step, n_out)), dtype=complex)
     if b > a:
         v = piece.values[a:b].astype(float)
         mask = (piece.flags[a:b] == 0) & np.isfinite(v)
-        sl = slice(r + a - base, r + b - base)
-        theta = theta_of_t(piece.t0_s + np.arange(a, b) / fs)
-        _mix_into(rows[:n_ord, sl], np.where(mask, v, 0.0), theta, orders)
+        sl = slice(a - base, b - base)
+        _mix_into(rows[:n_ord, sl], np.where(mask, v, 0.0), theta_of_t, piece.t0_s + a / fs,
+                  fs, orders)
         rows[n_ord, sl] = mask
-    k0 = (2 * h1 + r) // step
-    # complex rows as (re, im) pairs: upfirdn's real path is the fast one
-    pairs = rows.view(float).reshape(n_ord + 1, r + span, 2)
-    s1 = upfirdn(g1, pairs, down=step, axis=1)[:, k0:k0 + n_out, :]
-    s2 = oaconvolve(s1, g2[None, :, None], mode="valid", axes=1)
+    s2 = _stage2(_stage1(rows, g1, step, n_out), g2)
     inside = (idx >= 0) & (idx < n)
-    den = np.where(inside, np.clip(s2[n_ord, :, 0], 0.0, None), 0.0)
+    den = np.where(inside, np.clip(s2[n_ord].real, 0.0, None), 0.0)
     safe = np.where(den > 1e-6, den, np.nan)
     with np.errstate(invalid="ignore"):
-        z = (s2[:n_ord, :, 0] + 1j * s2[:n_ord, :, 1]).T / safe[:, None]
+        z = s2[:n_ord].T / safe[:, None]
     z[~inside] = np.nan
     return Demodulated(z, None, den)
