@@ -216,7 +216,8 @@ def analyze_file(path: str, machine_file: str | None = None,
                        f"unexpected {type(err).__name__} while reading: {err}")
     from . import fit, segment, spectral, tracking
     from .outputs.file_result import STATUS_READ, FileResult, Issue, PassAnalysis, Trace
-    from .outputs.viewer_data import MAX_IMAGE_COLUMNS, channel_trace, speed_trace
+    from .outputs.viewer_data import (ANIMATION_RATE_HZ, MAX_IMAGE_COLUMNS, VIEWS_KEY,
+                                      animation_rate, channel_trace, slim_pass, speed_trace)
 
     single_threaded_blas()
     source = rec.source
@@ -242,6 +243,11 @@ def analyze_file(path: str, machine_file: str | None = None,
 
     for w in notes:
         noted(None)(w)
+    # each pass reduced to what the outputs draw once analysed: its frame-rate
+    # chassis motion and indicators would grow with the log to the end of the file
+    views = []
+    total_s = sum(w.duration_s for w in windows)
+    rate = animation_rate(total_s) if total_s > 0 else ANIMATION_RATE_HZ
     for window, exc in zip(windows, excitations, strict=True):
         what = (f"{source}: pass {window.index} (t={window.t_start_s:.3f}..{window.t_end_s:.3f} "
                 f"s, {rec.iso(window.t_start_s)})")
@@ -251,6 +257,8 @@ def analyze_file(path: str, machine_file: str | None = None,
         except Exception as err:  # noqa: BLE001 - one pass must not sink the file
             result, warning = failed_pass(source, window, err)
             pa = PassAnalysis(window, result, excitation=exc)
+        pa, view = slim_pass(pa, rate, keep=keep_orders)
+        views.append(view)
         passes.append(pa)
         for w in pa.result.warnings:
             pass_warnings.append(w)
@@ -296,6 +304,7 @@ def analyze_file(path: str, machine_file: str | None = None,
         warnings=tuple(str(w) for w in rec.warnings) + tuple(pass_warnings),
         issues=tuple(issues), traces=tuple(traces), spectrograms=tuple(spectrograms),
         compaction=compaction, processing=tuple(rec.processing), lot_map=lot_map,
+        extra={VIEWS_KEY: tuple(views)},
     )
 
 

@@ -35,15 +35,20 @@ from .rerun_response import pass_columns, response_plot_strips, response_series
 from .rerun_sink import _fd_dir, _PipeCopy
 from .rerun_track import log_track
 from .response_envelopes import sweep_envelopes
-from .viewer_data import nice_factor, order1_motion, roller_drawing, spectrogram_image, to_pixels
+from .viewer_data import (
+    AMPLITUDES,
+    ANIMATION_RATE_HZ,  # noqa: F401 - re-exported: where the recording's constants were
+    MAX_ANIMATION_FRAMES,  # noqa: F401
+    SERIES_BUCKETS_HZ,  # noqa: F401
+    VIEWS_KEY,
+    file_views,
+    nice_factor,
+    roller_drawing,
+    spectrogram_image,
+    thin_minmax,
+    to_pixels,
+)
 
-#: The one timeline: what it holds, in its name (a duration, seconds).
-ANIMATION_RATE_HZ = 60.0
-#: Upper bound on animation frames per file (lower rate for long logs).
-MAX_ANIMATION_FRAMES = 40_000
-#: Buckets per second of the per-pass series (speed, amplitudes, indicators),
-#: each drawn by its minimum and maximum.
-SERIES_BUCKETS_HZ = 10.0
 #: Rows per ``send_columns`` call of a scalar series.
 SEND_ROWS = 1 << 16
 #: Orders drawn over the spectrograms.
@@ -83,42 +88,16 @@ def _series(rec: rr.RecordingStream, path: str, t_s: np.ndarray, values: np.ndar
         rec.flush()
 
 
-def thin_minmax(t_s: np.ndarray, values: np.ndarray,
-                buckets_hz: float = SERIES_BUCKETS_HZ) -> tuple[np.ndarray, np.ndarray]:
-    """A frame-rate series cut into ``1 / buckets_hz`` buckets, each kept as its
-    smallest and largest value (at their own times), in time order.
-
-    Smooth series (speed, amplitudes, indicators) draw the same line, and no
-    short event (a lift-off frame, a spike) is lost; a bucket of NaN keeps one
-    NaN, so gaps stay gaps. At 100 Hz frames and 10 buckets/s this is a
-    fifth of the points (and of the ``.rrd`` and the memory to log it).
-    """
-    t = np.asarray(t_s, float)
-    v = np.asarray(values, float)
-    n = t.size
-    if n < 3:
-        return t, v
-    step = int(round(1.0 / (buckets_hz * float(np.median(np.diff(t))))))
-    if step <= 2 or n < 2 * step:
-        return t, v
-    m = n // step * step
-    vb = v[:m].reshape(-1, step)
-    finite = np.isfinite(vb)
-    base = np.arange(vb.shape[0]) * step
-    lo = base + np.argmin(np.where(finite, vb, np.inf), axis=1)
-    hi = base + np.argmax(np.where(finite, vb, -np.inf), axis=1)
-    idx = np.unique(np.concatenate([lo, hi, np.arange(m, n), [n - 1]]))  # the end kept
-    return t[idx], v[idx]
-
-
-def _concat(parts: list[tuple[np.ndarray, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
-    """Concatenate per-pass (t, v) pieces, each thinned (:func:`thin_minmax`),
-    with a NaN between passes (a gap in the line)."""
+def _concat(parts: list[tuple[np.ndarray, np.ndarray]],
+            thinned: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """Concatenate per-pass (t, v) pieces, each thinned (:func:`thin_minmax`)
+    unless ``thinned`` already, with a NaN between passes (a gap in the line)."""
     ts, vs = [], []
     for t, v in parts:
         if np.asarray(t).size == 0:
             continue
-        t, v = thin_minmax(t, v)
+        if not thinned:
+            t, v = thin_minmax(t, v)
         ts += [t, np.array([t[-1] + 1e-6])]
         vs += [v, np.array([np.nan])]
     if not ts:
@@ -145,23 +124,19 @@ def _log_signals(rec: rr.RecordingStream, fr: FileResult) -> None:
         _series(rec, f"/speed/{key}", t, v, name, color, 2.0 if sign == 0 else 0.8)
 
 
-def _log_orders(rec: rr.RecordingStream, fr: FileResult) -> None:
-    ch = [p.chassis for p in fr.passes if p.chassis is not None]
-    for key, attr, scale, name, color in (
-            ("drum_x1_mm", "x1_m", 1e3, "drum x1 order 1 (mm)", COLORS["drum_accel"]),
-            ("chassis_x_mm", "x_m", 1e3, "chassis x order 1 (mm)", COLORS["frame_front_accel"]),
-            ("chassis_phi_mrad", "phi_rad", 1e3, "chassis φ order 1 (mrad)",
-             COLORS["frame_rear_accel"])):
-        parts = [(c.t_s, np.abs(getattr(c, attr)) * scale) for c in ch
-                 if getattr(c, attr) is not None]
-        t, v = _concat(parts)
-        _series(rec, f"/amplitude/{key}", t, v, name, color, 1.5)
-    ind = [p.indicators for p in fr.passes if p.indicators is not None]
+def _log_orders(rec: rr.RecordingStream, views: list) -> None:
+    names = {"drum_x1_mm": ("drum x1 order 1 (mm)", COLORS["drum_accel"]),
+             "chassis_x_mm": ("chassis x order 1 (mm)", COLORS["frame_front_accel"]),
+             "chassis_phi_mrad": ("chassis φ order 1 (mrad)", COLORS["frame_rear_accel"])}
+    for key, _, _ in AMPLITUDES:
+        t, v = _concat([w.amplitudes[key] for w in views if key in w.amplitudes], thinned=True)
+        _series(rec, f"/amplitude/{key}", t, v, *names[key], 1.5)
+    ind = [w.indicators for w in views if w.indicators]
     for key, name, color in (("cmv", "CMV", (200, 80, 40)), ("rmv", "RMV", (120, 60, 160)),
                              ("ccv", "CCV", (40, 140, 140))):
-        t, v = _concat([(i.t_s, getattr(i, key)) for i in ind])
+        t, v = _concat([i[key] for i in ind], thinned=True)
         _series(rec, f"/indicators/{key}", t, v, name, color, 1.5)
-    t, v = _concat([(i.t_s, np.asarray(i.liftoff, float)) for i in ind])
+    t, v = _concat([i["liftoff"] for i in ind], thinned=True)
     _series(rec, "/indicators/liftoff", t, v, "lift-off (1 = contact lost)", (0, 0, 0), 2.0)
 
 
@@ -244,14 +219,13 @@ def _log_spectrograms(rec: rr.RecordingStream, fr: FileResult) -> None:
                 radii=radius), static=True)
 
 
-def _log_animation(rec: rr.RecordingStream, fr: FileResult) -> None:
-    parts = [p for p in fr.passes if p.chassis is not None and p.excitation is not None]
-    total_s = sum(p.window.duration_s for p in parts)
+def _log_animation(rec: rr.RecordingStream, fr: FileResult, views: list) -> None:
+    parts = [w for w in views if w.animated]
+    total_s = sum(p.window.duration_s for p, w in zip(fr.passes, views, strict=True)
+                  if w.animated)
     if not parts or total_s <= 0:
         return
-    rate = min(ANIMATION_RATE_HZ, MAX_ANIMATION_FRAMES / total_s)
-    peak = max(float(np.nanmax(np.abs(p.chassis.x1_m), initial=0.0)) for p in parts)
-    factor = nice_factor(peak)
+    factor = nice_factor(max(w.peak_x1_m for w in parts))
     m = fr.machine or {}
     a_m, b_m = float(m.get("a_m", 1.0)), float(m.get("b_m", 2.0))
     caption = (f"Roller side view, drum at the right. Order-1 motion measured, "
@@ -265,16 +239,10 @@ def _log_animation(rec: rr.RecordingStream, fr: FileResult) -> None:
              "mount": (COLORS["frame_front_accel"], "mounts k2"),
              "tyre": (COLORS["frame_rear_accel"], "tyres k3"),
              "eccentric": (COLORS["omega"], "eccentric angle")}
-    for p in parts:
-        e, c = p.excitation, p.chassis
-        lo, hi = max(p.window.t_start_s, e.t_s[0]), min(p.window.t_end_s, e.t_s[-1])
-        t = np.arange(lo, hi, 1.0 / rate)
-        if t.size < 2:
+    for w in parts:
+        if w.motion is None:
             continue
-        theta = e.theta_at(t)
-        on = np.interp(t, e.t_s, e.vibrating.astype(float)) > 0.5
-        x1, x, phi = (np.where(on, order1_motion(c.t_s, a, t, theta), 0.0)
-                      for a in (c.x1_m, c.x_m, c.phi_rad))
+        t, x1, x, phi, theta = w.motion
         shapes = roller_drawing(x1, x, phi, theta, a_m, b_m, factor)
         for name, pts in shapes.items():
             rec.send_columns(f"/roller/{name}", indexes=_times(t),
@@ -330,14 +298,15 @@ def _log_all(rec: rr.RecordingStream, fr: FileResult) -> None:
     if fr.t0_ns:
         rec.send_recording_start_time_nanos(int(fr.t0_ns))
     rec.log("/", rr.TextDocument(f"{fr.source} (sha256 {fr.sha256})"), static=True)
+    views = file_views(fr.passes, fr.extra.get(VIEWS_KEY))
     _log_signals(rec, fr)
-    _log_orders(rec, fr)
+    _log_orders(rec, views)
     _log_response(rec, fr)
     _log_compaction(rec, fr)
     _log_passes(rec, fr)
     log_track(rec, fr)
     _log_spectrograms(rec, fr)
-    _log_animation(rec, fr)
+    _log_animation(rec, fr, views)
     if fr.lot_map is not None:
         log_map(rec, fr.lot_map, TIMELINE)
     _log_text(rec, fr)

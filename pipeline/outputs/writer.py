@@ -32,6 +32,7 @@ from .report import file_section, write_report
 from .summary import input_entry, summary_doc, write_summary
 from .tables import pass_row, write_tables
 from .track_table import track_columns, write_track_tables
+from .viewer_data import without_views
 
 __all__ = ["OutputError", "finish_input", "finish_run", "prepare_out_dir", "resumed"]
 
@@ -98,6 +99,7 @@ def finish_input(out_dir: str | os.PathLike, fr: FileResult, stem: str,
     """
     rrd = f"{stem}.rrd"
     _write_rrd(Path(out_dir) / rrd, fr)
+    fr = without_views(fr)  # drawn: the summary and report have no use for them
     rows = [_plain_row(pass_row(p.result, fr.t0_ns)) for p in fr.passes]
     record = {"entry": input_entry(fr, rrd), "rows": rows, "rrd": rrd,
               "track": track_columns(fr),
