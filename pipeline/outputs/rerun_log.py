@@ -51,6 +51,8 @@ from .viewer_data import (
 
 #: Rows per ``send_columns`` call of a scalar series.
 SEND_ROWS = 1 << 16
+#: Frames per ``send_columns`` call of a roller shape.
+ANIMATION_ROWS = 1 << 12
 #: Orders drawn over the spectrograms.
 OVERLAY_ORDERS = (0.5, 1.0, 2.0, 3.0)
 #: Rerun's 2D views draw y downwards; the roller sketch is drawn y up.
@@ -239,17 +241,23 @@ def _log_animation(rec: rr.RecordingStream, fr: FileResult, views: list) -> None
              "mount": (COLORS["frame_front_accel"], "mounts k2"),
              "tyre": (COLORS["frame_rear_accel"], "tyres k3"),
              "eccentric": (COLORS["omega"], "eccentric angle")}
-    for w in parts:
-        if w.motion is None:
-            continue
-        t, x1, x, phi, theta = w.motion
-        shapes = roller_drawing(x1, x, phi, theta, a_m, b_m, factor)
-        for name, pts in shapes.items():
-            rec.send_columns(f"/roller/{name}", indexes=_times(t),
-                             # one (frames, points, 2) array: rerun's numpy path
-                             # converts it at once, a list strip by strip
-                             columns=rr.LineStrips2D.columns(strips=np.ascontiguousarray(
-                                 pts * FLIP_Y, dtype=np.float32)))
+    # float32, as logged, to hold the whole file's drawing at once (~18 MB at most)
+    drawn = [(w.motion[0], {name: np.asarray(pts * FLIP_Y, dtype=np.float32) for name, pts
+                            in roller_drawing(*w.motion[1:], a_m, b_m, factor).items()})
+             for w in parts if w.motion is not None]
+    if drawn:
+        t = np.concatenate([t for t, _ in drawn])
+        for name in drawn[0][1]:
+            # a few calls per shape for the whole file (one per pass and shape cost
+            # most of the animation's time), each a (frames, points, 2) array
+            # (rerun's numpy path converts it at once, a list strip by strip)
+            # and flushed: rerun's copies of the whole animation at once are ~70 MB
+            pts = np.concatenate([shapes[name] for _, shapes in drawn])
+            for i in range(0, t.size, ANIMATION_ROWS):
+                rec.send_columns(f"/roller/{name}", indexes=_times(t[i:i + ANIMATION_ROWS]),
+                                 columns=rr.LineStrips2D.columns(
+                                     strips=pts[i:i + ANIMATION_ROWS]))
+                rec.flush()
     for name, (color, _) in style.items():
         rec.log(f"/roller/{name}", rr.LineStrips2D.from_fields(
             colors=[color], radii=0.02 if name != "drum" else 0.03), static=True)
