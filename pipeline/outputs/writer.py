@@ -16,7 +16,6 @@ run reaches its first input before the tables' and the report's imports.
 from __future__ import annotations
 
 import os
-import warnings
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -41,21 +40,34 @@ def _plain_row(row: dict[str, object]) -> dict[str, object]:
     return {k: (v.item() if isinstance(v, np.generic) else v) for k, v in row.items()}
 
 
+#: What a Rerun recording file starts with, and what its footer ends with
+#: (followed by the footer's 4-byte version).
+RRD_MAGIC = b"RRF2"
+RRD_FOOTER_END = b"RRF2FOOT"
+
+
 def _rrd_complete(path: Path) -> bool:
-    """Whether the recording at ``path`` is whole: it opens and has its footer.
+    """Whether the recording at ``path`` is whole: Rerun's header at the start,
+    the end of its footer at the end.
 
     Every byte is written by :mod:`.rerun_log` itself, so a failed write is an
     ``OSError`` before this check; the check guards against a stream Rerun did
-    not finish (a cut file has no footer, which Rerun's reader warns about).
+    not finish (a cut file has no footer, which Rerun writes last, on
+    ``disconnect``). Only those bytes are read: opening the recording with
+    Rerun's reader decodes all of it, and Rerun's allocator keeps that memory
+    (about 70 MB for a 3-hour log's recording).
     """
-    import rerun as rr
-
+    tail = len(RRD_FOOTER_END) + 4
     try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("error")
-            return bool(rr.chunk.RrdReader(str(path)).recordings())
-    except Exception:  # noqa: BLE001 - any failure to open means not whole
+        with open(path, "rb") as fh:
+            head = fh.read(len(RRD_MAGIC))
+            if fh.seek(0, os.SEEK_END) < len(RRD_MAGIC) + tail:
+                return False
+            fh.seek(-tail, os.SEEK_END)
+            end = fh.read(tail)
+    except OSError:
         return False
+    return head == RRD_MAGIC and end.startswith(RRD_FOOTER_END)
 
 
 def _write_rrd(path: Path, fr: FileResult) -> None:
