@@ -334,3 +334,32 @@ def test_time_series_views_open_on_their_own_recording():
     axis = _series("/accel", "accelerations").properties["TimeAxis"]
     assert axis.view_range.as_arrow_array().to_pylist() == [{"start": None, "end": None}]
     assert axis.link.as_arrow_array().to_pylist() == [1]  # independent of the global axis
+
+
+def _rows(path, entity):
+    """An entity's rows as text (NaN equal to NaN), sorted, Rerun's row ids left out."""
+    tables = read_entity(path, entity)
+    keys = sorted(k for k in tables if "RowId" not in k)
+    return sorted(map(repr, zip(*(tables[k] for k in keys), strict=True)))
+
+
+def test_passes_slimmed_during_the_analysis_draw_the_same(tmp_path, file_result):
+    """The analysis keeps each pass's view and drops its chassis motion and
+    indicators (:func:`pipeline.outputs.viewer_data.slim_pass`): the recording
+    draws the same series and animation as from the whole passes."""
+    import dataclasses
+
+    from pipeline.outputs.viewer_data import VIEWS_KEY, animation_rate, slim_pass
+
+    rate = animation_rate(sum(p.window.duration_s for p in file_result.passes))
+    slim, views = zip(*(slim_pass(p, rate) for p in file_result.passes), strict=True)
+    assert all(p.chassis is None and p.indicators is None for p in slim)
+    slimmed = dataclasses.replace(file_result, passes=tuple(slim),
+                                  extra={**file_result.extra, VIEWS_KEY: tuple(views)})
+    whole, thin = tmp_path / "whole.rrd", tmp_path / "slim.rrd"
+    write_rrd(whole, file_result)
+    write_rrd(thin, slimmed)
+    for entity in ("/amplitude/drum_x1_mm", "/amplitude/chassis_phi_mrad", "/indicators/cmv",
+                   "/indicators/liftoff", "/roller/drum", "/roller/eccentric"):
+        assert _rows(thin, entity) == _rows(whole, entity), entity
+    assert _rows(whole, "/roller/drum")  # the animation is there at all

@@ -94,3 +94,19 @@ def test_rrd_rewrite_failure_keeps_the_earlier_files(tmp_path, file_result, monk
     err = run_bounded(writer.finish_input, tmp_path, file_result, "synthetic")
     assert isinstance(err, writer.OutputError) and "No space left on device" in str(err)
     assert {p: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()} == before
+
+
+def test_a_recording_cut_short_is_not_complete(tmp_path, file_result):
+    """The completeness check reads Rerun's header and the end of its footer."""
+    from pipeline.outputs.rerun_log import write_rrd
+    from pipeline.outputs.writer import _rrd_complete
+
+    whole = tmp_path / "whole.rrd"
+    write_rrd(whole, file_result)
+    assert _rrd_complete(whole)
+    data = whole.read_bytes()
+    for cut in (data[:-1], data[: len(data) // 2], data[:4], b""):
+        part = tmp_path / "cut.rrd"
+        part.write_bytes(cut)
+        assert not _rrd_complete(part)
+    assert not _rrd_complete(tmp_path / "missing.rrd")
