@@ -179,8 +179,10 @@ def analyze_file(path: str, machine_file: str | None = None,
         ``--machine FILE`` (or ``paper``); wins over the file beside the log
         and the log's metadata.
     keep_orders : bool
-        Keep each pass's order amplitudes in its :class:`PassAnalysis`
-        (dropped by default to bound memory).
+        Keep each pass's order amplitudes, chassis motion and indicators in
+        its :class:`PassAnalysis` (dropped by default to bound memory; the
+        recording draws the pass's view,
+        :class:`~pipeline.outputs.viewer_data.PassView`).
     input_file : str or None
         ``--input FILE``: the input mapping for logs not written to the contract.
     map_options : dict or None
