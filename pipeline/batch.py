@@ -335,7 +335,7 @@ def _run_local(tasks, machine, workers: int, input_file=None, map_options=None):
         futs = {ex.submit(analyze_file, path, machine, input_file=input_file,
                           map_options=map_options): (i, path) for i, path in tasks}
         for fut in as_completed(futs):
-            i, path = futs[fut]
+            i, path = futs.pop(fut)  # the future holds its result: let it go
             try:
                 yield i, fut.result()
             except Exception as err:  # noqa: BLE001 - a dead worker fails its input only
@@ -528,6 +528,9 @@ def _run_analyze(args, found: discovery.Inputs, quiet: bool) -> int:
                 break
             n_passes += len(fr.passes)
             say.finished(records[i]["entry"], Path(inputs[i]).name, n_passes)
+            # the next input is analysed, and the end-of-run files are written,
+            # without this one's analysis held (hundreds of MB for a long log)
+            del fr
     except KeyboardInterrupt:
         interrupted = True
     finally:
