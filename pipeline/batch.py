@@ -218,8 +218,15 @@ def analyze_file(path: str, machine_file: str | None = None,
                        f"unexpected {type(err).__name__} while reading: {err}")
     from . import fit, segment, spectral, tracking
     from .outputs.file_result import STATUS_READ, FileResult, Issue, PassAnalysis, Trace
-    from .outputs.viewer_data import (ANIMATION_RATE_HZ, MAX_IMAGE_COLUMNS, VIEWS_KEY,
-                                      animation_rate, channel_trace, slim_pass, speed_trace)
+    from .outputs.viewer_data import (
+        ANIMATION_RATE_HZ,
+        MAX_IMAGE_COLUMNS,
+        VIEWS_KEY,
+        animation_rate,
+        channel_trace,
+        slim_pass,
+        speed_trace,
+    )
 
     single_threaded_blas()
     source = rec.source
