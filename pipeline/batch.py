@@ -166,12 +166,14 @@ def _readings_job(rec, window):
     return r, [(w.message, w.category, w.filename, w.lineno) for w in caught]
 
 
-def _pass_job(rec, window, readings, shared, keep_orders: bool):
+def _pass_job(rec, window, readings, shared, rate_hz: float, keep_orders: bool):
     """One pass, as a worker runs it: the excitation tracker's filter on the
-    pass's readings and the file's lag, the pass's analysis, and the numeric
-    warnings met on the way."""
+    pass's readings and the file's lag, the pass's analysis reduced to what
+    the outputs draw (:func:`pipeline.outputs.viewer_data.slim_pass`, the
+    animation at ``rate_hz``), its view, and the numeric warnings met on the way."""
     from . import tracking
     from .outputs.file_result import PassAnalysis
+    from .outputs.viewer_data import slim_pass
 
     notes: list[str] = []
     what = (f"{rec.source}: pass {window.index} (t={window.t_start_s:.3f}.."
@@ -184,7 +186,8 @@ def _pass_job(rec, window, readings, shared, keep_orders: bool):
     except Exception as err:  # noqa: BLE001 - one pass must not sink the file
         result, _ = failed_pass(rec.source, window, err)
         pa = PassAnalysis(window, result, excitation=excitation)
-    return pa, notes
+    pa, view = slim_pass(pa, rate_hz, keep=keep_orders)
+    return pa, view, notes
 
 
 def _complete_tracks(passes, machine, note, source: str):
@@ -232,8 +235,10 @@ def analyze_file(path: str, machine_file: str | None = None,
         ``--machine FILE`` (or ``paper``); wins over the file beside the log
         and the log's metadata.
     keep_orders : bool
-        Keep each pass's order amplitudes in its :class:`PassAnalysis`
-        (dropped by default to bound memory).
+        Keep each pass's order amplitudes, chassis motion and indicators in
+        its :class:`PassAnalysis` (dropped by default to bound memory; the
+        recording draws the pass's view,
+        :class:`~pipeline.outputs.viewer_data.PassView`).
     input_file : str or None
         ``--input FILE``: the input mapping for logs not written to the contract.
     map_options : dict or None
@@ -272,7 +277,13 @@ def analyze_file(path: str, machine_file: str | None = None,
                        f"unexpected {type(err).__name__} while reading: {err}")
     from . import fit, segment, tracking
     from .outputs.file_result import STATUS_READ, FileResult, Issue, PassAnalysis, Trace
-    from .outputs.viewer_data import channel_trace, speed_trace
+    from .outputs.viewer_data import (
+        ANIMATION_RATE_HZ,
+        VIEWS_KEY,
+        animation_rate,
+        channel_trace,
+        speed_trace,
+    )
 
     single_threaded_blas()
     source = rec.source
@@ -306,16 +317,22 @@ def analyze_file(path: str, machine_file: str | None = None,
 
     for w in notes:
         noted(None)(w)
+    # each pass reduced to what the outputs draw once analysed (in its worker):
+    # its frame-rate chassis motion and indicators would grow with the log
+    views = []
+    total_s = sum(w.duration_s for w in windows)
+    rate = animation_rate(total_s) if total_s > 0 else ANIMATION_RATE_HZ
     # the passes, then the channels' spectrograms (which need no pass), in one pool
-    jobs = [(_pass_job, rec, window, r, shared, keep_orders)
+    jobs = [(_pass_job, rec, window, r, shared, rate, keep_orders)
             for window, r in zip(windows, readings, strict=True)]
     names = sorted(rec.channels)
     jobs += [(_spectrogram_job, rec, name) for name in names]
     results = pass_pool.map_passes(_call, jobs, pass_workers)
     for window in windows:
-        pa, pass_notes = next(results)
+        pa, view, pass_notes = next(results)
         for text in pass_notes:
             noted(window.t_start_s)(text)
+        views.append(view)
         passes.append(pa)
         for w in pa.result.warnings:
             pass_warnings.append(w)
@@ -359,6 +376,7 @@ def analyze_file(path: str, machine_file: str | None = None,
         warnings=tuple(str(w) for w in rec.warnings) + tuple(pass_warnings),
         issues=tuple(issues), traces=tuple(traces), spectrograms=tuple(spectrograms),
         compaction=compaction, processing=tuple(rec.processing), lot_map=lot_map,
+        extra={VIEWS_KEY: tuple(views)},
     )
 
 
@@ -388,7 +406,7 @@ def _run_local(tasks, machine, workers: int, input_file=None, map_options=None):
         futs = {ex.submit(analyze_file, path, machine, input_file=input_file,
                           map_options=map_options): (i, path) for i, path in tasks}
         for fut in as_completed(futs):
-            i, path = futs[fut]
+            i, path = futs.pop(fut)  # the future holds its result: let it go
             try:
                 yield i, fut.result()
             except Exception as err:  # noqa: BLE001 - a dead worker fails its input only
@@ -583,6 +601,9 @@ def _run_analyze(args, found: discovery.Inputs, quiet: bool) -> int:
                 break
             n_passes += len(fr.passes)
             say.finished(records[i]["entry"], Path(inputs[i]).name, n_passes)
+            # the next input is analysed, and the end-of-run files are written,
+            # without this one's analysis held (hundreds of MB for a long log)
+            del fr
     except KeyboardInterrupt:
         interrupted = True
     finally:
