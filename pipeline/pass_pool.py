@@ -2,7 +2,7 @@
 
 Once a log is read and its excitation tracked, its passes are independent:
 each goes through quality, orders, spectra and the fit on its own
-(:func:`pipeline.batch.analyze_file`). With ``--workers N`` and a single
+(:func:`pipeline.batch_file.analyze_file`). With ``--workers N`` and a single
 input, ``N`` forked processes share them. Fork, because the children then
 inherit the recording (copy-on-write): only a pass's index goes out and its
 analysis comes back. Results are taken in pass order, so the outputs are those
@@ -24,7 +24,7 @@ from concurrent.futures.process import BrokenProcessPool
 _JOB: tuple[Callable, Sequence[tuple]] | None = None
 
 
-def _ignore_sigint() -> None:
+def ignore_sigint() -> None:
     # workers leave Ctrl-C to the parent, which stops the run cleanly
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
@@ -65,7 +65,7 @@ def map_passes(fn: Callable, items: Sequence[tuple], workers: int = 1) -> Iterat
     _JOB = (fn, items)
     ex = ProcessPoolExecutor(max_workers=min(int(workers), len(items)),
                              mp_context=multiprocessing.get_context("fork"),
-                             initializer=_ignore_sigint)
+                             initializer=ignore_sigint)
     try:
         futures = [ex.submit(_run, i) for i in range(len(items))]
         for i, fut in enumerate(futures):
