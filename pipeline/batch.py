@@ -238,6 +238,8 @@ def _run_analyze(args, found: discovery.Inputs, quiet: bool) -> int:
         results = _run_serial(todo, machine, input_file, map_options,
                               pass_workers=workers if len(todo) == 1 else 1)
     say = Progress(len(inputs), out_dir, quiet, None if scheduler else workers)
+    # one input and workers to spare: its .rrd is written beside its report
+    spare_core = not scheduler and workers > 1 and len(todo) == 1
     n_passes = sum(len(r["rows"]) for r in records.values())
     say.start([Path(p).name for _, p in todo], n_resumed)
     interrupted = False
@@ -251,7 +253,8 @@ def _run_analyze(args, found: discovery.Inputs, quiet: bool) -> int:
             try:
                 # Ctrl-C waits for the input's files: its .rrd and record exist together
                 with _sigint_deferred():
-                    records[i] = writer.finish_input(out_dir, fr, stems[i], options)
+                    records[i] = writer.finish_input(out_dir, fr, stems[i], options,
+                                                     rrd_beside=spare_core)
             except outdir.OutputError as err:
                 write_error = err  # a full disk fails every input after it: stop here
                 break

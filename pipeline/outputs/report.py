@@ -161,8 +161,9 @@ def _figure(src: str | None, alt: str, caption: str) -> list[str]:
             f'<img alt="{html.escape(alt)}" src="{src}"></figure>']
 
 
-def _responses(fr: FileResult) -> list[str]:
-    sweeps = [sweep_envelopes(fr, p) for p in fr.passes]
+def _responses(fr: FileResult, sweeps=None) -> list[str]:
+    if sweeps is None:
+        sweeps = [sweep_envelopes(fr, p) for p in fr.passes]
     canvas = ResponseCanvas(fr.passes, sweeps)
     tracks = TrackCanvas(fr.passes)
     out = ["<h3>Response curves: what the fit compares, and k1 along each pass</h3>",
@@ -175,8 +176,10 @@ def _responses(fr: FileResult) -> list[str]:
     return out
 
 
-def file_section(fr: FileResult, rows: Sequence[Mapping[str, object]]) -> str:
-    """The report's section of one input (stored with its resume record)."""
+def file_section(fr: FileResult, rows: Sequence[Mapping[str, object]], sweeps=None) -> str:
+    """The report's section of one input (stored with its resume record);
+    ``sweeps``: each pass's :func:`.response_envelopes.sweep_envelopes`, when
+    the caller has them."""
     anchor = anchor_of(fr)
     warnings = row_warnings(rows, [p.result for p in fr.passes])
     out = [_file_data(fr, rows, warnings, anchor),
@@ -194,7 +197,7 @@ def file_section(fr: FileResult, rows: Sequence[Mapping[str, object]]) -> str:
     out.append("<h3>Operating advice</h3>")
     out.append("<ul>" + "".join(f"<li>{html.escape(a)}</li>" for a in advice) + "</ul>"
                if advice else "<p>No advice: no pass was fitted.</p>")
-    out += _responses(fr)
+    out += _responses(fr, sweeps)
     if fr.warnings:
         out.append("<h3>Warnings</h3><ul>" + "".join(
             f'<li class="warn">{html.escape(w.splitlines()[0])}</li>' for w in fr.warnings)

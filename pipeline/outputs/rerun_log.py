@@ -142,8 +142,9 @@ def _log_orders(rec: rr.RecordingStream, views: list) -> None:
     _series(rec, "/indicators/liftoff", t, v, "lift-off (1 = contact lost)", (0, 0, 0), 2.0)
 
 
-def _log_response(rec: rr.RecordingStream, fr: FileResult) -> None:
-    sweeps = [sweep_envelopes(fr, p) for p in fr.passes]
+def _log_response(rec: rr.RecordingStream, fr: FileResult, sweeps=None) -> None:
+    if sweeps is None:
+        sweeps = [sweep_envelopes(fr, p) for p in fr.passes]
     pieces = [x for p, sw in zip(fr.passes, sweeps, strict=True) for x in response_series(p, sw)]
     t, v = _concat([(a, b) for a, b, _ in pieces])
     _series(rec, "/response/a1_measured_mm", t, v, "a1 measured envelope (mm)",
@@ -300,7 +301,7 @@ def _log_text(rec: rr.RecordingStream, fr: FileResult) -> None:
                                                 level=[LEVEL.get(x[1], "INFO") for x in items]))
 
 
-def _log_all(rec: rr.RecordingStream, fr: FileResult) -> None:
+def _log_all(rec: rr.RecordingStream, fr: FileResult, sweeps=None) -> None:
     # the viewer lists recordings by name: the input's file name
     rec.send_recording_name(fr.source)
     if fr.t0_ns:
@@ -309,7 +310,7 @@ def _log_all(rec: rr.RecordingStream, fr: FileResult) -> None:
     views = file_views(fr.passes, fr.extra.get(VIEWS_KEY))
     _log_signals(rec, fr)
     _log_orders(rec, views)
-    _log_response(rec, fr)
+    _log_response(rec, fr, sweeps)
     _log_compaction(rec, fr)
     _log_passes(rec, fr)
     log_track(rec, fr)
@@ -320,7 +321,7 @@ def _log_all(rec: rr.RecordingStream, fr: FileResult) -> None:
     _log_text(rec, fr)
 
 
-def stream_rrd(fh: BinaryIO, fr: FileResult) -> None:
+def stream_rrd(fh: BinaryIO, fr: FileResult, sweeps=None) -> None:
     """Write the recording of one input into the open binary file ``fh``.
 
     Parameters
@@ -330,6 +331,9 @@ def stream_rrd(fh: BinaryIO, fr: FileResult) -> None:
     fr : FileResult
         The analysis of the input; a failed input gets a recording holding its
         reason as a text-log line.
+    sweeps : list, optional
+        :func:`.response_envelopes.sweep_envelopes` of each pass, when the
+        caller has them (the report draws the same); made here otherwise.
 
     Raises
     ------
@@ -345,7 +349,7 @@ def stream_rrd(fh: BinaryIO, fr: FileResult) -> None:
         # what save() does with a default blueprint: the default, not forced active
         rec.send_blueprint(blueprint(fr), make_active=False, make_default=True)
         try:
-            _log_all(rec, fr)
+            _log_all(rec, fr, sweeps)
             fh.write(mem.drain_as_bytes())
         finally:
             rec.disconnect()
@@ -355,14 +359,14 @@ def stream_rrd(fh: BinaryIO, fr: FileResult) -> None:
         # Rerun opens its own write end of the pipe by this name
         rec.save(f"{fd_dir}/{pipe.write_fd}", default_blueprint=blueprint(fr))
         try:
-            _log_all(rec, fr)
+            _log_all(rec, fr, sweeps)
         finally:
             rec.disconnect()  # writes the footer and closes Rerun's end of the pipe
     finally:
         pipe.close()
 
 
-def write_rrd(path: str | os.PathLike, fr: FileResult) -> None:
+def write_rrd(path: str | os.PathLike, fr: FileResult, sweeps=None) -> None:
     """Write the recording of one input to ``path`` (atomically, fsynced).
 
     Parameters
@@ -372,6 +376,8 @@ def write_rrd(path: str | os.PathLike, fr: FileResult) -> None:
     fr : FileResult
         The analysis of the input; a failed input gets a recording holding its
         reason as a text-log line.
+    sweeps : list, optional
+        As for :func:`stream_rrd`.
 
     Raises
     ------
@@ -379,4 +385,4 @@ def write_rrd(path: str | os.PathLike, fr: FileResult) -> None:
         The file cannot be written (naming ``path``); ``path`` is then as it was.
     """
     with atomic_open(path, "wb") as fh:
-        stream_rrd(fh, fr)
+        stream_rrd(fh, fr, sweeps)

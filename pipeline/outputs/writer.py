@@ -15,8 +15,10 @@ run reaches its first input before the tables' and the report's imports.
 
 from __future__ import annotations
 
+import multiprocessing
 import os
-from collections.abc import Sequence
+import signal
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -28,6 +30,7 @@ from .map_files import write_map_files
 from .map_tables import map_record
 from .outdir import OutputError, prepare_out_dir, resumed
 from .report import file_section, write_report
+from .response_envelopes import sweep_envelopes
 from .summary import input_entry, summary_doc, write_summary
 from .tables import pass_row, write_tables
 from .track_table import track_columns, write_track_tables
@@ -70,7 +73,7 @@ def _rrd_complete(path: Path) -> bool:
     return head == RRD_MAGIC and end.startswith(RRD_FOOTER_END)
 
 
-def _write_rrd(path: Path, fr: FileResult) -> None:
+def _write_rrd(path: Path, fr: FileResult, sweeps=None) -> None:
     """The ``.rrd`` into a hidden staging file, checked whole, then renamed into place.
 
     Raises
@@ -84,7 +87,7 @@ def _write_rrd(path: Path, fr: FileResult) -> None:
     try:
         with atomic_path(path) as stage:
             try:
-                write_rrd(stage, fr)
+                write_rrd(stage, fr, sweeps)
             except RuntimeError as err:  # Rerun failing to open its sink
                 raise OutputError(path, str(err)) from None
             if not _rrd_complete(stage):
@@ -93,13 +96,52 @@ def _write_rrd(path: Path, fr: FileResult) -> None:
         raise OutputError.from_os_error(err, path) from None
 
 
+def _rrd_child(path: Path, fr: FileResult, sweeps, send) -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent handles Ctrl-C and waits
+    try:
+        _write_rrd(path, fr, sweeps)
+    except OutputError as err:
+        send.send(err.reason)
+    except BaseException as err:  # noqa: BLE001 - told to the parent, in words
+        send.send(f"{type(err).__name__}: {err}")
+    else:
+        send.send(None)
+    finally:
+        send.close()
+
+
+def _rrd_beside(path: Path, fr: FileResult, sweeps) -> Callable[[], None]:
+    """Start writing the ``.rrd`` in a forked process (Rerun is imported and
+    runs there, beside the report drawn here); returns the function that waits
+    for it and raises its :class:`OutputError`."""
+    ctx = multiprocessing.get_context("fork")
+    recv, send = ctx.Pipe(duplex=False)
+    proc = ctx.Process(target=_rrd_child, args=(path, fr, sweeps, send), daemon=True)
+    proc.start()
+    send.close()
+
+    def wait() -> None:
+        try:
+            reason = recv.recv()
+        except EOFError:  # the process died without a word (killed)
+            reason = "the process writing it ended without finishing"
+        finally:
+            recv.close()
+            proc.join()
+        if reason is not None:
+            raise OutputError(path, reason)
+    return wait
+
+
 def finish_input(out_dir: str | os.PathLike, fr: FileResult, stem: str,
-                 options: dict[str, object] | None = None) -> dict[str, object]:
+                 options: dict[str, object] | None = None,
+                 rrd_beside: bool = False) -> dict[str, object]:
     """Write one input's ``.rrd`` (and its resume record when it was read).
 
     ``options`` are the command-line choices that shape the results (the
     ``--machine`` file); a later ``--resume`` reuses the record only under the
-    same options.
+    same options. ``rrd_beside``: write the ``.rrd`` in a forked process while
+    this one draws the report (a core to spare); the files are the same.
 
     Returns the record the end of the run needs: ``entry``, ``rows``, ``rrd``,
     ``section``.
@@ -110,13 +152,28 @@ def finish_input(out_dir: str | os.PathLike, fr: FileResult, stem: str,
         A file cannot be written; it is then left as it was before.
     """
     rrd = f"{stem}.rrd"
-    _write_rrd(Path(out_dir) / rrd, fr)
-    fr = without_views(fr)  # drawn: the summary and report have no use for them
-    rows = [_plain_row(pass_row(p.result, fr.t0_ns)) for p in fr.passes]
-    record = {"entry": input_entry(fr, rrd), "rows": rows, "rrd": rrd,
-              "track": track_columns(fr),
-              "section": file_section(fr, rows), "pipeline_version": __version__,
-              "options": dict(options or {})}
+    # the fit's comparison, drawn in both the recording and the report
+    sweeps = [sweep_envelopes(fr, p) for p in fr.passes]
+    if rrd_beside:
+        wait = _rrd_beside(Path(out_dir) / rrd, fr, sweeps)
+    else:
+        _write_rrd(Path(out_dir) / rrd, fr, sweeps)
+    try:
+        fr = without_views(fr)  # drawn: the summary and report have no use for them
+        rows = [_plain_row(pass_row(p.result, fr.t0_ns)) for p in fr.passes]
+        record = {"entry": input_entry(fr, rrd), "rows": rows, "rrd": rrd,
+                  "track": track_columns(fr),
+                  "section": file_section(fr, rows, sweeps), "pipeline_version": __version__,
+                  "options": dict(options or {})}
+    except BaseException:
+        if rrd_beside:  # not left running behind this failure
+            try:
+                wait()
+            except OutputError:
+                pass  # this failure is the one to tell
+        raise
+    if rrd_beside:
+        wait()
     if fr.lot_map is not None:
         record["map"] = map_record(fr.lot_map, fr.source, fr.t0_ns)
     if fr.ok and fr.sha256:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import errno
+import functools
 import json
 import os
 
@@ -29,6 +30,19 @@ def test_finish_input_and_run(tmp_path, file_result):
     assert [p.stem for p in (tmp_path / ".done").iterdir()] == [file_result.sha256]
     assert doc["run"] == {"complete": False, "not_run": ["late.mcap"], "run_time_s": 2.0}
     assert json.loads((tmp_path / "summary.json").read_text())["totals"]["failed"] == 1
+
+
+def test_rrd_beside_the_report_gives_the_same_files(tmp_path, file_result):
+    here, beside = tmp_path / "here", tmp_path / "beside"
+    here.mkdir()
+    beside.mkdir()
+    a = writer.finish_input(here, file_result, "synthetic", {"machine": None})
+    b = writer.finish_input(beside, file_result, "synthetic", {"machine": None},
+                            rrd_beside=True)
+    assert a == b
+    assert writer._rrd_complete(beside / "synthetic.rrd")
+    assert sorted(p.name for p in beside.rglob("*")) == sorted(p.name for p in here.rglob("*"))
+    assert writer.resumed(beside, file_result.sha256, {"machine": None}) is not None
 
 
 def test_resume_needs_same_options_and_rrd(tmp_path, file_result):
@@ -76,12 +90,16 @@ def _rrd_disk_full(monkeypatch, code: int, room: int = 100_000) -> None:
     monkeypatch.setattr(atomic, "open", fake_open, raising=False)
 
 
+@pytest.mark.parametrize("beside", [False, True])
 @pytest.mark.parametrize("code", [errno.ENOSPC, errno.EFBIG, errno.EROFS])
-def test_rrd_write_failure_is_one_output_error(tmp_path, file_result, monkeypatch, code):
-    """A full disk (or size limit, read-only disk) while the .rrd is written: an
-    OutputError naming the .rrd with the system's reason, and no file left."""
+def test_rrd_write_failure_is_one_output_error(tmp_path, file_result, monkeypatch, code,
+                                               beside):
+    """A full disk (or size limit, read-only disk) while the .rrd is written,
+    here or in the process beside the report: an OutputError naming the .rrd
+    with the system's reason, and no file left."""
     _rrd_disk_full(monkeypatch, code)
-    err = run_bounded(writer.finish_input, tmp_path, file_result, "synthetic")
+    err = run_bounded(functools.partial(writer.finish_input, rrd_beside=beside), tmp_path,
+                      file_result, "synthetic")
     assert isinstance(err, writer.OutputError), err
     assert str(err) == f"cannot write {tmp_path / 'synthetic.rrd'}: {os.strerror(code)}"
     assert list(tmp_path.rglob("*")) == []  # no .rrd, no staging file, no record
