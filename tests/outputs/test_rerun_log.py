@@ -272,7 +272,8 @@ def test_a_failed_write_leaves_the_file_as_it_was(tmp_path, file_result, monkeyp
     p = tmp_path / "synthetic.rrd"
     p.write_bytes(b"earlier recording")
     monkeypatch.setattr(rerun_log, "stream_rrd",
-                        lambda fh, fr: stream_rrd(FailingWrites(fh, errno.EFBIG), fr))
+                        lambda fh, fr, sweeps=None: stream_rrd(FailingWrites(fh, errno.EFBIG), fr,
+                                                                  sweeps))
     err = run_bounded(write_rrd, p, file_result)
     assert isinstance(err, OSError) and err.errno == errno.EFBIG, err
     assert err.filename == str(p)  # the file asked for, not the hidden temporary one
