@@ -253,10 +253,25 @@ def test_a_reused_response_canvas_leaves_no_trace_of_the_previous_pass(file_resu
             assert shared.draw(p, s) == ResponseCanvas(file_result.passes, sweeps).draw(p, s)
 
 
+def _against_a_full_draw(canvas, png_url: str) -> np.ndarray:
+    """The blitted figure's pixels, checked against the same figure with every
+    artist drawn by a full draw (up to antialiasing at overlaps)."""
+    from PIL import Image
+
+    blit = np.asarray(Image.open(io.BytesIO(base64.b64decode(png_url.split(",", 1)[1]))))
+    for a in canvas._dynamic:
+        a.set_animated(False)
+    canvas.fig.canvas.draw()
+    full = np.asarray(canvas.fig.canvas.buffer_rgba())
+    assert blit.shape == full.shape
+    differ = np.any(blit != full, axis=2)
+    assert differ.mean() < 0.002, differ.mean()
+    return blit
+
+
 def test_blitted_pass_figure_shows_what_a_full_draw_shows(file_result):
     """The kept background plus the pass's own artists is the figure matplotlib
     draws whole with the same artists (pixels, up to antialiasing at overlaps)."""
-    from PIL import Image
 
     from pipeline.outputs.report import ResponseCanvas
     from pipeline.outputs.response_envelopes import sweep_envelopes
@@ -264,15 +279,7 @@ def test_blitted_pass_figure_shows_what_a_full_draw_shows(file_result):
     p = file_result.passes[0]
     sweeps = sweep_envelopes(file_result, p)
     canvas = ResponseCanvas([p], [sweeps])
-    blit = np.asarray(Image.open(io.BytesIO(base64.b64decode(
-        canvas.draw(p, sweeps).split(",", 1)[1]))))
-    for a in canvas._dynamic:  # the same figure, every artist drawn by a full draw
-        a.set_animated(False)
-    canvas.fig.canvas.draw()
-    full = np.asarray(canvas.fig.canvas.buffer_rgba())
-    assert blit.shape == full.shape
-    differ = np.any(blit != full, axis=2)
-    assert differ.mean() < 0.002, differ.mean()
+    blit = _against_a_full_draw(canvas, canvas.draw(p, sweeps))
     # and the pass's data are in it: the run-up model line's dark blue pixels
     rgb = blit[..., :3].astype(int)
     assert np.count_nonzero(np.abs(rgb - (11, 61, 145)).sum(axis=2) < 60) > 200
@@ -300,22 +307,14 @@ def _with_track(fr: FileResult, k1_n_per_m: float) -> FileResult:
 def test_blitted_track_figure_shows_what_a_full_draw_shows(file_result):
     """A track figure on the file's shared canvas is what matplotlib draws whole
     with the same artists; its title is the caption."""
-    from PIL import Image
 
     from pipeline.outputs.report_track import TrackCanvas, track_title
 
     fr = _with_track(file_result, synthetic.K1)
     canvas = TrackCanvas(fr.passes)
-    for p in (*fr.passes, fr.passes[0]):  # the first again: nothing left of the others
-        blit = np.asarray(Image.open(io.BytesIO(base64.b64decode(
-            canvas.draw(p).split(",", 1)[1]))))
-    for a in canvas._dynamic:
-        a.set_animated(False)
-    canvas.fig.canvas.draw()
-    full = np.asarray(canvas.fig.canvas.buffer_rgba())
-    assert blit.shape == full.shape
-    differ = np.any(blit != full, axis=2)
-    assert differ.mean() < 0.002, differ.mean()
+    for p in fr.passes:  # then the first again: nothing left of the others
+        canvas.draw(p)
+    blit = _against_a_full_draw(canvas, canvas.draw(fr.passes[0]))
     rgb = blit[..., :3].astype(int)  # the k1 line's dark green pixels
     assert np.count_nonzero(np.abs(rgb - (20, 110, 60)).sum(axis=2) < 60) > 100
     assert track_title(fr.passes[0]).startswith("pass 1: k1 along the pass (amplitude")
