@@ -16,8 +16,9 @@ interpolation (``theta`` with ``omega`` as its derivative, ``omega`` with
 ``domega/dt``), whose error for a 3 s run-up is below 1e-5 rad/s. Built on
 filterpy 2.0 with ``F`` and ``H`` by hand and column-vector measurements (see
 the project's library notes): the steps' measurements are stacked to one size
-beforehand (:func:`stacked_measurements`) so that ``batch_filter`` and
-``rts_smoother`` run the whole pass, with no Python of ours per step.
+beforehand (:func:`stacked_measurements`) so that ``batch_filter`` runs the
+whole pass; the RTS smoother is filterpy's, written over the forward pass's
+arrays (:func:`rts_smooth`).
 """
 
 from __future__ import annotations
@@ -150,21 +151,44 @@ def _speed_rows(step: np.ndarray, delta_s: np.ndarray, omega: np.ndarray, var: n
     return step, H, omega, var
 
 
-class _KnownInverses:
-    """``inv`` for filterpy's ``rts_smoother``: the smoother inverts each
-    step's predicted covariance ``F P F' + Q``, the very matrix the forward
-    pass's predict gave (same operations, same bits), so all of them are
-    inverted beforehand in one call and looked up by their bytes; any other
-    matrix is inverted as it comes."""
+def rts_smooth(xs: np.ndarray, ps: np.ndarray, pps: np.ndarray, Fs: list
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """filterpy's ``KalmanFilter.rts_smoother`` over the forward pass's arrays.
 
-    def __init__(self, matrices: np.ndarray) -> None:
-        matrices = np.ascontiguousarray(matrices)
-        inverses = np.linalg.inv(matrices)
-        self._known = {m.tobytes(): i for m, i in zip(matrices, inverses, strict=True)}
+    The same equations in the same floating-point operations, with what does
+    not depend on the backward recursion taken out of it: the smoother's
+    ``F P F' + Q`` at step ``k`` is the forward pass's prior at ``k + 1``
+    (the same products of the same operands, so the same bits), all of them
+    are inverted in one call, and the gains ``P F' inv(F P F' + Q)`` and the
+    predictions ``F x`` are formed for all steps at once. Only the two
+    backward updates are left per step.
 
-    def __call__(self, a: np.ndarray) -> np.ndarray:
-        known = self._known.get(np.ascontiguousarray(a).tobytes())
-        return np.linalg.inv(a) if known is None else known
+    Parameters
+    ----------
+    xs, ps : ndarray (n, 3, 1), (n, 3, 3)
+        Filtered states and covariances (``batch_filter``'s means and covariances).
+    pps : ndarray (n, 3, 3)
+        The forward pass's prior covariances (``batch_filter``'s predictions).
+    Fs : list of ndarray (3, 3)
+        The transition into each step (``Fs[k]`` from step ``k - 1`` to ``k``).
+
+    Returns
+    -------
+    x, P : ndarray (n, 3, 1), (n, 3, 3)
+        Smoothed states and covariances, as ``rts_smoother`` returns them.
+    """
+    x, P = xs.copy(), ps.copy()
+    if xs.shape[0] < 2:
+        return x, P
+    F = np.stack(Fs[1:])
+    prior = pps[1:]
+    gain = np.matmul(np.matmul(ps[:-1], F.transpose(0, 2, 1)), np.linalg.inv(prior))
+    predicted = np.matmul(F, xs[:-1])
+    for k in range(xs.shape[0] - 2, -1, -1):
+        g = gain[k]
+        x[k] += np.dot(g, x[k + 1] - predicted[k])
+        P[k] += np.dot(np.dot(g, P[k + 1] - prior[k]), g.T)
+    return x, P
 
 
 def stacked_measurements(n_steps: int, *groups) -> tuple[list, np.ndarray, np.ndarray]:
@@ -197,7 +221,9 @@ def stacked_measurements(n_steps: int, *groups) -> tuple[list, np.ndarray, np.nd
     Hs[step, slot] = H
     Zs[step, slot, 0] = z
     Rs[step, slot, slot] = var
-    zs = [Zs[m] if count[m] else None for m in range(n_steps)]
+    zs = list(Zs)
+    for m in np.flatnonzero(count == 0):
+        zs[m] = None
     return zs, Hs, Rs
 
 
@@ -285,7 +311,7 @@ def smooth_speed(
     kf.P = np.diag([1e-12 if phase is None else THETA_FREE_VAR, 50.0**2, 200.0**2])
     # the first step's predict is the identity (F = I, Q = 0)
     Xs, Ps, _, Pps = kf.batch_filter(zs, Fs=Fs, Qs=Qs, Hs=Hs, Rs=Rs)
-    xs, ps_, _, _ = kf.rts_smoother(Xs, Ps, Fs=Fs, Qs=Qs, inv=_KnownInverses(Pps[1:]))
+    xs, ps_ = rts_smooth(Xs, Ps, Pps, Fs)
     xs = xs[:, :, 0]
     if n_steps == n_frames or n_steps < 2:
         return xs[:n_frames], ps_[:n_frames]

@@ -10,7 +10,7 @@ from scipy.signal import oaconvolve
 
 from pipeline.tracking import demod
 from pipeline.tracking.demod import _filter_at, _stage1, _stage1_width
-from pipeline.tracking.kalman import stacked_measurements, transition
+from pipeline.tracking.kalman import rts_smooth, stacked_measurements, transition
 
 
 def test_padded_rows_carry_no_information():
@@ -37,6 +37,31 @@ def test_padded_rows_carry_no_information():
             single.update(z[sel][:, None], R=np.diag(var[sel]), H=H[sel])
         np.testing.assert_allclose(xs[m], single.x, rtol=1e-13, atol=1e-11)
     assert zs[1] is None and zs[6] is None
+
+
+def test_array_smoother_is_filterpys_rts_smoother():
+    """Over a forward pass with steps of two lengths and steps without
+    measurements, the smoother on the forward pass's arrays gives filterpy's
+    ``rts_smoother`` (means and covariances), and differs from the filter."""
+    rng = np.random.default_rng(11)
+    n = 60
+    h = np.where(rng.uniform(size=n) < 0.3, 0.1, 0.04)
+    Fs = [np.eye(3)] + [transition(dt)[0] for dt in h[1:]]
+    Qs = [np.zeros((3, 3))] + [2e4 * transition(dt)[1] for dt in h[1:]]
+    step = np.repeat(np.arange(n), rng.integers(0, 3, n))
+    delta = rng.uniform(-0.02, 0.02, step.size)
+    H = np.stack([np.zeros_like(delta), np.ones_like(delta), -delta], axis=1)
+    omega = 100.0 + 5.0 * np.sin(0.1 * step) + 0.1 * rng.standard_normal(step.size)
+    zs, Hs, Rs = stacked_measurements(n, (step, H, omega, np.full(step.size, 0.01)))
+    kf = KalmanFilter(3, Hs.shape[1])
+    kf.x, kf.P = np.array([[0.0], [100.0], [0.0]]), np.diag([1e-12, 2500.0, 4e4])
+    xs, ps, _, pps = kf.batch_filter(zs, Fs=Fs, Qs=Qs, Hs=Hs, Rs=Rs)
+    want_x, want_p, _, _ = kf.rts_smoother(xs, ps, Fs=Fs, Qs=Qs)
+    got_x, got_p = rts_smooth(xs, ps, pps, Fs)
+    np.testing.assert_allclose(got_x, want_x, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(got_p, want_p, rtol=1e-12, atol=1e-15)
+    assert np.abs(got_x - xs)[:-1, 1].max() > 1e-3  # it did smooth
+    np.testing.assert_array_equal(got_x[-1], xs[-1])
 
 
 def test_frame_only_convolution_matches_full_rate():
