@@ -138,8 +138,6 @@ def demodulate(
     return Demodulated(z, dz, den)
 
 
-
-
 #: Width of the first (full-rate) stage of :func:`demodulate_decimated`, in
 #: frame intervals: its response at the frame rate is ``exp(-2 pi^2 c^2)`` =
 #: 3e-9 for ``c = 1``, so nothing aliases into the band.
@@ -197,10 +195,15 @@ class OrderMixer:
     ----------
     theta_of_t : callable
         Excitation phase (rad) at times (s).
+    also : tuple of float
+        Orders (multiples of 0.25) a later call on the same samples will ask
+        for (the noise orders): kept from the first call's chain of products,
+        which passes them anyway, so the phase is exponentiated once per grid.
     """
 
-    def __init__(self, theta_of_t) -> None:
+    def __init__(self, theta_of_t, also: tuple[float, ...] = ()) -> None:
         self.theta_of_t = theta_of_t
+        self._also = {int(round(_QUARTER * float(k))) for k in also}
         self._key: tuple | None = None
         self._kept: dict[int, np.ndarray] = {}
 
@@ -216,34 +219,42 @@ class OrderMixer:
             self._key, self._kept = key, {}
         if all(m in self._kept for m in wanted):
             return self._kept
+        keep = set(wanted) | set(self._kept)
+        if n * len(keep | self._also) <= _MIXER_KEEP:
+            keep |= self._also
         base = np.exp(-1j / _QUARTER * self.theta_of_t(t0_s + np.arange(n) / rate_hz))
         out, power = {}, base
-        for m in range(1, max(wanted + list(self._kept)) + 1):
+        for m in range(1, max(keep) + 1):
             if m > 1:
                 power = power * base
-            if m in wanted or m in self._kept:
+            if m in keep:
                 out[m] = power
         if n * len(out) <= _MIXER_KEEP:
             self._kept = out
         return out
 
 
-def _mix_into(out: np.ndarray, values: np.ndarray, theta_of_t, t0_s: float, rate_hz: float,
-              orders: tuple[float, ...]) -> None:
-    """``out[j] = values exp(-i k_j theta)`` at the samples ``t0_s + arange(n) /
-    rate_hz``; orders that are multiples of 0.25 from :class:`OrderMixer`'s
-    powers of one exponential."""
+def _mix_into(out_re: np.ndarray, out_im: np.ndarray, values: np.ndarray, theta_of_t,
+              t0_s: float, rate_hz: float, orders: tuple[float, ...]) -> None:
+    """``out_re[j] + i out_im[j] = values exp(-i k_j theta)`` at the samples
+    ``t0_s + arange(n) / rate_hz``; orders that are multiples of 0.25 from
+    :class:`OrderMixer`'s powers of one exponential.
+
+    The real ``values`` times each part: the complex product's numbers (its
+    other terms are products with zero), in the real rows :func:`_stage1` reads.
+    """
     quarters = [_QUARTER * float(k) for k in orders]
     if not all(q == round(q) and q > 0 for q in quarters):
         theta = theta_of_t(t0_s + np.arange(values.size) / rate_hz)
-        for j, k in enumerate(orders):
-            np.multiply(values, np.exp(-1j * float(k) * theta), out=out[j])
-        return
-    mixer = theta_of_t if isinstance(theta_of_t, OrderMixer) else OrderMixer(theta_of_t)
-    m = [int(round(q)) for q in quarters]
-    powers = mixer.powers(t0_s, rate_hz, values.size, m)
-    for j, mj in enumerate(m):
-        np.multiply(values, powers[mj], out=out[j])
+        rotations = [np.exp(-1j * float(k) * theta) for k in orders]
+    else:
+        mixer = theta_of_t if isinstance(theta_of_t, OrderMixer) else OrderMixer(theta_of_t)
+        m = [int(round(q)) for q in quarters]
+        powers = mixer.powers(t0_s, rate_hz, values.size, m)
+        rotations = [powers[mj] for mj in m]
+    for j, e in enumerate(rotations):
+        np.multiply(values, e.real, out=out_re[j])
+        np.multiply(values, e.imag, out=out_im[j])
 
 
 def _stage1_width(n_taps: int, step: int, n_out: int) -> int:
@@ -261,22 +272,27 @@ def _stage1(x: np.ndarray, g: np.ndarray, step: int, n_out: int) -> np.ndarray:
 
     With ``g`` cut into blocks of ``step`` taps, ``G[p, s] = g[p step + s]``,
     and ``x`` (rows of :func:`_stage1_width` samples, zero beyond the data)
-    into blocks, ``X[:, b, s] = x[:, b step + s]``: ``y[:, m] = sum_p (X
-    G^T)[:, m + p, p]``, one matrix product for all rows (per chunk of
-    outputs), then ``ceil(len(g) / step)`` shifted sums.
+    into blocks, ``X[r, b, s] = x[r, b step + s]``: ``y[r, m] = sum_p M[p, r,
+    m + p]`` with ``M = G X^T``, one matrix product for all rows (per chunk of
+    outputs), then ``ceil(len(g) / step)`` shifted sums. The product is laid
+    out block tap first so that each shifted sum reads contiguous rows.
+    Real rows (the real and imaginary parts apart) take a real product, half
+    the arithmetic of a complex one against the real ``g``.
     """
     n_blocks = -(-g.size // step)
     G = np.zeros(n_blocks * step)
     G[:g.size] = g
-    G = G.reshape(n_blocks, step).T.astype(x.dtype)
-    y = np.empty((x.shape[0], n_out), dtype=x.dtype)
+    G = G.reshape(n_blocks, step).astype(x.dtype)
+    n_rows = x.shape[0]
+    y = np.empty((n_rows, n_out), dtype=x.dtype)
     for c0 in range(0, n_out, _STAGE1_CHUNK):
         c1 = min(n_out, c0 + _STAGE1_CHUNK)
-        block = x[:, c0 * step:(c1 + n_blocks - 1) * step]
-        M = block.reshape(x.shape[0], -1, step) @ G
-        part = M[:, :c1 - c0, 0].copy()
+        n_b = c1 - c0 + n_blocks - 1
+        block = x[:, c0 * step:(c0 + n_b) * step].reshape(n_rows * n_b, step)
+        M = np.dot(G, block.T).reshape(n_blocks, n_rows, n_b)
+        part = M[0, :, :c1 - c0].copy()
         for p in range(1, n_blocks):
-            part += M[:, p:p + c1 - c0, p]
+            part += M[p, :, p:p + c1 - c0]
         y[:, c0:c1] = part
     return y
 
@@ -359,16 +375,21 @@ def demodulate_decimated(
     base = int(idx[0]) - h2 * step - h1
     span = (n_out - 1) * step + 2 * h1 + 1
     a, b = max(0, base), min(n, base + span)
-    # orders, then the mask; zeros up to the width the polyphase stage reads
-    rows = np.zeros((n_ord + 1, _stage1_width(g1.size, step, n_out)), dtype=complex)
+    # the orders' real parts, their imaginary parts, then the mask; zeros up
+    # to the width the polyphase stage reads
+    rows = np.zeros((2 * n_ord + 1, _stage1_width(g1.size, step, n_out)))
     if b > a:
         v = piece.values[a:b].astype(float)
         mask = (piece.flags[a:b] == 0) & np.isfinite(v)
         sl = slice(a - base, b - base)
-        _mix_into(rows[:n_ord, sl], np.where(mask, v, 0.0), theta_of_t, piece.t0_s + a / fs,
-                  fs, orders)
-        rows[n_ord, sl] = mask
-    s2 = _stage2(_stage1(rows, g1, step, n_out), g2)
+        _mix_into(rows[:n_ord, sl], rows[n_ord:2 * n_ord, sl], np.where(mask, v, 0.0),
+                  theta_of_t, piece.t0_s + a / fs, fs, orders)
+        rows[2 * n_ord, sl] = mask
+    s1 = _stage1(rows, g1, step, n_out)
+    mixed = np.empty((n_ord + 1, n_out), dtype=complex)
+    mixed.real[:n_ord], mixed.imag[:n_ord] = s1[:n_ord], s1[n_ord:2 * n_ord]
+    mixed[n_ord] = s1[2 * n_ord]
+    s2 = _stage2(mixed, g2)
     inside = (idx >= 0) & (idx < n)
     den = np.where(inside, np.clip(s2[n_ord].real, 0.0, None), 0.0)
     safe = np.where(den > 1e-6, den, np.nan)

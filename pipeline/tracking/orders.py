@@ -137,7 +137,7 @@ def order_amplitudes(
     noise = float("nan")
     # the phase and its order exponentials computed once for the three
     # channels and the noise orders (one sample grid in a log)
-    theta_of_t = OrderMixer(excitation.phase_spline())
+    theta_of_t = OrderMixer(excitation.phase_spline(), also=NOISE_ORDERS)
     for field, name in _CHANNELS:
         ch = recording.channels.get(name)
         if ch is None:

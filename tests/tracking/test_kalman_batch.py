@@ -9,7 +9,7 @@ from filterpy.kalman import KalmanFilter
 from scipy.signal import oaconvolve
 
 from pipeline.tracking import demod
-from pipeline.tracking.demod import _filter_at, _stage1, _stage1_width
+from pipeline.tracking.demod import OrderMixer, _filter_at, _mix_into, _stage1, _stage1_width
 from pipeline.tracking.kalman import rts_smooth, stacked_measurements, transition
 
 
@@ -78,13 +78,59 @@ def test_frame_only_convolution_matches_full_rate():
 
 
 @pytest.mark.parametrize("chunk", [16384, 7])
-def test_polyphase_stage_is_the_strided_correlation(chunk, monkeypatch):
-    """In one product and in chunks of outputs (as on a long pass)."""
+@pytest.mark.parametrize("dtype", [float, complex])
+def test_polyphase_stage_is_the_strided_correlation(chunk, dtype, monkeypatch):
+    """In one product and in chunks of outputs (as on a long pass), on real
+    rows (the order demodulator's) and complex ones (the single-kernel one's)."""
     monkeypatch.setattr(demod, "_STAGE1_CHUNK", chunk)
     rng = np.random.default_rng(7)
     g = rng.uniform(size=23)
     step, n_out = 4, 50
-    x = np.zeros((1, _stage1_width(g.size, step, n_out)))
-    x[0, :180] = rng.standard_normal(180)
-    want = [np.dot(g, x[0, m * step:m * step + g.size]) for m in range(n_out)]
-    np.testing.assert_allclose(_stage1(x, g, step, n_out)[0], want, rtol=1e-13, atol=1e-13)
+    x = np.zeros((2, _stage1_width(g.size, step, n_out)), dtype)
+    x[:, :180] = rng.standard_normal((2, 180))
+    if dtype is complex:
+        x[:, :180] += 1j * rng.standard_normal((2, 180))
+    want = [[np.dot(g, row[m * step:m * step + g.size]) for m in range(n_out)] for row in x]
+    got = _stage1(x, g, step, n_out)
+    assert got.dtype == x.dtype
+    np.testing.assert_allclose(got, want, rtol=1e-13, atol=1e-13)
+
+
+class _CountingPhase:
+    """A phase that counts the samples it is evaluated at."""
+
+    def __init__(self) -> None:
+        self.samples = 0
+
+    def __call__(self, t):
+        self.samples += np.size(t)
+        return 2.0 * np.pi * 30.0 * t + 0.3 * np.sin(t)
+
+
+@pytest.mark.parametrize("orders", [(0.5, 1.0, 2.0, 3.0), (0.7, 1.3)])
+def test_mixing_into_parts_is_the_complex_product(orders):
+    """Real and imaginary rows are the parts of ``values exp(-i k theta)``,
+    through the powers of one exponential (quarter orders) or directly."""
+    rng = np.random.default_rng(2)
+    values = rng.standard_normal(500)
+    theta = _CountingPhase()
+    re, im = np.empty((len(orders), 500)), np.empty((len(orders), 500))
+    _mix_into(re, im, values, OrderMixer(theta), 10.0, 1000.0, orders)
+    t = 10.0 + np.arange(500) / 1000.0
+    want = values * np.exp(-1j * np.asarray(orders)[:, None] * theta(t))
+    np.testing.assert_allclose(re + 1j * im, want, rtol=0, atol=1e-10)
+
+
+def test_mixer_keeps_the_orders_announced_for_later():
+    """The orders announced with ``also`` come from the first call's chain of
+    products: the phase is evaluated once for both sets, and each power is
+    the one a mixer without them gives."""
+    theta, plain = _CountingPhase(), OrderMixer(_CountingPhase())
+    mixer = OrderMixer(theta, also=(1.25, 1.75))
+    first = mixer.powers(0.0, 1000.0, 400, [2, 4, 8])
+    later = mixer.powers(0.0, 1000.0, 400, [5, 7])
+    assert theta.samples == 400
+    for m, p in [*first.items(), *later.items()]:
+        np.testing.assert_array_equal(p, plain.powers(0.0, 1000.0, 400, [m])[m])
+    mixer.powers(0.5, 1000.0, 400, [5])  # another grid: evaluated afresh
+    assert theta.samples == 800
