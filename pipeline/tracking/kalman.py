@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 from filterpy.kalman import KalmanFilter
 from scipy.interpolate import CubicHermiteSpline
+from scipy.linalg.lapack import dgesv
 
 #: White-jerk spectral density ((rad/s^3)^2 / Hz): a raised-cosine run-up of
 #: 264 rad/s in 3 s has jerk up to 150 rad/s^3 changing over ~1 s.
@@ -191,6 +192,22 @@ def rts_smooth(xs: np.ndarray, ps: np.ndarray, pps: np.ndarray, Fs: list
     return x, P
 
 
+def _lapack_inverse(dim: int):
+    """An inverse for filterpy's ``KalmanFilter.inv`` hook (the innovation
+    covariance's, once per update): LAPACK's ``gesv`` against the identity,
+    the solve ``numpy.linalg.inv`` makes, without its per-call checks and
+    error-state set-up (a quarter of its cost on a 3 x 3 matrix)."""
+    eye = np.eye(dim)
+
+    def inverse(a: np.ndarray) -> np.ndarray:
+        _, _, a_inv, info = dgesv(a, eye)
+        if info > 0:
+            raise np.linalg.LinAlgError("Singular matrix")
+        return a_inv
+
+    return inverse
+
+
 def stacked_measurements(n_steps: int, *groups) -> tuple[list, np.ndarray, np.ndarray]:
     """Each step's measurement rows stacked to one ``dim_z`` for all steps.
 
@@ -290,9 +307,13 @@ def smooth_speed(
     n_steps = steps.size
     t_step = steps * dt_s
     h_step = np.diff(t_step, prepend=0.0)
-    trans = {h: transition(h) for h in np.unique(h_step[1:])}
-    Fs = [np.eye(3)] + [trans[h][0] for h in h_step[1:]]
-    Qs = [np.zeros((3, 3))] + [q_jerk * trans[h][1] for h in h_step[1:]]
+    # one F and one Q per distinct step length, shared by the steps of that length
+    lengths, which = np.unique(h_step[1:], return_inverse=True)
+    trans = [transition(h) for h in lengths]
+    F_of = [F for F, _ in trans]
+    Q_of = [q_jerk * Q for _, Q in trans]
+    Fs = [np.eye(3)] + [F_of[i] for i in which.tolist()]
+    Qs = [np.zeros((3, 3))] + [Q_of[i] for i in which.tolist()]
     # each pickup sample to its nearest step, its offset re-measured from it
     pickup_frame = np.asarray(pickup_frame)
     pk_step = _nearest_step(pickup_frame, steps)
@@ -306,6 +327,7 @@ def smooth_speed(
         _speed_rows(drum, dd[drum], dw[drum], dv[drum]),
         _phase_rows(phase, steps, dt_s))
     kf = KalmanFilter(dim_x=3, dim_z=Hs.shape[1])
+    kf.inv = _lapack_inverse(Hs.shape[1])
     theta0 = 0.0 if phase is None else phase.theta_start_rad
     kf.x = np.array([[theta0], [float(omega0)], [0.0]])
     kf.P = np.diag([1e-12 if phase is None else THETA_FREE_VAR, 50.0**2, 200.0**2])

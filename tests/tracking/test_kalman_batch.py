@@ -10,7 +10,12 @@ from scipy.signal import oaconvolve
 
 from pipeline.tracking import demod
 from pipeline.tracking.demod import OrderMixer, _filter_at, _mix_into, _stage1, _stage1_width
-from pipeline.tracking.kalman import rts_smooth, stacked_measurements, transition
+from pipeline.tracking.kalman import (
+    _lapack_inverse,
+    rts_smooth,
+    stacked_measurements,
+    transition,
+)
 
 
 def test_padded_rows_carry_no_information():
@@ -62,6 +67,17 @@ def test_array_smoother_is_filterpys_rts_smoother():
     np.testing.assert_allclose(got_p, want_p, rtol=1e-12, atol=1e-15)
     assert np.abs(got_x - xs)[:-1, 1].max() > 1e-3  # it did smooth
     np.testing.assert_array_equal(got_x[-1], xs[-1])
+
+
+def test_filter_inverse_is_numpys_and_refuses_a_singular_matrix():
+    rng = np.random.default_rng(13)
+    inverse = _lapack_inverse(3)
+    for scale in (1e-8, 1.0, 1e6):
+        a = rng.standard_normal((3, 3))
+        s = scale * (a @ a.T + np.eye(3))
+        np.testing.assert_allclose(inverse(s), np.linalg.inv(s), rtol=1e-12, atol=0)
+    with pytest.raises(np.linalg.LinAlgError):
+        inverse(np.ones((3, 3)))
 
 
 def test_frame_only_convolution_matches_full_rate():
