@@ -19,8 +19,8 @@ from pipeline.tracking.kalman import (
 
 
 def test_padded_rows_carry_no_information():
-    """Steps of 0, 1 and 3 rows stacked to one size give the updates of the
-    unpadded rows, step by step."""
+    """Steps of 0, 1 and 3 rows stacked to one size (inverted through the
+    tracker's LAPACK hook) give the updates of the unpadded rows, step by step."""
     rng = np.random.default_rng(3)
     counts = [1, 0, 3, 2, 1, 3, 0, 1]
     step = np.repeat(np.arange(len(counts)), counts)
@@ -33,6 +33,7 @@ def test_padded_rows_carry_no_information():
     batch, single = KalmanFilter(3, Hs.shape[1]), KalmanFilter(3, 1)
     for kf in (batch, single):
         kf.x, kf.P = np.array([[0.0], [100.0], [0.0]]), np.diag([1e-12, 2500.0, 4e4])
+    batch.inv = _lapack_inverse(Hs.shape[1])
     xs, _, _, _ = batch.batch_filter(zs, Fs=[F] * len(counts), Qs=[2e4 * Q] * len(counts),
                                      Hs=Hs, Rs=Rs)
     for m in range(len(counts)):
