@@ -13,6 +13,13 @@ import numpy as np
 from scipy.interpolate import CubicHermiteSpline
 
 from pipeline.model import Machine, modal_state_space, steady_response
+from pipeline.model.drum_filter import (
+    DriveForce,
+    DrumPoles,
+    drum_accel_from_steady,
+    drum_poles,
+    held_force,
+)
 from pipeline.model.time_response import drum_accel_response
 
 #: Largest ``omega h`` of the model's internal time step: the first-order hold
@@ -56,9 +63,9 @@ def oversampling(omega_max_rad_s: float, dt_s: float) -> int:
 
 
 def drive_force(machine: Machine, theta_rad: np.ndarray, omega_rad_s: np.ndarray,
-                domega_rad_s2: np.ndarray, dt_s: float) -> tuple[np.ndarray, int]:
-    """The drum force (N) on the model's internal time grid, and the internal
-    steps per sample (see :func:`simulate_drum_accel`)."""
+                domega_rad_s2: np.ndarray, dt_s: float) -> DriveForce:
+    """The drum force (N) on the model's internal time grid, the internal steps
+    per sample, and the force the hold integrates (see :func:`simulate_drum_accel`)."""
     sub = oversampling(float(np.max(omega_rad_s)) if omega_rad_s.size else 0.0, dt_s)
     if sub > 1 and theta_rad.size > 1:
         t = np.arange(theta_rad.size) * dt_s
@@ -66,13 +73,16 @@ def drive_force(machine: Machine, theta_rad: np.ndarray, omega_rad_s: np.ndarray
         th = CubicHermiteSpline(t, theta_rad, omega_rad_s)(tf)
         w = CubicHermiteSpline(t, omega_rad_s, domega_rad_s2)(tf)
         dw = np.interp(tf, t, domega_rad_s2)
-        return drum_force_n(machine, th, w, dw), sub
-    return drum_force_n(machine, theta_rad, omega_rad_s, domega_rad_s2), 1
+        f = drum_force_n(machine, th, w, dw)
+    else:
+        f, sub = drum_force_n(machine, theta_rad, omega_rad_s, domega_rad_s2), 1
+    return DriveForce(f, sub, held_force(f))
 
 
 def simulate_drum_accel(machine: Machine, k1: float, c1: float, theta_rad: np.ndarray,
                         omega_rad_s: np.ndarray, domega_rad_s2: np.ndarray,
-                        dt_s: float, ss=None, force=None) -> np.ndarray:
+                        dt_s: float, poles: DrumPoles | None = None,
+                        force: DriveForce | None = None) -> np.ndarray:
     """Drum acceleration (m/s^2) of the model driven by the excitation, started
     from the steady state at the first sample.
 
@@ -80,15 +90,18 @@ def simulate_drum_accel(machine: Machine, k1: float, c1: float, theta_rad: np.nd
     coarsely against the excitation (200 Hz at 42 Hz) the force is
     interpolated onto a finer grid (``theta`` by cubic Hermite with ``omega`` as
     its slope, ``omega`` with ``domega/dt`` as its slope) and the response
-    taken back at the samples. ``ss``: the model's modal decomposition at
-    ``k1``, ``c1`` when the caller already has it; ``force``: the result of
+    taken back at the samples. ``poles``: :func:`~pipeline.model.drum_filter.drum_poles`
+    at ``k1``, ``c1`` when the caller already has them; ``force``: the result of
     :func:`drive_force` for this drive, likewise (it does not depend on the
     model).
     """
-    ss = modal_state_space(machine, k1, c1) if ss is None else ss
-    z0 = steady_state0(machine, k1, c1, float(theta_rad[0]), float(omega_rad_s[0]), ss)
-    f, sub = (drive_force(machine, theta_rad, omega_rad_s, domega_rad_s2, dt_s)
-              if force is None else force)
-    if sub > 1:
-        return drum_accel_response(ss, f, dt_s / sub, z0=z0, every=sub)
-    return drum_accel_response(ss, f, dt_s, z0=z0)
+    drive = (drive_force(machine, theta_rad, omega_rad_s, domega_rad_s2, dt_s)
+             if force is None else force)
+    theta0, omega0 = float(theta_rad[0]), float(omega_rad_s[0])
+    poles = drum_poles(machine, k1, c1) if poles is None else poles
+    if poles is not None and drive.force_n.size >= 2:
+        return drum_accel_from_steady(poles, drive, dt_s, theta0, omega0, machine.m0r_kgm)
+    # an overdamped mode: the general modal path
+    ss = modal_state_space(machine, k1, c1)
+    z0 = steady_state0(machine, k1, c1, theta0, omega0, ss)
+    return drum_accel_response(ss, drive.force_n, dt_s / drive.sub, z0=z0, every=drive.sub)

@@ -25,7 +25,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pipeline.model import Machine, modal_state_space
+from pipeline.model import Machine
+from pipeline.model.drum_filter import DriveForce, drum_poles
 
 from .drum_model import drive_force, simulate_drum_accel
 from .envelope import FrameEnvelope, edge_s
@@ -110,7 +111,7 @@ class EnvelopeProblem:
         self.weight = 1.0
         self.active = list(range(len(segs)))
         self._modal: dict[tuple[float, float], object] = {}
-        self._force: dict[tuple[int, float], tuple[np.ndarray, int]] = {}
+        self._force: dict[tuple[int, float], DriveForce] = {}
         self._env_cache: dict[tuple, np.ndarray] = {}
 
     # -- parameters ------------------------------------------------------------
@@ -145,14 +146,14 @@ class EnvelopeProblem:
         return list(lo), list(hi), list(xs)
 
     # -- the model ---------------------------------------------------------------
-    def _modal_ss(self, machine: Machine, k1: float, c1: float):
+    def _poles(self, machine: Machine, k1: float, c1: float):
         if machine is not self.machine:
-            return modal_state_space(machine, k1, c1)
+            return drum_poles(machine, k1, c1)
         key = (k1, c1)
         if key not in self._modal:
             if len(self._modal) > 64:
                 self._modal.clear()
-            self._modal[key] = modal_state_space(machine, k1, c1)
+            self._modal[key] = drum_poles(machine, k1, c1)
         return self._modal[key]
 
     def unscaled(self, p, j: int, machine: Machine | None = None,
@@ -189,7 +190,7 @@ class EnvelopeProblem:
                 self._force[fkey] = drive_force(m, th, w, dw, self.dt)
             force = self._force[fkey]
         z = self.env[j].magnitude(simulate_drum_accel(m, k1, c1, th, w, dw, self.dt,
-                                                      self._modal_ss(m, k1, c1), force))
+                                                      self._poles(m, k1, c1), force))
         if plain:
             if len(self._env_cache) > 32:
                 self._env_cache.clear()

@@ -21,6 +21,7 @@ from functools import cached_property
 import numpy as np
 import scipy.signal
 
+from .drum_filter import foh_coefficients, free_state, held_force, third_order_filter
 from .machine import Machine
 from .matrices import damping_matrix, mass_matrix, sensor_matrix, stiffness_matrix
 
@@ -53,7 +54,7 @@ class ModalStateSpace:
         cache = self.__dict__.setdefault("_foh_cache", {})
         key = float(dt_s)
         if key not in cache:
-            cache[key] = _foh_coefficients(self.eigenvalues, key)
+            cache[key] = foh_coefficients(self.eigenvalues, key)
         return cache[key]
 
 
@@ -74,22 +75,6 @@ def modal_state_space(
     lam, V = np.linalg.eig(A)
     gains = np.linalg.solve(V, B.astype(complex))
     return ModalStateSpace(lam, V, gains, m_inv, K, C, sensor_matrix(machine))
-
-
-def _foh_coefficients(lam: np.ndarray, dt_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Exact first-order-hold step: ``eta+ = E eta + g0 F[n] + g1 F[n+1]``."""
-    lh = lam * dt_s
-    E = np.exp(lh)
-    em1 = np.expm1(lh)
-    # g1 = (E - 1 - lh) / (lam^2 dt); series for small |lh| avoids cancellation
-    small = np.abs(lh) < 1e-3
-    g1 = np.where(
-        small,
-        dt_s * (0.5 + lh / 6.0 + lh**2 / 24.0),
-        (em1 - lh) / np.where(small, 1.0, lam**2 * dt_s),
-    )
-    g_total = np.where(small, dt_s * (1.0 + lh / 2.0 + lh**2 / 6.0), em1 / np.where(small, 1.0, lam))
-    return E, g_total - g1, g1
 
 
 @dataclass(frozen=True)
@@ -149,22 +134,12 @@ def linear_response(
     return TimeResponse(q, qd, qdd, qdd @ ss.sensors.T)
 
 
-def _held_force(f: np.ndarray, smooth_force: bool) -> np.ndarray:
-    """The force the hold integrates: with the fourth-order correction if asked."""
-    if smooth_force and f.size >= 3:
-        d2 = np.empty_like(f)
-        d2[1:-1] = f[2:] - 2.0 * f[1:-1] + f[:-2]
-        d2[0], d2[-1] = d2[1], d2[-2]
-        return f - d2 / 12.0
-    return f
-
-
 def _modal_coordinates(ss: ModalStateSpace, f_raw: np.ndarray, dt_s: float,
                        z0: np.ndarray | None, smooth_force: bool,
                        modes: np.ndarray | None = None) -> np.ndarray:
     """Modal coordinates ``eta`` (len(modes), n) at the force's instants
     (all six modes by default)."""
-    f = _held_force(f_raw, smooth_force)
+    f = held_force(f_raw, smooth_force)
     E, g0, g1 = ss.foh(dt_s)
     n = f.size
     modes = np.arange(6) if modes is None else modes
@@ -231,7 +206,7 @@ def drum_accel_response(
         eta = _modal_coordinates(ss, f_raw, dt_s, z0, smooth_force, modes)[:, ::every]
         return f_raw[::every] * direct - (w @ eta).real
     b, a, gain_g1, to_zi = _drum_filter(ss, dt_s)
-    f = _held_force(f_raw, smooth_force)
+    f = held_force(f_raw, smooth_force)
     eta0 = np.zeros(modes.size, complex) if z0 is None \
         else np.linalg.solve(ss.vectors, z0)[modes]
     # each mode's free part from sample 0 on is E^n (eta0 - gain g1 f[0]) (the
@@ -242,15 +217,8 @@ def drum_accel_response(
 
 
 def _drum_filter(ss: ModalStateSpace, dt_s: float):
-    """The drum output's three modes as one filter, kept per step: ``b / a`` is
-    ``sum_m w_m gain_m (g1_m + g0_m z^-1) / (1 - E_m z^-1)``, one recursion in
-    place of one per mode.
-
-    With three complex poles (one of each conjugate pair) the polynomial form
-    keeps the modal sum to about 1e-11 of the response; the real sixth-order
-    form over both halves of each pair would lose about 1e-7, so it is not used.
-    A fit makes a new decomposition for most simulations, so the coefficients
-    are written out for three poles rather than built by ``np.poly``.
+    """The drum output's three modes as one filter, kept per step
+    (:func:`.drum_filter.third_order_filter` of its poles and residues).
 
     Returns ``(b, a, gain g1, to_zi)``: ``to_zi @ c`` is the filter state whose
     free response is ``sum_m c_m E_m^n``.
@@ -261,17 +229,9 @@ def _drum_filter(ss: ModalStateSpace, dt_s: float):
         modes, w, _ = ss.drum_output
         E, g0, g1 = (x[modes] for x in ss.foh(key))
         gain = ss.input_gains[modes]
-        e_sum, e_prod = E.sum(), E.prod()
-        a = np.array([1.0, -e_sum, E[0] * E[1] + E[0] * E[2] + E[1] * E[2], -e_prod])
-        # (g1 + g0 z^-1)(1 - S z^-1 + P z^-2), S and P of the two other poles
-        S, P = e_sum - E, e_prod / E
-        r = w * gain
-        b = np.array([np.sum(r * g1), np.sum(r * (g0 - g1 * S)),
-                      np.sum(r * (g1 * P - g0 * S)), np.sum(r * g0 * P)])
-        # past outputs y[-q] = sum_m c_m E_m^-q (no past input) give the
-        # transposed direct form's state zi[i] = -sum_{k>i} a_k y[i-k]
-        inv = 1.0 / E
-        past = np.stack([inv, inv**2, inv**3])
-        shift = -np.array([[a[1], a[2], a[3]], [a[2], a[3], 0.0], [a[3], 0.0, 0.0]])
-        cache[key] = (b, a, gain * g1, shift @ past)
+        b, a, inv_e = third_order_filter(E, g0, g1, w * gain)
+        # the state is linear in the free-response weights: its columns are
+        # the states of unit weights
+        to_zi = np.stack([free_state(a, inv_e, np.eye(3)[m]) for m in range(3)], axis=1)
+        cache[key] = (np.array(b), np.array(a, complex), gain * g1, to_zi)
     return cache[key]
