@@ -85,8 +85,8 @@ def envelope_noise_var(t_s, meas, valid, theta, omega, sigma_s: float = SIGMA_S)
     if not nyquist_ok:
         return float("nan")
     # every order in one call: the kernel's and the mask's transforms are shared
-    orders = np.asarray(nyquist_ok, float)[:, None]
-    a2 = (np.abs(envelope_once(x, valid, rate, orders * theta, idx, sigma_n)) ** 2).ravel()
+    a2 = (np.abs(envelope_once(x, valid, rate, theta, idx, sigma_n,
+                               orders=np.asarray(nyquist_ok, float))) ** 2).ravel()
     a2 = a2[np.isfinite(a2)]
     if a2.size < 8:
         return float("nan")

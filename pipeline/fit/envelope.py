@@ -72,7 +72,7 @@ def envelope(values: np.ndarray, valid: np.ndarray, t0_s: float, rate_hz: float,
 
 def envelope_once(values: np.ndarray, valid: np.ndarray, rate_hz: float,
                   theta_rad: np.ndarray, frame_index: np.ndarray,
-                  sigma_s: float = SIGMA_S) -> np.ndarray:
+                  sigma_s: float = SIGMA_S, orders: np.ndarray | None = None) -> np.ndarray:
     """``FrameEnvelope(valid, rate_hz, theta_rad, frame_index, sigma_s).complex(values)``,
     for a signal taken once, at one demodulation phase or several.
 
@@ -94,6 +94,10 @@ def envelope_once(values: np.ndarray, valid: np.ndarray, rate_hz: float,
         Samples (indices into the span) at which to evaluate.
     sigma_s : float, optional
         Gaussian low-pass width (s).
+    orders : ndarray (k,), optional
+        Demodulate at ``orders[j] * theta_rad`` (``theta_rad`` of shape (n,)),
+        one row per order. Equally spaced orders share two phasor
+        exponentials (a complex ``exp`` costs more than the transforms).
 
     Returns
     -------
@@ -117,7 +121,9 @@ def envelope_once(values: np.ndarray, valid: np.ndarray, rate_hz: float,
     n = v.size
     x = np.where(v, values, 0.0)
     mean = float(np.sum(x)) / max(int(v.sum()), 1)
-    y = np.where(v, x - mean, 0.0) * np.exp(-1j * np.asarray(theta_rad, float))
+    phasor = (np.exp(-1j * np.asarray(theta_rad, float)) if orders is None
+              else order_phasors(np.asarray(theta_rad, float), np.asarray(orders, float)))
+    y = np.where(v, x - mean, 0.0) * phasor
     n_fft = scipy.fft.next_fast_len(n + g.size - 1)
     g_f = scipy.fft.fft(g, n_fft)
     # g is symmetric: convolution is correlation, and the full output shifted
@@ -128,6 +134,21 @@ def envelope_once(values: np.ndarray, valid: np.ndarray, rate_hz: float,
                   0.0, None)
     ok = den > 1e-6
     return np.where(ok, 2j * num / np.where(ok, den, 1.0), np.nan)
+
+
+def order_phasors(theta_rad: np.ndarray, orders: np.ndarray) -> np.ndarray:
+    """``exp(-i orders[j] theta)``, (k, n): for equally spaced orders the first
+    row and the step are the only exponentials, the others their products
+    (rounding grows by an ulp or two a row)."""
+    steps = np.diff(orders)
+    if orders.size < 3 or not np.allclose(steps, steps[0], rtol=0.0, atol=1e-12):
+        return np.exp(-1j * orders[:, None] * theta_rad[None, :])
+    out = np.empty((orders.size, theta_rad.size), complex)
+    out[0] = np.exp(-1j * orders[0] * theta_rad)
+    step = np.exp(-1j * steps[0] * theta_rad)
+    for j in range(1, orders.size):
+        np.multiply(out[j - 1], step, out=out[j])
+    return out
 
 
 def variance_inflation(frame_step_s: float, sigma_s: float = SIGMA_S) -> float:

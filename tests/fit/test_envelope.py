@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pipeline.fit.envelope import SIGMA_S, FrameEnvelope, envelope
+from pipeline.fit.envelope import SIGMA_S, FrameEnvelope, envelope, envelope_once, order_phasors
 
 FS_HZ = 1000.0
 
@@ -59,3 +59,25 @@ def test_frames_without_valid_samples_are_nan():
     out = op.complex(np.where(valid, np.sin(theta), np.nan))
     assert np.isnan(out[1]) and np.all(np.isfinite(out[[0, 2]]))
     assert abs(out[0]) == pytest.approx(1.0, abs=0.05)
+
+
+def test_orders_demodulated_together_equal_one_at_a_time():
+    # equally spaced orders share two exponentials (products for the rest);
+    # the result must be each order's own envelope, and a known line's amplitude
+    t, theta = _span(30000)
+    rng = np.random.default_rng(5)
+    x = 2.0 * np.sin(1.25 * theta + 0.4) + 0.1 * rng.standard_normal(t.size)
+    valid = np.ones(t.size, bool)
+    valid[9000:9400] = False
+    frames = np.arange(1000, 29000, 50)
+    orders = np.array([0.75, 1.25, 1.75, 2.25, 2.75])
+    together = envelope_once(x, valid, FS_HZ, theta, frames, 0.2, orders=orders)
+    for j, k in enumerate(orders):
+        alone = envelope_once(x, valid, FS_HZ, k * theta, frames, 0.2)
+        np.testing.assert_allclose(together[j], alone, rtol=1e-11, atol=1e-12)
+    ok = np.isfinite(together[1])
+    assert np.median(np.abs(np.abs(together[1][ok]) - 2.0)) < 0.01
+    # unequal spacing takes one exponential per order
+    odd = np.array([0.75, 1.3, 2.0])
+    np.testing.assert_array_equal(order_phasors(theta, odd),
+                                  np.exp(-1j * odd[:, None] * theta[None, :]))
