@@ -164,7 +164,7 @@ class DrumPoles:
     poles: tuple[complex, complex, complex]
     residues: tuple[complex, complex, complex]
     direct: float
-    _filters: dict = field(default_factory=dict, compare=False, repr=False)
+    _filters: dict = field(init=False, default_factory=dict, compare=False, repr=False)
 
     def filter(self, dt_s: float):
         """``(b, a, r g1, 1 / E)`` of the recursion at step ``dt_s``, kept per step."""

@@ -82,13 +82,14 @@ def test_ideal_batch_keeps_its_precision(logs):
 def test_a_deliberate_engine_error_is_caught(logs, monkeypatch):
     # the fit's engine with its modal frequencies 0.4 % high: the kind of
     # shared error a batch simulated by the same engine cannot see
-    real = problem.modal_state_space
+    real = problem.drum_poles
 
     def wrong(machine, k1, c1):
-        ss = real(machine, k1, c1)
-        return dataclasses.replace(ss, eigenvalues=ss.eigenvalues * 1.004)
+        poles = real(machine, k1, c1)
+        return None if poles is None else dataclasses.replace(
+            poles, poles=tuple(1.004 * lam for lam in poles.poles))
 
-    monkeypatch.setattr(problem, "modal_state_space", wrong)
+    monkeypatch.setattr(problem, "drum_poles", wrong)
     sub = logs[:4]
     rows = analyze_logs([p for p, _ in sub], workers=1)
     med, cov, _ = _figures(sub, rows)
