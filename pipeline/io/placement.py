@@ -267,13 +267,55 @@ class _Placer:
         self.first.setdefault(kind, self.log.t0_ns[k] if t_ns is None else t_ns)
 
     def run(self) -> Placement:
-        for j in range(1, len(self.keep)):
-            self.place(j)
+        j, n = 1, len(self.keep)
+        while j < n:
+            j = self.place_in_step(j)
+            if j < n:
+                self.place(j)
+                j += 1
         for kind, n in self.counts.items():
             if n:
                 self.warn(f"{n} {MESSAGES[kind].format(back_s=self.back_ns / 1e9)}",
                           self.first[kind])
         return self.out
+
+    def place_in_step(self, j: int) -> int:
+        """Place at once the blocks from ``keep[j]`` on that :meth:`place` would put
+        right after their predecessor with nothing to note (the counter one up,
+        not a repeated value, the timestamp within a sample of the grid; without
+        a counter, within ``tol``), as a log without faults is throughout.
+        Returns the first ``j`` left to :meth:`place`."""
+        log, n, width = self.log, len(self.keep), 64
+        if max(abs(self.origin), abs(self.offset)) >= 1 << 62:
+            return j  # a damaged counter's far origin: int64 arithmetic would overflow
+        keep = np.frombuffer(self.keep, dtype=np.int64)
+        while j < n:
+            ks = keep[j:j + width]
+            pk, pi = self.out.blocks[-1], self.out.index[-1]
+            size = np.frombuffer(log.size, dtype=np.int64)
+            idx = pi + np.cumsum(np.concatenate([[size[pk]], size[ks[:-1]]]))
+            # t_idx's arithmetic, vectorized: int ns difference over a float period
+            t = np.frombuffer(log.t0_ns, dtype=np.int64)[ks] - self.origin
+            off = np.rint(t / self.ns_per_sample).astype(np.int64) - self.offset - idx
+            if self.seq_known:
+                seq = np.frombuffer(log.seq, dtype=np.uint64)
+                now, before = seq[ks], np.concatenate([[seq[pk]], seq[ks[:-1]]])
+                # one up, without the wrap of unsigned arithmetic (max to 0 is a reset)
+                good = (np.abs(off) <= 1) & (now > before) & (now - before == 1)
+                if self.repeated:
+                    good &= ~np.isin(seq[ks], np.array(sorted(self.repeated), np.uint64))
+            else:
+                good = np.abs(off) <= self.tol
+            m = int(np.argmin(good)) if not good.all() else ks.size
+            if m:
+                self.out.blocks.extend(ks[:m].tolist())
+                self.out.index.extend(idx[:m].tolist())
+                self.trusted, self.last_trusted = (int(ks[m - 1]), int(idx[m - 1])), True
+            j += m
+            if m < ks.size:
+                return j
+            width *= 2
+        return j
 
     def copy_of_placed(self, k: int) -> bool:
         """Whether block ``k`` repeats a placed block's counter and time (then handled:

@@ -253,3 +253,47 @@ def test_single_counter_glitch_placed_by_time(bad_seq):
     ch, warns = run(blocks(seq_of=lambda k: bad_seq if k == 5 else k))
     assert np.array_equal(ch.values, np.arange(1000, dtype=np.float32)) and not ch.flags.any()
     assert warns
+
+
+@settings(max_examples=150, deadline=None)
+@given(n=st.integers(2, 400), faults=st.lists(
+    st.tuples(st.integers(0, 399), st.sampled_from(
+        ["skip", "glitch", "step", "back", "dup", "seq", "reset", "short", "jitter",
+         "jitter2", "half", "half1"])),
+    max_size=12), counter=st.booleans())
+def test_blocks_placed_in_step_as_one_by_one(n, faults, counter):
+    # the placer takes the blocks that follow their predecessor exactly in one
+    # step; on any mix of faults it must place every block where the
+    # block-by-block rules do, with the same warnings
+    from pipeline.io import placement
+
+    kinds = {}
+    for k, kind in faults:
+        kinds.setdefault(k % n, kind)
+    log = BlockLog()
+    shift, seq_shift = 0, 0
+    for k in range(n):
+        kind = kinds.get(k)
+        if kind == "skip":
+            continue
+        size = 37 if kind == "short" else B
+        shift += {"step": 5 * B * NS, "back": -3 * B * NS}.get(kind, 0)
+        seq_shift += -50 if kind == "reset" else 0
+        t0 = T0 + k * B * NS + shift + {"glitch": 7 * B * NS, "jitter": NS, "jitter2": 2 * NS,
+                                          "half": B // 2 * NS, "half1": (B // 2 + 1) * NS,
+                                          }.get(kind, 0)
+        seq = (k + seq_shift + (9 if kind == "seq" else 0)) if counter else 0
+        log.add(t0, RATE, seq, np.arange(k * B, k * B + size, dtype=np.float32))
+        if kind == "dup":
+            log.add(t0, RATE, seq, np.arange(k * B, k * B + size, dtype=np.float32))
+    fast = placement.place_blocks(log, lambda m, t: None)[0]
+    got_warns = []
+    placement.place_blocks(log, lambda m, t: got_warns.append((m, t)))
+    slow_warns = []
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(placement._Placer, "place_in_step", lambda self, j: j)
+        slow = placement.place_blocks(log, lambda m, t: slow_warns.append((m, t)))[0]
+    assert list(fast.blocks) == list(slow.blocks)
+    assert list(fast.index) == list(slow.index)
+    assert fast.clock_steps == slow.clock_steps and fast.conflicts == slow.conflicts
+    assert got_warns == slow_warns
