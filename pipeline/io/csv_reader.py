@@ -213,11 +213,7 @@ def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None,
     except OSError as err:
         raise InputError(source, f"cannot read file: {err.strerror or err}") from None
     layout = resolve_layout(p, source, input_map)
-    try:
-        with open(p, "rb") as fh:
-            sha = hashlib.file_digest(fh, "sha256").hexdigest()
-    except OSError as err:
-        raise InputError(source, f"cannot read file: {err.strerror or err}") from None
+    sha = _sha256(p, source)
     data, bad = _read_columns(p, source, layout)
     # An export ends its rows with line breaks: a last row without one was cut
     # short (power loss) and may hold a number cut to fewer digits.
@@ -239,6 +235,31 @@ def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None,
         rec.record(f"input mapping from {input_map.source}")
     if layout.notes:
         rec.record("CSV layout: " + "; ".join(layout.notes))
+    _warn_cut_and_bad(rec, t_cut, bad, t, t_first)
+    if not good_t.all():
+        _warn_untimed(rec, good_t, t, t_first)
+        data = {c: v[good_t] for c, v in data.items()}
+    _fill(rec, data, layout, data[TIME_COLUMN] - t_first)
+    try:
+        rec.machine, rec.machine_source = resolve_machine(p, machine_file, None)
+    except MachineError as err:
+        raise InputError(source, f"machine parameters: {err}") from None
+    rec.record(f"machine from {rec.machine_source}")
+    mask_absurd(rec)
+    return rec
+
+
+def _sha256(p: Path, source: str) -> str:
+    try:
+        with open(p, "rb") as fh:
+            return hashlib.file_digest(fh, "sha256").hexdigest()
+    except OSError as err:
+        raise InputError(source, f"cannot read file: {err.strerror or err}") from None
+
+
+def _warn_cut_and_bad(rec: Recording, t_cut: float | None, bad: dict, t: np.ndarray,
+                      t_first: float) -> None:
+    """Warnings for a last row cut short and for fields that are not numbers."""
     if t_cut is not None:
         timed = np.isfinite(t_cut)
         rec.warn("last row has no line break (file cut short?): dropped"
@@ -249,20 +270,25 @@ def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None,
         rec.warn(f"{count} field(s) not a number (first at data row {row + 1}: {text!r}"
                  f"{'' if t_row is not None else '; t unknown: its time_s is not a number'}); "
                  "masked as invalid", column, t_row)
-    if not good_t.all():
-        first_bad = int(np.argmin(good_t))
-        before = np.flatnonzero(good_t[:first_bad])
-        t_near = float(t[before[-1]] - t_first) if before.size else None
-        where = (f"first at data row {first_bad + 1}, after the row at this time"
-                 if t_near is not None else
-                 f"t unknown: first at data row {first_bad + 1}, before any timed row")
-        rec.warn(f"{int((~good_t).sum())} row(s) without a valid time_s dropped ({where})",
-                 TIME_COLUMN, t_near)
-        data = {c: v[good_t] for c, v in data.items()}
-        t = data[TIME_COLUMN]
-    t_rel = t - t_first
 
-    idx, rate = _grid(t, source)
+
+def _warn_untimed(rec: Recording, good_t: np.ndarray, t: np.ndarray, t_first: float) -> None:
+    """The rows without a valid time, which are dropped: how many and where."""
+    first_bad = int(np.argmin(good_t))
+    before = np.flatnonzero(good_t[:first_bad])
+    t_near = float(t[before[-1]] - t_first) if before.size else None
+    where = (f"first at data row {first_bad + 1}, after the row at this time"
+             if t_near is not None else
+             f"t unknown: first at data row {first_bad + 1}, before any timed row")
+    rec.warn(f"{int((~good_t).sum())} row(s) without a valid time_s dropped ({where})",
+             TIME_COLUMN, t_near)
+
+
+def _fill(rec: Recording, data: dict, layout, t_rel: np.ndarray) -> None:
+    """The channels on their uniform grid, the speed, markers, phase pulses and
+    position of the timed rows (``t_rel``: their times from the first, s)."""
+    t = data[TIME_COLUMN]
+    idx, rate = _grid(t, rec.source)
     rows, at, n_grid = _place_rows(t, t_rel, idx, rate, rec)
     for name in ACCEL_CHANNELS:
         column = CSV_COLUMNS[name]
@@ -271,7 +297,6 @@ def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None,
                      "start)", name, 0.0)
             continue
         rec.channels[name] = _accel_channel(name, data[column], rows, at, n_grid, rate, rec)
-
     rec.speed = _speed(data, t_rel, rec)
     rec.pass_markers = _markers(data, t_rel, rec)
     if PHASE_COLUMN in data:
@@ -281,13 +306,6 @@ def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None,
         rec.phase_pulse_t_s = checked_pulses(raw, rec, column, rec.t_end_s)
     rec.gnss = csv_series(data, t_rel, rec)
     rec.record(f"uniform grid {rate:g} Hz, {n_grid} samples")
-    try:
-        rec.machine, rec.machine_source = resolve_machine(p, machine_file, None)
-    except MachineError as err:
-        raise InputError(source, f"machine parameters: {err}") from None
-    rec.record(f"machine from {rec.machine_source}")
-    mask_absurd(rec)
-    return rec
 
 
 def _place_rows(t: np.ndarray, t_rel: np.ndarray, idx: np.ndarray, rate: float,
