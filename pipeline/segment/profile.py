@@ -214,10 +214,41 @@ def pass_profile(t: np.ndarray, x: np.ndarray, lo: int, hi: int, idle_level: flo
     if hi < lo:
         return None
     notes: list[str] = []
-    seg = x[lo:hi + 1]
-    op = operating_level(seg, samples_in(t, settings.min_steady_s))
+    op = operating_level(x[lo:hi + 1], samples_in(t, settings.min_steady_s))
     edge = max(idle_level + settings.edge_frac * op, idle_edge)
-    # Trim to where the level really leaves idle: markers may bracket idle time.
+    i, t_rise, rise_cut, j, t_fall, fall_cut = _edges(t, x, lo, hi, i_lo, i_hi, edge,
+                                                      t_lo_s, t_hi_s)
+    tt, xx = t[i:j + 1], x[i:j + 1]
+    band = settings.band_frac * op
+    in_band = np.abs(xx - op) <= band
+    runs = [(r0, r1) for r0, r1 in _runs(in_band) if tt[r1] - tt[r0] >= settings.hold_s]
+    steady = None
+    if runs and tt[runs[-1][1]] - tt[runs[0][0]] >= settings.min_steady_s:
+        s0, s1 = runs[0][0], runs[-1][1]
+        k0, k1, t_s0, t_s1 = _steady_ends(tt, xx, op, s0, s1, band, settings)
+        start_cut, end_cut = rise_cut and k0 == 0, fall_cut and k1 == xx.size - 1
+        t_s0, t_s1 = (t_rise if start_cut else t_s0), (t_fall if end_cut else t_s1)
+        steady = (t_s0, t_s1)
+        run_up = (t_rise, t_s0) if t_s0 - t_rise > 0.0 and not start_cut else None
+        run_down = (t_s1, t_fall) if t_fall - t_s1 > 0.0 and not end_cut else None
+        n_out = int(np.count_nonzero(~in_band[s0:s1 + 1]))
+        if n_out:
+            notes.append(f"steady: {n_out} of {s1 - s0 + 1} samples outside the "
+                         f"{100 * settings.band_frac:.0f} % band")
+    else:
+        t_peak = float(tt[int(np.argmax(xx))])
+        notes.append("steady: missing, the level never settled at an operating value")
+        run_up = (t_rise, t_peak) if t_peak > t_rise and not rise_cut else None
+        run_down = (t_peak, t_fall) if t_fall > t_peak and not fall_cut else None
+    notes += _ramp_notes(run_up, rise_cut, run_down, fall_cut)
+    return Profile(t_rise, t_fall, run_up, steady, run_down, op, tuple(notes))
+
+
+def _edges(t, x, lo: int, hi: int, i_lo: int, i_hi: int, edge: float, t_lo_s: float,
+           t_hi_s: float):
+    """Where the level really leaves idle and returns to it (markers may bracket
+    idle time): first and last sample above ``edge``, the crossing times (s),
+    and whether the window's start or end cut them."""
     i = lo
     while i > i_lo and x[i - 1] > edge:
         i -= 1
@@ -228,51 +259,39 @@ def pass_profile(t: np.ndarray, x: np.ndarray, lo: int, hi: int, idle_level: flo
         j += 1
     fall_cut = j == i_hi and x[j] > edge
     t_fall = float(t_hi_s) if fall_cut else _cross(t[::-1], x[::-1], t.size - 1 - j, edge)
-    a, b = i, j
-    tt, xx = t[a:b + 1], x[a:b + 1]
-    band = settings.band_frac * op
-    in_band = np.abs(xx - op) <= band
-    runs = [(r0, r1) for r0, r1 in _runs(in_band) if tt[r1] - tt[r0] >= settings.hold_s]
-    steady = None
-    if runs and tt[runs[-1][1]] - tt[runs[0][0]] >= settings.min_steady_s:
-        s0, s1 = runs[0][0], runs[-1][1]
-        # Tight band from the steady part's own spread: the 2 % band is entered
-        # well before a smooth ramp really ends.
-        dev = xx[s0:s1 + 1] - op
-        spread = 1.4826 * float(np.median(np.abs(dev - np.median(dev))))
-        tight = min(max(4.0 * spread, settings.tight_band_min_frac * op), band)
-        in_tight = np.abs(xx - op) <= tight
-        k0 = s0 + int(np.argmax(in_tight[s0:s1 + 1]))
-        k1 = s1 - int(np.argmax(in_tight[s0:s1 + 1][::-1]))
-        if tt[k0] - tt[s0] > TIGHT_SEARCH_S:
-            k0 = s0
-        if tt[s1] - tt[k1] > TIGHT_SEARCH_S:
-            k1 = s1
-        t_s0 = float(tt[0]) if k0 == 0 else _cross(tt, xx, k0, op - tight
-                                                   if xx[k0 - 1] < op else op + tight)
-        if k1 == xx.size - 1:
-            t_s1 = float(tt[-1])
-        else:
-            lvl = op - tight if xx[k1 + 1] < op else op + tight
-            t_s1 = _cross(tt[::-1], xx[::-1], xx.size - 1 - k1, lvl)
-        if rise_cut and k0 == 0:
-            t_s0 = t_rise
-        if fall_cut and k1 == xx.size - 1:
-            t_s1 = t_fall
-        steady = (t_s0, t_s1)
-        run_up = (t_rise, t_s0) if t_s0 - t_rise > 0.0 and not (rise_cut and k0 == 0) else None
-        run_down = (t_s1, t_fall) if t_fall - t_s1 > 0.0 and not (fall_cut and k1 == xx.size - 1) \
-            else None
-        n_out = int(np.count_nonzero(~in_band[s0:s1 + 1]))
-        if n_out:
-            notes.append(f"steady: {n_out} of {s1 - s0 + 1} samples outside the "
-                         f"{100 * settings.band_frac:.0f} % band")
+    return i, t_rise, rise_cut, j, t_fall, fall_cut
+
+
+def _steady_ends(tt, xx, op: float, s0: int, s1: int, band: float,
+                 settings: ProfileSettings) -> tuple[int, int, float, float]:
+    """The steady part's first and last samples in the tight band, and its
+    start and end times (s), within the band's runs ``s0..s1``.
+
+    Tight band from the steady part's own spread: the 2 % band is entered
+    well before a smooth ramp really ends.
+    """
+    dev = xx[s0:s1 + 1] - op
+    spread = 1.4826 * float(np.median(np.abs(dev - np.median(dev))))
+    tight = min(max(4.0 * spread, settings.tight_band_min_frac * op), band)
+    in_tight = np.abs(xx - op) <= tight
+    k0 = s0 + int(np.argmax(in_tight[s0:s1 + 1]))
+    k1 = s1 - int(np.argmax(in_tight[s0:s1 + 1][::-1]))
+    if tt[k0] - tt[s0] > TIGHT_SEARCH_S:
+        k0 = s0
+    if tt[s1] - tt[k1] > TIGHT_SEARCH_S:
+        k1 = s1
+    t_s0 = float(tt[0]) if k0 == 0 else _cross(tt, xx, k0, op - tight
+                                               if xx[k0 - 1] < op else op + tight)
+    if k1 == xx.size - 1:
+        t_s1 = float(tt[-1])
     else:
-        k = int(np.argmax(xx))
-        t_peak = float(tt[k])
-        notes.append("steady: missing, the level never settled at an operating value")
-        run_up = (t_rise, t_peak) if t_peak > t_rise and not rise_cut else None
-        run_down = (t_peak, t_fall) if t_fall > t_peak and not fall_cut else None
+        lvl = op - tight if xx[k1 + 1] < op else op + tight
+        t_s1 = _cross(tt[::-1], xx[::-1], xx.size - 1 - k1, lvl)
+    return k0, k1, t_s0, t_s1
+
+
+def _ramp_notes(run_up, rise_cut: bool, run_down, fall_cut: bool) -> list[str]:
+    notes = []
     if run_up is None:
         notes.append("run_up: missing, vibration already on at the start of the window")
     elif rise_cut:
@@ -281,4 +300,4 @@ def pass_profile(t: np.ndarray, x: np.ndarray, lo: int, hi: int, idle_level: flo
         notes.append("run_down: missing, vibration still on at the end of the window")
     elif fall_cut:
         notes.append("run_down: cut by the end of the window")
-    return Profile(t_rise, t_fall, run_up, steady, run_down, op, tuple(notes))
+    return notes
