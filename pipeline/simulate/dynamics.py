@@ -203,17 +203,9 @@ def unilateral_segment(
             f"force_half_n has {f.size} samples: need 2 n + 1 with n a multiple of {substeps}")
     m = machine
     w_load = m.static_drum_load_n if static_load_n is None else float(static_load_n)
-    varying = np.ndim(k1_n_per_m) > 0
-    if varying:
-        k1_steps = np.asarray(k1_n_per_m, dtype=float)
-        c1_steps = np.asarray(c1_ns_per_m, dtype=float)
-        if k1_steps.shape != (n_steps // substeps,) or c1_steps.shape != k1_steps.shape:
-            raise ValueError(f"{n_steps // substeps} output intervals: got {k1_steps.shape} "
-                             f"k1 and {c1_steps.shape} c1 values")
-        k1, c1 = float(k1_steps[0]), float(c1_steps[0])
-        k1_list, c1_list = k1_steps.tolist(), c1_steps.tolist()
-    else:
-        k1, c1 = float(k1_n_per_m), float(c1_ns_per_m)
+    k1_list, c1_list = _soil_schedule(k1_n_per_m, c1_ns_per_m, n_steps // substeps)
+    varying = len(k1_list) > 1
+    k1, c1 = k1_list[0], c1_list[0]
     k2, c2, k3, c3 = m.k2_n_per_m, m.c2_ns_per_m, m.k3_n_per_m, m.c3_ns_per_m
     a, b, inv_m1 = m.a_m, m.b_m, 1.0 / m.m1_kg
     det = m.m2_kg * m.m3_kgm2 - m.m23_kgm**2
@@ -262,16 +254,42 @@ def unilateral_segment(
                 first_lift = (i + 1) * h
         if (i + 1) % substeps == 0:
             states[(i + 1) // substeps] = (x1, x, p, v1, vx, vp)
+    return _segment_response(machine, states, f[:: 2 * substeps], k1_list, c1_list, w_load,
+                             lifted_steps * h, first_lift)
+
+
+def _soil_schedule(k1_n_per_m, c1_ns_per_m, n_out: int) -> tuple[list, list]:
+    """The soil's ``k1`` and ``c1`` per output interval (one value each when constant)."""
+    if np.ndim(k1_n_per_m) == 0:
+        return [float(k1_n_per_m)], [float(c1_ns_per_m)]
+    k1_steps = np.asarray(k1_n_per_m, dtype=float)
+    c1_steps = np.asarray(c1_ns_per_m, dtype=float)
+    if k1_steps.shape != (n_out,) or c1_steps.shape != k1_steps.shape:
+        raise ValueError(f"{n_out} output intervals: got {k1_steps.shape} "
+                         f"k1 and {c1_steps.shape} c1 values")
+    return k1_steps.tolist(), c1_steps.tolist()
+
+
+def _segment_response(machine: Machine, states: np.ndarray, f_out: np.ndarray, k1_list: list,
+                      c1_list: list, w_load: float, lifted_s: float,
+                      first_lift: float | None) -> SegmentResponse:
+    """Accelerations and soil force at the output samples of the integrated states."""
+    m = machine
+    a, b = m.a_m, m.b_m
+    det = m.m2_kg * m.m3_kgm2 - m.m23_kgm**2
+    i22, i23, i33 = m.m3_kgm2 / det, -m.m23_kgm / det, m.m2_kg / det
     q, qd = states[:, :3], states[:, 3:]
-    f_out = f[:: 2 * substeps]
-    if varying:  # an output sample's soil is that of the interval starting there
-        k1 = np.append(k1_steps, k1_steps[-1])
-        c1 = np.append(c1_steps, c1_steps[-1])
+    # an output sample's soil is that of the interval starting there
+    k1 = np.append(k1_list, k1_list[-1]) if len(k1_list) > 1 else k1_list[0]
+    c1 = np.append(c1_list, c1_list[-1]) if len(c1_list) > 1 else c1_list[0]
     soil = np.minimum(k1 * q[:, 0] + c1 * qd[:, 0], w_load)
-    f2 = k2 * (q[:, 1] - a * q[:, 2] - q[:, 0]) + c2 * (qd[:, 1] - a * qd[:, 2] - qd[:, 0])
-    f3 = k3 * (q[:, 1] + b * q[:, 2]) + c3 * (qd[:, 1] + b * qd[:, 2])
+    f2 = m.k2_n_per_m * (q[:, 1] - a * q[:, 2] - q[:, 0]) \
+        + m.c2_ns_per_m * (qd[:, 1] - a * qd[:, 2] - qd[:, 0])
+    f3 = m.k3_n_per_m * (q[:, 1] + b * q[:, 2]) + m.c3_ns_per_m * (qd[:, 1] + b * qd[:, 2])
     q1, q2 = -f2 - f3, a * f2 - b * f3
-    qdd = np.stack([(f_out - soil + f2) * inv_m1, i22 * q1 + i23 * q2, i23 * q1 + i33 * q2],
+    qdd = np.stack([(f_out - soil + f2) * (1.0 / m.m1_kg), i22 * q1 + i23 * q2,
+                    i23 * q1 + i33 * q2],
                    axis=1)
     accel = qdd @ sensor_matrix(machine).T
-    return SegmentResponse(q, qd, qdd, accel, w_load - soil, lifted_steps * h, first_lift)
+    return SegmentResponse(q, qd, qdd, accel, w_load - soil, lifted_s, first_lift)
+
