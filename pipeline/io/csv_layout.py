@@ -58,6 +58,20 @@ class Layout:
     notes: list[str] = field(default_factory=list)
 
 
+NAME = "csv"
+SUFFIXES = (".csv",)
+
+
+def detect(path: str | Path) -> bool:
+    """True when the first line is a contract CSV header (``time_s`` and a channel),
+    or, for a ``.csv`` file, when a header row followed by rows of numbers is
+    found in some dialect (the reader then says what it cannot map)."""
+    p = Path(path)
+    if contract_header(p) is not None:
+        return True
+    return p.suffix.lower() in SUFFIXES and sniff(p) is not None
+
+
 def contract_header(path: Path) -> list[str] | None:
     """The first line split at commas when it is the contract's header, else None."""
     cols = first_line_fields(path, ",")

@@ -32,14 +32,11 @@ from __future__ import annotations
 import hashlib
 import os
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import numpy as np
+import pandas as pd
 
 from ..errors import InputError
-
-if TYPE_CHECKING:
-    import pandas as pd
 from ..model.machine import MachineError
 from ..recording import (
     ACCEL_CHANNELS,
@@ -53,14 +50,15 @@ from ..recording import (
     SpeedSeries,
 )
 from .assemble import clip_runs
-from .csv_dialect import sniff
-from .csv_layout import (
+from .csv_layout import (  # noqa: F401 (NAME, SUFFIXES, detect: this format's, with read)
+    NAME,
     PASS_COLUMN,
     PHASE_COLUMN,
     RPM_COLUMN,
+    SUFFIXES,
     TIME_COLUMN,
     Layout,
-    contract_header,
+    detect,
     resolve_layout,
 )
 from .gnss import GNSS_COLUMNS, csv_series
@@ -70,26 +68,12 @@ from .limits import mask_absurd
 from .machine_file import resolve_machine
 from .pulses import checked_pulses, pulses_from_column
 
-NAME = "csv"
-SUFFIXES = (".csv",)
 CHUNK_ROWS = 200_000
-
-
-def detect(path: str | os.PathLike) -> bool:
-    """True when the first line is a contract CSV header (``time_s`` and a channel),
-    or, for a ``.csv`` file, when a header row followed by rows of numbers is
-    found in some dialect (the reader then says what it cannot map)."""
-    p = Path(path)
-    if contract_header(p) is not None:
-        return True
-    return p.suffix.lower() in SUFFIXES and sniff(p) is not None
 
 
 def _numeric(chunk: pd.DataFrame, column: str, bad: dict[str, list],
              decimal: str = ".") -> np.ndarray:
     """Column as float64; text that is not a number becomes NaN and is counted."""
-    import pandas as pd  # only CSV reading needs it: not imported for an MCAP
-
     raw = chunk[column]
     if decimal != ".":
         raw = raw.str.replace(decimal, ".", regex=False)
@@ -110,8 +94,6 @@ def _numeric(chunk: pd.DataFrame, column: str, bad: dict[str, list],
 
 def _iso_seconds(chunk: pd.DataFrame, column: str, bad: dict[str, list]) -> np.ndarray:
     """ISO 8601 times as seconds since the UNIX epoch (NaN where not a time)."""
-    import pandas as pd
-
     raw = chunk[column]
     ts = pd.to_datetime(raw, utc=True, format="ISO8601", errors="coerce")
     ns = ts.dt.tz_convert(None).to_numpy(dtype="datetime64[ns]").astype(np.int64)
@@ -127,8 +109,6 @@ def _iso_seconds(chunk: pd.DataFrame, column: str, bad: dict[str, list]) -> np.n
 
 
 def _read_columns(path: Path, source: str, layout: Layout) -> tuple[dict, dict]:
-    import pandas as pd
-
     sn = layout.sniffed
     by_header = {sn.raw_name(h): c for c, h in layout.columns.items()}
     wanted = list(layout.columns)
@@ -387,8 +367,6 @@ def _markers(data: dict, t_rel: np.ndarray, rec: Recording) -> list[PassMarker]:
     if bad.any():
         rec.warn(f"{int(bad.sum())} invalid pass value(s) (empty, negative or not whole); "
                  "the previous row's pass used", PASS_COLUMN, float(t[bad][0]))
-        import pandas as pd
-
         s = pd.Series(np.where(bad, np.nan, raw)).ffill().fillna(0.0)
         raw = s.to_numpy()
     p = raw.astype(np.int64)

@@ -1,37 +1,66 @@
-"""The registry of log formats: each a module with ``NAME``, ``detect`` and ``read``.
+"""The registry of log formats, ObsPy-style: each a reader module with
+``NAME``, ``SUFFIXES``, ``detect`` and ``read``.
 
 ``detect(path) -> bool`` looks at the file's content (not only its name);
 ``read(path, machine_file=None, input_map=None) -> Recording`` reads it. :func:`read`
 dispatches on content, so a renamed file still reads, and a file no format
 recognizes raises :class:`~pipeline.errors.UnknownFormatError` naming the
 formats supported.
+
+Each :class:`Format` holds its content check and the name of its reader module,
+which is imported when a file of that format is read, as a plugin registry
+loads its plugins: the CSV reader's pandas (a fifth of a second) is not
+loaded to read an MCAP log.
 """
 
 from __future__ import annotations
 
+import importlib
 import os
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from types import ModuleType
 
 from ..errors import InputError, UnknownFormatError
 from ..recording import Recording
-from . import csv_reader, mcap_reader
+from . import csv_layout, mcap_reader
+from .csv_dialect import sniff
 from .input_map import resolve_input
 
+
+@dataclass(frozen=True)
+class Format:
+    """A registered format: its name and suffixes, its content check, and its
+    reader module (imported by :meth:`reader`)."""
+
+    name: str
+    suffixes: tuple[str, ...]
+    detect: Callable[[str | os.PathLike], bool]
+    module: str
+
+    def reader(self) -> ModuleType:
+        return importlib.import_module(self.module)
+
+
 #: Formats in the order they are tried.
-FORMATS: tuple[ModuleType, ...] = (mcap_reader, csv_reader)
+FORMATS: tuple[Format, ...] = (
+    Format(mcap_reader.NAME, mcap_reader.SUFFIXES, mcap_reader.detect, "pipeline.io.mcap_reader"),
+    Format(csv_layout.NAME, csv_layout.SUFFIXES, csv_layout.detect, "pipeline.io.csv_reader"),
+)
+_CSV = FORMATS[1]
 
 
 def supported() -> str:
     """The supported formats in words, e.g. ``mcap (.mcap), csv (.csv)``."""
-    return ", ".join(f"{m.NAME} ({', '.join(m.SUFFIXES)})" for m in FORMATS)
+    return ", ".join(f"{f.name} ({', '.join(f.suffixes)})" for f in FORMATS)
 
 
 def detect_format(path: str | os.PathLike) -> ModuleType | None:
-    """The format module whose ``detect`` accepts the file, or None."""
+    """The reader module of the format whose ``detect`` accepts the file, or None."""
     for fmt in FORMATS:
         if fmt.detect(path):
-            return fmt
+            return fmt.reader()
     return None
 
 
@@ -61,9 +90,9 @@ def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None,
     if not p.is_file():
         raise InputError(p.name, "no such file" if not p.exists() else "not a regular file")
     input_map = resolve_input(p, input_file, machine_file)
-    fmt = detect_format(p)
-    if fmt is None and input_map is not None and input_map.names_csv() and csv_reader.sniff(p):
-        fmt = csv_reader  # a DAQ export under another suffix (.txt, .dat), mapped as CSV
-    if fmt is None:
+    reader = detect_format(p)
+    if reader is None and input_map is not None and input_map.names_csv() and sniff(p):
+        reader = _CSV.reader()  # a DAQ export under another suffix (.txt, .dat), mapped as CSV
+    if reader is None:
         raise UnknownFormatError(p.name, f"unknown log format; supported: {supported()}")
-    return fmt.read(p, machine_file=machine_file, input_map=input_map)
+    return reader.read(p, machine_file=machine_file, input_map=input_map)

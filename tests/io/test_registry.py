@@ -1,3 +1,7 @@
+import subprocess
+import sys
+from pathlib import Path
+
 import pytest
 
 import pipeline.io as pio
@@ -37,3 +41,18 @@ def test_unknown_format_names_the_supported_ones(tmp_path):
 def test_missing_file(tmp_path):
     with pytest.raises(InputError, match="no such file"):
         pio.read(tmp_path / "nope.mcap")
+
+
+def test_an_mcap_log_is_read_without_the_csv_readers_imports(tmp_path):
+    # the registry loads a format's reader when a file of it is read: an MCAP
+    # log must not wait for pandas (the CSV reader's); a CSV export loads it
+    rec = make_recording(duration_s=0.5)
+    m, c = tmp_path / "log.mcap", tmp_path / "log.csv"
+    write_mcap(m, rec)
+    write_csv(c, rec, machine_file=False)
+    probe = ("import sys, pipeline.io as pio; pio.read(sys.argv[1], machine_file='paper'); "
+             "print('pandas' in sys.modules, 'pipeline.io.csv_reader' in sys.modules)")
+    for path, loaded in ((m, "False False"), (c, "True True")):
+        out = subprocess.run([sys.executable, "-c", probe, str(path)], capture_output=True,
+                             text=True, check=True, cwd=Path(__file__).resolve().parents[2])
+        assert out.stdout.split("\n")[-2] == loaded, out.stdout
