@@ -46,6 +46,8 @@ from mcap.records import (
 MAGIC = b"\x89MCAP0\r\n"
 _PREFIX = struct.Struct("<BQ")
 _MESSAGE = struct.Struct("<HIQQ")  # channel_id, sequence, log_time, publish_time
+_MESSAGE_OP = int(Opcode.MESSAGE)
+_DEFINITION_OPS = (int(Opcode.SCHEMA), int(Opcode.CHANNEL))
 #: Largest decompressed chunk accepted (bytes): far above any logger's chunk.
 MAX_CHUNK_BYTES = 1 << 30
 # What a damaged record or chunk can raise while being parsed.
@@ -214,21 +216,25 @@ def _chunk_records(data: bytes) -> list:
     """Schema, Channel and Message records of a decompressed chunk."""
     out, pos, n = [], 0, len(data)
     view = memoryview(data)
+    # The bulk of a log, a few hundred thousand messages an hour: the loop keeps
+    # its names local, compares plain ints (an IntEnum member costs an attribute
+    # lookup each time) and builds each Message positionally.
+    prefix, header, append = _PREFIX.unpack_from, _MESSAGE.unpack_from, out.append
+    message, definitions, header_size = _MESSAGE_OP, _DEFINITION_OPS, _MESSAGE.size
     while pos < n:
         if pos + 9 > n:
             raise ValueError("record prefix cut inside chunk")
-        opcode, length = _PREFIX.unpack_from(data, pos)
+        opcode, length = prefix(data, pos)
         if length > n - pos - 9:
             raise ValueError("record longer than its chunk")
-        if opcode == Opcode.MESSAGE:
-            # The bulk of a log: unpacked in one step rather than field by field.
-            if length < _MESSAGE.size:
+        if opcode == message:
+            if length < header_size:
                 raise ValueError("message record too short")
-            cid, seq, log_time, pub = _MESSAGE.unpack_from(data, pos + 9)
-            out.append(Message(channel_id=cid, log_time=log_time, publish_time=pub,
-                               sequence=seq, data=data[pos + 31:pos + 9 + length]))
-        elif opcode in (Opcode.SCHEMA, Opcode.CHANNEL):
-            out.append(_parse(opcode, bytes(view[pos + 9:pos + 9 + length])))
+            cid, seq, log_time, pub = header(data, pos + 9)
+            # Message(channel_id, log_time, data, publish_time, sequence)
+            append(Message(cid, log_time, data[pos + 31:pos + 9 + length], pub, seq))
+        elif opcode in definitions:
+            append(_parse(opcode, bytes(view[pos + 9:pos + 9 + length])))
         pos += 9 + length
     return out
 

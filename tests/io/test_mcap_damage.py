@@ -6,9 +6,11 @@ import struct
 
 import numpy as np
 import pytest
+from mcap.records import Message
 
 import pipeline.io as pio
 from pipeline.errors import InputError, PipelineError, UnknownFormatError
+from pipeline.io.mcap_scan import _chunk_records
 from pipeline.io.mcap_writer import write_mcap
 from pipeline.model import MachineError
 from pipeline.recording import FLAG_CLIPPED, FLAG_DROPPED, FLAG_TRUNCATED
@@ -169,3 +171,14 @@ def test_garbage_after_magic_is_an_input_error(tmp_path, content):
     path.write_bytes(content)
     with pytest.raises(InputError):
         pio.read(path, machine_file="paper")
+
+
+def test_chunk_messages_keep_every_field():
+    # the chunk scan builds mcap's Message positionally (its field order is the
+    # pinned library's): each field must land where it belongs
+    body = struct.pack("<HIQQ", 7, 123456, 10**18 + 5, 10**18 + 9) + b"payload"
+    chunk = struct.pack("<BQ", 0x05, len(body)) + body
+    (msg,) = _chunk_records(chunk)
+    assert isinstance(msg, Message)
+    assert (msg.channel_id, msg.sequence, msg.log_time, msg.publish_time, msg.data) == \
+        (7, 123456, 10**18 + 5, 10**18 + 9, b"payload")
