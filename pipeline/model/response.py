@@ -167,7 +167,12 @@ def drum_dynamic_stiffness(machine: Machine, omega_rad_s: np.ndarray | float) ->
     M = mass_matrix(machine)
     K = stiffness_matrix(machine, 0.0)
     C = damping_matrix(machine, 0.0)
-    Z = K[None] - (w**2)[:, None, None] * M[None] + 1j * w[:, None, None] * C[None]
-    # D is the Schur complement of the chassis block: z11 - z1c Zcc^-1 zc1
-    zcc_inv_zc1 = np.linalg.solve(Z[:, 1:, 1:], Z[:, 1:, :1])[..., 0]
-    return Z[:, 0, 0] - np.einsum("ni,ni->n", Z[:, 0, 1:], zcc_inv_zc1)
+    def z(i: int, j: int) -> np.ndarray:
+        return K[i, j] - w**2 * M[i, j] + 1j * w * C[i, j]
+
+    # D is the Schur complement of the chassis block, z11 - z1c Zcc^-1 zc1, with
+    # the 2x2 inverse written out: a batched solve costs microseconds a frequency
+    z22, z23, z32, z33 = z(1, 1), z(1, 2), z(2, 1), z(2, 2)
+    z21, z31 = z(1, 0), z(2, 0)
+    det = z22 * z33 - z23 * z32
+    return z(0, 0) - (z(0, 1) * (z33 * z21 - z23 * z31) + z(0, 2) * (z22 * z31 - z32 * z21)) / det

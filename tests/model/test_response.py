@@ -7,6 +7,7 @@ from pipeline.model import (
     Machine,
     cramer_amplitudes,
     damping_matrix,
+    drum_dynamic_stiffness,
     mass_matrix,
     natural_modes,
     steady_response,
@@ -127,3 +128,15 @@ def test_chassis_to_drum_ratio_does_not_depend_on_k1():
     np.testing.assert_allclose(soft.x_m / soft.x1_m, stiff.x_m / stiff.x1_m, rtol=1e-10)
     np.testing.assert_allclose(soft.phi_rad / soft.x1_m, stiff.phi_rad / stiff.x1_m, rtol=1e-10)
     np.testing.assert_allclose(soft.isolation_pct, stiff.isolation_pct, rtol=1e-10)
+
+
+def test_drum_dynamic_stiffness_is_the_whole_models_receptance_without_the_soil():
+    # D(omega) written out (2x2 chassis inverse) against the full 3x3 steady
+    # solve, over a range that crosses the chassis modes and the drum mode
+    machine = damped(c2=1e4, c3=2e4)
+    omega = np.geomspace(2.0, 2000.0, 3000)
+    k1, c1 = 3e7, 6e4
+    x1 = steady_response(machine, k1, omega, c1).x1_m
+    expected = machine.m0r_kgm * omega**2 / x1 - k1 - 1j * omega * c1
+    got = drum_dynamic_stiffness(machine, omega)
+    assert np.max(np.abs(got - expected) / np.abs(expected + k1)) < 1e-9
