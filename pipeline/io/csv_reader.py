@@ -32,14 +32,11 @@ from __future__ import annotations
 import hashlib
 import os
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import numpy as np
+import pandas as pd
 
 from ..errors import InputError
-
-if TYPE_CHECKING:
-    import pandas as pd
 from ..model.machine import MachineError
 from ..recording import (
     ACCEL_CHANNELS,
@@ -53,14 +50,15 @@ from ..recording import (
     SpeedSeries,
 )
 from .assemble import clip_runs
-from .csv_dialect import sniff
-from .csv_layout import (
+from .csv_layout import (  # noqa: F401 (NAME, SUFFIXES, detect: this format's, with read)
+    NAME,
     PASS_COLUMN,
     PHASE_COLUMN,
     RPM_COLUMN,
+    SUFFIXES,
     TIME_COLUMN,
     Layout,
-    contract_header,
+    detect,
     resolve_layout,
 )
 from .gnss import GNSS_COLUMNS, csv_series
@@ -70,26 +68,12 @@ from .limits import mask_absurd
 from .machine_file import resolve_machine
 from .pulses import checked_pulses, pulses_from_column
 
-NAME = "csv"
-SUFFIXES = (".csv",)
 CHUNK_ROWS = 200_000
-
-
-def detect(path: str | os.PathLike) -> bool:
-    """True when the first line is a contract CSV header (``time_s`` and a channel),
-    or, for a ``.csv`` file, when a header row followed by rows of numbers is
-    found in some dialect (the reader then says what it cannot map)."""
-    p = Path(path)
-    if contract_header(p) is not None:
-        return True
-    return p.suffix.lower() in SUFFIXES and sniff(p) is not None
 
 
 def _numeric(chunk: pd.DataFrame, column: str, bad: dict[str, list],
              decimal: str = ".") -> np.ndarray:
     """Column as float64; text that is not a number becomes NaN and is counted."""
-    import pandas as pd  # only CSV reading needs it: not imported for an MCAP
-
     raw = chunk[column]
     if decimal != ".":
         raw = raw.str.replace(decimal, ".", regex=False)
@@ -110,8 +94,6 @@ def _numeric(chunk: pd.DataFrame, column: str, bad: dict[str, list],
 
 def _iso_seconds(chunk: pd.DataFrame, column: str, bad: dict[str, list]) -> np.ndarray:
     """ISO 8601 times as seconds since the UNIX epoch (NaN where not a time)."""
-    import pandas as pd
-
     raw = chunk[column]
     ts = pd.to_datetime(raw, utc=True, format="ISO8601", errors="coerce")
     ns = ts.dt.tz_convert(None).to_numpy(dtype="datetime64[ns]").astype(np.int64)
@@ -127,8 +109,6 @@ def _iso_seconds(chunk: pd.DataFrame, column: str, bad: dict[str, list]) -> np.n
 
 
 def _read_columns(path: Path, source: str, layout: Layout) -> tuple[dict, dict]:
-    import pandas as pd
-
     sn = layout.sniffed
     by_header = {sn.raw_name(h): c for c, h in layout.columns.items()}
     wanted = list(layout.columns)
@@ -213,11 +193,7 @@ def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None,
     except OSError as err:
         raise InputError(source, f"cannot read file: {err.strerror or err}") from None
     layout = resolve_layout(p, source, input_map)
-    try:
-        with open(p, "rb") as fh:
-            sha = hashlib.file_digest(fh, "sha256").hexdigest()
-    except OSError as err:
-        raise InputError(source, f"cannot read file: {err.strerror or err}") from None
+    sha = _sha256(p, source)
     data, bad = _read_columns(p, source, layout)
     # An export ends its rows with line breaks: a last row without one was cut
     # short (power loss) and may hold a number cut to fewer digits.
@@ -239,6 +215,31 @@ def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None,
         rec.record(f"input mapping from {input_map.source}")
     if layout.notes:
         rec.record("CSV layout: " + "; ".join(layout.notes))
+    _warn_cut_and_bad(rec, t_cut, bad, t, t_first)
+    if not good_t.all():
+        _warn_untimed(rec, good_t, t, t_first)
+        data = {c: v[good_t] for c, v in data.items()}
+    _fill(rec, data, layout, data[TIME_COLUMN] - t_first)
+    try:
+        rec.machine, rec.machine_source = resolve_machine(p, machine_file, None)
+    except MachineError as err:
+        raise InputError(source, f"machine parameters: {err}") from None
+    rec.record(f"machine from {rec.machine_source}")
+    mask_absurd(rec)
+    return rec
+
+
+def _sha256(p: Path, source: str) -> str:
+    try:
+        with open(p, "rb") as fh:
+            return hashlib.file_digest(fh, "sha256").hexdigest()
+    except OSError as err:
+        raise InputError(source, f"cannot read file: {err.strerror or err}") from None
+
+
+def _warn_cut_and_bad(rec: Recording, t_cut: float | None, bad: dict, t: np.ndarray,
+                      t_first: float) -> None:
+    """Warnings for a last row cut short and for fields that are not numbers."""
     if t_cut is not None:
         timed = np.isfinite(t_cut)
         rec.warn("last row has no line break (file cut short?): dropped"
@@ -249,20 +250,25 @@ def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None,
         rec.warn(f"{count} field(s) not a number (first at data row {row + 1}: {text!r}"
                  f"{'' if t_row is not None else '; t unknown: its time_s is not a number'}); "
                  "masked as invalid", column, t_row)
-    if not good_t.all():
-        first_bad = int(np.argmin(good_t))
-        before = np.flatnonzero(good_t[:first_bad])
-        t_near = float(t[before[-1]] - t_first) if before.size else None
-        where = (f"first at data row {first_bad + 1}, after the row at this time"
-                 if t_near is not None else
-                 f"t unknown: first at data row {first_bad + 1}, before any timed row")
-        rec.warn(f"{int((~good_t).sum())} row(s) without a valid time_s dropped ({where})",
-                 TIME_COLUMN, t_near)
-        data = {c: v[good_t] for c, v in data.items()}
-        t = data[TIME_COLUMN]
-    t_rel = t - t_first
 
-    idx, rate = _grid(t, source)
+
+def _warn_untimed(rec: Recording, good_t: np.ndarray, t: np.ndarray, t_first: float) -> None:
+    """The rows without a valid time, which are dropped: how many and where."""
+    first_bad = int(np.argmin(good_t))
+    before = np.flatnonzero(good_t[:first_bad])
+    t_near = float(t[before[-1]] - t_first) if before.size else None
+    where = (f"first at data row {first_bad + 1}, after the row at this time"
+             if t_near is not None else
+             f"t unknown: first at data row {first_bad + 1}, before any timed row")
+    rec.warn(f"{int((~good_t).sum())} row(s) without a valid time_s dropped ({where})",
+             TIME_COLUMN, t_near)
+
+
+def _fill(rec: Recording, data: dict, layout, t_rel: np.ndarray) -> None:
+    """The channels on their uniform grid, the speed, markers, phase pulses and
+    position of the timed rows (``t_rel``: their times from the first, s)."""
+    t = data[TIME_COLUMN]
+    idx, rate = _grid(t, rec.source)
     rows, at, n_grid = _place_rows(t, t_rel, idx, rate, rec)
     for name in ACCEL_CHANNELS:
         column = CSV_COLUMNS[name]
@@ -271,7 +277,6 @@ def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None,
                      "start)", name, 0.0)
             continue
         rec.channels[name] = _accel_channel(name, data[column], rows, at, n_grid, rate, rec)
-
     rec.speed = _speed(data, t_rel, rec)
     rec.pass_markers = _markers(data, t_rel, rec)
     if PHASE_COLUMN in data:
@@ -281,13 +286,6 @@ def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None,
         rec.phase_pulse_t_s = checked_pulses(raw, rec, column, rec.t_end_s)
     rec.gnss = csv_series(data, t_rel, rec)
     rec.record(f"uniform grid {rate:g} Hz, {n_grid} samples")
-    try:
-        rec.machine, rec.machine_source = resolve_machine(p, machine_file, None)
-    except MachineError as err:
-        raise InputError(source, f"machine parameters: {err}") from None
-    rec.record(f"machine from {rec.machine_source}")
-    mask_absurd(rec)
-    return rec
 
 
 def _place_rows(t: np.ndarray, t_rel: np.ndarray, idx: np.ndarray, rate: float,
@@ -369,8 +367,6 @@ def _markers(data: dict, t_rel: np.ndarray, rec: Recording) -> list[PassMarker]:
     if bad.any():
         rec.warn(f"{int(bad.sum())} invalid pass value(s) (empty, negative or not whole); "
                  "the previous row's pass used", PASS_COLUMN, float(t[bad][0]))
-        import pandas as pd
-
         s = pd.Series(np.where(bad, np.nan, raw)).ffill().fillna(0.0)
         raw = s.to_numpy()
     p = raw.astype(np.int64)
