@@ -6,9 +6,9 @@ a report of many passes stays quick. The per-pass figures go further (see
 background; each pass draws only its lines. Text is what costs: matplotlib's
 Agg backend lays out and rasterizes every glyph of a text artist on each draw
 (about 0.1 ms a glyph), so text that does not change is never drawn again:
-a legend over the data is kept as a patch of pixels (:class:`Patch`), a label
-that moves with the data is pasted from a stamp rendered once (:class:`Stamp`),
-and a pass's title is the figure's HTML caption.
+legends stand outside the axes, in the kept background, a label that moves
+with the data is pasted from a stamp rendered once (:class:`Stamp`), and a
+pass's title is the figure's HTML caption.
 """
 
 from __future__ import annotations
@@ -82,23 +82,6 @@ def _pixels(fig: Figure, artist: Artist, renderer) -> tuple[slice, slice]:
     x0, x1 = max(int(box.x0) - EDGE_PX, 0), min(int(box.x1) + 1 + EDGE_PX, w)
     r0, r1 = max(h - int(box.y1) - 1 - EDGE_PX, 0), min(h - int(box.y0) + EDGE_PX, h)
     return slice(r0, r1), slice(x0, x1)
-
-
-class Patch:
-    """The pixels of an opaque artist (a legend with an opaque frame), as the
-    last full draw left them; pasted back over whatever was drawn since.
-
-    For an artist that covers what lies under it and never changes: pasting
-    its pixels is what drawing it again would give, without laying out its text.
-    """
-
-    def __init__(self, fig: Figure, artist: Artist) -> None:
-        self._where = _pixels(fig, artist, fig.canvas.get_renderer())
-        self._pixels = np.asarray(fig.canvas.buffer_rgba())[self._where].copy()
-
-    def paste(self, canvas: FigureCanvasAgg) -> None:
-        """Put the artist's pixels back on ``canvas``."""
-        np.asarray(canvas.buffer_rgba())[self._where] = self._pixels
 
 
 class Stamp:

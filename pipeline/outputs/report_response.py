@@ -16,13 +16,13 @@ from collections.abc import Sequence
 import numpy as np
 
 from .file_result import PassAnalysis
-from .report_canvas import Patch, Stamp, encode, new_figure
+from .report_canvas import Stamp, encode, new_figure
 from .report_units import TWO_PI, mn_per_m, number
 from .response_envelopes import SweepEnvelopes
 
 #: Axes margins (figure fractions): fixed, so a figure is drawn once (a tight
 #: bounding box draws it twice).
-RESPONSE_MARGINS = {"left": 0.1, "right": 0.98, "bottom": 0.14, "top": 0.86}
+RESPONSE_MARGINS = {"left": 0.1, "right": 0.98, "bottom": 0.28, "top": 0.88}
 #: Measured points and model lines by sweep direction.
 MEASURED_COLORS = {"run_up": "#5fb6ff", "run_down": "#ffb36b"}
 MODEL_COLORS = {"run_up": "#0b3d91", "run_down": "#a33f00"}
@@ -74,9 +74,9 @@ class ResponseCanvas:
     the passes compare at a glance. The axes, ticks, labels, grid and legend
     are drawn once and kept as a background; each pass restores it and draws
     only its own lines and natural-frequency markers (matplotlib blitting).
-    No text is laid out per pass (see :mod:`.report_canvas`): the legend's
-    pixels are pasted back over the lines, the ``f_n`` labels are stamps, and
-    the pass's title is its caption (:func:`response_title`).
+    No text is laid out per pass (see :mod:`.report_canvas`): the legend sits
+    below the axes in the background, the ``f_n`` labels are stamps, and the
+    pass's title is its caption (:func:`response_title`).
 
     Parameters
     ----------
@@ -89,7 +89,7 @@ class ResponseCanvas:
     def __init__(self, passes: Sequence[PassAnalysis] = (),
                  sweeps: Sequence[Sequence[SweepEnvelopes]] | None = None) -> None:
         sweeps = list(sweeps) if sweeps is not None else [()] * len(passes)
-        self.fig = new_figure((6.2, 3.5))
+        self.fig = new_figure((6.2, 4.3))
         self.fig.subplots_adjust(**RESPONSE_MARGINS)
         ax = self.ax = self.fig.add_subplot()
         ax.set_xlabel("excitation frequency f (Hz)")
@@ -110,7 +110,7 @@ class ResponseCanvas:
             a.set_animated(True)
         self.fig.canvas.draw()
         self._background = self.fig.canvas.copy_from_bbox(self.fig.bbox)
-        self._legend = Patch(self.fig, legend)
+        self._legend = legend  # outside the axes: part of the kept background
         self._stamps = [Stamp(self.fig, note) for _, note in self._wn]
 
     def _add_lines(self):
@@ -125,11 +125,12 @@ class ResponseCanvas:
                                   label=f"{k.replace('_', '-')}: model envelope (fitted)")[0]
                        for k in d}
         (self._steady,) = ax.plot([], [], "--", lw=1.0, color="#888888", label=STEADY_LABEL)
-        # low right stays clear: above resonance a1 tends to m0r/m1, well up the axis;
-        # an opaque frame, so that its pixels can be pasted over the lines
-        return ax.legend(handles=[self._measured[d[0]], self._model[d[0]], self._measured[d[1]],
-                                  self._model[d[1]], self._steady], fontsize=6.5,
-                         loc="lower right", framealpha=1.0)
+        # below the axes, where no line of any pass runs: inside them it hid the
+        # lines of the passes whose response lies there; drawn once with the axes
+        # (column by column: run-up and the steady state, then run-down)
+        return ax.legend(handles=[self._measured[d[0]], self._model[d[0]], self._steady,
+                                  self._measured[d[1]], self._model[d[1]]], fontsize=6.5, ncols=2,
+                         loc="upper center", bbox_to_anchor=(0.5, -0.14), frameon=False)
 
     def _lines(self, p: PassAnalysis, sweeps: Sequence[SweepEnvelopes]) -> list:
         """Set the pass's data on its lines; the lines to draw."""
@@ -181,12 +182,11 @@ class ResponseCanvas:
         canvas.restore_region(self._background)
         lines, labels = self._natural(p)
         # in the order a whole draw stacks them (zorder, then as added); the
-        # labels (text, zorder 3) above the lines, the legend (5) above all
+        # labels (text, zorder 3) above the lines
         for a in sorted(self._lines(p, sweeps) + lines, key=lambda a: a.get_zorder()):
             ax.draw_artist(a)
         for stamp, dx in labels:
             stamp.paste(canvas, dx)
-        self._legend.paste(canvas)
         return encode(canvas)
 
 
