@@ -239,6 +239,41 @@ def _chunk_records(data: bytes) -> list:
     return out
 
 
+def _past_damage(fh: BinaryIO, state: ScanState, pos: int, length: int,
+                 resync: list[int] | None) -> int | None:
+    """A record at ``pos`` declares more bytes than the file has left: where the
+    scan resumes (the next chunk, ``fh`` moved there), or None when it cannot.
+    The issue is noted either way."""
+    size = state.size
+    if state.data_end:
+        state.issue("summary_cut", f"summary section cut short at byte {pos}", pos)
+        return None
+    nxt = next((o for o in resync or () if o > pos), None)
+    whole = _ends_with_magic(fh, size)
+    what = (f"record at byte {pos} declares {length} bytes, only {size - pos - 9} left"
+            + ("" if not whole else " in a file that ends properly: a damaged record"))
+    if nxt is None:
+        state.issue("truncated", what + ("; the rest cannot be read" if whole else ""), pos)
+        return None
+    state.issue("bad_record", f"{what}; resuming at the next chunk (byte {nxt})", pos)
+    fh.seek(nxt)
+    return nxt
+
+
+def _chunk_contents(rec: Chunk, rec_pos: int, state: ScanState) -> list:
+    """The records of a chunk (none when it is corrupt: the issue is noted)."""
+    state.chunks += 1
+    state.compressions.add(rec.compression or "none")
+    try:
+        records = _chunk_records(_decompress(rec))
+    except PARSE_ERRORS as err:
+        state.issue("corrupt_chunk", f"chunk at byte {rec_pos} skipped: {err}", rec_pos,
+                    start_ns=rec.message_start_time, end_ns=rec.message_end_time)
+        return []
+    state.offset = rec_pos
+    return records
+
+
 def scan_records(fh: BinaryIO, state: ScanState) -> Iterator[object]:
     """Schema, Channel, Message and Metadata records in file order.
 
@@ -259,23 +294,11 @@ def scan_records(fh: BinaryIO, state: ScanState) -> Iterator[object]:
             return
         opcode, length = _PREFIX.unpack(prefix)
         if length > size - pos - 9:
-            if state.data_end:
-                state.issue("summary_cut", f"summary section cut short at byte {pos}",
-                            pos)
-                return
-            if resync is None:
+            if resync is None and not state.data_end:
                 resync = _chunk_offsets(fh, size)
-            nxt = next((o for o in resync if o > pos), None)
-            whole = _ends_with_magic(fh, size)
-            what = (f"record at byte {pos} declares {length} bytes, only {size - pos - 9} left"
-                    + ("" if not whole else " in a file that ends properly: a damaged record"))
-            if nxt is None:
-                state.issue("truncated", what + ("; the rest cannot be read" if whole else ""),
-                            pos)
+            pos = _past_damage(fh, state, pos, length, resync)
+            if pos is None:
                 return
-            state.issue("bad_record", f"{what}; resuming at the next chunk (byte {nxt})", pos)
-            fh.seek(nxt)
-            pos = nxt
             continue
         body = fh.read(length)
         rec_pos, pos = pos, pos + 9 + length
@@ -288,15 +311,7 @@ def scan_records(fh: BinaryIO, state: ScanState) -> Iterator[object]:
         if rec is None:
             continue
         if isinstance(rec, Chunk):
-            state.chunks += 1
-            state.compressions.add(rec.compression or "none")
-            try:
-                records = _chunk_records(_decompress(rec))
-            except PARSE_ERRORS as err:
-                state.issue("corrupt_chunk", f"chunk at byte {rec_pos} skipped: {err}", rec_pos,
-                            start_ns=rec.message_start_time, end_ns=rec.message_end_time)
-                continue
-            state.offset = rec_pos
+            records = _chunk_contents(rec, rec_pos, state)
             yield from records
             for r in reversed(records):  # the chunk's last message: usually its last record
                 if isinstance(r, Message):
