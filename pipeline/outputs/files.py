@@ -3,7 +3,10 @@
 Every output is written to a temporary file in the output folder and renamed
 into place (``os.replace``), so an interrupted run leaves only complete files.
 A finished input leaves ``DIR/.done/<sha256>.json`` (its summary entry and
-table rows), which ``--resume`` reads instead of analyzing the input again.
+table rows), which ``--resume`` reads instead of analyzing the input again,
+beside its parts too large to hold in memory until the end of the run
+(``<sha256>.section.html``, its report section; ``<sha256>.track.npz``, its
+stiffness-track columns), each named in the record and written before it.
 """
 
 from __future__ import annotations
@@ -14,16 +17,26 @@ import re
 from collections.abc import Sequence
 from pathlib import Path
 
-from ..io.atomic import atomic_path, atomic_write_bytes, atomic_write_text, file_sha256
+from ..io.atomic import (
+    atomic_open,
+    atomic_path,
+    atomic_write_bytes,
+    atomic_write_text,
+    file_sha256,
+)
 
-__all__ = ["atomic_path", "atomic_write_bytes", "atomic_write_text", "done_path",
-           "file_sha256", "output_stems", "read_done", "remove_stale_temps", "write_done"]
+__all__ = ["atomic_open", "atomic_path", "atomic_write_bytes", "atomic_write_text",
+           "done_part", "done_path", "file_sha256", "output_stems", "read_done",
+           "remove_stale_temps", "write_done"]
 
 DONE_DIR = ".done"
-DONE_VERSION = 1
+#: 2: the report section and the track columns in files beside the record.
+DONE_VERSION = 2
+#: The record's keys naming its parts' files (in ``.done``).
+PART_KEYS = ("section_file", "track_file")
 #: A temporary file of :func:`atomic_path` for one of the run's outputs
 #: (``.NAME.XXXXXXXX.tmp``, possibly nested when a writer stages its own temp).
-_TEMP_NAME = re.compile(r"\..+\.(?:rrd|json|geojson|csv|parquet|html)(?:\.[a-z0-9_]{8}\.tmp)+")
+_TEMP_NAME = re.compile(r"\..+\.(?:rrd|json|geojson|csv|parquet|html|npz)(?:\.[a-z0-9_]{8}\.tmp)+")
 
 
 def remove_stale_temps(out_dir: str | os.PathLike) -> list[Path]:
@@ -75,6 +88,14 @@ def done_path(out_dir: str | os.PathLike, sha256: str) -> Path:
     return Path(out_dir) / DONE_DIR / f"{sha256}.json"
 
 
+def done_part(out_dir: str | os.PathLike, sha256: str, suffix: str) -> Path:
+    """Where a finished input's part ``suffix`` (``section.html``, ``track.npz``)
+    is kept: ``DIR/.done/<sha256>.<suffix>`` (the folder made if needed)."""
+    d = Path(out_dir) / DONE_DIR
+    d.mkdir(parents=True, exist_ok=True)
+    return d / f"{sha256}.{suffix}"
+
+
 def write_done(out_dir: str | os.PathLike, sha256: str, record: dict) -> None:
     """Record a finished input (written last, after its ``.rrd``)."""
     d = Path(out_dir) / DONE_DIR
@@ -105,4 +126,9 @@ def read_done(out_dir: str | os.PathLike, sha256: str, pipeline_version: str) ->
         return None
     if not isinstance(doc.get("rows"), list) or not isinstance(doc.get("entry"), dict):
         return None
+    for key in PART_KEYS:  # a part named must be there
+        name = doc.get(key)
+        if name is not None and not (isinstance(name, str) and
+                                     (Path(out_dir) / DONE_DIR / Path(name).name).is_file()):
+            return None
     return doc

@@ -7,25 +7,29 @@ the field's units, the compaction curve with visible intervals, the operating
 advice and the response curves the fit compared. Figures are matplotlib PNGs
 embedded as base64; the page loads nothing from the network.
 
-A file's section is made once, when the file finishes, and kept with its
-resume record; it carries its summary data (base64 JSON in an HTML comment),
-so the run summary is built from the sections alone.
+A file's section is made once, when the file finishes, written to a file
+beside its resume record as it is drawn, and copied into the page at the end
+of the run; it carries its summary data (base64 JSON in an HTML comment, its
+first line), so the run summary is built from the sections alone.
 """
 
 from __future__ import annotations
 
 import base64
 import html
+import io
 import json
 import math
 import os
 import re
-from collections.abc import Mapping, Sequence
+import shutil
+from collections.abc import Iterator, Mapping, Sequence
 from datetime import UTC, datetime
+from typing import TextIO
 
 from .. import __version__
 from .file_result import FileResult, PassAnalysis
-from .files import atomic_write_text
+from .files import atomic_open
 from .report_compaction import MAX_PASS_TICKS, figure_src, pass_points
 from .report_compaction import compaction_plot as _points_plot
 from .report_map import map_section
@@ -36,8 +40,9 @@ from .report_track import TrackCanvas, has_track, track_title
 from .report_units import plural, status_counts_text, without_source
 from .response_envelopes import sweep_envelopes
 
-__all__ = ["MAX_PASS_TICKS", "ResponseCanvas", "advice_lines", "compaction_figure",
-           "compaction_plot", "file_section", "report_html", "response_figure", "write_report"]
+__all__ = ["MAX_PASS_TICKS", "ResponseCanvas", "Section", "advice_lines", "compaction_figure",
+           "compaction_plot", "file_section", "report_html", "response_figure", "write_report",
+           "write_section"]
 
 CSS = """body{font-family:sans-serif;margin:1.5em;max-width:1250px;color:#222}
 table{border-collapse:collapse;font-size:0.85em;margin:0.5em 0}
@@ -51,6 +56,8 @@ figure.pass figcaption{font-size:0.85em;max-width:38em;margin-bottom:0.2em}"""
 #: Marks a section's summary data (base64 JSON) inside an HTML comment.
 DATA_MARK = "report-data:"
 _DATA = re.compile(r"<!-- " + DATA_MARK + r"([A-Za-z0-9+/=]*) -->")
+#: Characters per read when a section's file is copied into the page.
+COPY_CHARS = 1 << 20
 RESPONSE_CAPTION = (
     "Points: the measured order-1 drum envelope of the run-up and the run-down. Solid "
     "lines: the model's envelope at the fitted k1 and c1, driven by the same tracked "
@@ -161,51 +168,76 @@ def _figure(src: str | None, alt: str, caption: str) -> list[str]:
             f'<img alt="{html.escape(alt)}" src="{src}"></figure>']
 
 
-def _responses(fr: FileResult, sweeps=None) -> list[str]:
+def _responses(fr: FileResult, sweeps=None) -> Iterator[str]:
+    """The response-curve heading, caption and each pass's figures, drawn one
+    at a time (the caller writes each before the next is drawn)."""
     if sweeps is None:
         sweeps = [sweep_envelopes(fr, p) for p in fr.passes]
     canvas = ResponseCanvas(fr.passes, sweeps)
     tracks = TrackCanvas(fr.passes)
-    out = ["<h3>Response curves: what the fit compares, and k1 along each pass</h3>",
-           f'<p class="caption">{html.escape(RESPONSE_CAPTION)} {html.escape(TRACK_CAPTION)}</p>']
+    yield "<h3>Response curves: what the fit compares, and k1 along each pass</h3>"
+    yield f'<p class="caption">{html.escape(RESPONSE_CAPTION)} {html.escape(TRACK_CAPTION)}</p>'
     for p, s in zip(fr.passes, sweeps, strict=True):
         n = p.result.pass_no
-        out += _figure(canvas.draw(p, s), f"pass {n} response", response_title(p))
+        yield from _figure(canvas.draw(p, s), f"pass {n} response", response_title(p))
         if has_track(p):
-            out += _figure(tracks.draw(p), f"pass {n} stiffness track", track_title(p))
-    return out
+            yield from _figure(tracks.draw(p), f"pass {n} stiffness track", track_title(p))
+
+
+def write_section(fh: TextIO, fr: FileResult, rows: Sequence[Mapping[str, object]],
+                  sweeps=None) -> None:
+    """Write the report's section of one input into the text file ``fh``.
+
+    Each piece (a pass's figures among them) is written as it is made, so the
+    section (about 9 MB of base64 PNGs per hour of log) is never held whole.
+    ``sweeps``: each pass's :func:`.response_envelopes.sweep_envelopes`, when
+    the caller has them. The text is :func:`file_section`'s.
+    """
+    pieces = _section_pieces(fr, rows, sweeps)
+    fh.write(next(pieces))
+    for piece in pieces:
+        fh.write("\n")
+        fh.write(piece)
 
 
 def file_section(fr: FileResult, rows: Sequence[Mapping[str, object]], sweeps=None) -> str:
-    """The report's section of one input (stored with its resume record);
-    ``sweeps``: each pass's :func:`.response_envelopes.sweep_envelopes`, when
-    the caller has them."""
+    """The report's section of one input as text (see :func:`write_section`)."""
+    buf = io.StringIO()
+    write_section(buf, fr, rows, sweeps)
+    return buf.getvalue()
+
+
+def _section_pieces(fr: FileResult, rows: Sequence[Mapping[str, object]],
+                    sweeps=None) -> Iterator[str]:
+    """The section's pieces in order, made one at a time (joined by newlines)."""
     anchor = anchor_of(fr)
     warnings = row_warnings(rows, [p.result for p in fr.passes])
-    out = [_file_data(fr, rows, warnings, anchor),
-           f'<h2 id="{anchor}">{html.escape(fr.source)}</h2>']
+    yield _file_data(fr, rows, warnings, anchor)
+    yield f'<h2 id="{anchor}">{html.escape(fr.source)}</h2>'
     if not fr.ok:
-        out.append(f'<p class="fail">Cannot be read: {html.escape(fr.reason)}</p>')
-        return "\n".join(out)
-    out.append(_story(fr, rows))
-    out.append(pass_table(rows, warnings, anchor))
+        yield f'<p class="fail">Cannot be read: {html.escape(fr.reason)}</p>'
+        return
+    yield _story(fr, rows)
+    yield pass_table(rows, warnings, anchor)
     src = compaction_figure(fr)
-    out.append(f'<img alt="compaction curve" src="{src}">' if src else
-               "<p>No compaction curve: no pass of this file has a k1.</p>")
-    out += map_section(fr)
+    yield (f'<img alt="compaction curve" src="{src}">' if src else
+           "<p>No compaction curve: no pass of this file has a k1.</p>")
+    yield from map_section(fr)
     advice = advice_lines(fr)
-    out.append("<h3>Operating advice</h3>")
-    out.append("<ul>" + "".join(f"<li>{html.escape(a)}</li>" for a in advice) + "</ul>"
-               if advice else "<p>No advice: no pass was fitted.</p>")
-    out += _responses(fr, sweeps)
+    yield "<h3>Operating advice</h3>"
+    yield ("<ul>" + "".join(f"<li>{html.escape(a)}</li>" for a in advice) + "</ul>"
+           if advice else "<p>No advice: no pass was fitted.</p>")
+    yield from _responses(fr, sweeps)
     if fr.warnings:
-        out.append("<h3>Warnings</h3><ul>" + "".join(
-            f'<li class="warn">{html.escape(w.splitlines()[0])}</li>' for w in fr.warnings)
-            + "</ul>")
-    out.append(all_columns_table(rows))
-    out.append(f"<p class=\"caption\">sha256 <code>{html.escape(fr.sha256)}</code>; machine "
-               f"from {html.escape(fr.machine_source or 'n/a')}</p>")
-    return "\n".join(out)
+        yield "<h3>Warnings</h3><ul>" + "".join(
+            f'<li class="warn">{html.escape(w.splitlines()[0])}</li>' for w in fr.warnings) + "</ul>"
+    yield all_columns_table(rows)
+    yield (f"<p class=\"caption\">sha256 <code>{html.escape(fr.sha256)}</code>; machine "
+           f"from {html.escape(fr.machine_source or 'n/a')}</p>")
+
+
+#: A section as text, or the file holding it (written by :func:`write_section`).
+Section = str | os.PathLike
 
 
 def section_data(section: str) -> dict[str, object] | None:
@@ -219,9 +251,17 @@ def section_data(section: str) -> dict[str, object] | None:
         return None
 
 
-def _recorded_order(sections: Sequence[str]) -> list[tuple[str, dict | None]]:
+def _section_head(section: Section) -> str:
+    """The section's text, or the first line of its file: where its summary data is."""
+    if isinstance(section, str):
+        return section
+    with open(section, encoding="utf-8", newline="") as fh:
+        return fh.readline()
+
+
+def _recorded_order(sections: Sequence[Section]) -> list[tuple[Section, dict | None]]:
     """Sections in the order the logs were recorded; unreadable inputs last."""
-    items = [(s, section_data(s)) for s in sections]
+    items = [(s, section_data(_section_head(s))) for s in sections]
 
     def key(item):
         d = item[1] or {}
@@ -232,21 +272,38 @@ def _recorded_order(sections: Sequence[str]) -> list[tuple[str, dict | None]]:
     return sorted(items, key=key)
 
 
-def report_html(sections: Sequence[str]) -> str:
-    """The HTML text of the report from the inputs' sections."""
+def _write_page(fh: TextIO, sections: Sequence[Section]) -> None:
+    """The report page into ``fh``: the head and run summary, then each section
+    (a file's copied piece by piece), one newline between pieces."""
     ordered = _recorded_order(sections)
     parts = ["<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
              "<title>Roller field test report</title>", f"<style>{CSS}</style>",
              "</head><body>", "<h1>Roller field test report</h1>",
              f'<p class="caption">pipeline {html.escape(__version__)}. Soil stiffness k1 in '
              "MN/m with its 95 % interval; vibrator frequency in Hz and vpm (vibrations per "
-             "minute) beside rad/s. passes.csv holds every column in SI units.</p>"]
-    parts.append(run_summary([d for _, d in ordered if d is not None]))
-    parts += [s for s, _ in ordered]
-    parts.append("</body></html>")
-    return "\n".join(parts) + "\n"
+             "minute) beside rad/s. passes.csv holds every column in SI units.</p>",
+             run_summary([d for _, d in ordered if d is not None])]
+    fh.write("\n".join(parts))
+    for section, _ in ordered:
+        fh.write("\n")
+        if isinstance(section, str):
+            fh.write(section)
+        else:
+            with open(section, encoding="utf-8", newline="") as src:
+                shutil.copyfileobj(src, fh, COPY_CHARS)
+    fh.write("\n</body></html>\n")
 
 
-def write_report(out_dir: str | os.PathLike, sections: Sequence[str]) -> None:
-    """Write ``DIR/report.html`` atomically."""
-    atomic_write_text(os.path.join(os.fspath(out_dir), "report.html"), report_html(sections))
+def report_html(sections: Sequence[Section]) -> str:
+    """The HTML text of the report from the inputs' sections (texts or files)."""
+    buf = io.StringIO()
+    _write_page(buf, sections)
+    return buf.getvalue()
+
+
+def write_report(out_dir: str | os.PathLike, sections: Sequence[Section]) -> None:
+    """Write ``DIR/report.html`` atomically, streamed: the sections (texts, or
+    files from :func:`write_section`) are never held together."""
+    path = os.path.join(os.fspath(out_dir), "report.html")
+    with atomic_open(path, "w", encoding="utf-8", newline="") as fh:
+        _write_page(fh, sections)

@@ -1,7 +1,9 @@
 """Writing a run's outputs: per input its ``.rrd`` and resume record, then the tables.
 
-Per finished input: ``DIR/<stem>.rrd``, then ``DIR/.done/<sha256>.json`` (its
-summary entry, table rows and report section). At the end of the run (or when
+Per finished input: ``DIR/<stem>.rrd``, then its report section and stiffness-track
+points (``DIR/.done/<sha256>.section.html`` and ``.track.npz``, kept on disk
+rather than in memory until the end of the run) and ``DIR/.done/<sha256>.json``
+(its summary entry, table rows and the names of those two files). At the end of the run (or when
 it is interrupted): ``passes.csv``, ``passes.parquet``, ``summary.json`` and
 ``report.html`` over every input finished so far, in input order, and for
 inputs with position the map files (:mod:`.map_files`).
@@ -15,6 +17,7 @@ run reaches its first input before the tables' and the report's imports.
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing
 import os
 import signal
@@ -25,15 +28,20 @@ import numpy as np
 
 from .. import __version__
 from .file_result import FileResult
-from .files import atomic_path, write_done
+from .files import DONE_DIR, PART_KEYS, atomic_open, atomic_path, done_part, write_done
 from .map_files import write_map_files
 from .map_tables import map_record
 from .outdir import OutputError, prepare_out_dir, resumed
-from .report import file_section, write_report
+from .report import Section, file_section, write_report, write_section
 from .response_envelopes import sweep_envelopes
 from .summary import input_entry, summary_doc, write_summary
 from .tables import pass_row, write_tables
-from .track_table import track_columns, write_track_tables
+from .track_table import (
+    load_track_columns,
+    save_track_columns,
+    track_columns,
+    write_track_tables,
+)
 from .viewer_data import without_views
 
 __all__ = ["OutputError", "finish_input", "finish_run", "prepare_out_dir", "resumed"]
@@ -46,6 +54,8 @@ def _plain_row(row: dict[str, object]) -> dict[str, object]:
 #: What a Rerun recording file starts with, and what its footer ends with
 #: (followed by the footer's 4-byte version).
 RRD_MAGIC = b"RRF2"
+#: The parts of a resume record kept in files beside it (``.done/<sha256>.SUFFIX``).
+SECTION_SUFFIX, TRACK_SUFFIX = "section.html", "track.npz"
 RRD_FOOTER_END = b"RRF2FOOT"
 
 
@@ -162,8 +172,7 @@ def finish_input(out_dir: str | os.PathLike, fr: FileResult, stem: str,
         fr = without_views(fr)  # drawn: the summary and report have no use for them
         rows = [_plain_row(pass_row(p.result, fr.t0_ns)) for p in fr.passes]
         record = {"entry": input_entry(fr, rrd), "rows": rows, "rrd": rrd,
-                  "track": track_columns(fr),
-                  "section": file_section(fr, rows, sweeps), "pipeline_version": __version__,
+                  **_parts(out_dir, fr, rows, sweeps), "pipeline_version": __version__,
                   "options": dict(options or {})}
     except BaseException:
         if rrd_beside:  # not left running behind this failure
@@ -173,15 +182,76 @@ def finish_input(out_dir: str | os.PathLike, fr: FileResult, stem: str,
                 pass  # this failure is the one to tell
         raise
     if rrd_beside:
-        wait()
+        try:
+            wait()
+        except OutputError:
+            _drop_parts(out_dir, record)  # no record will name them
+            raise
     if fr.lot_map is not None:
         record["map"] = map_record(fr.lot_map, fr.source, fr.t0_ns)
-    if fr.ok and fr.sha256:
+    if _kept(fr):
         try:
             write_done(out_dir, fr.sha256, record)
         except OSError as err:
             raise OutputError.from_os_error(err, Path(out_dir) / ".done") from None
     return record
+
+
+def _kept(fr: FileResult) -> bool:
+    """Whether the input gets a resume record (it was read, and has a digest)."""
+    return bool(fr.ok and fr.sha256)
+
+
+def _parts(out_dir: str | os.PathLike, fr: FileResult, rows, sweeps) -> dict[str, object]:
+    """The report section and the track columns of an input, as the record keeps them.
+
+    For an input with a resume record they go to files beside it (named in the
+    record, written before it), so that a long log's (about 90 MB of figures
+    and 70 MB of points for ten hours) is not held until the end of the run;
+    the section is written as it is drawn. Otherwise (nothing analysed) the
+    section is kept as text and there are no points.
+    """
+    if not _kept(fr):
+        return {"section": file_section(fr, rows, sweeps)}
+    section = done_part(out_dir, fr.sha256, SECTION_SUFFIX)
+    track = done_part(out_dir, fr.sha256, TRACK_SUFFIX)
+    try:
+        with atomic_open(section, "w", encoding="utf-8", newline="") as fh:
+            write_section(fh, fr, rows, sweeps)
+        save_track_columns(track, track_columns(fr))
+    except OSError as err:
+        raise OutputError.from_os_error(err, section) from None
+    return {"section_file": section.name, "track_file": track.name}
+
+
+def _drop_parts(out_dir: str | os.PathLike, record: dict[str, object]) -> None:
+    """Remove the part files of a record that is not written (and ``.done``
+    when nothing else is there): a failed input leaves no file behind."""
+    done = Path(out_dir) / DONE_DIR
+    for key in PART_KEYS:
+        name = record.get(key)
+        if isinstance(name, str):
+            with contextlib.suppress(OSError):
+                (done / Path(name).name).unlink()
+    with contextlib.suppress(OSError):
+        done.rmdir()  # only when empty
+
+
+def _section_of(out_dir: str | os.PathLike, rec: dict[str, object]) -> Section:
+    """A record's report section: its file in ``.done``, or its text."""
+    name = rec.get("section_file")
+    if isinstance(name, str):
+        return Path(out_dir) / DONE_DIR / Path(name).name
+    return str(rec["section"])
+
+
+def _track_of(out_dir: str | os.PathLike, rec: dict[str, object]) -> dict:
+    """A record's track columns, read from their file (none for an input
+    without a record)."""
+    name = rec.get("track_file")
+    if not isinstance(name, str):
+        return {}
+    return load_track_columns(Path(out_dir) / DONE_DIR / Path(name).name)
 
 
 def finish_run(out_dir: str | os.PathLike, records: Sequence[dict[str, object]], *,
@@ -199,9 +269,9 @@ def finish_run(out_dir: str | os.PathLike, records: Sequence[dict[str, object]],
                       interrupted=interrupted, not_run=not_run)
     try:
         write_tables(out_dir, rows)
-        write_track_tables(out_dir, [rec.get("track", {}) for rec in records])
+        write_track_tables(out_dir, [_track_of(out_dir, rec) for rec in records])
         write_summary(out_dir, doc)
-        write_report(out_dir, [str(rec["section"]) for rec in records])
+        write_report(out_dir, [_section_of(out_dir, rec) for rec in records])
         write_map_files(out_dir, records)
     except OSError as err:
         raise OutputError.from_os_error(err, out_dir) from None

@@ -26,8 +26,11 @@ def test_finish_input_and_run(tmp_path, file_result):
     assert names == [".done", "bad.rrd", "k1_track.csv", "k1_track.parquet", "passes.csv",
                      "passes.parquet", "report.html",
                      "summary.json", "synthetic.rrd"]
-    # only the input that was read is recorded as finished
-    assert [p.stem for p in (tmp_path / ".done").iterdir()] == [file_result.sha256]
+    # only the input that was read is recorded as finished: its record, and its
+    # section and track points beside it
+    sha = file_result.sha256
+    assert sorted(p.name for p in (tmp_path / ".done").iterdir()) == [
+        f"{sha}.json", f"{sha}.section.html", f"{sha}.track.npz"]
     assert doc["run"] == {"complete": False, "not_run": ["late.mcap"], "run_time_s": 2.0}
     assert json.loads((tmp_path / "summary.json").read_text())["totals"]["failed"] == 1
 
