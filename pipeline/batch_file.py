@@ -305,9 +305,10 @@ def analyze_file(path: str, machine_file: str | None = None,
     # the passes, then the channels' spectrograms (which need no pass), in one pool
     jobs = [(_pass_job, rec, window, r, shared, rate, keep_orders)
             for window, r in zip(windows, readings, strict=True)]
+    del readings  # the jobs hold them now, and let each go once its pass is done
     names = sorted(rec.channels)
     jobs += [(_spectrogram_job, rec, name) for name in names]
-    results = pass_pool.map_passes(_call, jobs, pass_workers)
+    results = pass_pool.map_passes(_call, jobs, pass_workers, release=True)
     for window in windows:
         pa, view, pass_notes = next(results)
         for text in pass_notes:

@@ -34,7 +34,8 @@ def _run(i: int):
     return fn(*items[i])
 
 
-def map_passes(fn: Callable, items: Sequence[tuple], workers: int = 1) -> Iterator:
+def map_passes(fn: Callable, items: Sequence[tuple], workers: int = 1,
+               release: bool = False) -> Iterator:
     """``fn(*items[i])`` for every ``i``, yielded in order.
 
     Parameters
@@ -46,6 +47,11 @@ def map_passes(fn: Callable, items: Sequence[tuple], workers: int = 1) -> Iterat
         Its arguments, one tuple per pass.
     workers : int, optional
         Processes; 1 (or fewer than two items) runs everything here.
+    release : bool, optional
+        Drop each item from ``items`` (a list, then left holding None) once
+        its result is yielded, so that what the item alone holds (a pass's
+        tracker readings: 150 MB for a 10-hour log) is freed as the work goes
+        rather than at the end. The workers, forked before, keep their copies.
 
     Yields
     ------
@@ -58,8 +64,11 @@ def map_passes(fn: Callable, items: Sequence[tuple], workers: int = 1) -> Iterat
     [8, 9, 5]
     """
     if workers <= 1 or len(items) < 2:
-        for it in items:
-            yield fn(*it)
+        for i in range(len(items)):
+            result = fn(*items[i])
+            if release:
+                items[i] = None  # type: ignore[index]
+            yield result
         return
     global _JOB
     _JOB = (fn, items)
@@ -78,6 +87,8 @@ def map_passes(fn: Callable, items: Sequence[tuple], workers: int = 1) -> Iterat
                 return
             except Exception:  # noqa: BLE001 - e.g. a result that does not pickle
                 result = fn(*items[i])
+            if release:
+                items[i] = None  # type: ignore[index]
             yield result
     finally:
         _JOB = None

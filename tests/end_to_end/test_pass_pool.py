@@ -50,3 +50,20 @@ def test_workers_on_one_log_give_the_serial_results(samples_dir):
             np.testing.assert_array_equal(a.result.track.k1_n_per_m, b.result.track.k1_n_per_m)
     assert serial.warnings == pooled.warnings
     assert [i.text for i in serial.issues] == [i.text for i in pooled.issues]
+
+
+def _echo(i: int) -> int:
+    return i
+
+
+def test_released_items_are_dropped_once_their_result_is_yielded():
+    for workers in (1, 2):
+        items = [(i,) for i in range(6)]
+        for i, r in enumerate(map_passes(_echo, items, workers=workers, release=True)):
+            assert r == i
+            # this item and those before it let go; those after it still there
+            assert items[:i + 1] == [None] * (i + 1)
+            assert items[i + 1:] == [(j,) for j in range(i + 1, 6)]
+    kept = [(i,) for i in range(3)]
+    assert list(map_passes(_echo, kept)) == [0, 1, 2]
+    assert kept == [(0,), (1,), (2,)]

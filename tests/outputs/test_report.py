@@ -12,7 +12,13 @@ import numpy as np
 import pytest
 
 from pipeline.outputs.file_result import FileResult
-from pipeline.outputs.report import file_section, report_html, section_data, write_report
+from pipeline.outputs.report import (
+    file_section,
+    report_html,
+    section_data,
+    write_report,
+    write_section,
+)
 from pipeline.outputs.tables import pass_row
 from tests.outputs import synthetic
 
@@ -319,3 +325,44 @@ def test_blitted_track_figure_shows_what_a_full_draw_shows(file_result):
     assert np.count_nonzero(np.abs(rgb - (20, 110, 60)).sum(axis=2) < 60) > 100
     assert track_title(fr.passes[0]).startswith("pass 1: k1 along the pass (amplitude")
     assert "<figcaption>pass 1: k1 along the pass (amplitude" in _section(fr)
+
+
+class _Pieces(io.StringIO):
+    """A text file that remembers the length of each write."""
+
+    def __init__(self):
+        super().__init__()
+        self.sizes: list[int] = []
+
+    def write(self, s: str) -> int:
+        self.sizes.append(len(s))
+        return super().write(s)
+
+
+def test_a_section_is_written_a_figure_at_a_time(file_result):
+    """The section of a long log is never held whole: each figure is written
+    before the next is drawn, and the text is the section's."""
+    fh = _Pieces()
+    write_section(fh, file_result, [pass_row(p.result) for p in file_result.passes])
+    text = fh.getvalue()
+    assert text == _section(file_result)
+    n_figures = text.count("<img ")
+    assert n_figures >= 3
+    assert max(fh.sizes) < len(text) / 2
+
+
+def test_report_streamed_from_section_files_is_the_report_of_their_texts(tmp_path,
+                                                                         file_result):
+    failed = FileResult(source="bad.mcap", path="bad.mcap", sha256="cd" * 32, status="failed",
+                        reason="bad.mcap: not an MCAP file")
+    texts = [_section(failed), _section(file_result), "<h2>old.mcap</h2><p>old section</p>"]
+    files = []
+    for i, text in enumerate(texts[:2]):
+        path = tmp_path / f"s{i}.section.html"
+        path.write_text(text, encoding="utf-8", newline="")
+        files.append(path)
+    out = tmp_path / "out"
+    out.mkdir()
+    write_report(out, [*files, texts[2]])
+    assert (out / "report.html").read_bytes() == report_html(texts).encode("utf-8")
+    assert report_html([*files, texts[2]]) == report_html(texts)

@@ -57,6 +57,31 @@ def test_resume_needs_same_options_and_rrd(tmp_path, file_result):
     assert writer.resumed(tmp_path, sha, {"machine": None}) is None
 
 
+@pytest.mark.parametrize("part", ["section.html", "track.npz"])
+def test_resume_needs_the_parts_beside_the_record(tmp_path, file_result, part):
+    writer.finish_input(tmp_path, file_result, "synthetic", {"machine": None})
+    sha = file_result.sha256
+    (tmp_path / ".done" / f"{sha}.{part}").unlink()
+    assert writer.resumed(tmp_path, sha, {"machine": None}) is None
+
+
+def test_a_resumed_record_gives_the_files_of_the_run_that_made_it(tmp_path, file_result):
+    here, again = tmp_path / "here", tmp_path / "again"
+    here.mkdir()
+    rec = writer.finish_input(here, file_result, "synthetic", {"machine": None})
+    writer.finish_run(here, [rec], run_time_s=1.0)
+    again.mkdir()
+    for p in (here / ".done").iterdir():  # what --resume finds in the folder
+        (again / ".done").mkdir(exist_ok=True)
+        (again / ".done" / p.name).write_bytes(p.read_bytes())
+    (again / "synthetic.rrd").write_bytes((here / "synthetic.rrd").read_bytes())
+    resumed = writer.resumed(again, file_result.sha256, {"machine": None})
+    assert resumed is not None
+    writer.finish_run(again, [resumed], run_time_s=1.0)
+    for name in ("report.html", "k1_track.csv", "k1_track.parquet", "passes.csv"):
+        assert (again / name).read_bytes() == (here / name).read_bytes(), name
+
+
 class FullDisk:
     """A real file on a disk with ``room`` bytes left: later writes fail with ``code``."""
 
