@@ -8,7 +8,7 @@ names, warnings) and a record of the processing applied. numpy only.
 from __future__ import annotations
 
 import datetime as _dt
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -73,7 +73,8 @@ class Channel:
     values : ndarray, float32 or float64
         Samples (m/s^2); invalid samples hold NaN.
     flags : ndarray, uint8
-        Per-sample quality bits (``FLAG_*``); 0 is valid.
+        Per-sample quality bits (``FLAG_*``); 0 is valid. Read-only in a
+        recording read from a file (:meth:`compact`): copy before changing.
     sensor : str
         Sensor name from the log, if any.
     """
@@ -118,6 +119,19 @@ class Channel:
 
     def count(self, flag: np.uint8) -> int:
         return int(np.count_nonzero(self.flags & flag))
+
+    def compact(self) -> Channel:
+        """This channel, its flags a read-only view of one zero byte when no
+        sample is flagged (else itself).
+
+        A clean channel's flags say nothing, yet take a byte per sample: 108 MB
+        for ten hours of three channels at 1 kHz, held through the analysis.
+        The view slices, compares and masks as the array did; only writing
+        into it fails (copy it first, as for any recording's flags).
+        """
+        if self.flags.any():
+            return self
+        return replace(self, flags=np.broadcast_to(np.uint8(0), self.flags.shape))
 
 
 @dataclass(frozen=True)

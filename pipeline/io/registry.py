@@ -66,4 +66,7 @@ def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None,
         fmt = csv_reader  # a DAQ export under another suffix (.txt, .dat), mapped as CSV
     if fmt is None:
         raise UnknownFormatError(p.name, f"unknown log format; supported: {supported()}")
-    return fmt.read(p, machine_file=machine_file, input_map=input_map)
+    rec = fmt.read(p, machine_file=machine_file, input_map=input_map)
+    # a clean channel's flags freed before the analysis holds the recording
+    rec.channels = {name: ch.compact() for name, ch in rec.channels.items()}
+    return rec
