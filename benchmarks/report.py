@@ -14,7 +14,7 @@ GOAL_STARTUP_S = 0.6
 GOAL_10H_OVER_1H = 2.0
 GOAL_DAY_MB = 4096.0
 STAGE_LABELS = {"ingest": "ingest (`pipeline.io.read`)", "Rerun": "Rerun (`.rrd`)",
-                "report": "report section (`file_section`: figures)",
+                "report": "report section (`write_section`: figures)",
                 "tables": "tables (CSV, Parquet), summary, report page",
                 "viewer data": "viewer data (traces)"}
 

@@ -41,7 +41,7 @@ STAGE_FUNCTIONS = (
     ("viewer data", "pipeline.outputs.viewer_data", "channel_trace"),
     ("viewer data", "pipeline.outputs.viewer_data", "speed_trace"),
     ("Rerun", "pipeline.outputs.rerun_log", "write_rrd"),
-    ("report", "pipeline.outputs.writer", "file_section"),  # the input's report section
+    ("report", "pipeline.outputs.writer", "write_section"),  # the input's report section
     ("tables", "pipeline.outputs.writer", "finish_input"),
     ("tables", "pipeline.outputs.writer", "finish_run"),  # tables, summary, report
 )

@@ -146,6 +146,26 @@ def _readings_job(rec, window):
     return r, [(w.message, w.category, w.filename, w.lineno) for w in caught]
 
 
+def _readings_and_spectrograms(rec, windows, names: list[str], workers: int):
+    """The tracker's readings of every pass, and the spectrograms of the
+    channels ``names`` (:func:`_spectrogram_job`), in one pool.
+
+    The spectrograms come first, while the recording is all that is held:
+    their working memory then adds to it alone, not to every pass's analysis
+    as well. The readings' warnings are told here, as if met here.
+    """
+    jobs = [(_spectrogram_job, rec, name) for name in names]
+    jobs += [(_readings_job, rec, w) for w in windows]
+    results = pass_pool.map_passes(_call, jobs, workers, release=True)
+    spectra = [next(results) for _ in names]
+    readings = []
+    for r, caught in results:
+        readings.append(r)
+        for w in caught:  # as if met here (the caller's numeric_warnings)
+            warnings.warn_explicit(*w)
+    return readings, spectra
+
+
 def _pass_job(rec, window, readings, shared, rate_hz: float, keep_orders: bool):
     """One pass, as a worker runs it: the excitation tracker's filter on the
     pass's readings and the file's lag, the pass's analysis reduced to what
@@ -267,17 +287,17 @@ def analyze_file(path: str, machine_file: str | None = None,
 
     single_threaded_blas()
     source = rec.source
+    # the viewer's traces first, while the recording is all that is held
+    traces: list[Trace] = [channel_trace(rec.channels[n]) for n in sorted(rec.channels)]
+    if rec.speed is not None:
+        traces.append(speed_trace(rec.speed))
+    names = sorted(rec.channels)
     try:
         with numeric_warnings(notes.append, f"{source}: pass finding and excitation tracking"):
             windows = list(segment.split_passes(rec))
             # the tracker's per-pass readings, then the file's pickup lag; each
             # pass's filter runs with the rest of its analysis (_pass_job)
-            readings = []
-            for r, caught in pass_pool.map_passes(_readings_job, [(rec, w) for w in windows],
-                                                  pass_workers):
-                readings.append(r)
-                for w in caught:  # told here, as if met here (numeric_warnings above)
-                    warnings.warn_explicit(*w)
+            readings, spectra = _readings_and_spectrograms(rec, windows, names, pass_workers)
             shared = tracking.file_lag(readings) if windows else None
     except Exception as err:  # noqa: BLE001 - a defect in a file-wide stage
         return dataclasses.replace(
@@ -303,12 +323,10 @@ def analyze_file(path: str, machine_file: str | None = None,
     total_s = sum(w.duration_s for w in windows)
     rate = animation_rate(total_s) if total_s > 0 else ANIMATION_RATE_HZ
     # the passes, then the channels' spectrograms (which need no pass), in one pool
-    jobs = [(_pass_job, rec, window, r, shared, rate, keep_orders)
+    jobs = [(rec, window, r, shared, rate, keep_orders)
             for window, r in zip(windows, readings, strict=True)]
     del readings  # the jobs hold them now, and let each go once its pass is done
-    names = sorted(rec.channels)
-    jobs += [(_spectrogram_job, rec, name) for name in names]
-    results = pass_pool.map_passes(_call, jobs, pass_workers, release=True)
+    results = pass_pool.map_passes(_pass_job, jobs, pass_workers, release=True)
     for window in windows:
         pa, view, pass_notes = next(results)
         for text in pass_notes:
@@ -325,8 +343,7 @@ def analyze_file(path: str, machine_file: str | None = None,
             issues.append(Issue(after.window.t_start_s, "WARN", w.splitlines()[0]))
     passes = tracked
     spectrograms = []
-    for _name in names:  # in the order submitted
-        spec, spec_notes, failure = next(results)
+    for spec, spec_notes, failure in spectra:  # their notes told here, after the passes'
         for text in spec_notes:
             noted(None)(text)
         if spec is not None:
@@ -344,9 +361,6 @@ def analyze_file(path: str, machine_file: str | None = None,
             pass_warnings.append(w)
             issues.append(Issue(None, "WARN", w))
     lot_map = _lot_map(rec, passes, map_options, noted)
-    traces: list[Trace] = [channel_trace(rec.channels[n]) for n in sorted(rec.channels)]
-    if rec.speed is not None:
-        traces.append(speed_trace(rec.speed))
     return FileResult(
         source=source, path=path, sha256=rec.sha256, status=STATUS_READ, format=rec.format,
         t0_ns=int(rec.t0_ns), duration_s=float(rec.t_end_s),
