@@ -39,6 +39,9 @@ OUTPUT_NAMES = {"passes.csv", "passes.parquet", "k1_track.csv", "k1_track.parque
                 "report.html"}
 TABLES = ("passes.csv", "passes.parquet")
 SHA_JSON = re.compile(r"[0-9a-f]{64}\.json")
+#: A record's parts beside it (written whole before it; a run killed between
+#: them and the record leaves them for the next run to write again).
+SHA_PART = re.compile(r"[0-9a-f]{64}\.(?:section\.html|track\.npz)")
 
 
 def _cmd(inputs: Path, out: Path, *extra: str) -> list[str]:
@@ -96,9 +99,12 @@ def _check_only_whole_files(out: Path) -> list[Path]:
         if _TEMP_NAME.fullmatch(p.name):
             temps.append(p)
             continue
+        if SHA_PART.fullmatch(p.name):
+            continue
         assert SHA_JSON.fullmatch(p.name), p
         doc = json.loads(p.read_text())
         assert doc["sha256"] == p.stem and (out / doc["rrd"]).is_file()
+        assert all((done / doc[k]).is_file() for k in ("section_file", "track_file"))
     if (out / "passes.csv").exists():
         assert (out / "passes.csv").read_text().startswith("source,")
         pq.read_table(out / "passes.parquet")
