@@ -26,8 +26,11 @@ def test_finish_input_and_run(tmp_path, file_result):
     assert names == [".done", "bad.rrd", "k1_track.csv", "k1_track.parquet", "passes.csv",
                      "passes.parquet", "report.html",
                      "summary.json", "synthetic.rrd"]
-    # only the input that was read is recorded as finished
-    assert [p.stem for p in (tmp_path / ".done").iterdir()] == [file_result.sha256]
+    # only the input that was read is recorded as finished: its record, and its
+    # section and track points beside it
+    sha = file_result.sha256
+    assert sorted(p.name for p in (tmp_path / ".done").iterdir()) == [
+        f"{sha}.json", f"{sha}.section.html", f"{sha}.track.npz"]
     assert doc["run"] == {"complete": False, "not_run": ["late.mcap"], "run_time_s": 2.0}
     assert json.loads((tmp_path / "summary.json").read_text())["totals"]["failed"] == 1
 
@@ -52,6 +55,31 @@ def test_resume_needs_same_options_and_rrd(tmp_path, file_result):
     assert writer.resumed(tmp_path, sha, {"machine": "other.machine.toml"}) is None
     (tmp_path / "synthetic.rrd").unlink()
     assert writer.resumed(tmp_path, sha, {"machine": None}) is None
+
+
+@pytest.mark.parametrize("part", ["section.html", "track.npz"])
+def test_resume_needs_the_parts_beside_the_record(tmp_path, file_result, part):
+    writer.finish_input(tmp_path, file_result, "synthetic", {"machine": None})
+    sha = file_result.sha256
+    (tmp_path / ".done" / f"{sha}.{part}").unlink()
+    assert writer.resumed(tmp_path, sha, {"machine": None}) is None
+
+
+def test_a_resumed_record_gives_the_files_of_the_run_that_made_it(tmp_path, file_result):
+    here, again = tmp_path / "here", tmp_path / "again"
+    here.mkdir()
+    rec = writer.finish_input(here, file_result, "synthetic", {"machine": None})
+    writer.finish_run(here, [rec], run_time_s=1.0)
+    again.mkdir()
+    for p in (here / ".done").iterdir():  # what --resume finds in the folder
+        (again / ".done").mkdir(exist_ok=True)
+        (again / ".done" / p.name).write_bytes(p.read_bytes())
+    (again / "synthetic.rrd").write_bytes((here / "synthetic.rrd").read_bytes())
+    resumed = writer.resumed(again, file_result.sha256, {"machine": None})
+    assert resumed is not None
+    writer.finish_run(again, [resumed], run_time_s=1.0)
+    for name in ("report.html", "k1_track.csv", "k1_track.parquet", "passes.csv"):
+        assert (again / name).read_bytes() == (here / name).read_bytes(), name
 
 
 class FullDisk:
