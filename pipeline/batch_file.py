@@ -322,7 +322,7 @@ def analyze_file(path: str, machine_file: str | None = None,
     views = []
     total_s = sum(w.duration_s for w in windows)
     rate = animation_rate(total_s) if total_s > 0 else ANIMATION_RATE_HZ
-    # the passes, then the channels' spectrograms (which need no pass), in one pool
+    # the passes in one pool (the spectrograms were made with the readings)
     jobs = [(rec, window, r, shared, rate, keep_orders)
             for window, r in zip(windows, readings, strict=True)]
     del readings  # the jobs hold them now, and let each go once its pass is done
