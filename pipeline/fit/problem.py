@@ -110,7 +110,7 @@ class EnvelopeProblem:
         self.omega = omega
         self.weight = 1.0
         self.active = list(range(len(segs)))
-        self._modal: dict[tuple[float, float], object] = {}
+        self._pole_cache: dict[tuple[float, float], object] = {}
         self._force: dict[tuple[int, float], DriveForce] = {}
         self._env_cache: dict[tuple, np.ndarray] = {}
 
@@ -150,11 +150,11 @@ class EnvelopeProblem:
         if machine is not self.machine:
             return drum_poles(machine, k1, c1)
         key = (k1, c1)
-        if key not in self._modal:
-            if len(self._modal) > 64:
-                self._modal.clear()
-            self._modal[key] = drum_poles(machine, k1, c1)
-        return self._modal[key]
+        if key not in self._pole_cache:
+            if len(self._pole_cache) > 64:
+                self._pole_cache.clear()
+            self._pole_cache[key] = drum_poles(machine, k1, c1)
+        return self._pole_cache[key]
 
     def unscaled(self, p, j: int, machine: Machine | None = None,
                  bump: np.ndarray | None = None) -> np.ndarray:

@@ -289,21 +289,23 @@ class _Placer:
         if max(abs(self.origin), abs(self.offset)) >= 1 << 62:
             return j  # a damaged counter's far origin: int64 arithmetic would overflow
         keep = np.frombuffer(self.keep, dtype=np.int64)
+        size = np.frombuffer(log.size, dtype=np.int64)
+        t0 = np.frombuffer(log.t0_ns, dtype=np.int64)
+        seq = np.frombuffer(log.seq, dtype=np.uint64)
+        repeated = np.array(sorted(self.repeated), np.uint64)
         while j < n:
             ks = keep[j:j + width]
             pk, pi = self.out.blocks[-1], self.out.index[-1]
-            size = np.frombuffer(log.size, dtype=np.int64)
             idx = pi + np.cumsum(np.concatenate([[size[pk]], size[ks[:-1]]]))
             # t_idx's arithmetic, vectorized: int ns difference over a float period
-            t = np.frombuffer(log.t0_ns, dtype=np.int64)[ks] - self.origin
-            off = np.rint(t / self.ns_per_sample).astype(np.int64) - self.offset - idx
+            off = np.rint((t0[ks] - self.origin) / self.ns_per_sample).astype(np.int64) \
+                - self.offset - idx
             if self.seq_known:
-                seq = np.frombuffer(log.seq, dtype=np.uint64)
                 now, before = seq[ks], np.concatenate([[seq[pk]], seq[ks[:-1]]])
                 # one up, without the wrap of unsigned arithmetic (max to 0 is a reset)
                 good = (np.abs(off) <= 1) & (now > before) & (now - before == 1)
-                if self.repeated:
-                    good &= ~np.isin(seq[ks], np.array(sorted(self.repeated), np.uint64))
+                if repeated.size:
+                    good &= ~np.isin(now, repeated)
             else:
                 good = np.abs(off) <= self.tol
             m = int(np.argmin(good)) if not good.all() else ks.size

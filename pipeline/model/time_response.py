@@ -50,7 +50,7 @@ class ModalStateSpace:
         return modes, w, float(row[0])
 
     def foh(self, dt_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """:func:`_foh_coefficients` of the eigenvalues, kept per step."""
+        """:func:`.drum_filter.foh_coefficients` of the eigenvalues, kept per step."""
         cache = self.__dict__.setdefault("_foh_cache", {})
         key = float(dt_s)
         if key not in cache:
