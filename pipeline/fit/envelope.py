@@ -11,9 +11,8 @@ signals.
 from __future__ import annotations
 
 import numpy as np
-import scipy.fft
-import scipy.sparse
 
+from pipeline.kernels import banded_rows_product, kernel_at
 from pipeline.recording import Channel
 from pipeline.tracking.demod import demodulate, gaussian_bandwidth_hz, gaussian_kernel
 
@@ -77,10 +76,11 @@ def envelope_once(values: np.ndarray, valid: np.ndarray, rate_hz: float,
     for a signal taken once, at one demodulation phase or several.
 
     Building the operator costs frames x kernel complex products, worth it
-    when many signals share it (the fit); for one signal and a wide kernel
-    (the noise estimate's, a few hundred ms wide) the normalized convolution
-    over the whole span by FFT is cheaper. The same quantity, to rounding.
-    Several phases (orders) share the kernel's and the mask's transforms.
+    when many signals share it (the fit); for one signal the mixed samples are
+    correlated with the real kernel at the frames directly
+    (:func:`pipeline.kernels.kernel_at`), which for a few hundred frames of a
+    long pass costs a fraction of a transform of the whole span. The same
+    quantity, to rounding. Several phases (orders) share the mask's sums.
 
     Parameters
     ----------
@@ -116,22 +116,17 @@ def envelope_once(values: np.ndarray, valid: np.ndarray, rate_hz: float,
     array([3., 0.])
     """
     g, _ = gaussian_kernel(sigma_s, rate_hz)
-    half = g.size // 2
     v = np.asarray(valid, bool)
-    n = v.size
     x = np.where(v, values, 0.0)
     mean = float(np.sum(x)) / max(int(v.sum()), 1)
     phasor = (np.exp(-1j * np.asarray(theta_rad, float)) if orders is None
               else order_phasors(np.asarray(theta_rad, float), np.asarray(orders, float)))
     y = np.where(v, x - mean, 0.0) * phasor
-    n_fft = scipy.fft.next_fast_len(n + g.size - 1)
-    g_f = scipy.fft.fft(g, n_fft)
-    # g is symmetric: convolution is correlation, and the full output shifted
-    # by ``half`` is the kernel centred on each sample, zero beyond the span
-    idx = np.asarray(frame_index, np.int64) + half
-    num = scipy.fft.ifft(scipy.fft.fft(y, n_fft, axis=-1) * g_f, axis=-1)[..., idx]
-    den = np.clip(scipy.fft.ifft(scipy.fft.fft(v.astype(float), n_fft) * g_f)[idx].real,
-                  0.0, None)
+    # g is symmetric: the correlation centred on each frame is the convolution
+    idx = np.ascontiguousarray(frame_index, np.int64)
+    num = kernel_at(g, np.ascontiguousarray(np.atleast_2d(y)), idx).reshape(
+        y.shape[:-1] + idx.shape)
+    den = np.clip(kernel_at(g, v.astype(float)[None, :], idx)[0], 0.0, None)
     ok = den > 1e-6
     return np.where(ok, 2j * num / np.where(ok, den, 1.0), np.nan)
 
@@ -168,11 +163,12 @@ class FrameEnvelope:
     The fit takes the envelope of the measured and of every simulated drum
     signal over the same span, mask, demodulation phase and frames. All of it
     but the signal is fixed, and the low-pass is needed only at the frames, so
-    the operator is built once as a sparse matrix (frames x samples: kernel
-    weight times mixer ``exp(-i theta)`` over the mask's normalization, zero at
-    invalid samples) and each signal costs one sparse product. It is the
-    normalized convolution of :func:`envelope` summed at the frames, the same
-    to rounding (zero padding beyond the span, as ``mode="same"``).
+    the operator is built once, one band of the kernel's width per frame
+    (kernel weight times mixer ``exp(-i theta)`` over the mask's normalization,
+    zero at invalid samples), and each signal costs one banded product
+    (:func:`pipeline.kernels.banded_rows_product`). It is the normalized
+    convolution of :func:`envelope` summed at the frames, the same to rounding
+    (zero padding beyond the span, as ``mode="same"``).
 
     Parameters
     ----------
@@ -196,11 +192,8 @@ class FrameEnvelope:
         n = v.size
         idx = np.asarray(frame_index, np.int64)
         # Every row spans the kernel's full width in a zero-padded sample axis
-        # (``half`` zeros each side): the rows are contiguous and sorted, so the
-        # CSR arrays are written directly, with no COO sort, and the padding's
-        # and the invalid samples' weights are explicit zeros, which add
-        # nothing to any sum (the signals are zero there), so each product
-        # is the same, bit for bit, as with those entries left out.
+        # (``half`` zeros each side); the invalid samples' weights are explicit
+        # zeros, which add nothing to any sum (the signals are zero there).
         v_pad = np.zeros(n + 2 * half)
         v_pad[half:half + n] = v
         cols = idx[:, None] + np.arange(g.size)[None, :]
@@ -211,24 +204,20 @@ class FrameEnvelope:
         scale = np.where(ok, 2j / np.where(ok, den, 1.0), 0.0)
         mixer = np.zeros(n + 2 * half, complex)
         mixer[half:half + n] = np.exp(-1j * np.asarray(theta_rad, float))
-        data = weight * mixer[cols] * scale[:, None]
-        indptr = np.arange(idx.size + 1, dtype=np.int64) * g.size
-        self._op = scipy.sparse.csr_matrix((data.ravel(), cols.ravel(), indptr),
-                                           shape=(idx.size, n + 2 * half))
-        self._half = half
+        # one band of the kernel's width per frame, its first sample at idx - half
+        self._weights = np.ascontiguousarray(weight * mixer[cols] * scale[:, None])
+        self._first = idx - half
         self._valid = v
         self._n_valid = max(int(v.sum()), 1)
-        self._of_ones = self._op @ v_pad
+        self._of_ones = banded_rows_product(self._weights, self._first, v.astype(float))
         self._nan = ~ok
 
     def complex(self, values: np.ndarray) -> np.ndarray:
         """``A`` (m/s^2, complex) of ``values`` (n,) after removing their valid
         mean; NaN at frames without valid samples."""
-        x = np.where(self._valid, values, 0.0)
-        h = self._half
-        x_pad = np.zeros(x.size + 2 * h)
-        x_pad[h:h + x.size] = x
-        out = self._op @ x_pad - (float(np.sum(x)) / self._n_valid) * self._of_ones
+        x = np.where(self._valid, values, 0.0).astype(float, copy=False)
+        out = (banded_rows_product(self._weights, self._first, x)
+               - (float(np.sum(x)) / self._n_valid) * self._of_ones)
         out[self._nan] = np.nan
         return out
 

@@ -23,7 +23,9 @@ from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
-import scipy.signal
+from scipy.linalg.lapack import zgesv
+
+from pipeline.kernels import drum_recursion
 
 from .machine import Machine
 from .matrices import damping_matrix, mass_matrix, sensor_matrix, stiffness_matrix
@@ -129,6 +131,8 @@ class _MachineParts:
     b: np.ndarray  # (6,) complex, the force's input column
     w0: np.ndarray  # (6,)
     direct: float
+    k1_column: np.ndarray  # (6, 6): B e_0^T, zero but for its first column
+    c1_column: np.ndarray  # (6, 6): B e_3^T
 
 
 def _parts(machine: Machine, cache: dict = {}) -> _MachineParts:  # noqa: B006 (the cache)
@@ -145,7 +149,10 @@ def _parts(machine: Machine, cache: dict = {}) -> _MachineParts:  # noqa: B006 (
     b[3:] = m_inv[:, 0]
     # drum = sensors[0] . qddot = row[0] F - row (K q + C qdot)
     row = sensor_matrix(machine)[0] @ m_inv
-    parts = _MachineParts(a0, b, np.concatenate([row @ k0, row @ c0]), float(row[0]))
+    k1_column, c1_column = np.zeros((6, 6)), np.zeros((6, 6))
+    k1_column[3:, 0] = c1_column[3:, 3] = b[3:].real
+    parts = _MachineParts(a0, b, np.concatenate([row @ k0, row @ c0]), float(row[0]),
+                          k1_column, c1_column)
     if len(cache) >= _PARTS_KEPT:
         cache.clear()
     cache[machine] = parts
@@ -197,31 +204,25 @@ def drum_poles(machine: Machine, k1_n_per_m: float, c1_ns_per_m: float) -> DrumP
     """
     parts = _parts(machine)
     k1, c1 = float(k1_n_per_m), float(c1_ns_per_m)
-    a = parts.a0.copy()
-    a[3:, 0] -= k1 * parts.b[3:].real
-    a[3:, 3] -= c1 * parts.b[3:].real
-    lam, vec = np.linalg.eig(a)
-    tol = 1e-9 * float(np.max(np.abs(lam)))
+    lam, vec = np.linalg.eig(parts.a0 - k1 * parts.k1_column - c1 * parts.c1_column)
     lam_list = lam.tolist()
-    upper = [i for i, v in enumerate(lam_list) if v.imag > tol]
-    lower = sorted((v.conjugate() for v in lam_list if v.imag < -tol), key=_complex_order)
-    if len(upper) != 3 or len(lower) != 3:
+    tol = 1e-9 * max(abs(v) for v in lam_list)
+    # LAPACK returns each complex pair adjacent, the positive imaginary part
+    # first and its exact conjugate after it: three above the tolerance make
+    # three clean pairs
+    upper = [j for j, v in enumerate(lam_list) if v.imag > tol]
+    if len(upper) != 3:
         return None
-    # each pole's partner is its conjugate (np.allclose(rtol=1e-9) written out)
-    top = sorted((lam_list[i] for i in upper), key=_complex_order)
-    if any(abs(u - v) > 1e-9 * abs(u) for u, v in zip(top, lower, strict=True)):
-        return None
-    gains = np.linalg.solve(vec, parts.b)
+    # numpy.linalg.solve's LAPACK routine, without its per-call checks
+    _, _, gains, info = zgesv(vec, parts.b)
+    if info != 0:
+        raise np.linalg.LinAlgError("Singular matrix")
     w = parts.w0.copy()
     w[0] += parts.direct * k1
     w[3] += parts.direct * c1
     out = ((w @ vec) * gains).tolist()
-    return DrumPoles(tuple(lam_list[i] for i in upper), tuple(2.0 * out[i] for i in upper),
+    return DrumPoles(tuple(lam_list[j] for j in upper), tuple(2.0 * out[j] for j in upper),
                      parts.direct)
-
-
-def _complex_order(v: complex) -> tuple[float, float]:
-    return (v.real, v.imag)  # np.sort_complex's order
 
 
 class DriveForce(NamedTuple):
@@ -264,6 +265,6 @@ def drum_accel_from_steady(poles: DrumPoles, drive: DriveForce, dt_s: float, the
         iw, amp = 1j * omega0_rad_s, m0r_kgm * omega0_rad_s**2
         start = [c + r * amp * (e / (iw - lam) - e.conjugate() / (-iw - lam)) / 2j
                  for c, r, lam in zip(start, poles.residues, poles.poles, strict=True)]
-    y = scipy.signal.lfilter(b, a, f, zi=free_state(a, inv_e, start))[0]
-    every = drive.sub
-    return drive.force_n[::every] * poles.direct - y.real[::every]
+    # scipy.signal.lfilter(b, a, f, zi=...)'s arithmetic, compiled (pipeline.kernels)
+    return drum_recursion(b, a, f, free_state(a, inv_e, start), drive.force_n, poles.direct,
+                          drive.sub)

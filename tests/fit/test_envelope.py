@@ -81,3 +81,20 @@ def test_orders_demodulated_together_equal_one_at_a_time():
     odd = np.array([0.75, 1.3, 2.0])
     np.testing.assert_array_equal(order_phasors(theta, odd),
                                   np.exp(-1j * odd[:, None] * theta[None, :]))
+
+
+def test_envelope_once_equals_the_convolution_with_gaps_and_edges():
+    """The direct sums at the frames are the normalized convolution of
+    :func:`envelope`, at the span's edges and across a gap alike."""
+    t, theta = _span(12000)
+    rng = np.random.default_rng(11)
+    x = (1.0 + 0.2 * t) * np.sin(theta + 0.3) + 0.4 + 0.05 * rng.standard_normal(t.size)
+    valid = np.ones(t.size, bool)
+    valid[4000:4600] = False
+    x[~valid] = np.nan
+    frames = np.r_[0, 3, np.arange(100, t.size - 100, 50), 4300, t.size - 1]
+    x0 = np.where(valid, x - np.mean(x[valid]), 0.0)
+    ref = envelope(x0, valid, 0.0, FS_HZ, theta, frames, sigma_s=0.15)
+    got = envelope_once(x, valid, FS_HZ, theta, frames, 0.15)
+    assert np.array_equal(np.isnan(got), np.isnan(ref))
+    assert np.nanmax(np.abs(got - ref)) < 1e-12
