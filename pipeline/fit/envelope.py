@@ -11,10 +11,10 @@ signals.
 from __future__ import annotations
 
 import numpy as np
+import scipy.sparse
 
-from pipeline.kernels import banded_rows_product, kernel_at
 from pipeline.recording import Channel
-from pipeline.tracking.demod import demodulate, gaussian_bandwidth_hz, gaussian_kernel
+from pipeline.tracking.demod import demodulate, filter_at, gaussian_bandwidth_hz, gaussian_kernel
 
 #: Gaussian width of the envelope low-pass (s): -3 dB at about 6 Hz.
 SIGMA_S = 0.03
@@ -76,11 +76,12 @@ def envelope_once(values: np.ndarray, valid: np.ndarray, rate_hz: float,
     for a signal taken once, at one demodulation phase or several.
 
     Building the operator costs frames x kernel complex products, worth it
-    when many signals share it (the fit); for one signal the mixed samples are
-    correlated with the real kernel at the frames directly
-    (:func:`pipeline.kernels.kernel_at`), which for a few hundred frames of a
-    long pass costs a fraction of a transform of the whole span. The same
-    quantity, to rounding. Several phases (orders) share the mask's sums.
+    when many signals share it (the fit); for one signal and a wide kernel
+    (the noise estimate's, a few hundred ms wide) the mixed samples are
+    low-passed at the frames alone by
+    :func:`pipeline.tracking.demod.filter_at` (a polyphase matrix product
+    when the frames are evenly spaced, the convolution of the whole span
+    otherwise). The same quantity, to rounding.
 
     Parameters
     ----------
@@ -123,10 +124,9 @@ def envelope_once(values: np.ndarray, valid: np.ndarray, rate_hz: float,
               else order_phasors(np.asarray(theta_rad, float), np.asarray(orders, float)))
     y = np.where(v, x - mean, 0.0) * phasor
     # g is symmetric: the correlation centred on each frame is the convolution
-    idx = np.ascontiguousarray(frame_index, np.int64)
-    num = kernel_at(g, np.ascontiguousarray(np.atleast_2d(y)), idx).reshape(
-        y.shape[:-1] + idx.shape)
-    den = np.clip(kernel_at(g, v.astype(float)[None, :], idx)[0], 0.0, None)
+    idx = np.asarray(frame_index, np.int64)
+    num = filter_at(np.atleast_2d(y), g, idx).reshape(y.shape[:-1] + idx.shape)
+    den = np.clip(filter_at(v.astype(float)[None, :], g, idx)[0], 0.0, None)
     ok = den > 1e-6
     return np.where(ok, 2j * num / np.where(ok, den, 1.0), np.nan)
 
@@ -163,12 +163,11 @@ class FrameEnvelope:
     The fit takes the envelope of the measured and of every simulated drum
     signal over the same span, mask, demodulation phase and frames. All of it
     but the signal is fixed, and the low-pass is needed only at the frames, so
-    the operator is built once, one band of the kernel's width per frame
-    (kernel weight times mixer ``exp(-i theta)`` over the mask's normalization,
-    zero at invalid samples), and each signal costs one banded product
-    (:func:`pipeline.kernels.banded_rows_product`). It is the normalized
-    convolution of :func:`envelope` summed at the frames, the same to rounding
-    (zero padding beyond the span, as ``mode="same"``).
+    the operator is built once as a sparse matrix (frames x samples: kernel
+    weight times mixer ``exp(-i theta)`` over the mask's normalization, zero at
+    invalid samples) and each signal costs one sparse product. It is the
+    normalized convolution of :func:`envelope` summed at the frames, the same
+    to rounding (zero padding beyond the span, as ``mode="same"``).
 
     Parameters
     ----------
@@ -192,8 +191,11 @@ class FrameEnvelope:
         n = v.size
         idx = np.asarray(frame_index, np.int64)
         # Every row spans the kernel's full width in a zero-padded sample axis
-        # (``half`` zeros each side); the invalid samples' weights are explicit
-        # zeros, which add nothing to any sum (the signals are zero there).
+        # (``half`` zeros each side): the rows are contiguous and sorted, so the
+        # CSR arrays are written directly, with no COO sort, and the padding's
+        # and the invalid samples' weights are explicit zeros, which add
+        # nothing to any sum (the signals are zero there), so each product
+        # is the same, bit for bit, as with those entries left out.
         v_pad = np.zeros(n + 2 * half)
         v_pad[half:half + n] = v
         cols = idx[:, None] + np.arange(g.size)[None, :]
@@ -204,20 +206,24 @@ class FrameEnvelope:
         scale = np.where(ok, 2j / np.where(ok, den, 1.0), 0.0)
         mixer = np.zeros(n + 2 * half, complex)
         mixer[half:half + n] = np.exp(-1j * np.asarray(theta_rad, float))
-        # one band of the kernel's width per frame, its first sample at idx - half
-        self._weights = np.ascontiguousarray(weight * mixer[cols] * scale[:, None])
-        self._first = idx - half
+        data = weight * mixer[cols] * scale[:, None]
+        indptr = np.arange(idx.size + 1, dtype=np.int64) * g.size
+        self._op = scipy.sparse.csr_matrix((data.ravel(), cols.ravel(), indptr),
+                                           shape=(idx.size, n + 2 * half))
+        self._half = half
         self._valid = v
         self._n_valid = max(int(v.sum()), 1)
-        self._of_ones = banded_rows_product(self._weights, self._first, v.astype(float))
+        self._of_ones = self._op @ v_pad
         self._nan = ~ok
 
     def complex(self, values: np.ndarray) -> np.ndarray:
         """``A`` (m/s^2, complex) of ``values`` (n,) after removing their valid
         mean; NaN at frames without valid samples."""
-        x = np.where(self._valid, values, 0.0).astype(float, copy=False)
-        out = (banded_rows_product(self._weights, self._first, x)
-               - (float(np.sum(x)) / self._n_valid) * self._of_ones)
+        x = np.where(self._valid, values, 0.0)
+        h = self._half
+        x_pad = np.zeros(x.size + 2 * h)
+        x_pad[h:h + x.size] = x
+        out = self._op @ x_pad - (float(np.sum(x)) / self._n_valid) * self._of_ones
         out[self._nan] = np.nan
         return out
 

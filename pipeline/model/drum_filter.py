@@ -23,9 +23,8 @@ from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
+import scipy.signal
 from scipy.linalg.lapack import zgesv
-
-from pipeline.kernels import drum_recursion
 
 from .machine import Machine
 from .matrices import damping_matrix, mass_matrix, sensor_matrix, stiffness_matrix
@@ -265,6 +264,6 @@ def drum_accel_from_steady(poles: DrumPoles, drive: DriveForce, dt_s: float, the
         iw, amp = 1j * omega0_rad_s, m0r_kgm * omega0_rad_s**2
         start = [c + r * amp * (e / (iw - lam) - e.conjugate() / (-iw - lam)) / 2j
                  for c, r, lam in zip(start, poles.residues, poles.poles, strict=True)]
-    # scipy.signal.lfilter(b, a, f, zi=...)'s arithmetic, compiled (pipeline.kernels)
-    return drum_recursion(b, a, f, free_state(a, inv_e, start), drive.force_n, poles.direct,
-                          drive.sub)
+    y = scipy.signal.lfilter(b, a, f, zi=free_state(a, inv_e, start))[0]
+    every = drive.sub
+    return drive.force_n[::every] * poles.direct - y.real[::every]

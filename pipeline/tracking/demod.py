@@ -122,16 +122,16 @@ def demodulate(
     # sample index nearest each frame; frames off the piece get no support
     idx = np.rint((t_frames_s - piece.t0_s) * fs).astype(np.int64)
     inside = (idx >= 0) & (idx < t.size)
-    den = _filter_at(mask.astype(float)[None, :], g, idx)[0]
+    den = filter_at(mask.astype(float)[None, :], g, idx)[0]
     den = np.where(inside, np.clip(den, 0.0, None), 0.0)
     safe = np.where(den > 1e-6, den, np.nan)
     y = v[None, :] * np.exp(-1j * np.asarray(orders, float)[:, None] * theta[None, :])
     with np.errstate(invalid="ignore"):
-        z = (_filter_at(y, g, idx) / safe).T
+        z = (filter_at(y, g, idx) / safe).T
         dz = None
         if derivative:
-            dden = _filter_at(mask.astype(float)[None, :], dg, idx)[0]
-            dz = ((_filter_at(y, dg, idx) - z.T * dden) / safe).T
+            dden = filter_at(mask.astype(float)[None, :], dg, idx)[0]
+            dz = ((filter_at(y, dg, idx) - z.T * dden) / safe).T
     z[~inside] = np.nan
     if derivative:
         dz[~inside] = np.nan
@@ -306,7 +306,7 @@ def _stage2(x: np.ndarray, g: np.ndarray) -> np.ndarray:
     return y[:, g.size - 1:g.size - 1 + n_valid]
 
 
-def _filter_at(rows: np.ndarray, kernel: np.ndarray, idx: np.ndarray) -> np.ndarray:
+def filter_at(rows: np.ndarray, kernel: np.ndarray, idx: np.ndarray) -> np.ndarray:
     """Each row convolved with ``kernel`` (centred, odd length) at the samples
     ``idx``, zero beyond the row: by :func:`_stage1` at those samples alone
     when they are evenly spaced, else by FFT at every sample."""

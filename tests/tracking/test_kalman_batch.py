@@ -9,7 +9,7 @@ from filterpy.kalman import KalmanFilter
 from scipy.signal import oaconvolve
 
 from pipeline.tracking import demod
-from pipeline.tracking.demod import OrderMixer, _filter_at, _mix_into, _stage1, _stage1_width
+from pipeline.tracking.demod import OrderMixer, _mix_into, _stage1, _stage1_width, filter_at
 from pipeline.tracking.kalman import (
     _lapack_inverse,
     rts_smooth,
@@ -90,7 +90,7 @@ def test_frame_only_convolution_matches_full_rate():
     for kernel in (g, dg):
         full = oaconvolve(rows, kernel[None, :], mode="same", axes=1)
         inside = (idx >= 0) & (idx < rows.shape[1])
-        got = _filter_at(rows, kernel, idx)
+        got = filter_at(rows, kernel, idx)
         np.testing.assert_allclose(got[:, inside], full[:, idx[inside]], rtol=0, atol=1e-10)
 
 
