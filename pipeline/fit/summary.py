@@ -48,37 +48,18 @@ def summarize_fit(prob: EnvelopeProblem, sol, inflation: float, omega_std, noise
     n, npar = prob.n_data(), prob.npar
     J = sol.jac
     cov, full_rank = _covariance(J, npar)
-    var_data, var_priors = (row_contributions(J, cov, n) if full_rank
-                            else (np.inf, np.zeros(J.shape[0] - n)))
-    prior_names = [nm for nm in prob.names if nm in ("log_scale", "lag")]
-    var_prior = dict(zip(prior_names, var_priors, strict=True))
     track_var, track_cols, track_floor = 0.0, [], 0.0
     if omega_std is not None and full_rank:
         track_var, track_cols, track_floor = _tracking(prob, sol.x, J, cov, omega_std)
     mach = machine_sensitivity(prob, sol.x, J, cov) if full_rank else None
-    var_machine = mach.var_log_k1 if mach is not None else 0.0
-    budget = {
-        "noise": float(np.sqrt(var_data)),
-        "tracking": float(np.sqrt(var_prior.get("lag", 0.0) + track_var)),
-        "sensors": float(np.sqrt(var_prior.get("log_scale", 0.0))),
-        "machine": float(np.sqrt(var_machine)),
-    }
-    budget["pass"] = float(np.hypot(budget["noise"], budget["tracking"]))
-    budget["shared"] = float(np.hypot(budget["sensors"], budget["machine"]))
-    if mach is not None:
-        budget.update({f"machine:{k}": v for k, v in mach.per_key.items()})
-        budget["_d_theta"] = mach.d_theta
+    budget = _budget(prob, J, cov, full_rank, track_var, mach)
     n_eff = n / inflation
     tq = float(scipy.stats.t.ppf(0.975, max(n_eff - npar, 1.0)))
     half = float(np.sqrt((tq * budget["noise"]) ** 2 + (Z95 * budget["tracking"]) ** 2
                          + (Z95 * budget["shared"]) ** 2))
     total = float(np.sqrt(budget["pass"] ** 2 + budget["shared"] ** 2))
     e = sol.fun[:n] * prob.weight
-    z_meas = np.concatenate([prob.z_meas[j] for j in prob.active])
-    cols = [dr * sigma * prob.weight for sigma, dr in
-            (mach.d_theta.values() if mach is not None else ())] + list(track_cols)
-    D = np.stack(cols, axis=1) if cols else np.zeros((n, 0))
-    gof = goodness_of_fit(e, z_meas, noise_var, J[:n] * prob.weight, D, n_eff, track_floor)
+    gof = _goodness(prob, e, J, mach, track_cols, track_floor, noise_var, n_eff)
     k1, c1 = float(np.exp(sol.x[0])), float(np.exp(sol.x[1]))
     i_s, i_l = prob.index("log_scale"), prob.index("lag")
     return K1Fit(
@@ -106,6 +87,42 @@ def summarize_fit(prob: EnvelopeProblem, sol, inflation: float, omega_std, noise
         gof_ratio=gof.ratio, gof_limit=gof.limit, noise_rms_mps2=gof.noise_rms_mps2,
         **_c1_scale(cov, i_s, full_rank, mach),
     )
+
+
+def _budget(prob: EnvelopeProblem, J, cov, full_rank: bool, track_var: float, mach) -> dict:
+    """1-sigma of ``log k1`` from each source (``noise``, ``tracking``,
+    ``sensors``, ``machine``), their sums per pass (``pass``) and shared by the
+    passes of one machine and sensor set (``shared``), and each machine key's."""
+    n = prob.n_data()
+    var_data, var_priors = (row_contributions(J, cov, n) if full_rank
+                            else (np.inf, np.zeros(J.shape[0] - n)))
+    prior_names = [nm for nm in prob.names if nm in ("log_scale", "lag")]
+    var_prior = dict(zip(prior_names, var_priors, strict=True))
+    var_machine = mach.var_log_k1 if mach is not None else 0.0
+    budget = {
+        "noise": float(np.sqrt(var_data)),
+        "tracking": float(np.sqrt(var_prior.get("lag", 0.0) + track_var)),
+        "sensors": float(np.sqrt(var_prior.get("log_scale", 0.0))),
+        "machine": float(np.sqrt(var_machine)),
+    }
+    budget["pass"] = float(np.hypot(budget["noise"], budget["tracking"]))
+    budget["shared"] = float(np.hypot(budget["sensors"], budget["machine"]))
+    if mach is not None:
+        budget.update({f"machine:{k}": v for k, v in mach.per_key.items()})
+        budget["_d_theta"] = mach.d_theta
+    return budget
+
+
+def _goodness(prob: EnvelopeProblem, e, J, mach, track_cols, track_floor: float,
+              noise_var: float, n_eff: float):
+    """The goodness of fit of the residuals ``e`` (m/s^2), the machine
+    tolerances' and the tracking error's residual columns given to it."""
+    n = prob.n_data()
+    z_meas = np.concatenate([prob.z_meas[j] for j in prob.active])
+    cols = [dr * sigma * prob.weight for sigma, dr in
+            (mach.d_theta.values() if mach is not None else ())] + list(track_cols)
+    D = np.stack(cols, axis=1) if cols else np.zeros((n, 0))
+    return goodness_of_fit(e, z_meas, noise_var, J[:n] * prob.weight, D, n_eff, track_floor)
 
 
 def _c1_scale(cov: np.ndarray, i_s: int | None, full_rank: bool, mach) -> dict:
