@@ -20,6 +20,8 @@ import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
+import lazy_loader as lazy
+
 from . import discovery, pass_pool
 from .batch_file import (  # noqa: F401 (the per-file task, re-exported)
     ANALYSIS_FAILED,
@@ -30,6 +32,19 @@ from .batch_file import (  # noqa: F401 (the per-file task, re-exported)
     single_threaded_blas,
 )
 from .outlock import LockedError, out_dir_lock
+
+# Loaded on first use, so that reading the first input does not wait for them:
+# the output folder's helpers load as the run starts, the writer (pyarrow,
+# matplotlib, rerun) once the first input has been read, and Dask
+# (``distributed``, which ``dask.distributed`` re-exports; naming it directly
+# spares importing ``dask`` to find it) only for ``--scheduler``.
+files = lazy.load("pipeline.outputs.files", suppress_warning=True)
+outdir = lazy.load("pipeline.outputs.outdir", suppress_warning=True)
+report = lazy.load("pipeline.outputs.report", suppress_warning=True)
+summary = lazy.load("pipeline.outputs.summary", suppress_warning=True)
+terminal = lazy.load("pipeline.outputs.terminal", suppress_warning=True)
+writer = lazy.load("pipeline.outputs.writer", suppress_warning=True)
+distributed = lazy.load("distributed")
 
 
 def find_inputs(paths: list[str]) -> list[str]:
@@ -78,14 +93,11 @@ def _run_local(tasks, machine, workers: int, input_file=None, map_options=None):
 
 def _run_dask(tasks, machine, address: str, input_file=None, map_options=None):
     """Inputs as tasks on the Dask cluster at ``address``; the results come back here."""
-    from dask.distributed import Client
-    from dask.distributed import as_completed as dask_completed
-
     if machine and os.path.exists(machine):  # a file, not the word "paper"
         machine = os.path.abspath(machine)
     if input_file:
         input_file = os.path.abspath(input_file)
-    client = Client(address, timeout="30s")
+    client = distributed.Client(address, timeout="30s")
     try:
         futs = {}
         pending = []
@@ -95,7 +107,7 @@ def _run_dask(tasks, machine, address: str, input_file=None, map_options=None):
                                 input_file=input_file, map_options=map_options, pure=False)
             futs[fut.key] = (i, path)
             pending.append(fut)
-        for fut in dask_completed(pending):
+        for fut in distributed.as_completed(pending):
             i, path = futs[fut.key]
             try:
                 yield i, dataclasses.replace(fut.result(), path=path)
@@ -172,12 +184,9 @@ def run_analyze(args) -> int:
 
 def _skipped_record(path: str, why: str) -> dict:
     """The summary and report record of a path skipped without being opened."""
-    from .outputs.report import file_section
-    from .outputs.summary import input_entry
-
     fr = _failed(path, "", f"{Path(path).name}: {why}")
-    return {"entry": input_entry(fr, None), "rows": [], "rrd": None,
-            "section": file_section(fr, [])}
+    return {"entry": summary.input_entry(fr, None), "rows": [], "rrd": None,
+            "section": report.file_section(fr, [])}
 
 
 def _map_options(args) -> dict:
@@ -194,10 +203,6 @@ def _map_options(args) -> dict:
 
 def _run_analyze(args, found: discovery.Inputs, quiet: bool) -> int:
     """:func:`run_analyze` once the output folder is held."""
-    # the writer (pyarrow, matplotlib) loads once the first input has been read
-    from .outputs import files, outdir
-    from .outputs.terminal import Progress
-
     t_start = time.monotonic()
     inputs = found.files
     for path, why in found.skipped:
@@ -237,7 +242,7 @@ def _run_analyze(args, found: discovery.Inputs, quiet: bool) -> int:
         # one input: the workers share its passes (pipeline.pass_pool)
         results = _run_serial(todo, machine, input_file, map_options,
                               pass_workers=workers if len(todo) == 1 else 1)
-    say = Progress(len(inputs), out_dir, quiet, None if scheduler else workers)
+    say = terminal.Progress(len(inputs), out_dir, quiet, None if scheduler else workers)
     # one input and workers to spare: its .rrd is written beside its report
     spare_core = not scheduler and workers > 1 and len(todo) == 1
     n_passes = sum(len(r["rows"]) for r in records.values())
@@ -246,10 +251,6 @@ def _run_analyze(args, found: discovery.Inputs, quiet: bool) -> int:
     write_error = None
     try:
         for i, fr in results:
-            # loaded with the first finished input: its reading did not wait for
-            # the writer's imports (pyarrow, matplotlib, rerun)
-            from .outputs import writer
-
             try:
                 # Ctrl-C waits for the input's files: its .rrd and record exist together
                 with _sigint_deferred():
@@ -276,8 +277,6 @@ def _run_analyze(args, found: discovery.Inputs, quiet: bool) -> int:
     ordered = [records[i] for i in sorted(records)] + [_skipped_record(p, why)
                                                        for p, why in found.skipped]
     not_run = [Path(p).name for i, p in enumerate(inputs) if i not in records]
-    from .outputs import writer
-
     try:
         with _sigint_deferred():
             doc = writer.finish_run(out_dir, ordered, run_time_s=time.monotonic() - t_start,

@@ -3,7 +3,7 @@
 ``modes`` and ``frf`` are the design engineer's tools, usable before any log
 exists; ``analyze`` runs the field-log pipeline (:mod:`pipeline.batch`).
 Every error prints one line on stderr and exits with status 2. Each command
-imports only what it runs, when it runs it, so ``--help`` answers at once.
+loads only what it runs, when it runs it, so ``--help`` answers at once.
 """
 
 from __future__ import annotations
@@ -17,15 +17,19 @@ import sys
 from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
+import lazy_loader as lazy
+
 from .errors import PipelineError
 
 if TYPE_CHECKING:
-    import numpy as np
-
     from .model import Machine
 
-# numpy, the model (scipy) and the readers are imported by the commands that
-# use them: --help and a usage error answer without loading any of them
+# numpy, the model (scipy) and the machine file load on a command's first use
+# of them: --help and a usage error answer without loading any of them
+np = lazy.load("numpy")
+model = lazy.load("pipeline.model", suppress_warning=True)
+atomic = lazy.load("pipeline.io.atomic", suppress_warning=True)
+machine_file = lazy.load("pipeline.io.machine_file", suppress_warning=True)
 
 EXIT_USAGE = 2
 #: Upper bound on ``--omega`` grid points (10^7 rows is already ~1 GB of CSV).
@@ -91,8 +95,6 @@ def parse_omega_grid(text: str) -> np.ndarray:
     >>> parse_omega_grid("0:1:0.25")
     array([0.  , 0.25, 0.5 , 0.75, 1.  ])
     """
-    import numpy as np
-
     parts = text.split(":")
     if len(parts) != 3:
         raise CliError(f"--omega {text!r}: expected START:STOP:STEP in rad/s")
@@ -111,24 +113,18 @@ def parse_omega_grid(text: str) -> np.ndarray:
 
 
 def _load_machine(value: str) -> tuple[Machine, str]:
-    from .io.machine_file import machine_from_cli
-
-    return machine_from_cli(value)
+    return machine_file.machine_from_cli(value)
 
 
 def _shape_table(shapes: np.ndarray) -> np.ndarray:
     """Mode shapes scaled so the largest entry of each is +1 (display only)."""
-    import numpy as np
-
     idx = np.argmax(np.abs(shapes), axis=0)
     return shapes / shapes[idx, np.arange(shapes.shape[1])]
 
 
 def cmd_modes(args: argparse.Namespace) -> int:
-    from .model.modes import natural_modes
-
     machine, source = _load_machine(args.machine)
-    modes = natural_modes(machine, args.k1)
+    modes = model.natural_modes(machine, args.k1)
     shapes = _shape_table(modes.shapes)
     if args.json:
         doc = {
@@ -171,12 +167,8 @@ def frf_table(machine: Machine, k1_n_per_m: float, omega_rad_s: np.ndarray,
     Phase is that of ``X`` in ``Im(X exp(i omega t))`` against the force
     ``m0r omega^2 sin(omega t)``; undamped amplitudes are 0 or 180 deg.
     """
-    import numpy as np
-
-    from .model.response import steady_response
-
     try:
-        r = steady_response(machine, k1_n_per_m, omega_rad_s, c1_ns_per_m)
+        r = model.steady_response(machine, k1_n_per_m, omega_rad_s, c1_ns_per_m)
     except np.linalg.LinAlgError:
         raise CliError(
             "--omega grid hits an undamped natural frequency exactly; shift the grid "
@@ -190,10 +182,6 @@ def frf_table(machine: Machine, k1_n_per_m: float, omega_rad_s: np.ndarray,
 
 
 def cmd_frf(args: argparse.Namespace) -> int:
-    import numpy as np
-
-    from .io.atomic import atomic_open
-
     machine, _ = _load_machine(args.machine)
     omega = parse_omega_grid(args.omega)
     table = frf_table(machine, args.k1, omega, args.c1)
@@ -201,7 +189,7 @@ def cmd_frf(args: argparse.Namespace) -> int:
     buf.write(",".join(FRF_COLUMNS) + "\n")
     np.savetxt(buf, table, delimiter=",", fmt="%.10g")
     try:
-        with atomic_open(args.out, "w", encoding="utf-8", newline="") as fh:
+        with atomic.atomic_open(args.out, "w", encoding="utf-8", newline="") as fh:
             fh.write(buf.getvalue())
     except OSError as err:
         raise CliError(f"{args.out}: cannot write: {err.strerror or err}") from None

@@ -165,12 +165,15 @@ def test_analyze_is_registered_with_its_options(monkeypatch):
 
 @pytest.mark.parametrize("argv", [["--help"], ["analyze", "--help"], ["modes"]])
 def test_help_and_usage_errors_load_no_stage(argv):
-    """--help and a usage error answer without importing numpy, scipy or a stage
-    (start-up time is measured and recorded, not asserted)."""
+    """--help and a usage error answer without importing numpy, scipy, the readers or
+    a stage (start-up time is measured and recorded, not asserted). A module the
+    command line names for later (a ``lazy_loader`` proxy, not yet run) is not
+    an import."""
     code = ("import sys\nfrom pipeline.cli import main\n"
             f"try:\n    main({argv!r})\nexcept SystemExit:\n    pass\n"
-            "heavy = [m for m in ('numpy', 'scipy', 'pipeline.model', 'pipeline.io', "
-            "'pipeline.fit', 'pipeline.batch', 'matplotlib', 'rerun') if m in sys.modules]\n"
+            "heavy = [m for m in ('numpy', 'scipy', 'pipeline.model', 'pipeline.io.registry', "
+            "'pipeline.io.machine_file', 'pipeline.fit', 'pipeline.batch', 'matplotlib', "
+            "'rerun') if m in sys.modules and type(sys.modules[m]).__name__ != '_LazyModule']\n"
             "print(heavy)\n")
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                        cwd=ROOT, timeout=120)

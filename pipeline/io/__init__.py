@@ -4,8 +4,13 @@
 :class:`~pipeline.recording.Recording`, recognizing the format by content;
 logs not written to the contract through an input mapping
 (:mod:`pipeline.io.input_map`, ``docs/input_mapping.md``).
+
+The registry (and with it the readers) loads on first use of one of its
+names, so that a submodule such as :mod:`pipeline.io.machine_file` or
+:mod:`pipeline.io.atomic` loads without them.
 """
 
-from .registry import FORMATS, detect_format, read, supported
+import lazy_loader as lazy
 
-__all__ = ["FORMATS", "detect_format", "read", "supported"]
+__getattr__, __dir__, __all__ = lazy.attach(
+    __name__, submod_attrs={"registry": ["FORMATS", "detect_format", "read", "supported"]})

@@ -16,6 +16,13 @@ from __future__ import annotations
 import json
 from functools import cache
 
+import lazy_loader as lazy
+from google.protobuf import descriptor_pb2
+
+# loaded by the first protobuf GNSS message written: a JSON log, and every
+# reader, do without the protobuf class
+location_fix_pb2 = lazy.load("foxglove_schemas_protobuf.LocationFix_pb2", suppress_warning=True)
+
 LOCATION_FIX = "foxglove.LocationFix"
 #: ``position_covariance_type`` values (Foxglove's ``PositionCovarianceType``).
 COVARIANCE_UNKNOWN, COVARIANCE_APPROXIMATED, COVARIANCE_DIAGONAL_KNOWN, COVARIANCE_KNOWN = range(4)
@@ -76,9 +83,7 @@ def json_schema_bytes() -> bytes:
 @cache
 def message_class() -> type:
     """The ``foxglove.LocationFix`` protobuf class of ``foxglove-schemas-protobuf``."""
-    from foxglove_schemas_protobuf.LocationFix_pb2 import LocationFix
-
-    return LocationFix
+    return location_fix_pb2.LocationFix
 
 
 @cache
@@ -86,8 +91,6 @@ def file_descriptor_set_bytes() -> bytes:
     """Schema data of the ``protobuf`` MCAP schema record: a serialized
     ``FileDescriptorSet`` of ``foxglove/LocationFix.proto`` and its imports,
     dependencies first."""
-    from google.protobuf import descriptor_pb2
-
     fds = descriptor_pb2.FileDescriptorSet()
     seen: set[str] = set()
 

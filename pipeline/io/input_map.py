@@ -33,6 +33,7 @@ from pathlib import Path
 
 from ..errors import InputError
 from ..model.machine import G_MPS2
+from .machine_file import KNOWN_TABLES, PAPER_KEYWORD, beside_log_path, read_toml
 from .strict import did_you_mean, unknown_keys
 
 ACCEL_NAMES = ("drum_accel", "frame_front_accel", "frame_rear_accel")
@@ -263,8 +264,6 @@ def parse_input_table(table: object, where: str, source: str = "") -> InputMap:
 
 def read_input_file(path: str | os.PathLike) -> InputMap:
     """The ``[input]`` table of a profile (``--input FILE``); strict like a machine file."""
-    from .machine_file import KNOWN_TABLES, read_toml
-
     p = Path(path)
     doc = read_toml(p, "input mapping")
     if "input" not in doc:
@@ -281,8 +280,6 @@ def resolve_input(log_path: str | os.PathLike, cli_input: str | os.PathLike | No
                   cli_machine: str | os.PathLike | None) -> InputMap | None:
     """The mapping for one log: ``--input FILE``, else the ``[input]`` table of the
     machine file in force (``--machine FILE``, else ``<stem>.machine.toml``), else None."""
-    from .machine_file import PAPER_KEYWORD, beside_log_path, read_toml
-
     if cli_input is not None and str(cli_input) != "":
         return read_input_file(cli_input)
     if cli_machine is not None and str(cli_machine) not in ("", PAPER_KEYWORD):

@@ -17,6 +17,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..maps.spots import SpotTests
+from .atomic import atomic_write_text
 
 COLUMNS = ("latitude_deg", "longitude_deg", "test_type", "modulus_mpa")
 
@@ -62,8 +63,6 @@ def read_spot_tests(path: str | os.PathLike) -> tuple[SpotTests, list[str]]:
 
 def write_spot_tests(path: str | os.PathLike, spots: SpotTests) -> None:
     """Write spot tests in the same format, atomically."""
-    from .atomic import atomic_write_text
-
     lines = [",".join(COLUMNS)]
     for a, b, t, m in zip(spots.latitude_deg, spots.longitude_deg, spots.test_type,
                           spots.modulus_pa, strict=True):

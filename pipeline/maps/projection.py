@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 from pyproj import CRS, Transformer
+from pyproj.aoi import AreaOfInterest
+from pyproj.database import query_utm_crs_info
 
 WGS84_EPSG = 4326
 
@@ -11,9 +13,6 @@ WGS84_EPSG = 4326
 def utm_epsg(latitude_deg: np.ndarray, longitude_deg: np.ndarray) -> int:
     """EPSG code of the WGS84 UTM zone holding the median fix (326zz north,
     327zz south), as pyproj's UTM zone query finds it."""
-    from pyproj.aoi import AreaOfInterest
-    from pyproj.database import query_utm_crs_info
-
     lat = float(np.nanmedian(latitude_deg))
     lon = float(np.nanmedian(longitude_deg))
     info = query_utm_crs_info(datum_name="WGS 84", area_of_interest=AreaOfInterest(

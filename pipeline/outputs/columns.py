@@ -13,6 +13,8 @@ import argparse
 import sys
 from typing import NamedTuple
 
+from .files import atomic_write_text
+
 
 class Column(NamedTuple):
     """One output column: name, unit (SI; "" when it has none), description, and
@@ -217,7 +219,8 @@ def markdown() -> str:
     ]
     lines += [f"| `{c.name}` | {c.unit or '-'} | `{c.pandas}` | {c.description} |"
               for c in TRACK_TABLE]
-    from .map_columns import map_markdown  # the map files' tables (it imports Column)
+    # imported here: map_columns imports Column from this module
+    from .map_columns import map_markdown  # the map files' tables
 
     lines += map_markdown()
     return "\n".join(lines) + "\n"
@@ -229,8 +232,6 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--write", metavar="FILE", help="write the Markdown to FILE (else stdout)")
     args = p.parse_args(argv)
     if args.write:
-        from .files import atomic_write_text
-
         atomic_write_text(args.write, markdown())
     else:
         sys.stdout.write(markdown())

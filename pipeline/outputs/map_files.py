@@ -24,10 +24,16 @@ import math
 import os
 from collections.abc import Sequence
 
+import lazy_loader as lazy
 import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
 
 from .files import atomic_path, atomic_write_text
 from .map_tables import CELL_COLUMNS, IC_COLUMNS
+
+# loaded by the first map written: a log without position does without it
+shapely = lazy.load("shapely")
 
 MAP_FILES = ("cells.parquet", "cells.geojson", "cells_ic.csv")
 GEOJSON_DECIMALS = 8
@@ -47,6 +53,7 @@ def _corners(e: np.ndarray, n: np.ndarray, half: float) -> np.ndarray:
 
 def _rings(maps: Sequence[dict], epsg_to: int | None) -> np.ndarray:
     """Every input's cell rings, in ``epsg_to`` (None: WGS84 lon/lat)."""
+    # imported here, with the map: a lazy proxy would load pipeline.maps (pyproj, shapely) at once
     from ..maps.projection import to_projected, to_wgs84
 
     out = []
@@ -63,10 +70,7 @@ def _rings(maps: Sequence[dict], epsg_to: int | None) -> np.ndarray:
 
 
 def write_geoparquet(path: str, maps: Sequence[dict]) -> None:
-    import pyarrow as pa
-    import pyarrow.parquet as pq
-    import shapely
-
+    # imported here, with the map: a lazy proxy would load pipeline.maps (pyproj, shapely) at once
     from ..maps.projection import crs
 
     epsg = int(maps[0]["epsg"])

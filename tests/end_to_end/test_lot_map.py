@@ -155,12 +155,14 @@ def test_log_without_position_has_no_map(tmp_path):
 
 
 def test_log_without_position_does_not_load_the_map_stage(tmp_path):
-    """Start-up and run time of logs without position: no pyproj, shapely or maps."""
+    """Start-up and run time of logs without position: no pyproj, shapely or maps (a
+    ``lazy_loader`` proxy named for a map, not yet run, is not an import)."""
     code = ("import sys; from pipeline.cli import main; "
             f"rc = main(['analyze', {str(REPO / 'data_samples' / 'low_speed.mcap')!r}, "
             f"'--out', {str(tmp_path)!r}, '--quiet']); "
             "print(sorted(m for m in ('pyproj', 'shapely', 'pipeline.maps') "
-            "if m in sys.modules)); sys.exit(rc)")
+            "if m in sys.modules and type(sys.modules[m]).__name__ != '_LazyModule')); "
+            "sys.exit(rc)")
     proc = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True,
                           text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
