@@ -214,39 +214,79 @@ def _run_analyze(args, found: discovery.Inputs, quiet: bool) -> int:
         return _write_failed(err, 0, len(inputs), quiet)
     shas = [_sha_or_empty(p) for p in inputs]
     stems = files.output_stems(inputs, shas)
-    records: dict[int, dict] = {}
-    todo = []
     machine = getattr(args, "machine", None)
-    # what else decides an input's results; a resumed record must match it
     input_file = getattr(args, "input", None)
+    map_options = _map_options(args)
+    options = _run_options(machine, input_file, map_options)
+    records, todo = _resumed(args, out_dir, inputs, shas, options)
+    n_resumed = len(records)
+    workers = int(getattr(args, "workers", 1) or 1)
+    scheduler = getattr(args, "scheduler", None)
+    results = _results(todo, machine, input_file, map_options, workers, scheduler)
+    say = terminal.Progress(len(inputs), out_dir, quiet, None if scheduler else workers)
+    # one input and workers to spare: its .rrd is written beside its report
+    spare_core = not scheduler and workers > 1 and len(todo) == 1
+    say.start([Path(p).name for _, p in todo], n_resumed)
+    interrupted, write_error = _finish_inputs(results, records, say, out_dir, stems, options,
+                                              inputs, spare_core)
+    n_done = sum(1 for r in records.values() if r["entry"].get("status") == "read")
+    if write_error is not None:
+        # the end-of-run files are left as they were: each is whole, and
+        # --resume finishes the batch once the output folder takes files again
+        return _write_failed(write_error, n_done, len(inputs), quiet)
+    return _finish_run(out_dir, records, found, t_start, interrupted, say, n_resumed, n_done,
+                       quiet)
+
+
+def _run_options(machine, input_file, map_options: dict) -> dict:
+    """What else decides an input's results; a resumed record must match it."""
     options = {"machine": None if machine is None else str(machine)}
     if input_file is not None:
         options["input"] = str(input_file)
-    map_options = _map_options(args)
     if map_options:  # a resumed record must have been mapped the same way
         options["map"] = dict(map_options)
+    return options
+
+
+def _resumed(args, out_dir, inputs: list[str], shas: list[str],
+             options: dict) -> tuple[dict[int, dict], list[tuple[int, str]]]:
+    """The records kept from an earlier run (``--resume``), by input index, and
+    the (index, path) of the inputs still to analyse."""
+    records: dict[int, dict] = {}
+    todo = []
     for i, (path, sha) in enumerate(zip(inputs, shas, strict=True)):
         rec = outdir.resumed(out_dir, sha, options) if getattr(args, "resume", False) else None
         if rec is not None:
             records[i] = rec
         else:
             todo.append((i, path))
-    n_resumed = len(records)
-    workers = int(getattr(args, "workers", 1) or 1)
-    scheduler = getattr(args, "scheduler", None)
+    return records, todo
+
+
+def _results(todo, machine, input_file, map_options: dict, workers: int, scheduler):
+    """The (index, result) of each input in ``todo`` as it finishes: on the Dask
+    cluster, in local processes, or here."""
     if scheduler:
-        results = _run_dask(todo, machine, scheduler, input_file, map_options)
-    elif workers > 1 and len(todo) > 1:
-        results = _run_local(todo, machine, workers, input_file, map_options)
-    else:
-        # one input: the workers share its passes (pipeline.pass_pool)
-        results = _run_serial(todo, machine, input_file, map_options,
-                              pass_workers=workers if len(todo) == 1 else 1)
-    say = terminal.Progress(len(inputs), out_dir, quiet, None if scheduler else workers)
-    # one input and workers to spare: its .rrd is written beside its report
-    spare_core = not scheduler and workers > 1 and len(todo) == 1
+        return _run_dask(todo, machine, scheduler, input_file, map_options)
+    if workers > 1 and len(todo) > 1:
+        return _run_local(todo, machine, workers, input_file, map_options)
+    # one input: the workers share its passes (pipeline.pass_pool)
+    return _run_serial(todo, machine, input_file, map_options,
+                       pass_workers=workers if len(todo) == 1 else 1)
+
+
+def _finish_inputs(results, records: dict[int, dict], say, out_dir, stems: list[str],
+                   options: dict, inputs: list[str], spare_core: bool):
+    """Write each input's files and record as its result comes (into ``records``).
+
+    Returns
+    -------
+    interrupted : bool
+        Ctrl-C stopped the run.
+    write_error : OutputError or None
+        The output that could not be written; no input after it was written.
+    """
     n_passes = sum(len(r["rows"]) for r in records.values())
-    say.start([Path(p).name for _, p in todo], n_resumed)
     interrupted = False
     write_error = None
     try:
@@ -254,6 +294,7 @@ def _run_analyze(args, found: discovery.Inputs, quiet: bool) -> int:
             try:
                 # Ctrl-C waits for the input's files: its .rrd and record exist together
                 with _sigint_deferred():
+                    # the writer loads here, with the first finished input
                     records[i] = writer.finish_input(out_dir, fr, stems[i], options,
                                                      rrd_beside=spare_core)
             except outdir.OutputError as err:
@@ -269,11 +310,13 @@ def _run_analyze(args, found: discovery.Inputs, quiet: bool) -> int:
     finally:
         results.close()  # stops the workers of a run that ends early
         say.close()
-    n_done = sum(1 for r in records.values() if r["entry"].get("status") == "read")
-    if write_error is not None:
-        # the end-of-run files are left as they were: each is whole, and
-        # --resume finishes the batch once the output folder takes files again
-        return _write_failed(write_error, n_done, len(inputs), quiet)
+    return interrupted, write_error
+
+
+def _finish_run(out_dir, records: dict[int, dict], found: discovery.Inputs, t_start: float,
+                interrupted: bool, say, n_resumed: int, n_done: int, quiet: bool) -> int:
+    """Write the end-of-run tables, summary and report; the exit code."""
+    inputs = found.files
     ordered = [records[i] for i in sorted(records)] + [_skipped_record(p, why)
                                                        for p, why in found.skipped]
     not_run = [Path(p).name for i, p in enumerate(inputs) if i not in records]

@@ -35,6 +35,7 @@ from ..recording import (
     FLAG_NAN,
     FLAG_TRUNCATED,
     PHASE_COLUMN,
+    Channel,
     Recording,
 )
 from .atomic import atomic_open
@@ -108,41 +109,16 @@ def write_csv(path: str | os.PathLike, recording: Recording, *, machine_file: bo
     chans = [recording.channels[c] for c in ACCEL_CHANNELS if c in recording.channels]
     if not chans:
         raise ValueError(f"{recording.source}: no accelerometer channel to write")
-    rate = float(chans[0].rate_hz)
-    for ch in chans:
-        if not np.isclose(ch.rate_hz, rate, rtol=1e-9, atol=0):
-            raise ValueError(
-                f"{recording.source}: the CSV export needs one sample rate; "
-                f"{chans[0].name} is at {rate} Hz, {ch.name} at {ch.rate_hz} Hz")
+    rate = _common_rate(recording, chans)
     if machine_file and recording.machine is None:
         raise ValueError(f"{recording.source}: machine_file=True but the recording has no machine")
     t_start = min(ch.t0_s for ch in chans)
-    offsets = {}
-    for ch in chans:
-        off = (ch.t0_s - t_start) * rate
-        if abs(off - round(off)) > 1e-3:
-            raise ValueError(f"{recording.source}: {ch.name} starts off the common time grid "
-                             f"({ch.t0_s} s vs {t_start} s at {rate} Hz)")
-        offsets[ch.name] = round(off)
+    offsets = _grid_offsets(recording, chans, t_start, rate)
     n_rows = max(offsets[ch.name] + len(ch) for ch in chans)
 
     # Full-length text columns would cost memory: keep numeric columns, format per chunk.
-    accel = {}
-    for name in ACCEL_CHANNELS:
-        v = np.full(n_rows, np.nan, dtype=np.float32)
-        if name in recording.channels:
-            ch = recording.channels[name]
-            vals = np.asarray(ch.values, dtype=np.float32).copy()
-            vals[(np.asarray(ch.flags) & _EMPTY_FLAGS) != 0] = np.nan
-            v[offsets[name]:offsets[name] + len(ch)] = vals
-        accel[name] = v
-    rpm = np.full(n_rows, np.nan)
-    sp = recording.speed
-    if sp is not None and sp.t_s.size:
-        j = np.rint((np.asarray(sp.t_s) - t_start) * rate).astype(np.int64)
-        inside = (j >= 0) & (j < n_rows)
-        order = np.argsort(np.asarray(sp.t_s)[inside], kind="stable")
-        rpm[j[inside][order]] = np.asarray(sp.rpm, dtype=float)[inside][order]
+    accel = _accel_columns(recording, offsets, n_rows)
+    rpm = _rpm_column(recording, t_start, rate, n_rows)
     with_pass = bool(recording.pass_markers)
     pulse = _pulse_column(recording, t_start, rate, n_rows)
     decimals = _time_decimals(t_start, rate)
@@ -169,6 +145,69 @@ def write_csv(path: str | os.PathLike, recording: Recording, *, machine_file: bo
             fh.write("\n".join(",".join(r) for r in rows) + "\n")
     if machine_file:
         write_machine_toml(beside_log_path(path), recording.machine)
+
+
+def _common_rate(rec: Recording, chans: list[Channel]) -> float:
+    """The accelerometers' one sample rate (Hz).
+
+    Raises
+    ------
+    ValueError
+        Channels at different rates.
+    """
+    rate = float(chans[0].rate_hz)
+    for ch in chans:
+        if not np.isclose(ch.rate_hz, rate, rtol=1e-9, atol=0):
+            raise ValueError(
+                f"{rec.source}: the CSV export needs one sample rate; "
+                f"{chans[0].name} is at {rate} Hz, {ch.name} at {ch.rate_hz} Hz")
+    return rate
+
+
+def _grid_offsets(rec: Recording, chans: list[Channel], t_start: float,
+                  rate: float) -> dict[str, int]:
+    """Each channel's first row on the common grid from ``t_start`` (s) at ``rate`` (Hz).
+
+    Raises
+    ------
+    ValueError
+        A channel that starts off the grid (by more than 1/1000 of a sample).
+    """
+    offsets = {}
+    for ch in chans:
+        off = (ch.t0_s - t_start) * rate
+        if abs(off - round(off)) > 1e-3:
+            raise ValueError(f"{rec.source}: {ch.name} starts off the common time grid "
+                             f"({ch.t0_s} s vs {t_start} s at {rate} Hz)")
+        offsets[ch.name] = round(off)
+    return offsets
+
+
+def _accel_columns(rec: Recording, offsets: dict[str, int], n_rows: int) -> dict[str, np.ndarray]:
+    """Every accelerometer column (m/s^2, float32) on the grid; NaN where there is
+    no sample, or an empty one."""
+    accel = {}
+    for name in ACCEL_CHANNELS:
+        v = np.full(n_rows, np.nan, dtype=np.float32)
+        if name in rec.channels:
+            ch = rec.channels[name]
+            vals = np.asarray(ch.values, dtype=np.float32).copy()
+            vals[(np.asarray(ch.flags) & _EMPTY_FLAGS) != 0] = np.nan
+            v[offsets[name]:offsets[name] + len(ch)] = vals
+        accel[name] = v
+    return accel
+
+
+def _rpm_column(rec: Recording, t_start: float, rate: float, n_rows: int) -> np.ndarray:
+    """The speed pickup's readings (rpm) on the nearest grid rows; NaN between them."""
+    rpm = np.full(n_rows, np.nan)
+    sp = rec.speed
+    if sp is not None and sp.t_s.size:
+        j = np.rint((np.asarray(sp.t_s) - t_start) * rate).astype(np.int64)
+        inside = (j >= 0) & (j < n_rows)
+        order = np.argsort(np.asarray(sp.t_s)[inside], kind="stable")
+        rpm[j[inside][order]] = np.asarray(sp.rpm, dtype=float)[inside][order]
+    return rpm
 
 
 def _gnss_columns(rec: Recording, t_start: float, rate: float,

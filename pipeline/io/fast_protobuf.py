@@ -198,6 +198,11 @@ class Batch:
     strings: list[str] | None
 
 
+#: One layout group of a batch: the payloads' rows, their bytes as a
+#: (rows, length) matrix, and the layout they share.
+_Group = tuple[np.ndarray, np.ndarray, list[_Entry]]
+
+
 def decode_batch(payloads: list[bytes], name: str) -> Batch:
     """Decode payloads of message ``name`` (a key of :data:`SPECS`).
 
@@ -215,8 +220,25 @@ def decode_batch(payloads: list[bytes], name: str) -> Batch:
     has_string = any(kind == _STRING for _, kind in spec.values())
     sizes = np.zeros(n, dtype=np.int64)
     strings: list[str] | None = [""] * n if has_string else None
-    groups: list[tuple[np.ndarray, np.ndarray, list[_Entry]]] = []  # (rows, matrix, layout)
-    lengths = np.fromiter(map(len, payloads), dtype=np.int64, count=n)
+    groups = _layout_groups(payloads, spec)
+    _scalars_and_sizes(groups, spec, scalars, strings, sizes)
+    offsets = np.zeros(n, dtype=np.int64)
+    if n > 1:
+        np.cumsum(sizes[:-1], out=offsets[1:])
+    samples = _samples(groups, offsets, int(sizes.sum()) if has_samples else 0)
+    return Batch(scalars, samples, sizes, offsets, strings)
+
+
+def _layout_groups(payloads: list[bytes], spec: dict[int, tuple[str, str]]) -> list[_Group]:
+    """The payloads grouped by length, then by layout (empty payloads in none).
+
+    Raises
+    ------
+    NeedsGeneric
+        More than :data:`MAX_LAYOUTS` layouts.
+    """
+    groups: list[_Group] = []
+    lengths = np.fromiter(map(len, payloads), dtype=np.int64, count=len(payloads))
     uniq, inverse = np.unique(lengths, return_inverse=True)
     n_layouts = 0
     for g, length in enumerate(uniq):
@@ -237,7 +259,14 @@ def decode_batch(payloads: list[bytes], name: str) -> Batch:
             ok[0] = True
             groups.append((rows[left[ok]], sub[ok], entries))
             left = left[~ok]
-    # scalars (the last occurrence wins) and sample counts
+    return groups
+
+
+def _scalars_and_sizes(groups: list[_Group], spec: dict[int, tuple[str, str]],
+                       scalars: dict[str, np.ndarray], strings: list[str] | None,
+                       sizes: np.ndarray) -> None:
+    """Fill ``scalars`` and ``strings`` (the last occurrence wins) and add each
+    payload's sample count to ``sizes``."""
     for rows, m, entries in groups:
         for e in entries:
             fname, kind = spec.get(e.field, ("", e.kind))
@@ -254,10 +283,11 @@ def decode_batch(payloads: list[bytes], name: str) -> Batch:
                 sizes[rows] += (e.end - e.content) // 4
             elif e.kind == "float1":
                 sizes[rows] += 1
-    offsets = np.zeros(n, dtype=np.int64)
-    if n > 1:
-        np.cumsum(sizes[:-1], out=offsets[1:])
-    samples = np.empty(int(sizes.sum()) if has_samples else 0, dtype="<f4")
+
+
+def _samples(groups: list[_Group], offsets: np.ndarray, total: int) -> np.ndarray:
+    """Every payload's samples (float32), payload ``i``'s from ``offsets[i]``."""
+    samples = np.empty(total, dtype="<f4")
     for rows, m, entries in groups:
         at = offsets[rows].copy()
         for e in entries:
@@ -276,7 +306,7 @@ def decode_batch(payloads: list[bytes], name: str) -> Batch:
         # comes back quiet; the same conversion here keeps the bits equal
         with np.errstate(invalid="ignore"):  # a signalling NaN "fails" the cast by design
             samples[nan] = samples[nan].astype(np.float64).astype(np.float32)
-    return Batch(scalars, samples, sizes, offsets, strings)
+    return samples
 
 
 def decode_one(data: bytes, name: str) -> dict[str, Any]:

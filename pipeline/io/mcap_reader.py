@@ -321,29 +321,78 @@ def _refusal(state: ScanState, info: dict, mapped: Mapped) -> str:
     return mcap_refusal(expected, info["topics"], unusable, lost, wanted)
 
 
-def _collect(fh, state: ScanState, mapped: Mapped) -> tuple[_Collector, dict]:
-    col = _Collector()
-    schemas: dict[int, Schema] = {}
-    chans: dict[int, tuple[str, Callable | None]] = {}
-    bad: dict[str, list] = {}
-    unusable: dict[str, Any] = {}  # topic -> (why, byte offset of its channel record)
-    skipped: dict[str, list] = {}  # topic -> [messages, first log time] of unusable channels
-    encodings: set[str] = set()
-    topics: dict[str, tuple[str, str]] = {}  # every topic: (schema name, message encoding)
-    # The batched decoder reads the contract's own protobuf schemas with numpy;
-    # any other schema, and any payload it is unsure of, takes the generic path.
-    factories = [FastProtobufDecoderFactory(), *decoder_factories()]
+class _Scan:
+    """One pass over an MCAP file's records: what its schema, channel and
+    metadata records define, and the messages that could not be used."""
 
-    def slow(topic: str, decode: Callable, rec: Message) -> None:
+    def __init__(self, state: ScanState, mapped: Mapped) -> None:
+        self.state = state
+        self.mapped = mapped
+        self.col = _Collector()
+        self.schemas: dict[int, Schema] = {}
+        self.chans: dict[int, tuple[str, Callable | None]] = {}
+        self.bad: dict[str, list] = {}
+        self.unusable: dict[str, Any] = {}  # topic -> (why, byte offset of its channel record)
+        self.skipped: dict[str, list] = {}  # topic -> [messages, first log time] of unusable channels
+        self.encodings: set[str] = set()
+        self.topics: dict[str, tuple[str, str]] = {}  # every topic: (schema name, message encoding)
+        # The batched decoder reads the contract's own protobuf schemas with numpy;
+        # any other schema, and any payload it is unsure of, takes the generic path.
+        self.factories = [FastProtobufDecoderFactory(), *decoder_factories()]
+
+    def slow(self, topic: str, decode: Callable, rec: Message) -> None:
+        """One message through its generic decoder; a failure is counted per topic."""
         try:
-            col.add(topic, decode(rec.data), rec.channel_id)
+            self.col.add(topic, decode(rec.data), rec.channel_id)
         except _DECODE_ERRORS as err:
-            entry = bad.setdefault(topic, [0, rec.log_time, f"{type(err).__name__}: {err}"])
+            entry = self.bad.setdefault(topic, [0, rec.log_time, f"{type(err).__name__}: {err}"])
             entry[0] += 1
 
-    batch = BatchCollector(col, slow, SPEED_TOPIC, PHASE_TOPIC)
+    def channel(self, rec: McapChannel) -> None:
+        """A channel record: its topic's decoder, or why it has none."""
+        if rec.id in self.chans:
+            return  # repeated in the summary
+        mapped, unusable = self.mapped, self.unusable
+        schema = self.schemas.get(rec.schema_id)
+        self.topics.setdefault(rec.topic, (schema.name if schema else "", rec.message_encoding))
+        self.col.phase_seen |= rec.topic == PHASE_TOPIC and not mapped.leaves_out(PHASE_TOPIC)
+        if mapped.takes(rec.topic):
+            self.chans[rec.id] = (rec.topic, mapped.decoder(rec, self.schemas, unusable))
+        elif rec.topic not in EXPECTED_SCHEMA or mapped.leaves_out(rec.topic):
+            return  # a topic neither the contract nor the mapping names
+        else:
+            self.chans[rec.id] = (rec.topic, find_decoder(rec, self.schemas, self.factories,
+                                                          unusable, EXPECTED_SCHEMA[rec.topic]))
+        if isinstance(unusable.get(rec.topic), str):
+            unusable[rec.topic] = (unusable[rec.topic], self.state.offset)
+        self.encodings.add(rec.message_encoding)
+
+    def metadata(self, rec: Metadata) -> None:
+        """The contract's metadata record: the first kept, a different repeat noted."""
+        col = self.col
+        if col.metadata is None:
+            col.metadata = dict(rec.metadata)
+        elif dict(rec.metadata) != col.metadata and col.metadata_conflict is None:
+            col.metadata_conflict = (self.state.offset, self.state.last_ns)
+
+    def info(self) -> dict:
+        """What :func:`_recording` and :func:`_report_scan` report of the scan."""
+        state = self.state
+        layout = [f"message encoding {', '.join(sorted(self.encodings)) or 'none'}",
+                  (f"{state.chunks} chunk(s), compression {', '.join(sorted(state.compressions))}"
+                   if state.chunks else "unchunked"),
+                  "footer present" if state.footer else "no footer"]
+        return {"bad": self.bad, "unusable": self.unusable, "skipped": self.skipped,
+                "layout": layout, "topics": self.topics}
+
+
+def _collect(fh, state: ScanState, mapped: Mapped) -> tuple[_Collector, dict]:
+    scan = _Scan(state, mapped)
+    chans, skipped, slow = scan.chans, scan.skipped, scan.slow
+    batch = BatchCollector(scan.col, slow, SPEED_TOPIC, PHASE_TOPIC)
     # Definitions from the summary first: the data section's copies may be damaged.
     for rec in itertools.chain(summary_definitions(fh, state.size), scan_records(fh, state)):
+        # the messages, by far the most records, are handled here, not in a call each
         if isinstance(rec, Message):
             topic, decode = chans.get(rec.channel_id, (None, None))
             if decode is None:
@@ -356,35 +405,13 @@ def _collect(fh, state: ScanState, mapped: Mapped) -> tuple[_Collector, dict]:
             if not batch.offer(topic, decode, rec):
                 slow(topic, decode, rec)
         elif isinstance(rec, Schema):
-            schemas.setdefault(rec.id, rec)
+            scan.schemas.setdefault(rec.id, rec)
         elif isinstance(rec, McapChannel):
-            if rec.id in chans:
-                continue  # repeated in the summary
-            schema = schemas.get(rec.schema_id)
-            topics.setdefault(rec.topic, (schema.name if schema else "", rec.message_encoding))
-            col.phase_seen |= rec.topic == PHASE_TOPIC and not mapped.leaves_out(PHASE_TOPIC)
-            if mapped.takes(rec.topic):
-                chans[rec.id] = (rec.topic, mapped.decoder(rec, schemas, unusable))
-            elif rec.topic not in EXPECTED_SCHEMA or mapped.leaves_out(rec.topic):
-                continue  # a topic neither the contract nor the mapping names
-            else:
-                chans[rec.id] = (rec.topic, find_decoder(rec, schemas, factories, unusable,
-                                                         EXPECTED_SCHEMA[rec.topic]))
-            if isinstance(unusable.get(rec.topic), str):
-                unusable[rec.topic] = (unusable[rec.topic], state.offset)
-            encodings.add(rec.message_encoding)
+            scan.channel(rec)
         elif isinstance(rec, Metadata) and rec.name == METADATA_NAME:
-            if col.metadata is None:
-                col.metadata = dict(rec.metadata)
-            elif dict(rec.metadata) != col.metadata and col.metadata_conflict is None:
-                col.metadata_conflict = (state.offset, state.last_ns)
+            scan.metadata(rec)
     batch.flush()
-    layout = [f"message encoding {', '.join(sorted(encodings)) or 'none'}",
-              (f"{state.chunks} chunk(s), compression {', '.join(sorted(state.compressions))}"
-               if state.chunks else "unchunked"),
-              "footer present" if state.footer else "no footer"]
-    return col, {"bad": bad, "unusable": unusable, "skipped": skipped, "layout": layout,
-                 "topics": topics}
+    return scan.col, scan.info()
 
 
 def _machine(rec: Recording, path: Path, machine_file, metadata: dict | None) -> None:

@@ -113,35 +113,20 @@ def simulate_run(
     # the simulation grid: `sub` points per output sample (RK4 needs the force
     # at half steps, so there it is twice the RK4 steps)
     dt_f = 1.0 / (rate * sub)
-    t_f = np.arange((n_out - 1) * sub + 1) * dt_f
-    omega_f, domega_f = speed(profile, t_f)
-    theta_f = theta_on_grid(omega_f, dt_f)
-    force_f = eccentric_force_n(machine.m0r_kgm, omega_f, domega_f, theta_f)
-    pulses_true = (phase_pulses(theta_f, dt_f, machine.phase_ref_rad)
-                   if sensors.phase_pulse else None)
-    theta_true = (theta_truth(theta_f, omega_f, dt_f, n_out / rate) if sensors.phase_pulse
-                  else None)
-    del omega_f, domega_f, theta_f
+    force_f, pulses_true, theta_true = _forcing(machine, sensors, profile, n_out, rate, sub,
+                                                dt_f)
 
     cuts = _boundaries(profile, n_out, rate)
     segs, soils = _respond(machine, passes, profile, force_f, cuts, rate, sub, dt_f, w_load,
                            contact, rk4_substeps)
-    last = len(segs) - 1
-    accel = np.concatenate([s.point_accel_mps2[:-1] if k < last else s.point_accel_mps2
-                            for k, s in enumerate(segs)])
-    contact_n = np.concatenate([s.contact_force_n[:-1] if k < last else s.contact_force_n
-                                for k, s in enumerate(segs)])
+    accel, contact_n = _joined_segments(segs)
     channels, clipped = accel_channels(sensors, accel, rng)
     t_sp, rpm = pickup_samples(sensors, n_out / rate,
                                lambda t: speed(profile, t)[0], rng)
     # drawn last, so a log with the pulse has the same noise as one without
     pulses_true, pulses_logged = _logged_pulses(pulses_true, machine, sensors, n_out / rate,
                                                 rng)
-    markers = []
-    for k, (spec, p) in enumerate(zip(passes, profile.passes, strict=True), start=1):
-        t_start, t_end = marker_span(spec, p, marker_margin_s)
-        markers.append(PassMarker(t_start, k, "start"))
-        markers.append(PassMarker(t_end, k, "end"))
+    markers = _pass_markers(passes, profile, marker_margin_s)
     rec = Recording(
         source=source, path="", sha256="", format="mcap", t0_ns=int(t0_ns), machine=machine,
         machine_source="simulator", channels=channels, speed=SpeedSeries(t_sp, rpm),
@@ -164,6 +149,43 @@ def simulate_run(
             **theta_true,
         }
     return rec, truth
+
+
+def _forcing(machine: Machine, sensors: SensorSpec, profile, n_out: int, rate: float,
+             sub: int, dt_f: float) -> tuple[np.ndarray, np.ndarray | None, dict | None]:
+    """The eccentric's force (N) on the simulation grid (``sub`` points of
+    ``dt_f`` s per output sample at ``rate`` Hz), and, with a phase pulse
+    sensor, the true pulse instants (s) and the eccentric angle's truth."""
+    t_f = np.arange((n_out - 1) * sub + 1) * dt_f
+    omega_f, domega_f = speed(profile, t_f)
+    theta_f = theta_on_grid(omega_f, dt_f)
+    force_f = eccentric_force_n(machine.m0r_kgm, omega_f, domega_f, theta_f)
+    pulses_true = (phase_pulses(theta_f, dt_f, machine.phase_ref_rad)
+                   if sensors.phase_pulse else None)
+    theta_true = (theta_truth(theta_f, omega_f, dt_f, n_out / rate) if sensors.phase_pulse
+                  else None)
+    return force_f, pulses_true, theta_true
+
+
+def _joined_segments(segs) -> tuple[np.ndarray, np.ndarray]:
+    """The segments' point accelerations (m/s^2) and contact force (N) end to end
+    (each segment's last sample is the next one's first)."""
+    last = len(segs) - 1
+    accel = np.concatenate([s.point_accel_mps2[:-1] if k < last else s.point_accel_mps2
+                            for k, s in enumerate(segs)])
+    contact_n = np.concatenate([s.contact_force_n[:-1] if k < last else s.contact_force_n
+                                for k, s in enumerate(segs)])
+    return accel, contact_n
+
+
+def _pass_markers(passes: list[PassSpec], profile, margin_s: float) -> list[PassMarker]:
+    """A start and an end marker per pass, ``margin_s`` outside its run-up and run-down."""
+    markers = []
+    for k, (spec, p) in enumerate(zip(passes, profile.passes, strict=True), start=1):
+        t_start, t_end = marker_span(spec, p, margin_s)
+        markers.append(PassMarker(t_start, k, "start"))
+        markers.append(PassMarker(t_end, k, "end"))
+    return markers
 
 
 def _respond(machine, passes, profile, force_f, cuts, rate, sub, dt_f, w_load, contact,
