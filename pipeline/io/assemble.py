@@ -58,7 +58,7 @@ class Assembled:
     """A channel on its uniform grid, timed in epoch nanoseconds.
 
     ``clock_steps``, ``anchor``, ``nominal`` and ``seq_range`` are those of
-    its :class:`.placement.Placement`: what the channels without a counter,
+    its :class:`.placer.Placement`: what the channels without a counter,
     and a channel whose clock is far off, are placed by.
     """
 

@@ -265,7 +265,7 @@ def test_blocks_placed_in_step_as_one_by_one(n, faults, counter):
     # the placer takes the blocks that follow their predecessor exactly in one
     # step; on any mix of faults it must place every block where the
     # block-by-block rules do, with the same warnings
-    from pipeline.io import placement
+    from pipeline.io import placement, placer
 
     kinds = {}
     for k, kind in faults:
@@ -291,7 +291,7 @@ def test_blocks_placed_in_step_as_one_by_one(n, faults, counter):
     placement.place_blocks(log, lambda m, t: got_warns.append((m, t)))
     slow_warns = []
     with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(placement._Placer, "place_in_step", lambda self, j: j)
+        mp.setattr(placer.Placer, "place_in_step", lambda self, j: j)
         slow = placement.place_blocks(log, lambda m, t: slow_warns.append((m, t)))[0]
     assert list(fast.blocks) == list(slow.blocks)
     assert list(fast.index) == list(slow.index)
