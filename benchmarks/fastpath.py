@@ -24,15 +24,15 @@ class _Declining:
 
 @contextlib.contextmanager
 def generic_reader() -> Iterator[None]:
-    """``pipeline.io.mcap_reader`` without its fast path while inside."""
-    from pipeline.io import mcap_reader
+    """The MCAP reader without its fast path while inside."""
+    from pipeline.io import mcap_collect
 
-    orig = mcap_reader.FastProtobufDecoderFactory
-    mcap_reader.FastProtobufDecoderFactory = _Declining
+    orig = mcap_collect.FastProtobufDecoderFactory
+    mcap_collect.FastProtobufDecoderFactory = _Declining
     try:
         yield
     finally:
-        mcap_reader.FastProtobufDecoderFactory = orig
+        mcap_collect.FastProtobufDecoderFactory = orig
 
 
 def recordings_equal(a, b) -> bool:

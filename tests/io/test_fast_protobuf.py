@@ -2,7 +2,7 @@
 
 The reference is the library path the reader uses: ``mcap_protobuf``'s decoder
 built from the file's schema, then the fields read as the reader's collector
-reads them (``pipeline.io.mcap_reader._Collector.add``).
+reads them (``pipeline.io.mcap_collect.Collector.add``).
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from mcap.records import Message, Schema
 
 from pipeline.io import fast_protobuf as fp
 from pipeline.io import schemas
-from pipeline.io.mcap_reader import _Collector
+from pipeline.io.mcap_collect import Collector
 from pipeline.io.mcap_writer import write_mcap
 from pipeline.recording import ACCEL_TOPICS, SPEED_TOPIC
 
@@ -95,7 +95,7 @@ def accel_payload(t0_ns=1_780_300_800_000_000_000, rate_hz=1000.0, samples=(), s
 # -- the reference: what the reader's collector keeps -------------------------------
 def collected(payloads: list[bytes], topic: str, decode) -> tuple:
     """BlockLog / speed arrays after the reader's per-message path, and failures."""
-    col = _Collector()
+    col = Collector()
     failed = 0
     for p in payloads:
         try:
@@ -107,7 +107,7 @@ def collected(payloads: list[bytes], topic: str, decode) -> tuple:
 
 def collected_fast(payloads: list[bytes], topic: str, fast, batch: int) -> tuple:
     """The same through :class:`BatchCollector`, its generic fallback counting failures."""
-    col = _Collector()
+    col = Collector()
     failed = [0]
 
     def slow(t, decode, m):
@@ -124,7 +124,7 @@ def collected_fast(payloads: list[bytes], topic: str, fast, batch: int) -> tuple
     return _state(col, topic), failed[0]
 
 
-def _state(col: _Collector, topic: str) -> tuple:
+def _state(col: Collector, topic: str) -> tuple:
     if topic == SPEED_TOPIC:
         return (bytes(col.speed_t_ns), bytes(col.speed_rpm))
     log = col.blocks[topic]

@@ -118,14 +118,14 @@ def test_log_appended_while_it_is_read(bounded, tmp_path, monkeypatch):
     cut = chunks[len(chunks) // 2] + 40  # inside a chunk: the logger is writing it
     path = tmp_path / "live.mcap"
     path.write_bytes(full[:cut])
-    real = mcap_reader._collect
+    real = mcap_reader.collect
 
     def appended_meanwhile(fh, state, *rest):
         with open(path, "ab") as out:  # the logger writes on while the file is read
             out.write(full[cut:chunks[-1]])
         return real(fh, state, *rest)
 
-    monkeypatch.setattr(mcap_reader, "_collect", appended_meanwhile)
+    monkeypatch.setattr(mcap_reader, "collect", appended_meanwhile)
     rec = pio.read(path)
     monkeypatch.undo()
     w = warning(rec, None, "the file grew by", f"its first {cut} bytes are analyzed")
