@@ -20,6 +20,8 @@ import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
+import lazy_loader as lazy
+
 from . import discovery, pass_pool
 from .batch_file import (  # noqa: F401 (the per-file task, re-exported)
     ANALYSIS_FAILED,
@@ -30,6 +32,19 @@ from .batch_file import (  # noqa: F401 (the per-file task, re-exported)
     single_threaded_blas,
 )
 from .outlock import LockedError, out_dir_lock
+
+# Loaded on first use, so that reading the first input does not wait for them:
+# the output folder's helpers load as the run starts, the writer (pyarrow,
+# matplotlib, rerun) once the first input has been read, and Dask
+# (``distributed``, which ``dask.distributed`` re-exports; naming it directly
+# spares importing ``dask`` to find it) only for ``--scheduler``.
+files = lazy.load("pipeline.outputs.files", suppress_warning=True)
+outdir = lazy.load("pipeline.outputs.outdir", suppress_warning=True)
+report = lazy.load("pipeline.outputs.report", suppress_warning=True)
+summary = lazy.load("pipeline.outputs.summary", suppress_warning=True)
+terminal = lazy.load("pipeline.outputs.terminal", suppress_warning=True)
+writer = lazy.load("pipeline.outputs.writer", suppress_warning=True)
+distributed = lazy.load("distributed")
 
 
 def find_inputs(paths: list[str]) -> list[str]:
@@ -78,14 +93,11 @@ def _run_local(tasks, machine, workers: int, input_file=None, map_options=None):
 
 def _run_dask(tasks, machine, address: str, input_file=None, map_options=None):
     """Inputs as tasks on the Dask cluster at ``address``; the results come back here."""
-    from dask.distributed import Client
-    from dask.distributed import as_completed as dask_completed
-
     if machine and os.path.exists(machine):  # a file, not the word "paper"
         machine = os.path.abspath(machine)
     if input_file:
         input_file = os.path.abspath(input_file)
-    client = Client(address, timeout="30s")
+    client = distributed.Client(address, timeout="30s")
     try:
         futs = {}
         pending = []
@@ -95,7 +107,7 @@ def _run_dask(tasks, machine, address: str, input_file=None, map_options=None):
                                 input_file=input_file, map_options=map_options, pure=False)
             futs[fut.key] = (i, path)
             pending.append(fut)
-        for fut in dask_completed(pending):
+        for fut in distributed.as_completed(pending):
             i, path = futs[fut.key]
             try:
                 yield i, dataclasses.replace(fut.result(), path=path)
@@ -172,12 +184,9 @@ def run_analyze(args) -> int:
 
 def _skipped_record(path: str, why: str) -> dict:
     """The summary and report record of a path skipped without being opened."""
-    from .outputs.report import file_section
-    from .outputs.summary import input_entry
-
     fr = _failed(path, "", f"{Path(path).name}: {why}")
-    return {"entry": input_entry(fr, None), "rows": [], "rrd": None,
-            "section": file_section(fr, [])}
+    return {"entry": summary.input_entry(fr, None), "rows": [], "rrd": None,
+            "section": report.file_section(fr, [])}
 
 
 def _map_options(args) -> dict:
@@ -194,10 +203,6 @@ def _map_options(args) -> dict:
 
 def _run_analyze(args, found: discovery.Inputs, quiet: bool) -> int:
     """:func:`run_analyze` once the output folder is held."""
-    # the writer (pyarrow, matplotlib) loads once the first input has been read
-    from .outputs import files, outdir
-    from .outputs.terminal import Progress
-
     t_start = time.monotonic()
     inputs = found.files
     for path, why in found.skipped:
@@ -209,50 +214,87 @@ def _run_analyze(args, found: discovery.Inputs, quiet: bool) -> int:
         return _write_failed(err, 0, len(inputs), quiet)
     shas = [_sha_or_empty(p) for p in inputs]
     stems = files.output_stems(inputs, shas)
-    records: dict[int, dict] = {}
-    todo = []
     machine = getattr(args, "machine", None)
-    # what else decides an input's results; a resumed record must match it
     input_file = getattr(args, "input", None)
+    map_options = _map_options(args)
+    options = _run_options(machine, input_file, map_options)
+    records, todo = _resumed(args, out_dir, inputs, shas, options)
+    n_resumed = len(records)
+    workers = int(getattr(args, "workers", 1) or 1)
+    scheduler = getattr(args, "scheduler", None)
+    results = _results(todo, machine, input_file, map_options, workers, scheduler)
+    say = terminal.Progress(len(inputs), out_dir, quiet, None if scheduler else workers)
+    # one input and workers to spare: its .rrd is written beside its report
+    spare_core = not scheduler and workers > 1 and len(todo) == 1
+    say.start([Path(p).name for _, p in todo], n_resumed)
+    interrupted, write_error = _finish_inputs(results, records, say, out_dir, stems, options,
+                                              inputs, spare_core)
+    n_done = sum(1 for r in records.values() if r["entry"].get("status") == "read")
+    if write_error is not None:
+        # the end-of-run files are left as they were: each is whole, and
+        # --resume finishes the batch once the output folder takes files again
+        return _write_failed(write_error, n_done, len(inputs), quiet)
+    return _finish_run(out_dir, records, found, t_start, interrupted, say, n_resumed, n_done,
+                       quiet)
+
+
+def _run_options(machine, input_file, map_options: dict) -> dict:
+    """What else decides an input's results; a resumed record must match it."""
     options = {"machine": None if machine is None else str(machine)}
     if input_file is not None:
         options["input"] = str(input_file)
-    map_options = _map_options(args)
     if map_options:  # a resumed record must have been mapped the same way
         options["map"] = dict(map_options)
+    return options
+
+
+def _resumed(args, out_dir, inputs: list[str], shas: list[str],
+             options: dict) -> tuple[dict[int, dict], list[tuple[int, str]]]:
+    """The records kept from an earlier run (``--resume``), by input index, and
+    the (index, path) of the inputs still to analyse."""
+    records: dict[int, dict] = {}
+    todo = []
     for i, (path, sha) in enumerate(zip(inputs, shas, strict=True)):
         rec = outdir.resumed(out_dir, sha, options) if getattr(args, "resume", False) else None
         if rec is not None:
             records[i] = rec
         else:
             todo.append((i, path))
-    n_resumed = len(records)
-    workers = int(getattr(args, "workers", 1) or 1)
-    scheduler = getattr(args, "scheduler", None)
+    return records, todo
+
+
+def _results(todo, machine, input_file, map_options: dict, workers: int, scheduler):
+    """The (index, result) of each input in ``todo`` as it finishes: on the Dask
+    cluster, in local processes, or here."""
     if scheduler:
-        results = _run_dask(todo, machine, scheduler, input_file, map_options)
-    elif workers > 1 and len(todo) > 1:
-        results = _run_local(todo, machine, workers, input_file, map_options)
-    else:
-        # one input: the workers share its passes (pipeline.pass_pool)
-        results = _run_serial(todo, machine, input_file, map_options,
-                              pass_workers=workers if len(todo) == 1 else 1)
-    say = Progress(len(inputs), out_dir, quiet, None if scheduler else workers)
-    # one input and workers to spare: its .rrd is written beside its report
-    spare_core = not scheduler and workers > 1 and len(todo) == 1
+        return _run_dask(todo, machine, scheduler, input_file, map_options)
+    if workers > 1 and len(todo) > 1:
+        return _run_local(todo, machine, workers, input_file, map_options)
+    # one input: the workers share its passes (pipeline.pass_pool)
+    return _run_serial(todo, machine, input_file, map_options,
+                       pass_workers=workers if len(todo) == 1 else 1)
+
+
+def _finish_inputs(results, records: dict[int, dict], say, out_dir, stems: list[str],
+                   options: dict, inputs: list[str], spare_core: bool):
+    """Write each input's files and record as its result comes (into ``records``).
+
+    Returns
+    -------
+    interrupted : bool
+        Ctrl-C stopped the run.
+    write_error : OutputError or None
+        The output that could not be written; no input after it was written.
+    """
     n_passes = sum(len(r["rows"]) for r in records.values())
-    say.start([Path(p).name for _, p in todo], n_resumed)
     interrupted = False
     write_error = None
     try:
         for i, fr in results:
-            # loaded with the first finished input: its reading did not wait for
-            # the writer's imports (pyarrow, matplotlib, rerun)
-            from .outputs import writer
-
             try:
                 # Ctrl-C waits for the input's files: its .rrd and record exist together
                 with _sigint_deferred():
+                    # the writer loads here, with the first finished input
                     records[i] = writer.finish_input(out_dir, fr, stems[i], options,
                                                      rrd_beside=spare_core)
             except outdir.OutputError as err:
@@ -268,16 +310,16 @@ def _run_analyze(args, found: discovery.Inputs, quiet: bool) -> int:
     finally:
         results.close()  # stops the workers of a run that ends early
         say.close()
-    n_done = sum(1 for r in records.values() if r["entry"].get("status") == "read")
-    if write_error is not None:
-        # the end-of-run files are left as they were: each is whole, and
-        # --resume finishes the batch once the output folder takes files again
-        return _write_failed(write_error, n_done, len(inputs), quiet)
+    return interrupted, write_error
+
+
+def _finish_run(out_dir, records: dict[int, dict], found: discovery.Inputs, t_start: float,
+                interrupted: bool, say, n_resumed: int, n_done: int, quiet: bool) -> int:
+    """Write the end-of-run tables, summary and report; the exit code."""
+    inputs = found.files
     ordered = [records[i] for i in sorted(records)] + [_skipped_record(p, why)
                                                        for p, why in found.skipped]
     not_run = [Path(p).name for i, p in enumerate(inputs) if i not in records]
-    from .outputs import writer
-
     try:
         with _sigint_deferred():
             doc = writer.finish_run(out_dir, ordered, run_time_s=time.monotonic() - t_start,
