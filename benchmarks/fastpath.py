@@ -1,6 +1,6 @@
 """The batched protobuf fast path inside the MCAP reader, against the generic path.
 
-The reader asks :class:`pipeline.io.fast_protobuf.FastProtobufDecoderFactory`
+The reader asks :class:`pipeline.io.fast_protobuf_mcap.FastProtobufDecoderFactory`
 first; :func:`generic_reader` swaps in a factory that declines every schema, so
 the same ``read`` runs through the ``mcap_protobuf`` decoders alone. The
 benchmark times both and checks that the recordings are identical.

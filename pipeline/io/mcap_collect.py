@@ -27,7 +27,7 @@ from mcap_protobuf.decoder import DecoderFactory as ProtobufDecoderFactory
 
 from ..recording import ACCEL_TOPICS, PASS_TOPIC, PHASE_TOPIC, SPEED_TOPIC
 from .assemble import BlockLog
-from .fast_protobuf import BatchCollector, FastProtobufDecoderFactory
+from .fast_protobuf_mcap import BatchCollector, FastProtobufDecoderFactory
 from .gnss import GNSS_TOPIC, LOCATION_FIX, GnssCollector
 from .mcap_mapped import Mapped, find_decoder
 from .mcap_scan import PARSE_ERRORS, ScanState, scan_records, summary_definitions

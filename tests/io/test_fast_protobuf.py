@@ -18,6 +18,7 @@ from hypothesis import strategies as st
 from mcap.records import Message, Schema
 
 from pipeline.io import fast_protobuf as fp
+from pipeline.io import fast_protobuf_mcap as fpm
 from pipeline.io import schemas
 from pipeline.io.mcap_collect import Collector
 from pipeline.io.mcap_writer import write_mcap
@@ -40,7 +41,7 @@ def _decoders(name: str):
     from mcap_protobuf.decoder import DecoderFactory
 
     schema = _schema(name)
-    fast = fp.FastProtobufDecoderFactory().decoder_for("protobuf", schema)
+    fast = fpm.FastProtobufDecoderFactory().decoder_for("protobuf", schema)
     generic = DecoderFactory().decoder_for("protobuf", schema)
     assert fast is not None and generic is not None
     return fast, generic
@@ -116,7 +117,7 @@ def collected_fast(payloads: list[bytes], topic: str, fast, batch: int) -> tuple
         except DecodeError:
             failed[0] += 1
 
-    bc = fp.BatchCollector(col, slow, SPEED_TOPIC, batch=batch)
+    bc = fpm.BatchCollector(col, slow, SPEED_TOPIC, batch=batch)
     for i, p in enumerate(payloads):
         msg = Message(channel_id=1, sequence=i, log_time=i, publish_time=i, data=p)
         assert bc.offer(topic, fast, msg)
@@ -274,13 +275,13 @@ def _accel_msg(fdp):
 ])
 def test_a_schema_not_exactly_the_contracts_gets_no_fast_decoder(edit):
     data = _fds_with(edit)
-    assert not fp.schema_is_contract(data, ACCEL)
-    assert fp.FastProtobufDecoderFactory().decoder_for("protobuf", _schema(ACCEL, data)) is None
+    assert not fpm.schema_is_contract(data, ACCEL)
+    assert fpm.FastProtobufDecoderFactory().decoder_for("protobuf", _schema(ACCEL, data)) is None
 
 
 def test_contract_schema_and_other_messages():
-    factory = fp.FastProtobufDecoderFactory()
-    assert fp.schema_is_contract(schemas.file_descriptor_set_bytes(), ACCEL)
+    factory = fpm.FastProtobufDecoderFactory()
+    assert fpm.schema_is_contract(schemas.file_descriptor_set_bytes(), ACCEL)
     assert factory.decoder_for("protobuf", _schema(SPEED)) is not None
     assert factory.decoder_for("protobuf", _schema(schemas.PASS_EVENT)) is None
     assert factory.decoder_for("json", _schema(ACCEL)) is None
