@@ -1,14 +1,17 @@
 """The ``k1`` fit per pass, its interval and status, the compaction curve, the
 operating advice and the 1-DOF readings."""
 
-from .compaction import compaction_curve
-from .passfit import fit_pass
-from .timefit import fit_k1
-from .track_file import complete_tracks
-from .types import CONTRACT_COLUMNS, STATUSES, CompactionCurve, FittedCurve, K1Fit, PassResult
+# the names load from their modules on first use (lazy_loader): importing the
+# package costs nothing until a stage of it runs
+import lazy_loader as lazy
 
-__all__ = [
-    "complete_tracks",
-    "CONTRACT_COLUMNS", "STATUSES", "CompactionCurve", "FittedCurve", "K1Fit", "PassResult",
-    "compaction_curve", "fit_k1", "fit_pass",
-]
+__getattr__, __dir__, __all__ = lazy.attach(
+    __name__,
+    submod_attrs={
+        "compaction": ["compaction_curve"],
+        "passfit": ["fit_pass"],
+        "timefit": ["fit_k1"],
+        "track_file": ["complete_tracks"],
+        "types": ["CONTRACT_COLUMNS", "STATUSES", "CompactionCurve", "FittedCurve", "K1Fit", "PassResult"],
+    },
+)

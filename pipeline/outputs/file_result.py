@@ -7,6 +7,7 @@ process or on a Dask worker and ship its result back to the writer.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -14,6 +15,9 @@ from ..fit.types import PassResult
 from ..recording import PassWindow
 from ..spectral.types import Indicators, ResonancePeak, ResponseCurve, Spectrogram
 from ..tracking.types import ChassisMotion, Excitation, OrderAmplitudes
+
+if TYPE_CHECKING:  # pass_view imports this module
+    from .pass_view import PassView
 
 STATUS_READ = "read"
 STATUS_FAILED = "failed"
@@ -55,7 +59,13 @@ class Issue:
 
 @dataclass(frozen=True)
 class PassAnalysis:
-    """One pass through every stage; stage results are None where a stage failed."""
+    """One pass through every stage; stage results are None where a stage failed.
+
+    ``excitation``, ``orders``, ``chassis`` and ``indicators`` grow with the
+    pass's length: the analysis keeps them only when asked to
+    (``keep_orders``), and otherwise hands the outputs the pass's
+    :class:`~.pass_view.PassView` instead (``FileResult.views``).
+    """
 
     window: PassWindow
     result: PassResult
@@ -75,7 +85,11 @@ class FileResult:
     ``status`` is ``read`` (the file was read; its passes may still be bad) or
     ``failed`` (nothing could be analyzed; ``reason`` says why). ``warnings``
     holds the recording's warnings then the passes' warnings, as text.
-    ``machine`` maps the contract keys to the values used.
+    ``machine`` maps the contract keys to the values used. ``views`` holds
+    what the recording and the report draw of each pass, made as the pass was
+    analysed (:mod:`.pass_view`; empty when the passes themselves still hold
+    their frame-rate arrays, see :func:`.pass_view.file_views`); no
+    parameter of the results, it is not in the summary.
     """
 
     source: str
@@ -99,6 +113,7 @@ class FileResult:
     processing: tuple[str, ...] = ()
     extra: dict[str, object] = field(default_factory=dict)
     lot_map: object | None = None  # pipeline.maps.LotMap, for logs with position
+    views: tuple[PassView, ...] = ()
 
     @property
     def ok(self) -> bool:

@@ -30,6 +30,7 @@ from typing import TextIO
 from .. import __version__
 from .file_result import FileResult, PassAnalysis
 from .files import atomic_open
+from .pass_view import file_sweeps
 from .report_compaction import MAX_PASS_TICKS, figure_src, pass_points
 from .report_compaction import compaction_plot as _points_plot
 from .report_map import map_section
@@ -38,7 +39,6 @@ from .report_summary import run_summary
 from .report_tables import all_columns_table, pass_table, row_warnings
 from .report_track import TrackCanvas, has_track, track_title
 from .report_units import plural, status_counts_text, without_source
-from .response_envelopes import sweep_envelopes
 
 __all__ = ["MAX_PASS_TICKS", "ResponseCanvas", "Section", "advice_lines", "compaction_figure",
            "compaction_plot", "file_section", "report_html", "response_figure", "write_report",
@@ -172,7 +172,7 @@ def _responses(fr: FileResult, sweeps=None) -> Iterator[str]:
     """The response-curve heading, caption and each pass's figures, drawn one
     at a time (the caller writes each before the next is drawn)."""
     if sweeps is None:
-        sweeps = [sweep_envelopes(fr, p) for p in fr.passes]
+        sweeps = file_sweeps(fr)
     canvas = ResponseCanvas(fr.passes, sweeps)
     tracks = TrackCanvas(fr.passes)
     yield "<h3>Response curves: what the fit compares, and k1 along each pass</h3>"
@@ -190,7 +190,7 @@ def write_section(fh: TextIO, fr: FileResult, rows: Sequence[Mapping[str, object
 
     Each piece (a pass's figures among them) is written as it is made, so the
     section (about 9 MB of base64 PNGs per hour of log) is never held whole.
-    ``sweeps``: each pass's :func:`.response_envelopes.sweep_envelopes`, when
+    ``sweeps``: each pass's sweep envelopes (:attr:`.pass_view.PassView.sweeps`), when
     the caller has them. The text is :func:`file_section`'s.
     """
     pieces = _section_pieces(fr, rows, sweeps)

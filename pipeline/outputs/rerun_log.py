@@ -29,20 +29,23 @@ import rerun as rr
 
 from ..io.atomic import atomic_open
 from .file_result import FileResult
+from .pass_view import (
+    AMPLITUDES,
+    ANIMATION_RATE_HZ,  # noqa: F401 - re-exported: where the recording's constants were
+    MAX_ANIMATION_FRAMES,  # noqa: F401
+    SPEED_SERIES,
+    file_views,
+)
 from .rerun_layout import ACCEL_ENTITIES, TIMELINE, blueprint, compaction_plot
 from .rerun_map import log_map
 from .rerun_response import pass_columns, response_plot_strips, response_series
 from .rerun_sink import _fd_dir, _PipeCopy
 from .rerun_track import log_track
-from .response_envelopes import sweep_envelopes
 from .viewer_data import (
-    AMPLITUDES,
-    ANIMATION_RATE_HZ,  # noqa: F401 - re-exported: where the recording's constants were
-    MAX_ANIMATION_FRAMES,  # noqa: F401
     SERIES_BUCKETS_HZ,  # noqa: F401
-    VIEWS_KEY,
-    file_views,
+    column_s,
     nice_factor,
+    overlay_step,
     roller_drawing,
     spectrogram_image,
     thin_minmax,
@@ -107,7 +110,7 @@ def _concat(parts: list[tuple[np.ndarray, np.ndarray]],
     return np.concatenate(ts), np.concatenate(vs)
 
 
-def _log_signals(rec: rr.RecordingStream, fr: FileResult) -> None:
+def _log_signals(rec: rr.RecordingStream, fr: FileResult, views: list) -> None:
     for tr in fr.traces:
         if tr.name in ACCEL_ENTITIES:
             label = tr.name + (f" (min/max of {tr.decimation})" if tr.decimation > 1 else "")
@@ -117,13 +120,13 @@ def _log_signals(rec: rr.RecordingStream, fr: FileResult) -> None:
     if pickup is not None:
         _series(rec, "/speed/pickup", pickup.t_s, pickup.values * (2 * np.pi / 60),
                 "speed pickup (raw, rad/s)", COLORS["pickup"], 1.5)
-    ex = [p.excitation for p in fr.passes if p.excitation is not None]
-    for key, sign, name, color in (("omega", 0, "tracked ω (rad/s)", COLORS["omega"]),
-                                   ("omega_high", 2, "ω + 2σ", COLORS["band"]),
-                                   ("omega_low", -2, "ω − 2σ", COLORS["band"])):
-        t, v = _concat([(e.t_s, np.where(e.vibrating, e.omega_rad_s + sign * e.omega_std_rad_s,
-                                         np.nan)) for e in ex])
-        _series(rec, f"/speed/{key}", t, v, name, color, 2.0 if sign == 0 else 0.8)
+    style = {"omega": ("tracked ω (rad/s)", COLORS["omega"], 2.0),
+             "omega_high": ("ω + 2σ", COLORS["band"], 0.8),
+             "omega_low": ("ω − 2σ", COLORS["band"], 0.8)}
+    for key, _ in SPEED_SERIES:
+        t, v = _concat([w.speed[key] for w in views if w.excited and key in w.speed],
+                       thinned=True)
+        _series(rec, f"/speed/{key}", t, v, *style[key])
 
 
 def _log_orders(rec: rr.RecordingStream, views: list) -> None:
@@ -142,9 +145,9 @@ def _log_orders(rec: rr.RecordingStream, views: list) -> None:
     _series(rec, "/indicators/liftoff", t, v, "lift-off (1 = contact lost)", (0, 0, 0), 2.0)
 
 
-def _log_response(rec: rr.RecordingStream, fr: FileResult, sweeps=None) -> None:
+def _log_response(rec: rr.RecordingStream, fr: FileResult, views: list, sweeps=None) -> None:
     if sweeps is None:
-        sweeps = [sweep_envelopes(fr, p) for p in fr.passes]
+        sweeps = [w.sweeps for w in views]
     pieces = [x for p, sw in zip(fr.passes, sweeps, strict=True) for x in response_series(p, sw)]
     t, v = _concat([(a, b) for a, b, _ in pieces])
     _series(rec, "/response/a1_measured_mm", t, v, "a1 measured envelope (mm)",
@@ -184,9 +187,9 @@ def _log_compaction(rec: rr.RecordingStream, fr: FileResult) -> None:
         rec.send_columns(path, indexes=_times(t), columns=rr.Scalars.columns(scalars=col(key)))
 
 
-def _log_spectrograms(rec: rr.RecordingStream, fr: FileResult) -> None:
-    ex = [(p.window, p.excitation) for p in fr.passes if p.excitation is not None]
-    w_max = max((float(np.nanmax(e.omega_rad_s, initial=0.0)) for _, e in ex), default=0.0)
+def _log_spectrograms(rec: rr.RecordingStream, fr: FileResult, views: list) -> None:
+    ex = [(p.window, w) for p, w in zip(fr.passes, views, strict=True) if w.excited]
+    w_max = max((w.omega_max_rad_s for _, w in ex), default=0.0)
     f_max = max(1.1 * max(OVERLAY_ORDERS) * w_max / (2 * np.pi), 10.0) if w_max > 0 else None
     for sp in fr.spectrograms:
         if sp.t_s.size < 2 or sp.f_hz.size < 2:
@@ -195,14 +198,11 @@ def _log_spectrograms(rec: rr.RecordingStream, fr: FileResult) -> None:
         base = f"/spectrogram/{sp.channel}"
         rec.log(f"{base}/image", rr.Image(img), static=True)
         n_cols, radius = img.shape[1], max(0.5, img.shape[0] / 250)
-        col_s = float(sp.t_s[-1] - sp.t_s[0]) / n_cols
+        col_s = column_s(sp.t_s, n_cols)
         strips, labels = [], []
-        for _, e in ex:
-            # two points per image column are all a line over the image can show
-            frame_s = float(e.t_s[1] - e.t_s[0]) if e.t_s.size > 1 else col_s
-            step = max(1, int(col_s / (2.0 * frame_s)))
-            sub = np.unique(np.r_[np.arange(0, e.t_s.size, step), e.t_s.size - 1])
-            t_e, w_e, on_e = e.t_s[sub], e.omega_rad_s[sub], e.vibrating[sub]
+        for _, w in ex:
+            # the pass's excitation frames made for this image's columns (pass_view)
+            t_e, w_e, on_e = w.overlay[overlay_step(col_s, w.frame_s)]
             for k in OVERLAY_ORDERS:
                 f = np.where(on_e, k * w_e / (2 * np.pi), np.nan)
                 keep = np.isfinite(f) & (f <= f_rows[-1])
@@ -307,14 +307,14 @@ def _log_all(rec: rr.RecordingStream, fr: FileResult, sweeps=None) -> None:
     if fr.t0_ns:
         rec.send_recording_start_time_nanos(int(fr.t0_ns))
     rec.log("/", rr.TextDocument(f"{fr.source} (sha256 {fr.sha256})"), static=True)
-    views = file_views(fr.passes, fr.extra.get(VIEWS_KEY))
-    _log_signals(rec, fr)
+    views = file_views(fr)
+    _log_signals(rec, fr, views)
     _log_orders(rec, views)
-    _log_response(rec, fr, sweeps)
+    _log_response(rec, fr, views, sweeps)
     _log_compaction(rec, fr)
     _log_passes(rec, fr)
     log_track(rec, fr)
-    _log_spectrograms(rec, fr)
+    _log_spectrograms(rec, fr, views)
     _log_animation(rec, fr, views)
     if fr.lot_map is not None:
         log_map(rec, fr.lot_map, TIMELINE)
@@ -332,8 +332,9 @@ def stream_rrd(fh: BinaryIO, fr: FileResult, sweeps=None) -> None:
         The analysis of the input; a failed input gets a recording holding its
         reason as a text-log line.
     sweeps : list, optional
-        :func:`.response_envelopes.sweep_envelopes` of each pass, when the
-        caller has them (the report draws the same); made here otherwise.
+        Each pass's sweep envelopes, when the caller has them (the report
+        draws the same); otherwise those of the passes' views
+        (:func:`.pass_view.file_views`).
 
     Raises
     ------

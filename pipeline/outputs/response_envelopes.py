@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .file_result import FileResult, PassAnalysis
+from .file_result import FileResult, PassAnalysis, Trace
 
 #: Simulation lead before a sweep (s), from the steady state, as the fit does.
 LEAD_S = 1.5
@@ -68,20 +68,21 @@ def _finite(row: dict, key: str) -> float:
     return v
 
 
-def _machine(fr: FileResult):
+def _machine(machine: dict[str, object] | None):
+    """The :class:`~pipeline.model.Machine` of a file's machine mapping (``FileResult.machine``)."""
     from ..model import Machine
 
     fields = {f.name for f in dataclasses.fields(Machine)}
-    m = {k: v for k, v in (fr.machine or {}).items() if k in fields}
+    m = {k: v for k, v in (machine or {}).items() if k in fields}
     return Machine(**m)
 
 
-def _drum_samples(fr: FileResult):
-    """Raw drum samples (t, values) when they reached the outputs unreduced."""
-    tr = fr.trace("drum_accel")
-    if tr is None or tr.decimation != 1 or tr.t_s.size < 16:
+def drum_samples(trace: Trace | None):
+    """Raw drum samples (t, values) when the drum's trace (``drum_accel``)
+    reached the outputs unreduced; None otherwise."""
+    if trace is None or trace.decimation != 1 or trace.t_s.size < 16:
         return None
-    return np.asarray(tr.t_s, float), np.asarray(tr.values, float)
+    return np.asarray(trace.t_s, float), np.asarray(trace.values, float)
 
 
 def _uniform_grid(t_lo: float, t_hi: float, samples) -> tuple[np.ndarray, np.ndarray | None]:
@@ -124,9 +125,19 @@ def _sweep(machine, p: PassAnalysis, curve, samples, k1: float, c1: float,
 
 
 def sweep_envelopes(fr: FileResult, p: PassAnalysis) -> tuple[SweepEnvelopes, ...]:
-    """The fit's comparison for one pass, sweep by sweep; empty when the pass has no
-    reported ``k1`` (nothing was fitted, or the fit's number is not the pass's).
+    """The fit's comparison for one pass of ``fr``, sweep by sweep
+    (:func:`pass_sweeps` with the file's machine and drum trace)."""
+    return pass_sweeps(p, fr.machine, drum_samples(fr.trace("drum_accel")))
 
+
+def pass_sweeps(p: PassAnalysis, machine: dict[str, object] | None,
+                samples) -> tuple[SweepEnvelopes, ...]:
+    """The fit's comparison for one pass, sweep by sweep; empty when the pass has no
+    reported ``k1`` (nothing was fitted, or the fit's number is not the pass's)
+    or no excitation.
+
+    ``machine`` is the file's machine mapping (``FileResult.machine``);
+    ``samples`` the raw drum samples (:func:`drum_samples`) or None.
     Never raises: a display aid is not worth a report.
     """
     row = p.result.row
@@ -141,11 +152,10 @@ def sweep_envelopes(fr: FileResult, p: PassAnalysis) -> tuple[SweepEnvelopes, ..
     scale = _finite(row, "drum_scale")
     scale = scale if math.isfinite(scale) and scale > 0 else 1.0
     try:
-        machine = _machine(fr)
-        samples = _drum_samples(fr)
+        model = _machine(machine)
         wn3 = _finite(row, "omega_n3_rad_s")
         omega_min = max(MIN_OMEGA_RAD_S, MIN_OMEGA_FRACTION * wn3 if math.isfinite(wn3) else 0.0)
-        out = [_sweep(machine, p, c, samples, k1, c1, tau, omega_min, scale)
+        out = [_sweep(model, p, c, samples, k1, c1, tau, omega_min, scale)
                for c in p.curves if c.t_s.size > 8]
     except Exception:  # noqa: BLE001 - the figure falls back to the measured curves
         return ()

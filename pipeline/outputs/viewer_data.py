@@ -8,7 +8,6 @@ full recording).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -130,6 +129,31 @@ def spectrogram_image(psd_db: np.ndarray, f_hz: np.ndarray, f_max_hz: float | No
     return np.ascontiguousarray(img), f
 
 
+def image_widths(n_frames: int, max_columns: int = MAX_IMAGE_COLUMNS) -> tuple[int, ...]:
+    """Every width (columns) :func:`spectrogram_image` may give ``n_frames``
+    time frames, whatever the frequency cut: the frames max-pooled to at most
+    ``max_columns``, then repeated a whole number of times (how many depends
+    on the rows the cut leaves), never past ``max_columns``."""
+    if n_frames < 1:
+        return ()
+    pool = max(1, math.ceil(n_frames / max_columns))
+    width = n_frames // pool if pool > 1 else n_frames
+    return tuple(width * rep for rep in range(1, max(1, max_columns // max(width, 1)) + 1))
+
+
+def column_s(t_s: np.ndarray, n_cols: int) -> float:
+    """Seconds per image column of a spectrogram over the frame times ``t_s``."""
+    return float(t_s[-1] - t_s[0]) / n_cols
+
+
+def overlay_step(col_s: float, frame_s: float | None) -> int:
+    """Excitation frames per point of an order line drawn over a spectrogram
+    image: two points per image column (``col_s``, s) are all a line over the
+    image can show. ``frame_s`` is the excitation's frame step (s; None for
+    a single frame)."""
+    return max(1, int(col_s / (2.0 * (col_s if frame_s is None else frame_s))))
+
+
 def to_pixels(t_s: np.ndarray, f_hz: np.ndarray, t_grid_s: np.ndarray, f_grid_hz: np.ndarray,
               n_cols: int) -> np.ndarray:
     """(t, f) to image pixel coordinates of :func:`spectrogram_image` ((x, y) per point)."""
@@ -220,19 +244,6 @@ def order1_motion(t_frames_s: np.ndarray, amplitude: np.ndarray | None, t_s: np.
 #: Buckets per second of the per-pass series (speed, amplitudes, indicators),
 #: each drawn by its minimum and maximum.
 SERIES_BUCKETS_HZ = 10.0
-#: Frame rate of the roller animation, and the most frames per file (a lower
-#: rate for long logs).
-ANIMATION_RATE_HZ = 60.0
-MAX_ANIMATION_FRAMES = 40_000
-#: The chassis amplitudes drawn: (key, attribute of the chassis motion, scale).
-AMPLITUDES = (("drum_x1_mm", "x1_m", 1e3), ("chassis_x_mm", "x_m", 1e3),
-              ("chassis_phi_mrad", "phi_rad", 1e3))
-#: Where a file's :class:`PassView` tuple travels in ``FileResult.extra``, from
-#: the analysis to the recording; not a parameter of the results (the writer
-#: takes it out before the summary, see :func:`without_views`).
-VIEWS_KEY = "pass_views"
-#: The indicators drawn: keys of :class:`~pipeline.spectral.types.Indicators`.
-INDICATORS = ("cmv", "rmv", "ccv", "liftoff")
 
 
 def thin_minmax(t_s: np.ndarray, values: np.ndarray,
@@ -261,110 +272,3 @@ def thin_minmax(t_s: np.ndarray, values: np.ndarray,
     hi = base + np.argmax(np.where(finite, vb, -np.inf), axis=1)
     idx = np.unique(np.concatenate([lo, hi, np.arange(m, n), [n - 1]]))  # the end kept
     return t[idx], v[idx]
-
-
-@dataclass(frozen=True)
-class PassView:
-    """What the recording draws of one pass's chassis motion and indicators.
-
-    Made once the pass is analysed (:func:`pass_view`), so the pass's
-    frame-rate chassis motion and indicators need not be kept to the end of
-    the file: for a 10-hour log they are hundreds of MB, this a fraction.
-
-    Attributes
-    ----------
-    pass_no : int
-        The pass's window index.
-    amplitudes, indicators : dict of str -> (t_s, values)
-        Each series thinned (:func:`thin_minmax`); keys from ``AMPLITUDES``
-        (those the chassis motion has) and ``INDICATORS`` (none without indicators).
-    animated : bool
-        The pass has chassis motion and excitation: it counts in the
-        animation's duration and exaggeration.
-    peak_x1_m : float
-        Largest order-1 drum amplitude of the pass (NaN frames ignored; 0
-        without chassis motion).
-    motion : tuple of ndarray or None
-        ``(t_s, x1_m, x_m, phi_rad, theta_rad)`` at the animation's frames
-        (``rate_hz``); None when not animated or too short a span.
-    rate_hz : float
-        The animation's frame rate the motion was sampled at.
-    """
-
-    pass_no: int
-    amplitudes: dict
-    indicators: dict
-    animated: bool
-    peak_x1_m: float
-    motion: tuple | None
-    rate_hz: float
-
-
-def animation_rate(total_s: float) -> float:
-    """Animation frames per second for ``total_s`` (> 0) seconds of animated passes."""
-    return min(ANIMATION_RATE_HZ, MAX_ANIMATION_FRAMES / total_s)
-
-
-def _motion(pa, rate_hz: float) -> tuple | None:
-    """The pass's order-1 motion at the animation's frames (see :class:`PassView`)."""
-    e, c = pa.excitation, pa.chassis
-    lo, hi = max(pa.window.t_start_s, e.t_s[0]), min(pa.window.t_end_s, e.t_s[-1])
-    t = np.arange(lo, hi, 1.0 / rate_hz)
-    if t.size < 2:
-        return None
-    theta = e.theta_at(t)
-    on = np.interp(t, e.t_s, e.vibrating.astype(float)) > 0.5
-    x1, x, phi = (np.where(on, order1_motion(c.t_s, a, t, theta), 0.0)
-                  for a in (c.x1_m, c.x_m, c.phi_rad))
-    return t, x1, x, phi, theta
-
-
-def pass_view(pa, rate_hz: float) -> PassView:
-    """The :class:`PassView` of an analysed pass (a ``PassAnalysis``).
-
-    ``rate_hz`` is the file's animation rate (:func:`animation_rate` of the
-    animated passes' total duration); only used for an animated pass.
-    """
-    c, ind = pa.chassis, pa.indicators
-    amplitudes = {} if c is None else {
-        key: thin_minmax(c.t_s, np.abs(getattr(c, attr)) * scale)
-        for key, attr, scale in AMPLITUDES if getattr(c, attr) is not None}
-    indicators = {} if ind is None else {
-        key: thin_minmax(ind.t_s, np.asarray(getattr(ind, key), float)) for key in INDICATORS}
-    animated = c is not None and pa.excitation is not None
-    peak = float(np.nanmax(np.abs(c.x1_m), initial=0.0)) if animated else 0.0
-    return PassView(pa.window.index, amplitudes, indicators, animated, peak,
-                    _motion(pa, rate_hz) if animated else None, rate_hz)
-
-
-def slim_pass(pa, rate_hz: float, keep: bool = False):
-    """``(pass, view)``: the pass's :class:`PassView`, and the pass without its
-    frame-rate chassis motion and indicators (kept when ``keep``).
-
-    No output but the recording reads those two, and it reads only the view,
-    so a long log's passes hold a fraction of their analysis to the end.
-    """
-    from dataclasses import replace
-
-    view = pass_view(pa, rate_hz)
-    return (pa if keep else replace(pa, chassis=None, indicators=None)), view
-
-
-def without_views(fr):
-    """``fr`` (a ``FileResult``) without its :class:`PassView` tuple in ``extra``."""
-    if VIEWS_KEY not in fr.extra:
-        return fr
-    from dataclasses import replace
-
-    return replace(fr, extra={k: v for k, v in fr.extra.items() if k != VIEWS_KEY})
-
-
-def file_views(passes, views=None) -> list[PassView]:
-    """Every pass's :class:`PassView`: ``views`` (made during the analysis) when
-    they match ``passes``, else made here at the animation rate of the passes."""
-    if views is not None and [v.pass_no for v in views] == [p.window.index for p in passes]:
-        return list(views)
-    total_s = sum(p.window.duration_s for p in passes
-                  if p.chassis is not None and p.excitation is not None)
-    rate = animation_rate(total_s) if total_s > 0 else ANIMATION_RATE_HZ
-    return [pass_view(p, rate) for p in passes]

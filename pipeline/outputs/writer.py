@@ -18,6 +18,7 @@ run reaches its first input before the tables' and the report's imports.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import multiprocessing
 import os
 import signal
@@ -32,8 +33,8 @@ from .files import DONE_DIR, PART_KEYS, atomic_open, atomic_path, done_part, wri
 from .map_files import write_map_files
 from .map_tables import map_record
 from .outdir import OutputError, prepare_out_dir, resumed
+from .pass_view import file_views
 from .report import Section, file_section, write_report, write_section
-from .response_envelopes import sweep_envelopes
 from .summary import input_entry, summary_doc, write_summary
 from .tables import pass_row, write_tables
 from .track_table import (
@@ -42,7 +43,6 @@ from .track_table import (
     track_columns,
     write_track_tables,
 )
-from .viewer_data import without_views
 
 __all__ = ["OutputError", "finish_input", "finish_run", "prepare_out_dir", "resumed"]
 
@@ -162,14 +162,17 @@ def finish_input(out_dir: str | os.PathLike, fr: FileResult, stem: str,
         A file cannot be written; it is then left as it was before.
     """
     rrd = f"{stem}.rrd"
+    views = file_views(fr)  # made during the analysis (or here, from whole passes)
+    fr = dataclasses.replace(fr, views=tuple(views))
     # the fit's comparison, drawn in both the recording and the report
-    sweeps = [sweep_envelopes(fr, p) for p in fr.passes]
+    sweeps = [v.sweeps for v in views]
+    del views
     if rrd_beside:
         wait = _rrd_beside(Path(out_dir) / rrd, fr, sweeps)
     else:
         _write_rrd(Path(out_dir) / rrd, fr, sweeps)
     try:
-        fr = without_views(fr)  # drawn: the summary and report have no use for them
+        fr = dataclasses.replace(fr, views=())  # drawn: the report has their sweeps
         rows = [_plain_row(pass_row(p.result, fr.t0_ns)) for p in fr.passes]
         record = {"entry": input_entry(fr, rrd), "rows": rows, "rrd": rrd,
                   **_parts(out_dir, fr, rows, sweeps), "pipeline_version": __version__,

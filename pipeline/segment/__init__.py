@@ -1,16 +1,14 @@
 """Passes of a recording (markers, else speed, else drum energy) and their data quality."""
 
-from .passes import ENERGY_SETTINGS, SPEED_SETTINGS, file_end_s, split_passes
-from .profile import ProfileSettings
-from .quality import ChannelQuality, PassQuality, pass_quality
+# the names load from their modules on first use (lazy_loader): importing the
+# package costs nothing until a stage of it runs
+import lazy_loader as lazy
 
-__all__ = [
-    "ENERGY_SETTINGS",
-    "SPEED_SETTINGS",
-    "ChannelQuality",
-    "PassQuality",
-    "ProfileSettings",
-    "file_end_s",
-    "pass_quality",
-    "split_passes",
-]
+__getattr__, __dir__, __all__ = lazy.attach(
+    __name__,
+    submod_attrs={
+        "passes": ["ENERGY_SETTINGS", "SPEED_SETTINGS", "file_end_s", "split_passes"],
+        "profile": ["ProfileSettings"],
+        "quality": ["ChannelQuality", "PassQuality", "pass_quality"],
+    },
+)

@@ -1,12 +1,16 @@
 """Spectra, measured response curves, resonance candidates and meter indicators."""
 
-from .curves import response_curves
-from .indicators import contact_distortion, indicators, peak_downward_accel
-from .peaks import find_peaks
-from .spectrogram import spectrogram
-from .types import Indicators, ResonancePeak, ResponseCurve, Spectrogram
+# the names load from their modules on first use (lazy_loader): importing the
+# package costs nothing until a stage of it runs
+import lazy_loader as lazy
 
-__all__ = [
-    "Indicators", "ResonancePeak", "ResponseCurve", "Spectrogram", "contact_distortion",
-    "find_peaks", "indicators", "peak_downward_accel", "response_curves", "spectrogram",
-]
+__getattr__, __dir__, __all__ = lazy.attach(
+    __name__,
+    submod_attrs={
+        "curves": ["response_curves"],
+        "indicators": ["contact_distortion", "indicators", "peak_downward_accel"],
+        "peaks": ["find_peaks"],
+        "spectrogram": ["spectrogram"],
+        "types": ["Indicators", "ResonancePeak", "ResponseCurve", "Spectrogram"],
+    },
+)

@@ -1,12 +1,15 @@
 """Excitation tracking, order tracking and chassis motion (the second stage)."""
 
-from .chassis import chassis_motion, displacement_orders
-from .excitation import FileLag, PassReadings, file_lag, pass_readings, track_excitation, track_pass
-from .orders import order_amplitudes
-from .types import ORDERS, ChassisMotion, Excitation, OrderAmplitudes
+# the names load from their modules on first use (lazy_loader): importing the
+# package costs nothing until a stage of it runs
+import lazy_loader as lazy
 
-__all__ = [
-    "ORDERS", "ChassisMotion", "Excitation", "FileLag", "OrderAmplitudes", "PassReadings",
-    "chassis_motion", "displacement_orders", "file_lag", "order_amplitudes", "pass_readings",
-    "track_excitation", "track_pass",
-]
+__getattr__, __dir__, __all__ = lazy.attach(
+    __name__,
+    submod_attrs={
+        "chassis": ["chassis_motion", "displacement_orders"],
+        "excitation": ["FileLag", "PassReadings", "file_lag", "pass_readings", "track_excitation", "track_pass"],
+        "orders": ["order_amplitudes"],
+        "types": ["ORDERS", "ChassisMotion", "Excitation", "OrderAmplitudes"],
+    },
+)

@@ -45,10 +45,15 @@ def test_workers_on_one_log_give_the_serial_results(samples_dir):
         assert a.result.row.keys() == b.result.row.keys()
         diff = [k for k in a.result.row if not _same(a.result.row[k], b.result.row[k])]
         assert not diff, f"pass {a.window.index}: {diff}"
-        assert b.excitation is not None  # given back by the parent
         if a.result.track is not None:
             np.testing.assert_array_equal(a.result.track.k1_n_per_m, b.result.track.k1_n_per_m)
     assert serial.warnings == pooled.warnings
+    # each pass's view made in its worker, as here (the excitation stays there)
+    assert [v.pass_no for v in pooled.views] == [p.window.index for p in pooled.passes]
+    for a, b in zip(serial.views, pooled.views, strict=True):
+        assert a.speed.keys() == b.speed.keys() and a.overlay.keys() == b.overlay.keys()
+        for key in a.speed:
+            np.testing.assert_array_equal(a.speed[key][1], b.speed[key][1])
     assert [i.text for i in serial.issues] == [i.text for i in pooled.issues]
 
 

@@ -344,23 +344,49 @@ def _rows(path, entity):
     return sorted(map(repr, zip(*(tables[k] for k in keys), strict=True)))
 
 
+def _static_rows(path, entity):
+    tables = read_entity(path, entity, static=True)
+    keys = sorted(k for k in tables if "RowId" not in k)
+    return sorted(map(repr, zip(*(tables[k] for k in keys), strict=True)))
+
+
+def _columns(fr):
+    from pipeline.outputs.pass_view import overlay_columns
+
+    return overlay_columns(fr.spectrograms)
+
+
+def _samples(fr):
+    from pipeline.outputs.response_envelopes import drum_samples
+
+    return drum_samples(fr.trace("drum_accel"))
+
+
 def test_passes_slimmed_during_the_analysis_draw_the_same(tmp_path, file_result):
-    """The analysis keeps each pass's view and drops its chassis motion and
-    indicators (:func:`pipeline.outputs.viewer_data.slim_pass`): the recording
-    draws the same series and animation as from the whole passes."""
+    """The analysis keeps each pass's view and drops its excitation, chassis
+    motion and indicators (:func:`pipeline.outputs.pass_view.slim_pass`): the
+    recording draws the same series, order lines, response plots and
+    animation as from the whole passes."""
     import dataclasses
 
-    from pipeline.outputs.viewer_data import VIEWS_KEY, animation_rate, slim_pass
+    from pipeline.outputs.pass_view import animation_rate, slim_pass
 
     rate = animation_rate(sum(p.window.duration_s for p in file_result.passes))
-    slim, views = zip(*(slim_pass(p, rate) for p in file_result.passes), strict=True)
-    assert all(p.chassis is None and p.indicators is None for p in slim)
-    slimmed = dataclasses.replace(file_result, passes=tuple(slim),
-                                  extra={**file_result.extra, VIEWS_KEY: tuple(views)})
+    drawing = {"columns": _columns(file_result), "machine": file_result.machine,
+               "samples": _samples(file_result)}
+    slim, views = zip(*(slim_pass(p, rate, **drawing) for p in file_result.passes), strict=True)
+    assert all(p.excitation is None and p.chassis is None and p.indicators is None
+               for p in slim)
+    slimmed = dataclasses.replace(file_result, passes=tuple(slim), views=tuple(views))
     whole, thin = tmp_path / "whole.rrd", tmp_path / "slim.rrd"
     write_rrd(whole, file_result)
     write_rrd(thin, slimmed)
     for entity in ("/amplitude/drum_x1_mm", "/amplitude/chassis_phi_mrad", "/indicators/cmv",
-                   "/indicators/liftoff", "/roller/drum", "/roller/eccentric"):
+                   "/indicators/liftoff", "/roller/drum", "/roller/eccentric", "/speed/omega",
+                   "/speed/omega_low", "/response/a1_model_mm", "/response/a1_measured_mm"):
         assert _rows(thin, entity) == _rows(whole, entity), entity
+    for sp in file_result.spectrograms:
+        entity = f"/spectrogram/{sp.channel}/orders"
+        assert _static_rows(thin, entity) == _static_rows(whole, entity), entity
     assert _rows(whole, "/roller/drum")  # the animation is there at all
+    assert _rows(whole, "/speed/omega")

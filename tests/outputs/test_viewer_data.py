@@ -8,6 +8,7 @@ import pytest
 from pipeline.outputs.viewer_data import (
     CHASSIS_HEIGHT_M,
     envelope,
+    image_widths,
     nice_factor,
     order1_motion,
     roller_drawing,
@@ -103,3 +104,16 @@ def test_order1_motion_is_im_a_exp_itheta():
     theta = 5.0 * t
     np.testing.assert_allclose(order1_motion(t, a, t, theta), 2.0 * np.sin(theta + 0.3))
     assert np.all(order1_motion(t, None, t, theta) == 0)
+
+
+@pytest.mark.parametrize("n_frames", [3, 40, 1999, 2001, 4000, 9001])
+def test_image_widths_hold_every_width_a_frequency_cut_gives(n_frames):
+    """The order lines over a spectrogram are sampled per image column before
+    the frequency cut is known (:mod:`pipeline.outputs.pass_view`): every
+    width the image can take must be among :func:`image_widths`."""
+    f = np.linspace(0.0, 500.0, 257)
+    psd = np.zeros((n_frames, f.size))
+    widths = set(image_widths(n_frames))
+    for f_max in (None, 1.0, 12.0, 60.0, 250.0, 499.0):
+        img, _ = spectrogram_image(psd, f, f_max)
+        assert img.shape[1] in widths, (n_frames, f_max, img.shape[1])

@@ -45,7 +45,8 @@ def simulated():
 
 
 def analyze(bounded, path, machine_file=None):
-    out = bounded(analyze_file, str(path), machine_file, timeout_s=ANALYZE_BOUND_S)
+    # the passes keep their excitation (the tests look at it)
+    out = bounded(analyze_file, str(path), machine_file, True, timeout_s=ANALYZE_BOUND_S)
     assert not out.raised, f"analyze_file raised {out.error_type}: {out.error_text}"
     return out.value
 
