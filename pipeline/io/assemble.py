@@ -27,7 +27,7 @@ from __future__ import annotations
 
 from array import array
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -77,6 +77,16 @@ class Assembled:
     def end_ns(self) -> int:
         """Epoch time just after the last sample."""
         return self.origin_ns + round(self.values.size * 1e9 / self.rate_hz)
+
+    def compact(self) -> Assembled:
+        """This channel, its flags a read-only view of one zero byte when no
+        sample is flagged (else itself), as :meth:`Channel.compact
+        <pipeline.recording.Channel.compact>` does: done as soon as a channel
+        is assembled, so a clean channel's flags are not held while the next
+        channel is assembled."""
+        if self.flags.any():
+            return self
+        return replace(self, flags=np.broadcast_to(np.uint8(0), self.flags.shape))
 
     def channel(self, t_zero_ns: int) -> Channel:
         """The :class:`Channel`, its time counted from ``t_zero_ns``."""

@@ -125,10 +125,24 @@ def _range_text(lo: float, hi: float, unit: str) -> str:
     return f"{lo:.6g} {unit}" if lo == hi else f"{lo:.6g} to {hi:.6g} {unit}"
 
 
-def _mask_channel(ch: Channel, limit: float) -> tuple[int, float, list[tuple[int, int]]]:
-    """Mask valid samples of ``ch`` beyond ``limit`` (in place, a piece at a time).
+def _writable(ch: Channel) -> Channel:
+    """``ch``, or a copy of the arrays of it that cannot be written (a
+    compacted channel's flags, :meth:`Channel.compact`; a file's buffers)."""
+    if ch.values.flags.writeable and ch.flags.flags.writeable:
+        return ch
+    return dataclasses.replace(
+        ch, values=ch.values if ch.values.flags.writeable else ch.values.copy(),
+        flags=ch.flags if ch.flags.flags.writeable else np.array(ch.flags, np.uint8))
 
-    Returns the count, the largest magnitude met and the runs ``(start, end)``.
+
+def _mask_channel(ch: Channel, limit: float
+                  ) -> tuple[Channel, int, float, list[tuple[int, int]]]:
+    """Mask valid samples of ``ch`` beyond ``limit`` (in place, a piece at a
+    time; arrays that cannot be written are copied first, once a sample is
+    to be masked).
+
+    Returns the channel (``ch`` or its copy), the count, the largest magnitude
+    met and the runs ``(start, end)``.
     """
     n_bad, worst, out = 0, 0.0, []
     for a in range(0, len(ch), SCAN_SAMPLES):
@@ -138,6 +152,9 @@ def _mask_channel(ch: Channel, limit: float) -> tuple[int, float, list[tuple[int
             bad = (f == 0) & ~(np.abs(v) <= limit) & ~np.isnan(v)
         if not bad.any():
             continue
+        ch = _writable(ch)
+        v = ch.values[a:a + SCAN_SAMPLES]
+        f = ch.flags[a:a + SCAN_SAMPLES]
         worst = max(worst, float(np.max(np.abs(v[bad]))))
         n_bad += int(np.count_nonzero(bad))
         v[bad] = np.nan
@@ -148,7 +165,7 @@ def _mask_channel(ch: Channel, limit: float) -> tuple[int, float, list[tuple[int
                 out[-1] = (out[-1][0], e)
             else:
                 out.append((s, e))
-    return n_bad, worst, out
+    return ch, n_bad, worst, out
 
 
 def _reclip(rec: Recording, name: str, ch: Channel) -> None:
@@ -168,13 +185,11 @@ def mask_accel(rec: Recording, limits: Limits) -> None:
     for name, ch in rec.channels.items():
         if name not in limits.accel_mps2:
             continue
-        if not (ch.values.flags.writeable and ch.flags.flags.writeable):
-            ch = dataclasses.replace(ch, values=ch.values.copy(), flags=ch.flags.copy())
-            rec.channels[name] = ch
         limit, why = limits.accel_mps2[name]
-        n_bad, worst, found = _mask_channel(ch, limit)
+        ch, n_bad, worst, found = _mask_channel(ch, limit)
         if not n_bad:
             continue
+        rec.channels[name] = ch
         t_first = ch.t0_s + found[0][0] / ch.rate_hz
         t_last = ch.t0_s + (found[-1][1] - 1) / ch.rate_hz
         rec.warn(f"{n_bad} absurd sample(s) masked (|a| up to {worst:.6g} m/s^2, {why}), "

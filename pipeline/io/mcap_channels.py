@@ -48,9 +48,11 @@ def accel_channels(col: Any, pending: Pending,
     built: dict[str, Assembled | None] = {}
     for topic, name in ACCEL_TOPICS.items():
         if len(col.blocks[topic]):
-            built[name] = assemble_channel(
+            a = assemble_channel(
                 name, col.blocks[topic], lambda msg, t_ns, _n=name: pending.append((_n, msg, t_ns)))
             col.blocks[topic] = BlockLog()  # release the blocks once assembled
+            # a clean channel's flags freed before the next channel is assembled
+            built[name] = None if a is None else a.compact()
     if add_more is not None:
         add_more(built)
     place_far_channels(built, lambda ch, msg, t_ns: pending.append((ch, msg, t_ns)))
