@@ -42,6 +42,7 @@ if TYPE_CHECKING:
     from .recording import Recording
 
 batch_map = lazy.load("pipeline.batch_map", suppress_warning=True)
+ctypes = lazy.load("ctypes")
 file_result = lazy.load("pipeline.outputs.file_result", suppress_warning=True)
 pass_view = lazy.load("pipeline.outputs.pass_view", suppress_warning=True)
 response_envelopes = lazy.load("pipeline.outputs.response_envelopes", suppress_warning=True)
@@ -67,6 +68,23 @@ def single_threaded_blas() -> None:
     _BLAS_PINNED = True
     getattr(scipy, "linalg")  # noqa: B009 - load scipy's own BLAS too, before the limit
     threadpoolctl.threadpool_limits(1, user_api="blas")
+
+
+def _heap_trimmed() -> None:
+    """Give the C heap's free pages back to the system (glibc's ``malloc_trim``;
+    nothing where there is none).
+
+    Freed numpy arrays below the allocator's mmap threshold stay in the heap,
+    counted in the process's memory, until the heap is trimmed: after the
+    file's pickup lag (its working arrays, about 110 MB for ten hours) and
+    after the analysis (the recording's working memory) they would otherwise
+    stay there through the passes and the writing of the outputs.
+    """
+    try:
+        trim = ctypes.CDLL(None).malloc_trim
+    except (OSError, AttributeError):
+        return
+    trim(0)
 
 
 def _failed(path: str, sha256: str, reason: str) -> FileResult:
@@ -144,6 +162,7 @@ def _passes_found(rec, pass_workers: int):
     readings, spectra = _readings_and_spectrograms(rec, windows, sorted(rec.channels),
                                                    pass_workers)
     shared = tracking.file_lag(readings) if windows else None
+    _heap_trimmed()
     return windows, readings, spectra, shared
 
 
@@ -289,8 +308,11 @@ def analyze_file(path: str, machine_file: str | None = None,
             windows, readings, spectra, shared = _passes_found(rec, pass_workers)
     except Exception as err:  # noqa: BLE001 - a defect in a file-wide stage
         return _file_wide_failure(path, rec, err, notes)
-    return _file_analysed(path, rec, traces, windows, readings, spectra, shared, notes,
-                          keep_orders, map_options, pass_workers)
+    fr = _file_analysed(path, rec, traces, windows, readings, spectra, shared, notes,
+                        keep_orders, map_options, pass_workers)
+    del rec, windows, spectra  # the recording's memory freed before the outputs are written
+    _heap_trimmed()
+    return fr
 
 
 def _file_analysed(path: str, rec: Recording, traces, windows, readings, spectra, shared,
