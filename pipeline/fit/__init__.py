@@ -12,6 +12,7 @@ __getattr__, __dir__, __all__ = lazy.attach(
         "passfit": ["fit_pass"],
         "timefit": ["fit_k1"],
         "track_file": ["complete_tracks"],
-        "types": ["CONTRACT_COLUMNS", "STATUSES", "CompactionCurve", "FittedCurve", "K1Fit", "PassResult"],
+        "types": ["CONTRACT_COLUMNS", "STATUSES", "CompactionCurve", "FittedCurve", "K1Fit",
+                  "PassResult"],
     },
 )
