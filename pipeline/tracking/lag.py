@@ -116,26 +116,21 @@ def _fit(sets, zeta_grid: np.ndarray) -> tuple[float, float, float]:
     return lag, lag_std, zeta
 
 
-def _tails(sets, keep, lag_prev: float, zeta_grid: np.ndarray) -> list[tuple]:
-    """Per set: the tail of each damping ratio at the previous lag estimate
-    ``lag_prev`` (n_zeta, n) and its sum of squares; the lag grid's searches
-    share them."""
-    out = []
-    for (tf, wf, af, tp, _, wn), k in zip(sets, keep, strict=True):
+def _sse(sets, keep, lag_prev: float, lags: np.ndarray, zeta_grid: np.ndarray) -> np.ndarray:
+    """Sum of squared pickup residuals over ``lags`` x ``zeta_grid``, the tail
+    evaluated at the previous lag estimate ``lag_prev``.
+
+    Each set's tail (n_zeta x n) is made and dropped in turn: held for every
+    pass of a long log at once they would grow with it (hundreds of MB at 10 h).
+    """
+    sse = np.zeros((lags.size, zeta_grid.size))
+    for (tf, wf, af, tp, wp, wn), k in zip(sets, keep, strict=True):
         tk = tp[k] - lag_prev
         tail = (-phase_slope_s(np.interp(tk, tf, wf)[None, :], wn, zeta_grid[:, None])
-                * np.interp(tk, tf, af)[None, :])
-        out.append((tail, np.sum(tail**2, axis=1)[None, :]))
-    return out
-
-
-def _sse(sets, keep, tails, lags: np.ndarray, zeta_grid: np.ndarray) -> np.ndarray:
-    """Sum of squared pickup residuals over ``lags`` x ``zeta_grid``, with the
-    tails of :func:`_tails`."""
-    sse = np.zeros((lags.size, zeta_grid.size))
-    for (tf, wf, _, tp, wp, _), k, (tail, tail2) in zip(sets, keep, tails, strict=True):
+                * np.interp(tk, tf, af)[None, :])  # (n_zeta, n)
         res = wp[k][None, :] - np.interp(tp[k][None, :] - lags[:, None], tf, wf)
-        sse += (np.sum(res**2, axis=1)[:, None] - 2.0 * res @ tail.T + tail2)
+        sse += (np.sum(res**2, axis=1)[:, None] - 2.0 * res @ tail.T
+                + np.sum(tail**2, axis=1)[None, :])
     return sse
 
 
@@ -146,17 +141,16 @@ def _grid_minimum(sets, keep, lag_prev: float, zeta_grid: np.ndarray):
     minimum. The whole grid is searched when the fine minimum lands on the fine
     window's edge (a second valley), so the result is the full grid's."""
     n = LAG_GRID_S.size
-    tails = _tails(sets, keep, lag_prev, zeta_grid)
     coarse = np.arange(0, n, COARSE)
-    ic = coarse[np.unravel_index(int(np.argmin(_sse(sets, keep, tails, LAG_GRID_S[coarse],
+    ic = coarse[np.unravel_index(int(np.argmin(_sse(sets, keep, lag_prev, LAG_GRID_S[coarse],
                                                          zeta_grid))), (coarse.size,
                                                                          zeta_grid.size))[0]]
     fine = np.arange(max(0, ic - 2 * COARSE), min(n, ic + 2 * COARSE + 1))
-    sse = _sse(sets, keep, tails, LAG_GRID_S[fine], zeta_grid)
+    sse = _sse(sets, keep, lag_prev, LAG_GRID_S[fine], zeta_grid)
     i_f, j = np.unravel_index(int(np.argmin(sse)), sse.shape)
     if (i_f == 0 and fine[0] > 0) or (i_f == fine.size - 1 and fine[-1] < n - 1):
         fine = np.arange(n)
-        sse = _sse(sets, keep, tails, LAG_GRID_S, zeta_grid)
+        sse = _sse(sets, keep, lag_prev, LAG_GRID_S, zeta_grid)
         i_f, j = np.unravel_index(int(np.argmin(sse)), sse.shape)
     col = np.full(n, np.nan)
     col[fine] = sse[:, j]
