@@ -141,6 +141,49 @@ def _sigint_deferred():
             previous(signal.SIGINT, None)
 
 
+class _Interrupt:
+    """Ctrl-C for the analysis of a run, raised where it lands and remembered.
+
+    Python prints and drops a ``KeyboardInterrupt`` that lands inside a
+    garbage-collection callback (a weak reference's, a ``__del__``), which an
+    analysis in this process meets often: the run would go on as if never
+    interrupted, with a traceback on stderr. Remembered, it stops the run at
+    the next finished input, and the dropped one is not printed.
+    """
+
+    def __init__(self) -> None:
+        self.seen = False
+
+    def __call__(self, signum, frame) -> None:
+        self.seen = True
+        raise KeyboardInterrupt
+
+
+@contextlib.contextmanager
+def _sigint_remembered():
+    """:class:`_Interrupt` as the SIGINT handler for the block (main thread,
+    and only where Ctrl-C raises at all: a run started with SIGINT ignored
+    keeps ignoring it)."""
+    if (threading.current_thread() is not threading.main_thread()
+            or signal.getsignal(signal.SIGINT) is not signal.default_int_handler):
+        yield None
+        return
+    handler = _Interrupt()
+    previous = signal.signal(signal.SIGINT, handler)
+    previous_hook = sys.unraisablehook
+
+    def unraisable(info) -> None:  # the dropped Ctrl-C is remembered, not a defect
+        if not (handler.seen and isinstance(info.exc_value, KeyboardInterrupt)):
+            previous_hook(info)
+
+    sys.unraisablehook = unraisable
+    try:
+        yield handler
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        sys.unraisablehook = previous_hook
+
+
 def _write_failed(err, n_done: int, n_inputs: int, quiet: bool) -> int:
     """One line on stderr for an output that cannot be written; the exit code."""
     # printed even with --quiet: the run stopped and its outputs are incomplete
@@ -290,21 +333,26 @@ def _finish_inputs(results, records: dict[int, dict], say, out_dir, stems: list[
     interrupted = False
     write_error = None
     try:
-        for i, fr in results:
-            try:
-                # Ctrl-C waits for the input's files: its .rrd and record exist together
-                with _sigint_deferred():
-                    # the writer loads here, with the first finished input
-                    records[i] = writer.finish_input(out_dir, fr, stems[i], options,
-                                                     rrd_beside=spare_core)
-            except outdir.OutputError as err:
-                write_error = err  # a full disk fails every input after it: stop here
-                break
-            n_passes += len(fr.passes)
-            say.finished(records[i]["entry"], Path(inputs[i]).name, n_passes)
-            # the next input is analysed, and the end-of-run files are written,
-            # without this one's analysis held (hundreds of MB for a long log)
-            del fr
+        with _sigint_remembered() as ctrl_c:
+            for i, fr in results:
+                if ctrl_c is not None and ctrl_c.seen:  # raised where Python dropped it
+                    raise KeyboardInterrupt
+                try:
+                    # Ctrl-C waits for the input's files: its .rrd and record exist together
+                    with _sigint_deferred():
+                        # the writer loads here, with the first finished input
+                        records[i] = writer.finish_input(out_dir, fr, stems[i], options,
+                                                         rrd_beside=spare_core)
+                except outdir.OutputError as err:
+                    write_error = err  # a full disk fails every input after it: stop here
+                    break
+                n_passes += len(fr.passes)
+                say.finished(records[i]["entry"], Path(inputs[i]).name, n_passes)
+                # the next input is analysed, and the end-of-run files are written,
+                # without this one's analysis held (hundreds of MB for a long log)
+                del fr
+            if ctrl_c is not None and ctrl_c.seen:  # dropped during the last input
+                raise KeyboardInterrupt
     except KeyboardInterrupt:
         interrupted = True
     finally:

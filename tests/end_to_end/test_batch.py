@@ -60,3 +60,47 @@ def test_a_stage_failing_on_one_pass_does_not_sink_the_file(monkeypatch, samples
     # the result crosses process boundaries (local pool, Dask)
     back = pickle.loads(pickle.dumps(fr))
     assert back.sha256 == fr.sha256 and len(back.passes) == len(fr.passes)
+
+
+def test_ctrl_c_dropped_in_a_gc_callback_still_stops_the_run(tmp_path, capfd, monkeypatch):
+    """A KeyboardInterrupt that lands in a ``__del__`` is printed and dropped by
+    Python; the run must still stop at the next input, report the interrupt,
+    and print no traceback for it."""
+    import os
+    import signal
+    import types
+
+    from pipeline import batch
+
+    written = []
+
+    class Writer:
+        @staticmethod
+        def finish_input(out_dir, fr, stem, options, rrd_beside=False):
+            written.append(stem)
+            return {"entry": {}, "rows": []}
+
+    class Say:
+        def finished(self, *args):
+            pass
+
+        def close(self):
+            pass
+
+    class Finalizer:
+        def __del__(self):
+            os.kill(os.getpid(), signal.SIGINT)  # delivered inside this callback
+
+    def results():
+        for i in range(3):
+            if i == 1:
+                Finalizer()  # collected at once: the Ctrl-C lands in its __del__
+            yield i, types.SimpleNamespace(passes=())
+
+    monkeypatch.setattr(batch, "writer", Writer)
+    records: dict = {}
+    interrupted, write_error = batch._finish_inputs(results(), records, Say(), tmp_path,
+                                                    ["a", "b", "c"], {}, ["a", "b", "c"], False)
+    assert interrupted and write_error is None
+    assert written == ["a"]  # input 1 analysed but not written, input 2 never reached
+    assert "Traceback" not in capfd.readouterr().err
