@@ -98,9 +98,14 @@ def test_ctrl_c_dropped_in_a_gc_callback_still_stops_the_run(tmp_path, capfd, mo
             yield i, types.SimpleNamespace(passes=())
 
     monkeypatch.setattr(batch, "writer", Writer)
-    records: dict = {}
-    interrupted, write_error = batch._finish_inputs(results(), records, Say(), tmp_path,
-                                                    ["a", "b", "c"], {}, ["a", "b", "c"], False)
+    # Ctrl-C raising, as in a command started from a shell (another test may have
+    # left a handler of its own)
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        interrupted, write_error = batch._finish_inputs(
+            results(), {}, Say(), tmp_path, ["a", "b", "c"], {}, ["a", "b", "c"], False)
+    finally:
+        signal.signal(signal.SIGINT, previous)
     assert interrupted and write_error is None
     assert written == ["a"]  # input 1 analysed but not written, input 2 never reached
     assert "Traceback" not in capfd.readouterr().err
