@@ -28,9 +28,9 @@ import lazy_loader as lazy
 from . import discovery, fit, io, pass_pool, segment, tracking
 from .batch_pass import (  # noqa: F401 - failed_pass re-exported
     ANALYSIS_FAILED,
-    _pass_job,
-    _readings_and_spectrograms,
     failed_pass,
+    pass_job,
+    readings_and_spectrograms,
 )
 from .errors import PipelineError
 from .io.atomic import file_sha256
@@ -158,8 +158,8 @@ def _passes_found(rec, pass_workers: int):
     without passes)."""
     windows = list(segment.split_passes(rec))
     # the tracker's per-pass readings, then the file's pickup lag; each
-    # pass's filter runs with the rest of its analysis (_pass_job)
-    readings, spectra = _readings_and_spectrograms(rec, windows, sorted(rec.channels),
+    # pass's filter runs with the rest of its analysis (pass_job)
+    readings, spectra = readings_and_spectrograms(rec, windows, sorted(rec.channels),
                                                    pass_workers)
     shared = tracking.file_lag(readings) if windows else None
     _heap_trimmed()
@@ -177,7 +177,7 @@ def _file_wide_failure(path: str, rec, err: Exception, notes: list[str]) -> File
 
 def _analysed_passes(rec, windows, readings, shared, drawing: dict, keep_orders: bool,
                      pass_workers: int, told: _Warnings):
-    """Every pass analysed in one pool (:func:`_pass_job`), in pass order:
+    """Every pass analysed in one pool (:func:`pass_job`), in pass order:
     ``(passes, views)``; their warnings told as they come.
 
     Each pass comes back reduced to what the outputs draw from it beside its
@@ -191,7 +191,7 @@ def _analysed_passes(rec, windows, readings, shared, drawing: dict, keep_orders:
     jobs = [(rec, window, r, shared, keep_orders, drawing)
             for window, r in zip(windows, readings, strict=True)]
     readings.clear()  # the jobs hold them now, and let each go once its pass is done
-    results = pass_pool.map_passes(_pass_job, jobs, pass_workers, release=True)
+    results = pass_pool.map_passes(pass_job, jobs, pass_workers, release=True)
     passes, views = [], []
     for window in windows:
         pa, view, pass_notes = next(results)

@@ -3,7 +3,7 @@
 Module-level functions, so that a forked worker (:mod:`pipeline.pass_pool`)
 finds them: the tracker's readings of a pass and a channel's spectrogram
 (before the file's pickup lag), then a pass through every per-pass stage
-(:func:`_pass_job`), reduced to what the outputs draw. The stages are
+(:func:`pass_job`), reduced to what the outputs draw. The stages are
 loaded lazily (:mod:`lazy_loader`), as in :mod:`pipeline.batch_file`.
 """
 
@@ -87,7 +87,7 @@ def _readings_job(rec, window):
     return r, [(w.message, w.category, w.filename, w.lineno) for w in caught]
 
 
-def _readings_and_spectrograms(rec, windows, names: list[str], workers: int):
+def readings_and_spectrograms(rec, windows, names: list[str], workers: int):
     """The tracker's readings of every pass, and the spectrograms of the
     channels ``names`` (:func:`_spectrogram_job`), in one pool.
 
@@ -107,7 +107,7 @@ def _readings_and_spectrograms(rec, windows, names: list[str], workers: int):
     return readings, spectra
 
 
-def _pass_job(rec, window, readings, shared, keep_orders: bool, drawing: dict):
+def pass_job(rec, window, readings, shared, keep_orders: bool, drawing: dict):
     """One pass, as a worker runs it: the excitation tracker's filter on the
     pass's readings and the file's lag, the pass's analysis reduced to what
     the outputs do not draw from its view

@@ -110,7 +110,7 @@ class EnvelopeProblem:
         self.omega = omega
         self.weight = 1.0
         self.active = list(range(len(segs)))
-        self._pole_cache: dict[tuple[float, float], object] = {}
+        self._pole_cache: dict[tuple, object] = {}
         self._force: dict[tuple[int, float], DriveForce] = {}
         self._env_cache: dict[tuple, np.ndarray] = {}
 
@@ -147,9 +147,9 @@ class EnvelopeProblem:
 
     # -- the model ---------------------------------------------------------------
     def _poles(self, machine: Machine, k1: float, c1: float):
-        if machine is not self.machine:
-            return drum_poles(machine, k1, c1)
-        key = (k1, c1)
+        # keyed by the machine too: a tolerance sensitivity simulates every
+        # segment with the same perturbed file
+        key = (k1, c1) if machine is self.machine else (machine, k1, c1)
         if key not in self._pole_cache:
             if len(self._pole_cache) > 64:
                 self._pole_cache.clear()

@@ -130,8 +130,7 @@ class _MachineParts:
     b: np.ndarray  # (6,) complex, the force's input column
     w0: np.ndarray  # (6,)
     direct: float
-    k1_column: np.ndarray  # (6, 6): B e_0^T, zero but for its first column
-    c1_column: np.ndarray  # (6, 6): B e_3^T
+    force_column: np.ndarray  # (3,): the real lower half of b, where k1 and c1 enter A
 
 
 def _parts(machine: Machine, cache: dict = {}) -> _MachineParts:  # noqa: B006 (the cache)
@@ -148,10 +147,8 @@ def _parts(machine: Machine, cache: dict = {}) -> _MachineParts:  # noqa: B006 (
     b[3:] = m_inv[:, 0]
     # drum = sensors[0] . qddot = row[0] F - row (K q + C qdot)
     row = sensor_matrix(machine)[0] @ m_inv
-    k1_column, c1_column = np.zeros((6, 6)), np.zeros((6, 6))
-    k1_column[3:, 0] = c1_column[3:, 3] = b[3:].real
     parts = _MachineParts(a0, b, np.concatenate([row @ k0, row @ c0]), float(row[0]),
-                          k1_column, c1_column)
+                          b[3:].real.copy())
     if len(cache) >= _PARTS_KEPT:
         cache.clear()
     cache[machine] = parts
@@ -203,7 +200,10 @@ def drum_poles(machine: Machine, k1_n_per_m: float, c1_ns_per_m: float) -> DrumP
     """
     parts = _parts(machine)
     k1, c1 = float(k1_n_per_m), float(c1_ns_per_m)
-    lam, vec = np.linalg.eig(parts.a0 - k1 * parts.k1_column - c1 * parts.c1_column)
+    a = parts.a0.copy()
+    a[3:, 0] -= k1 * parts.force_column
+    a[3:, 3] -= c1 * parts.force_column
+    lam, vec = np.linalg.eig(a)
     lam_list = lam.tolist()
     tol = 1e-9 * max(abs(v) for v in lam_list)
     # LAPACK returns each complex pair adjacent, the positive imaginary part

@@ -11,20 +11,10 @@ from __future__ import annotations
 
 import argparse
 import sys
-from typing import NamedTuple
 
+from .column_doc import Column
 from .files import atomic_write_text
-
-
-class Column(NamedTuple):
-    """One output column: name, unit (SI; "" when it has none), description, and
-    the dtype a pandas user gets from ``pd.read_parquet`` (for the docs)."""
-
-    name: str
-    unit: str
-    description: str
-    pandas: str = "float64"
-
+from .map_columns import map_markdown  # the map files' tables
 
 COLUMNS: tuple[Column, ...] = (
     # -- the contract's columns, in the contract's order ---------------------------
@@ -219,9 +209,6 @@ def markdown() -> str:
     ]
     lines += [f"| `{c.name}` | {c.unit or '-'} | `{c.pandas}` | {c.description} |"
               for c in TRACK_TABLE]
-    # imported here: map_columns imports Column from this module
-    from .map_columns import map_markdown  # the map files' tables
-
     lines += map_markdown()
     return "\n".join(lines) + "\n"
 

@@ -3,7 +3,7 @@ for ``docs/outputs.md``. Names as in :mod:`.map_tables`."""
 
 from __future__ import annotations
 
-from .columns import Column
+from .column_doc import Column
 
 CELL_DOCS: tuple[Column, ...] = (
     Column("source", "", "input file name", "str"),

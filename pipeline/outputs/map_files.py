@@ -32,7 +32,8 @@ import pyarrow.parquet as pq
 from .files import atomic_path, atomic_write_text
 from .map_tables import CELL_COLUMNS, IC_COLUMNS
 
-# loaded by the first map written: a log without position does without it
+# loaded by the first map written: a log without position does without them
+projection = lazy.load("pipeline.maps.projection", suppress_warning=True)
 shapely = lazy.load("shapely")
 
 MAP_FILES = ("cells.parquet", "cells.geojson", "cells_ic.csv")
@@ -53,26 +54,20 @@ def _corners(e: np.ndarray, n: np.ndarray, half: float) -> np.ndarray:
 
 def _rings(maps: Sequence[dict], epsg_to: int | None) -> np.ndarray:
     """Every input's cell rings, in ``epsg_to`` (None: WGS84 lon/lat)."""
-    # imported here, with the map: a lazy proxy would load pipeline.maps (pyproj, shapely) at once
-    from ..maps.projection import to_projected, to_wgs84
-
     out = []
     for m in maps:
         c = m["cells"]
         ring = _corners(np.asarray(c["easting_m"], float), np.asarray(c["northing_m"], float),
                         m["cell_m"] / 2)
         if epsg_to != m["epsg"]:
-            lat, lon = to_wgs84(m["epsg"], ring[..., 0], ring[..., 1])
+            lat, lon = projection.to_wgs84(m["epsg"], ring[..., 0], ring[..., 1])
             ring = (np.stack([lon, lat], axis=-1) if epsg_to is None
-                    else np.stack(to_projected(epsg_to, lat, lon), axis=-1))
+                    else np.stack(projection.to_projected(epsg_to, lat, lon), axis=-1))
         out.append(ring)
     return np.concatenate(out) if out else np.zeros((0, 5, 2))
 
 
 def write_geoparquet(path: str, maps: Sequence[dict]) -> None:
-    # imported here, with the map: a lazy proxy would load pipeline.maps (pyproj, shapely) at once
-    from ..maps.projection import crs
-
     epsg = int(maps[0]["epsg"])
     rings = _rings(maps, epsg)
     geoms = shapely.polygons(rings)
@@ -83,7 +78,7 @@ def write_geoparquet(path: str, maps: Sequence[dict]) -> None:
             float(rings[..., 0].max()), float(rings[..., 1].max())]
     geo = {"version": GEOPARQUET_VERSION, "primary_column": "geometry",
            "columns": {"geometry": {"encoding": "WKB", "geometry_types": ["Polygon"],
-                                    "crs": crs(epsg).to_json_dict(), "bbox": bbox,
+                                    "crs": projection.crs(epsg).to_json_dict(), "bbox": bbox,
                                     "orientation": "counterclockwise"}}}
     table = table.replace_schema_metadata({b"geo": json.dumps(geo).encode()})
     with atomic_path(path) as tmp:

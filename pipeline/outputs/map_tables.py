@@ -10,9 +10,13 @@ from __future__ import annotations
 
 import math
 
+import lazy_loader as lazy
 import numpy as np
 
 from ..recording import iso_time
+
+# pyproj loads with the first map: a log without position does without it
+projection = lazy.load("pipeline.maps.projection", suppress_warning=True)
 
 #: GGA-style GNSS quality of a cell pass: 4 (RTK fixed) when the fixes there had
 #: a horizontal 1-sigma at or below this (m), 5 (float) above, 0 unknown.
@@ -51,11 +55,9 @@ def _times(t0_ns: int, t_s: np.ndarray) -> list[str]:
 
 def cell_columns(lot_map, source: str, t0_ns: int) -> dict[str, list]:
     """One entry per mapped cell (:data:`CELL_COLUMNS`)."""
-    from ..maps.projection import to_wgs84
-
     m = lot_map
     cp = m.passes
-    lat, lon = to_wgs84(m.grid.epsg, m.easting_m, m.northing_m)
+    lat, lon = projection.to_wgs84(m.grid.epsg, m.easting_m, m.northing_m)
     # k1 of every coverage of each cell, in order
     bounds = np.r_[0, m.last + 1]
     per_pass = [_plain(cp.k1_n_per_m[a:b]) for a, b in zip(bounds[:-1], bounds[1:], strict=True)]

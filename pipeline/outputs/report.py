@@ -23,6 +23,7 @@ import math
 import os
 import re
 import shutil
+from collections import Counter
 from collections.abc import Iterator, Mapping, Sequence
 from datetime import UTC, datetime
 from typing import TextIO
@@ -121,8 +122,6 @@ def _when(t0_ns: int) -> str:
 
 def _story(fr: FileResult, rows: Sequence[Mapping[str, object]]) -> str:
     """The file in two sentences: when, how long, passes by status, k1 first to last."""
-    from collections import Counter
-
     counts = Counter(str(r.get("status", "")) for r in rows)
     when = _when(fr.t0_ns)
     text = (f"Recorded {when}, " if when else "") + (

@@ -5,11 +5,15 @@ from __future__ import annotations
 
 import html
 
+import lazy_loader as lazy
 import numpy as np
 from matplotlib.colors import BoundaryNorm, ListedColormap
 
 from .report_canvas import new_figure, png
 from .report_units import fmt
+
+# the map stage (pyproj, shapely) loads only for a log with spot tests
+spots = lazy.load("pipeline.maps.spots", suppress_warning=True)
 
 #: Width of the map figure (inches); its height follows the lot's shape.
 MAP_WIDTH_IN = 10.0
@@ -77,9 +81,6 @@ def _stats_rows(stats: dict) -> list[tuple[str, str]]:
 def spot_figure(reg: dict) -> str | None:
     """Modulus against the cell's k1 per spot test, the regression over all of
     them and its 95 % prediction interval."""
-    # the map stage (pyproj, shapely) loads only for a log with spot tests
-    from ..maps.spots import prediction_interval
-
     fit = reg.get("all")
     pts = [p for p in reg.get("points", []) if p["k1_n_per_m"] is not None]
     if fit is None or not pts:
@@ -92,7 +93,7 @@ def spot_figure(reg: dict) -> str | None:
         ax.plot([p["k1_n_per_m"] / 1e6 for p in sel], [p["modulus_pa"] / 1e6 for p in sel],
                 "o", color=f"C{i}", label=kind)
     k = np.linspace(min(p["k1_n_per_m"] for p in pts), max(p["k1_n_per_m"] for p in pts), 50)
-    mid, lo, hi = prediction_interval(fit, k)
+    mid, lo, hi = spots.prediction_interval(fit, k)
     ax.plot(k / 1e6, mid / 1e6, "k-", lw=1, label=f"fit, R² {fit['r2']:.2f}")
     ax.fill_between(k / 1e6, lo / 1e6, hi / 1e6, color="0.8", alpha=0.6,
                     label="95 % prediction interval")

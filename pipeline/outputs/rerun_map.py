@@ -15,9 +15,13 @@ The colour scale runs over the 2nd to 98th percentile of the lot's ``k1``;
 
 from __future__ import annotations
 
+import lazy_loader as lazy
 import numpy as np
 import rerun as rr
 from matplotlib import colormaps
+
+# pyproj loads with the first map logged: a log without position does without it
+projection = lazy.load("pipeline.maps.projection", suppress_warning=True)
 
 #: Rerun's 2D views draw y downwards; the top view is drawn north up.
 FLIP_Y = np.array([1.0, -1.0])
@@ -50,11 +54,9 @@ def _top(lot_map, e: np.ndarray, n: np.ndarray) -> np.ndarray:
 
 def log_map(rec: rr.RecordingStream, lot_map, timeline: str) -> None:
     """Log the map entities of one lot."""
-    from ..maps.projection import to_wgs84
-
     lo, hi = _scale(lot_map)
     g = lot_map.grid
-    lat, lon = to_wgs84(g.epsg, lot_map.easting_m, lot_map.northing_m)
+    lat, lon = projection.to_wgs84(g.epsg, lot_map.easting_m, lot_map.northing_m)
     last = lot_map.last_value("k1_n_per_m")
     rec.log("/map/geo/last", rr.GeoPoints(lat_lon=np.column_stack([lat, lon]),
                                           radii=g.cell_m / 2,
@@ -73,14 +75,12 @@ def log_map(rec: rr.RecordingStream, lot_map, timeline: str) -> None:
 
 def _log_passes(rec: rr.RecordingStream, lot_map, timeline: str, lo: float,
                 hi: float) -> None:
-    from ..maps.projection import to_wgs84
-
     cp = lot_map.passes
     g = lot_map.grid
     for k in np.unique(cp.drive):
         at = cp.drive == k
         e, n = g.centres(cp.cell[at])
-        lat, lon = to_wgs84(g.epsg, e, n)
+        lat, lon = projection.to_wgs84(g.epsg, e, n)
         rec.set_time(timeline, duration=float(cp.t_s[at].max()))
         rec.log("/map/geo/pass", rr.GeoPoints(lat_lon=np.column_stack([lat, lon]),
                                               radii=g.cell_m / 2,

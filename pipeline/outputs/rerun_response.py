@@ -19,6 +19,7 @@ import rerun as rr
 
 from .file_result import PassAnalysis
 from .report_units import TWO_PI, number
+from .rerun_layout import plot_axes
 from .response_envelopes import SweepEnvelopes
 
 #: Height of a response plot relative to its omega span (plot units).
@@ -61,8 +62,6 @@ def response_plot_strips(p: PassAnalysis, sweeps: Sequence[SweepEnvelopes] = ()
     x is omega (rad/s); y is a1 (mm) scaled to ``PLOT_ASPECT`` of the omega
     span and flipped (the view's y points down).
     """
-    from .rerun_layout import plot_axes
-
     measured = _measured(p, sweeps)
     model = [(s.direction, s.omega_rad_s, s.simulated_a1_m * 1e3) for s in sweeps] \
         if _has_k1(p) else []

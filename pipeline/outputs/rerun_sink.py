@@ -14,6 +14,11 @@ import os
 import threading
 from typing import BinaryIO
 
+try:
+    import fcntl
+except ImportError:  # not on Windows
+    fcntl = None
+
 #: Bytes per read from the pipe Rerun writes into (and the pipe's buffer, where settable).
 PIPE_CHUNK_BYTES = 1 << 20
 #: Once Rerun has closed its end, at most one pipe buffer is left to copy (s);
@@ -42,9 +47,8 @@ class _PipeCopy:
         self._fh = fh
         self.error: Exception | None = None
         self._read_fd, self.write_fd = os.pipe()
-        with contextlib.suppress(ImportError, AttributeError, OSError):
-            import fcntl  # Linux: a larger pipe means fewer, larger reads
-
+        with contextlib.suppress(AttributeError, OSError):
+            # Linux: a larger pipe means fewer, larger reads (AttributeError elsewhere)
             fcntl.fcntl(self.write_fd, fcntl.F_SETPIPE_SZ, PIPE_CHUNK_BYTES)
         self._thread = threading.Thread(target=self._copy, name="rrd-copy", daemon=True)
         self._thread.start()

@@ -22,6 +22,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..fit.drum_model import simulate_drum_accel
+from ..fit.envelope import FrameEnvelope
+from ..model import Machine
 from .file_result import FileResult, PassAnalysis, Trace
 
 #: Simulation lead before a sweep (s), from the steady state, as the fit does.
@@ -70,8 +73,6 @@ def _finite(row: dict, key: str) -> float:
 
 def _machine(machine: dict[str, object] | None):
     """The :class:`~pipeline.model.Machine` of a file's machine mapping (``FileResult.machine``)."""
-    from ..model import Machine
-
     fields = {f.name for f in dataclasses.fields(Machine)}
     m = {k: v for k, v in (machine or {}).items() if k in fields}
     return Machine(**m)
@@ -95,9 +96,6 @@ def _uniform_grid(t_lo: float, t_hi: float, samples) -> tuple[np.ndarray, np.nda
 
 def _sweep(machine, p: PassAnalysis, curve, samples, k1: float, c1: float,
            tau: float, omega_min: float, scale: float = 1.0) -> SweepEnvelopes | None:
-    from ..fit.drum_model import simulate_drum_accel
-    from ..fit.envelope import FrameEnvelope
-
     e = p.excitation
     t_lo = max(float(curve.t_s[0]) - LEAD_S, float(e.t_s[0]), p.window.t_start_s)
     t_hi = min(float(curve.t_s[-1]) + TAIL_S, float(e.t_s[-1]))

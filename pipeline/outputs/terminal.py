@@ -16,7 +16,12 @@ import sys
 from collections import Counter
 from collections.abc import Mapping, Sequence
 
+import lazy_loader as lazy
+
 from .report_units import STATUS_COLORS, STATUS_WORDS, plural, status_counts_text, without_source
+
+# the progress bar loads only on a terminal
+tqdm = lazy.load("tqdm")
 
 #: Longest warning shown on an input's line (characters); the rest is in the report.
 MAX_WARNING_CHARS = 120
@@ -112,11 +117,9 @@ class Progress:
         self.pending: list[str] = []
         self.bar = None
         if not quiet and sys.stderr.isatty():
-            from tqdm import tqdm
-
             cols, rows = shutil.get_terminal_size((100, 24))
             # a terminal reporting 0 rows would make tqdm hide the bar
-            self.bar = tqdm(total=n_inputs, unit="file", file=sys.stderr, ncols=cols or 100,
+            self.bar = tqdm.tqdm(total=n_inputs, unit="file", file=sys.stderr, ncols=cols or 100,
                             nrows=rows or 24)
 
     def _write(self, line: str) -> None:

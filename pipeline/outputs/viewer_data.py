@@ -8,11 +8,17 @@ full recording).
 from __future__ import annotations
 
 import math
+import warnings
 
+import lazy_loader as lazy
 import numpy as np
 
 from ..recording import Channel, SpeedSeries
 from .file_result import Trace
+
+# the colour map loads with the first spectrogram image: the pass jobs, which
+# import this module, draw none
+matplotlib = lazy.load("matplotlib")
 
 #: Above this many samples a channel is drawn as a min/max envelope.
 MAX_RAW_POINTS = 400_000
@@ -44,8 +50,6 @@ def envelope(t0_s: float, rate_hz: float, values: np.ndarray,
     decimation : int
         Raw samples per bin (1 when not decimated).
     """
-    import warnings
-
     v = np.asarray(values)
     n = v.size
     if n <= max_points:
@@ -103,8 +107,6 @@ def spectrogram_image(psd_db: np.ndarray, f_hz: np.ndarray, f_max_hz: float | No
     f_rows_hz : ndarray (n_f,)
         The frequencies of the image rows, ascending (row ``n_f - 1 - i`` is ``f_rows_hz[i]``).
     """
-    from matplotlib import colormaps
-
     p = np.asarray(psd_db)  # cut and pooled in its own precision, then widened
     f = np.asarray(f_hz, dtype=np.float64)
     if f_max_hz is not None:
@@ -120,7 +122,7 @@ def spectrogram_image(psd_db: np.ndarray, f_hz: np.ndarray, f_max_hz: float | No
     top = float(finite.max()) if finite.size else 0.0
     scaled = np.clip((p - (top - dynamic_range_db)) / dynamic_range_db, 0.0, 1.0)
     scaled = np.where(np.isfinite(scaled), scaled, 0.0)
-    lut = (colormaps["viridis"](np.linspace(0, 1, 256))[:, :3] * 255).astype(np.uint8)
+    lut = (matplotlib.colormaps["viridis"](np.linspace(0, 1, 256))[:, :3] * 255).astype(np.uint8)
     img = lut[np.round(scaled * 255).astype(np.intp)].transpose(1, 0, 2)[::-1]  # (n_f, n_t, 3)
     rep = min(math.ceil(min_aspect * img.shape[0] / max(img.shape[1], 1)),
               max(1, max_columns // max(img.shape[1], 1)))

@@ -25,6 +25,7 @@ import signal
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
+import lazy_loader as lazy
 import numpy as np
 
 from .. import __version__
@@ -43,6 +44,10 @@ from .track_table import (
     track_columns,
     write_track_tables,
 )
+
+# rerun loads only where a recording is written (not to resume, nor for a
+# Dask client that only collects)
+rerun_log = lazy.load("pipeline.outputs.rerun_log", suppress_warning=True)
 
 __all__ = ["OutputError", "finish_input", "finish_run", "prepare_out_dir", "resumed"]
 
@@ -92,12 +97,10 @@ def _write_rrd(path: Path, fr: FileResult, sweeps=None) -> None:
         Naming ``path`` with the system's reason (``No space left on device``,
         ``File too large``, ``Read-only file system``); no file is left behind.
     """
-    from .rerun_log import write_rrd  # rerun only where recordings are written
-
     try:
         with atomic_path(path) as stage:
             try:
-                write_rrd(stage, fr, sweeps)
+                rerun_log.write_rrd(stage, fr, sweeps)
             except RuntimeError as err:  # Rerun failing to open its sink
                 raise OutputError(path, str(err)) from None
             if not _rrd_complete(stage):

@@ -29,6 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..maps.projection import to_wgs84
 from ..recording import GnssSeries
 
 #: Spacing of the stations along a drive's path (m).
@@ -202,8 +203,6 @@ def _episodes(rng: np.random.Generator, count: int, length_s: float, t_end_s: fl
 def gnss_fixes(spec: LotSpec, drives: list[Drive], duration_s: float,
                rng: np.random.Generator) -> tuple[GnssSeries, dict]:
     """The antenna's fixes over the log, and what was done to them."""
-    from ..maps.projection import to_wgs84  # pyproj only where a lot is simulated
-
     t = np.arange(0.0, duration_s, 1.0 / spec.fix_rate_hz)
     x, y, fx, fy = drum_pose(spec, drives, t)
     ax = x - spec.antenna_forward_m * fx + spec.antenna_left_m * fy

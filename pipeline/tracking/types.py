@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.interpolate import CubicHermiteSpline
 
 #: Orders of the excitation tracked on every accelerometer.
 ORDERS = (0.5, 1.0, 1.5, 2.0, 2.5, 3.0)
@@ -61,8 +62,6 @@ class Excitation:
     def phase_spline(self):
         """The phase as a callable of time: cubic Hermite interpolation with
         ``omega`` as the derivative (build it once to evaluate it often)."""
-        from scipy.interpolate import CubicHermiteSpline
-
         return CubicHermiteSpline(self.t_s, self.theta_rad, self.omega_rad_s)
 
     def theta_at(self, t_s: np.ndarray) -> np.ndarray:
