@@ -123,52 +123,50 @@ def _run_dask(tasks, machine, address: str, input_file=None, map_options=None):
 EXIT_OK, EXIT_INPUT_FAILED, EXIT_WRITE_FAILED, EXIT_INTERRUPTED = 0, 1, 3, 130
 
 
-@contextlib.contextmanager
-def _sigint_deferred():
-    """Hold Ctrl-C while a set of files that belong together is written (an
-    input's ``.rrd`` and record; the end-of-run tables, summary and report); it
-    is delivered after the block."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    caught: list[int] = []
-    previous = signal.signal(signal.SIGINT, lambda signum, frame: caught.append(signum))
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGINT, previous)
-        if caught and callable(previous):
-            previous(signal.SIGINT, None)
+class _CtrlC:
+    """Ctrl-C for a run: raised where it lands, held while files that belong
+    together are written (:meth:`held`), and remembered (:attr:`seen`).
 
-
-class _Interrupt:
-    """Ctrl-C for the analysis of a run, raised where it lands and remembered.
-
-    Python prints and drops a ``KeyboardInterrupt`` that lands inside a
-    garbage-collection callback (a weak reference's, a ``__del__``), which an
-    analysis in this process meets often: the run would go on as if never
-    interrupted, with a traceback on stderr. Remembered, it stops the run at
-    the next finished input, and the dropped one is not printed.
+    Held, it is delivered after the block (an input's ``.rrd`` and record,
+    the end-of-run tables, summary and report are each whole). Remembered,
+    because Python prints and drops a ``KeyboardInterrupt`` that lands inside
+    a garbage-collection callback (a weak reference's, a ``__del__``), which
+    an analysis in this process meets often: the run would go on as if never
+    interrupted, with a traceback on stderr. The run stops at the next
+    finished input instead, and the dropped one is not printed.
     """
 
     def __init__(self) -> None:
         self.seen = False
+        self._held = 0
 
     def __call__(self, signum, frame) -> None:
         self.seen = True
-        raise KeyboardInterrupt
+        if not self._held:
+            raise KeyboardInterrupt
+
+    @contextlib.contextmanager
+    def held(self):
+        """Ctrl-C waits for the block, and is raised after it."""
+        self._held += 1
+        try:
+            yield
+        finally:
+            self._held -= 1
+        if self.seen and not self._held:
+            raise KeyboardInterrupt
 
 
 @contextlib.contextmanager
-def _sigint_remembered():
-    """:class:`_Interrupt` as the SIGINT handler for the block (main thread,
-    and only where Ctrl-C raises at all: a run started with SIGINT ignored
-    keeps ignoring it)."""
+def _ctrl_c():
+    """A :class:`_CtrlC` as the SIGINT handler for the block: in the main
+    thread, and only where Ctrl-C raises at all (a run started with SIGINT
+    ignored keeps ignoring it, and the handler, never called, holds nothing)."""
+    handler = _CtrlC()
     if (threading.current_thread() is not threading.main_thread()
             or signal.getsignal(signal.SIGINT) is not signal.default_int_handler):
-        yield None
+        yield handler
         return
-    handler = _Interrupt()
     previous = signal.signal(signal.SIGINT, handler)
     previous_hook = sys.unraisablehook
 
@@ -270,15 +268,16 @@ def _run_analyze(args, found: discovery.Inputs, quiet: bool) -> int:
     # one input and workers to spare: its .rrd is written beside its report
     spare_core = not scheduler and workers > 1 and len(todo) == 1
     say.start([Path(p).name for _, p in todo], n_resumed)
-    interrupted, write_error = _finish_inputs(results, records, say, out_dir, stems, options,
-                                              inputs, spare_core)
-    n_done = sum(1 for r in records.values() if r["entry"].get("status") == "read")
-    if write_error is not None:
-        # the end-of-run files are left as they were: each is whole, and
-        # --resume finishes the batch once the output folder takes files again
-        return _write_failed(write_error, n_done, len(inputs), quiet)
-    return _finish_run(out_dir, records, found, t_start, interrupted, say, n_resumed, n_done,
-                       quiet)
+    with _ctrl_c() as ctrl_c:
+        interrupted, write_error = _finish_inputs(results, records, say, out_dir, stems,
+                                                  options, inputs, spare_core, ctrl_c)
+        n_done = sum(1 for r in records.values() if r["entry"].get("status") == "read")
+        if write_error is not None:
+            # the end-of-run files are left as they were: each is whole, and
+            # --resume finishes the batch once the output folder takes files again
+            return _write_failed(write_error, n_done, len(inputs), quiet)
+        return _finish_run(out_dir, records, found, t_start, interrupted, say, n_resumed,
+                           n_done, quiet, ctrl_c)
 
 
 def _run_options(machine, input_file, map_options: dict) -> dict:
@@ -319,7 +318,7 @@ def _results(todo, machine, input_file, map_options: dict, workers: int, schedul
 
 
 def _finish_inputs(results, records: dict[int, dict], say, out_dir, stems: list[str],
-                   options: dict, inputs: list[str], spare_core: bool):
+                   options: dict, inputs: list[str], spare_core: bool, ctrl_c: _CtrlC):
     """Write each input's files and record as its result comes (into ``records``).
 
     Returns
@@ -333,26 +332,25 @@ def _finish_inputs(results, records: dict[int, dict], say, out_dir, stems: list[
     interrupted = False
     write_error = None
     try:
-        with _sigint_remembered() as ctrl_c:
-            for i, fr in results:
-                if ctrl_c is not None and ctrl_c.seen:  # raised where Python dropped it
-                    raise KeyboardInterrupt
-                try:
-                    # Ctrl-C waits for the input's files: its .rrd and record exist together
-                    with _sigint_deferred():
-                        # the writer loads here, with the first finished input
-                        records[i] = writer.finish_input(out_dir, fr, stems[i], options,
-                                                         rrd_beside=spare_core)
-                except outdir.OutputError as err:
-                    write_error = err  # a full disk fails every input after it: stop here
-                    break
-                n_passes += len(fr.passes)
-                say.finished(records[i]["entry"], Path(inputs[i]).name, n_passes)
-                # the next input is analysed, and the end-of-run files are written,
-                # without this one's analysis held (hundreds of MB for a long log)
-                del fr
-            if ctrl_c is not None and ctrl_c.seen:  # dropped during the last input
+        for i, fr in results:
+            if ctrl_c.seen:  # raised where Python dropped it
                 raise KeyboardInterrupt
+            try:
+                # Ctrl-C waits for the input's files: its .rrd and record exist together
+                with ctrl_c.held():
+                    # the writer loads here, with the first finished input
+                    records[i] = writer.finish_input(out_dir, fr, stems[i], options,
+                                                     rrd_beside=spare_core)
+            except outdir.OutputError as err:
+                write_error = err  # a full disk fails every input after it: stop here
+                break
+            n_passes += len(fr.passes)
+            say.finished(records[i]["entry"], Path(inputs[i]).name, n_passes)
+            # the next input is analysed, and the end-of-run files are written,
+            # without this one's analysis held (hundreds of MB for a long log)
+            del fr
+        if ctrl_c.seen:  # dropped during the last input
+            raise KeyboardInterrupt
     except KeyboardInterrupt:
         interrupted = True
     finally:
@@ -362,14 +360,15 @@ def _finish_inputs(results, records: dict[int, dict], say, out_dir, stems: list[
 
 
 def _finish_run(out_dir, records: dict[int, dict], found: discovery.Inputs, t_start: float,
-                interrupted: bool, say, n_resumed: int, n_done: int, quiet: bool) -> int:
+                interrupted: bool, say, n_resumed: int, n_done: int, quiet: bool,
+                ctrl_c: _CtrlC) -> int:
     """Write the end-of-run tables, summary and report; the exit code."""
     inputs = found.files
     ordered = [records[i] for i in sorted(records)] + [_skipped_record(p, why)
                                                        for p, why in found.skipped]
     not_run = [Path(p).name for i, p in enumerate(inputs) if i not in records]
     try:
-        with _sigint_deferred():
+        with ctrl_c.held():
             doc = writer.finish_run(out_dir, ordered, run_time_s=time.monotonic() - t_start,
                                     interrupted=interrupted, not_run=not_run)
     except outdir.OutputError as err:

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import os
 import pickle
+import signal
+import types
 
 import pytest
 
@@ -66,12 +69,6 @@ def test_ctrl_c_dropped_in_a_gc_callback_still_stops_the_run(tmp_path, capfd, mo
     """A KeyboardInterrupt that lands in a ``__del__`` is printed and dropped by
     Python; the run must still stop at the next input, report the interrupt,
     and print no traceback for it."""
-    import os
-    import signal
-    import types
-
-    from pipeline import batch
-
     written = []
 
     class Writer:
@@ -102,10 +99,34 @@ def test_ctrl_c_dropped_in_a_gc_callback_still_stops_the_run(tmp_path, capfd, mo
     # left a handler of its own)
     previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
-        interrupted, write_error = batch._finish_inputs(
-            results(), {}, Say(), tmp_path, ["a", "b", "c"], {}, ["a", "b", "c"], False)
+        with batch._ctrl_c() as ctrl_c:
+            interrupted, write_error = batch._finish_inputs(
+                results(), {}, Say(), tmp_path, ["a", "b", "c"], {}, ["a", "b", "c"], False,
+                ctrl_c)
     finally:
         signal.signal(signal.SIGINT, previous)
     assert interrupted and write_error is None
     assert written == ["a"]  # input 1 analysed but not written, input 2 never reached
     assert "Traceback" not in capfd.readouterr().err
+
+
+def test_ctrl_c_held_while_files_are_written():
+    """A Ctrl-C while an input's files are written lands after them: the block
+    runs to its end, then the run is interrupted; outside the block it raises
+    where it lands."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    steps = []
+    try:
+        with batch._ctrl_c() as ctrl_c:
+            with pytest.raises(KeyboardInterrupt):
+                with ctrl_c.held():
+                    os.kill(os.getpid(), signal.SIGINT)
+                    steps.append("rrd")
+                    steps.append("record")
+            assert steps == ["rrd", "record"] and ctrl_c.seen
+            with pytest.raises(KeyboardInterrupt):
+                os.kill(os.getpid(), signal.SIGINT)
+                steps.append("not reached")
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    assert steps == ["rrd", "record"]
