@@ -83,11 +83,13 @@ def _in_counter_order(log: BlockLog, keep: array, warn: Warn) -> array:
 def place_blocks(log: BlockLog, warn: Warn) -> tuple[Placement | None, float]:
     """The placement of a channel's usable blocks and its sample rate (Hz).
 
-    None (and NaN) when no block has a usable rate; a warning says why.
+    None (and NaN) when no block has a usable rate, or there is none; a
+    warning says why (at the first block's time, None without a block).
     """
     keep, rate = _good_blocks(log, warn)
     if not keep:
-        warn("no block with a usable sample rate: channel left out", log.t0_ns[0])
+        warn("no block with a usable sample rate: channel left out",
+             log.t0_ns[0] if len(log) else None)
         return None, float("nan")
     keep = _in_counter_order(log, keep, warn)
     return Placer(log, keep, rate, warn).run(), rate

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from pipeline.io.assemble import BlockLog, assemble_channel, clip_mask
@@ -261,6 +261,7 @@ def test_single_counter_glitch_placed_by_time(bad_seq):
         ["skip", "glitch", "step", "back", "dup", "seq", "reset", "short", "jitter",
          "jitter2", "half", "half1"])),
     max_size=12), counter=st.booleans())
+@example(n=2, faults=[(0, "skip"), (1, "skip")], counter=False)  # no block left at all
 def test_blocks_placed_in_step_as_one_by_one(n, faults, counter):
     # the placer takes the blocks that follow their predecessor exactly in one
     # step; on any mix of faults it must place every block where the
@@ -293,7 +294,20 @@ def test_blocks_placed_in_step_as_one_by_one(n, faults, counter):
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(placer.Placer, "place_in_step", lambda self, j: j)
         slow = placement.place_blocks(log, lambda m, t: slow_warns.append((m, t)))[0]
-    assert list(fast.blocks) == list(slow.blocks)
-    assert list(fast.index) == list(slow.index)
-    assert fast.clock_steps == slow.clock_steps and fast.conflicts == slow.conflicts
     assert got_warns == slow_warns
+    assert (fast is None) == (slow is None) == (len(log) == 0)  # every block skipped
+    if fast is not None:
+        assert list(fast.blocks) == list(slow.blocks)
+        assert list(fast.index) == list(slow.index)
+        assert fast.clock_steps == slow.clock_steps and fast.conflicts == slow.conflicts
+
+
+def test_a_channel_without_blocks_is_left_out_with_a_warning():
+    # reachable by a caller that does not check for blocks first: no placement,
+    # no rate, and a warning without a time (there is no block to take one from)
+    from pipeline.io import placement
+
+    warns = []
+    placed, rate = placement.place_blocks(BlockLog(), lambda m, t: warns.append((m, t)))
+    assert placed is None and np.isnan(rate)
+    assert warns == [("no block with a usable sample rate: channel left out", None)]
