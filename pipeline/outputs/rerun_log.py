@@ -42,6 +42,8 @@ from .rerun_response import pass_columns, response_plot_strips, response_series
 from .rerun_sink import _fd_dir, _PipeCopy
 from .rerun_track import log_track
 from .viewer_data import (
+    CHASSIS_HEIGHT_M,
+    DRUM_RADIUS_M,
     SERIES_BUCKETS_HZ,  # noqa: F401
     column_s,
     nice_factor,
@@ -268,8 +270,6 @@ def _log_animation(rec: rr.RecordingStream, fr: FileResult, views: list) -> None
 def _log_roller_labels(rec: rr.RecordingStream, style: dict, a_m: float, b_m: float) -> None:
     """The sketch's names at fixed places clear of the drawing and of each other
     (labels on the moving strips sit at their middles, on top of one another)."""
-    from .viewer_data import CHASSIS_HEIGHT_M, DRUM_RADIUS_M
-
     where = {"chassis": (0.5 * (a_m - b_m), CHASSIS_HEIGHT_M + 0.3),
              "mount": (a_m + 0.8, 0.5 * (2 * DRUM_RADIUS_M + CHASSIS_HEIGHT_M)),
              "tyre": (-b_m - 0.65, 0.5 * CHASSIS_HEIGHT_M),
