@@ -130,7 +130,6 @@ class _MachineParts:
     b: np.ndarray  # (6,) complex, the force's input column
     w0: np.ndarray  # (6,)
     direct: float
-    force_column: np.ndarray  # (3,): the real lower half of b, where k1 and c1 enter A
 
 
 def _parts(machine: Machine, cache: dict = {}) -> _MachineParts:  # noqa: B006 (the cache)
@@ -147,8 +146,7 @@ def _parts(machine: Machine, cache: dict = {}) -> _MachineParts:  # noqa: B006 (
     b[3:] = m_inv[:, 0]
     # drum = sensors[0] . qddot = row[0] F - row (K q + C qdot)
     row = sensor_matrix(machine)[0] @ m_inv
-    parts = _MachineParts(a0, b, np.concatenate([row @ k0, row @ c0]), float(row[0]),
-                          b[3:].real.copy())
+    parts = _MachineParts(a0, b, np.concatenate([row @ k0, row @ c0]), float(row[0]))
     if len(cache) >= _PARTS_KEPT:
         cache.clear()
     cache[machine] = parts
@@ -200,9 +198,11 @@ def drum_poles(machine: Machine, k1_n_per_m: float, c1_ns_per_m: float) -> DrumP
     """
     parts = _parts(machine)
     k1, c1 = float(k1_n_per_m), float(c1_ns_per_m)
+    # k1 and c1 enter A in columns 0 and 3, through the force's (real) input column
+    force = parts.b[3:].real
     a = parts.a0.copy()
-    a[3:, 0] -= k1 * parts.force_column
-    a[3:, 3] -= c1 * parts.force_column
+    a[3:, 0] -= k1 * force
+    a[3:, 3] -= c1 * force
     lam, vec = np.linalg.eig(a)
     lam_list = lam.tolist()
     tol = 1e-9 * max(abs(v) for v in lam_list)
