@@ -25,6 +25,9 @@ PASS_TOPIC = "/pass/event"
 #: Contract v2's optional eccentric phase pulse, and its CSV column.
 PHASE_TOPIC = "/vibrator/phase"
 PHASE_COLUMN = "phase_pulse"
+#: Contract v3's optional amplitude setting in force, and its CSV column.
+AMPLITUDE_TOPIC = "/vibrator/amplitude"
+AMPLITUDE_COLUMN = "m0r_kgm"
 ACCEL_CHANNELS = tuple(ACCEL_TOPICS.values())
 #: CSV column of each accelerometer channel (contract section 2).
 CSV_COLUMNS = {
@@ -151,6 +154,36 @@ class SpeedSeries:
 
 
 @dataclass(frozen=True)
+class AmplitudeSeries:
+    """The amplitude setting in force (contract v3 ``/vibrator/amplitude``, CSV
+    ``m0r_kgm``): each entry holds from its time until the next."""
+
+    t_s: np.ndarray  # float64, seconds from time zero, increasing
+    m0r_kgm: np.ndarray  # float64, the eccentric moment of the setting (kg m)
+
+    def at(self, t_s: np.ndarray | float) -> np.ndarray:
+        """The setting in force at ``t_s`` (kg m); NaN before the first entry.
+
+        Examples
+        --------
+        >>> a = AmplitudeSeries(np.array([0.0, 10.0]), np.array([2.0, 1.0]))
+        >>> a.at(np.array([-1.0, 0.0, 9.9, 10.0])).tolist()
+        [nan, 2.0, 2.0, 1.0]
+        """
+        t = np.asarray(t_s, float)
+        i = np.searchsorted(self.t_s, t, side="right") - 1
+        held = self.m0r_kgm[np.clip(i, 0, None)] if self.m0r_kgm.size else np.full(t.shape, np.nan)
+        return np.where(i >= 0, held, np.nan)
+
+    def window(self, t_start_s: float, t_end_s: float) -> AmplitudeSeries:
+        """The entries in force anywhere in ``[t_start_s, t_end_s)``: the one
+        holding at the start, then the changes inside."""
+        i0 = max(int(np.searchsorted(self.t_s, t_start_s, side="right")) - 1, 0)
+        i1 = int(np.searchsorted(self.t_s, t_end_s, side="left"))
+        return AmplitudeSeries(self.t_s[i0:i1], self.m0r_kgm[i0:i1])
+
+
+@dataclass(frozen=True)
 class PassMarker:
     """A ``/pass/event`` (or CSV ``pass`` column) boundary."""
 
@@ -238,6 +271,9 @@ class Recording:
     phase_pulse_t_s: np.ndarray | None = None
     #: GNSS fixes of the antenna (contract v2 ``/gnss/fix``); None without.
     gnss: GnssSeries | None = None
+    #: The amplitude setting in force (contract v3 ``/vibrator/amplitude``);
+    #: None when the log does not say.
+    amplitude: AmplitudeSeries | None = None
 
     @property
     def t_end_s(self) -> float:

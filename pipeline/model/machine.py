@@ -53,13 +53,23 @@ V2_KEYS = {
     "antenna_left_m": 0.0,
     "drum_width_m": math.nan,
     "drum_radius_m": math.nan,
+    # v3: the drum accelerometer's mounting resonance (bracket) and its Q, the
+    # logger's anti-alias low-pass (Butterworth) on the accelerometers
+    "drum_sensor_resonance_hz": math.nan,
+    "drum_sensor_q": math.nan,
+    "logger_lowpass_hz": math.nan,
+    "logger_lowpass_order": math.nan,
 }
+#: v3 keys holding a list: the eccentric moments of the amplitude settings and
+#: the phase pulse's reference angle at each (in the order of the moments).
+LIST_KEYS = ("m0r_settings_kgm", "phase_ref_rad_settings")
 #: v2 keys of the accelerometers' relative sensitivity uncertainty.
 SENSOR_TOL_KEYS = ("drum_gain_tol", "frame_gain_tol")
 #: Suffix of a declared standard uncertainty (``m1_kg_tol``).
 TOL_SUFFIX = "_tol"
 #: Every key a ``roller`` record or ``[machine]`` table may hold.
-KNOWN_KEYS = (("machine_id",) + tuple(CONTRACT_KEYS) + tuple(V2_KEYS) + SENSOR_TOL_KEYS
+KNOWN_KEYS = (("machine_id",) + tuple(CONTRACT_KEYS) + tuple(V2_KEYS) + LIST_KEYS
+              + SENSOR_TOL_KEYS
               + tuple(k + TOL_SUFFIX for k in (*CONTRACT_KEYS, *V2_KEYS)))
 
 
@@ -96,6 +106,15 @@ class Machine:
         Drum centre ahead of and left of the GNSS antenna (m); default 0.
     drum_width_m, drum_radius_m : float, optional
         The drum's footprint (m); NaN when not declared.
+    drum_sensor_resonance_hz, drum_sensor_q : float, optional
+        The drum accelerometer's mounting resonance (Hz) and quality factor;
+        NaN when not declared (v3).
+    logger_lowpass_hz, logger_lowpass_order : float, optional
+        The logger's anti-alias Butterworth low-pass on the accelerometers:
+        cut-off (Hz) and order; NaN when not declared (v3).
+    m0r_settings_kgm, phase_ref_rad_settings : tuple of float, optional
+        The eccentric moments of the amplitude settings (kg m) and the pulse's
+        reference angle at each (rad); empty when not declared (v3).
     tolerances : tuple of (str, float), optional
         Declared standard uncertainties, ``(key, value)`` with ``key`` a
         ``<key>_tol`` or sensor-gain key; see :mod:`pipeline.model.tolerances`
@@ -133,6 +152,12 @@ class Machine:
     antenna_left_m: float = 0.0
     drum_width_m: float = math.nan
     drum_radius_m: float = math.nan
+    drum_sensor_resonance_hz: float = math.nan
+    drum_sensor_q: float = math.nan
+    logger_lowpass_hz: float = math.nan
+    logger_lowpass_order: float = math.nan
+    m0r_settings_kgm: tuple[float, ...] = ()
+    phase_ref_rad_settings: tuple[float, ...] = ()
     tolerances: tuple[tuple[str, float], ...] = ()
     machine_id: str = ""
 
@@ -142,7 +167,7 @@ class Machine:
         self._check_v2(problems)
         ok = True
         for f in fields(self):
-            if f.name in ("machine_id", "tolerances") or f.name in V2_KEYS:
+            if f.name in ("machine_id", "tolerances", *LIST_KEYS) or f.name in V2_KEYS:
                 continue
             v = _collect(f.name, getattr(self, f.name), problems)
             if v is None:
@@ -169,7 +194,8 @@ class Machine:
             if v is None:
                 continue
             object.__setattr__(self, key, v)
-            if key.endswith(("_range_mps2", "_max", "_width_m", "_radius_m")) and v <= 0:
+            if key.endswith(("_range_mps2", "_max", "_width_m", "_radius_m", "_hz", "_q",
+                             "_order")) and v <= 0:
                 problems.append((key, v, "must be > 0"))
         tols = []
         for key, value in self.tolerances:
