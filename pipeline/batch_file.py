@@ -214,12 +214,14 @@ def _complete_tracks(passes, machine, told: _Warnings, source: str):
     """
     try:
         with numeric_warnings(told.noted(None), f"{source}: stiffness tracks"):
-            done = fit.complete_tracks([p.result for p in passes], machine,
-                                       [p.window.run_up is None and p.window.run_down is None
-                                        for p in passes])
+            done, file_notes = fit.complete_tracks(
+                [p.result for p in passes], machine,
+                [p.window.run_up is None and p.window.run_down is None for p in passes])
     except Exception as err:  # noqa: BLE001 - the tracks are not worth the file
         told.noted(None)(f"{source}: stiffness tracks failed: {type(err).__name__}: {err}")
         return passes
+    for text in file_notes:
+        told.noted(None)(text)
     tracked = [dataclasses.replace(p, result=r) for p, r in zip(passes, done, strict=True)]
     for before, after in zip(passes, tracked, strict=True):
         for w in after.result.warnings[len(before.result.warnings):]:

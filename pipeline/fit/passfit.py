@@ -10,15 +10,17 @@ from dataclasses import replace
 import numpy as np
 
 from pipeline.model import Machine, k1_for_omega_n3, natural_modes, omega_n3
+from pipeline.model.priors import widened_high
 from pipeline.model.tolerances import scale_tolerance
 from pipeline.spectral import find_peaks
 
 from .advice import operating_advice
+from .amplitude import PassSetting, setting_track_points
 from .columns import EXTRA_COLUMNS, empty_row, fill_budget, fill_ends
 from .contact import contact_message, judge_contact
 from .contactfit import fit_k1_contact, lifted_window
+from .pass_setting import settle_setting, sweep_fit
 from .readings import fitted_curve, k1_sdof_n_per_m, liftoff_warning, operating_point
-from .timefit import fit_k1
 from .track import basis_from_fit
 from .track_pass import attach_track
 from .track_points import track_points
@@ -112,6 +114,9 @@ class _Row:
         self.row = empty_row(recording.source, window)
         self.warnings: list[str] = []
         self.fit = None  # the sweep fit, once made: the track's basis
+        self.file_machine = recording.machine
+        self.machine = recording.machine  # the pass's own (setting, vibrating mass)
+        self.setting: PassSetting | None = None
 
     def warn(self, text: str) -> None:
         self.warnings.append(f"{self.source}: pass {self.window.index}: {text}")
@@ -124,7 +129,7 @@ class _Row:
             for key in ("omega_n1_rad_s", "omega_n2_rad_s", "omega_n3_rad_s", "c1_ns_per_m"):
                 self.row[key] = math.nan  # nothing derived from a fit that claims nothing
         return PassResult(self.source, int(self.window.index), status, message, self.row,
-                          fitted, tuple(self.warnings))
+                          fitted, tuple(self.warnings), machine=self.machine)
 
 
 def _prepare(r: _Row, recording, window, quality, excitation, chassis, indicators):
@@ -173,22 +178,26 @@ def fit_pass(recording, window, quality, excitation, orders, chassis, indicators
     PassResult
     """
     r = _Row(recording, window)
-    result = _fit_pass(r, recording, window, quality, excitation, chassis, indicators, curves)
-    return _tracked(result, r, recording.machine, window, orders, excitation, indicators)
+    pts = track_points(orders, excitation, window.steady, indicators)
+    result = _fit_pass(r, recording, window, quality, excitation, chassis, indicators, curves,
+                       pts)
+    return _tracked(result, r, pts)
 
 
-def _tracked(result: PassResult, r: _Row, machine, window, orders, excitation,
-             indicators) -> PassResult:
+def _tracked(result: PassResult, r: _Row, pts) -> PassResult:
     """The result with its stiffness track on its own sweep fit, or holding the
     track's points for the file's other passes to supply ``c1`` and the scale
     (:func:`.track_file.complete_tracks`)."""
+    machine = r.machine
     if machine is None or result.status in ("bad_data", "incomplete"):
         return result
-    pts = track_points(orders, excitation, window.steady, indicators)
+    if r.setting is not None:
+        pts = setting_track_points(pts, r.setting, r.file_machine)
     if pts is None or not pts.usable.any():
         return result
     basis = basis_from_fit(r.fit)
-    if result.status != "ok" or basis is None:
+    if result.status != "ok" or basis is None or pts.phase_absolute:
+        # (a pulse track waits for the delay the file's sweeps measure)
         # a sweep the model does not reproduce (soil varying, the drum in the
         # air) biases its scale: the file's sound passes supply it, and this
         # pass's c1 stands with a wider uncertainty (.track_file)
@@ -197,8 +206,10 @@ def _tracked(result: PassResult, r: _Row, machine, window, orders, excitation,
 
 
 def _fit_pass(r: _Row, recording, window, quality, excitation, chassis, indicators,
-              curves) -> PassResult:
+              curves, pts) -> PassResult:
     machine = recording.machine
+    if machine is not None:
+        settle_setting(r, recording, window, pts)
     op = _prepare(r, recording, window, quality, excitation, chassis, indicators)
     if window.incomplete:
         return r.done("incomplete", f"the log ends inside the pass (at t={window.t_end_s:.3f} s, "
@@ -233,7 +244,7 @@ def _segments(window, drum_only: bool):
 
 def _fit_and_judge(r: _Row, recording, window, excitation, indicators, arrays, op,
                    omega_peak) -> PassResult:
-    machine = recording.machine
+    machine = r.machine
     t, acc, valid, theta, omega, domega = arrays
     drum_only = bool(getattr(excitation, "drum_referenced", False))
     segments, names = _segments(window, drum_only)
@@ -267,10 +278,13 @@ def _fit_and_judge(r: _Row, recording, window, excitation, indicators, arrays, o
         # run-up's and run-down's opposite shifts, under a broad prior
         lag_std = UNKNOWN_LAG_STD_S
     scale_std = scale_tolerance(machine)
-    fit = fit_k1(machine, t, acc, valid, theta, omega, domega, segments, k1_init,
-                 lag_std_s=lag_std,
-                 omega_std_rad_s=np.interp(t, excitation.t_s, excitation.omega_std_rad_s),
-                 phase_from_drum=drum_only, scale_std=scale_std, segment_names=names)
+    fit, unexplained = sweep_fit(r, (t, acc, valid, theta, omega, domega, segments, k1_init), {
+        "lag_std_s": lag_std, "phase_from_drum": drum_only, "scale_std": scale_std,
+        "omega_std_rad_s": np.interp(t, excitation.t_s, excitation.omega_std_rad_s),
+        "segment_names": names})
+    machine = r.machine
+    if unexplained:
+        return r.done("model_misfit", unexplained)
     if fit is None:
         return r.done("loss_of_contact", lost_msg) if lost_msg else r.done(
             "not_identifiable", "too few usable samples in the run-up and run-down")
@@ -308,6 +322,8 @@ def _status_after_fit(r: _Row, machine, fit, t, omega, segments, drum_only, op, 
     fill_ends(r.row, fit)
     if verdict.interval is not None:
         k, lo, hi = verdict.interval
+        # the mass that vibrates with the drum only adds to m1 (model.priors)
+        hi = widened_high(k, hi, machine)
         r.row.update(k1_n_per_m=k, k1_low_n_per_m=lo, k1_high_n_per_m=hi,
                      k1_evidence="sweep" if verdict.status == "ok" else "")
     if verdict.status not in ("ok", "model_misfit") or verdict.interval is None:
@@ -339,7 +355,8 @@ def _contact_k1(r: _Row, machine, arrays, indicators, fit) -> None:
         r.warn("the unilateral-contact model does not determine k1 through the contact loss")
         return
     r.row.update(k1_contact_n_per_m=cf.k1_n_per_m, k1_contact_low_n_per_m=cf.k1_low_n_per_m,
-                 k1_contact_high_n_per_m=cf.k1_high_n_per_m)
+                 k1_contact_high_n_per_m=widened_high(cf.k1_n_per_m, cf.k1_high_n_per_m,
+                                                      machine))
 
 
 def _not_crossed(omega_max: float, wn3: float) -> str:

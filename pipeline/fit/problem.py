@@ -89,12 +89,19 @@ class EnvelopeProblem:
     scale_std, lag_std_s : float
         Prior 1-sigma of ``log_scale`` and of the time-base correction (s);
         0 fixes the parameter (scale 1, no correction).
+    force_factors : dict, optional
+        Per segment name, the eccentric moment in force over the machine
+        file's (an amplitude setting changed inside the pass); 1 for the rest.
+        The drum's response is linear in ``m0r``, so it scales the segment's
+        simulated envelope.
     """
 
     def __init__(self, machine: Machine, meas, valid, theta, omega, domega,
                  segs: list[Segment], rate_hz: float, sigma_s: float,
-                 scale_std: float, lag_std_s: float) -> None:
+                 scale_std: float, lag_std_s: float,
+                 force_factors: dict[str, float] | None = None) -> None:
         self.machine = machine
+        self.force_factors = [float((force_factors or {}).get(s.name, 1.0)) for s in segs]
         self.meas, self.valid = meas, valid
         self.segs = segs
         self.dt = 1.0 / rate_hz
@@ -191,6 +198,8 @@ class EnvelopeProblem:
             force = self._force[fkey]
         z = self.env[j].magnitude(simulate_drum_accel(m, k1, c1, th, w, dw, self.dt,
                                                       self._poles(m, k1, c1), force))
+        if self.force_factors[j] != 1.0:
+            z = z * self.force_factors[j]
         if plain:
             if len(self._env_cache) > 32:
                 self._env_cache.clear()

@@ -74,6 +74,7 @@ def fit_k1(
     phase_from_drum: bool = False,
     scale_std: float | None = None,
     segment_names: tuple[str, ...] | None = None,
+    force_factors: dict[str, float] | None = None,
 ) -> K1Fit | None:
     """Fit ``k1``, ``c1``, the amplitude scale (and a time-base correction) to
     the drum envelope, with the interval and the model-adequacy figures.
@@ -109,6 +110,9 @@ def fit_k1(
         ``drum_gain`` and ``m0r_kgm`` tolerances; 0 fixes the scale at 1.
     segment_names : tuple of str, optional
         Names of ``segments`` (``up``, ``down``) for the per-end fits.
+    force_factors : dict, optional
+        Per segment name, the eccentric moment in force over ``machine.m0r_kgm``
+        (an amplitude setting changed inside the pass).
 
     Returns
     -------
@@ -141,7 +145,7 @@ def fit_k1(
         return None
     prob = EnvelopeProblem(machine, meas, valid, theta, omega,
                            np.asarray(domega_rad_s2, float), segs, rate, sigma_s,
-                           scale_std, lag_std_s)
+                           scale_std, lag_std_s, force_factors)
     best = _grid_start(prob, local, broad)
     if best is None:
         return None

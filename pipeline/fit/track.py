@@ -44,6 +44,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from pipeline.model import drum_dynamic_stiffness
+from pipeline.model.priors import pulse_delay_prior, widened_high
 from pipeline.model.tolerances import LOG, perturbed_value, tolerance_kind
 
 from .adequacy import MODEL_FLOOR
@@ -88,7 +89,12 @@ class TrackBasis:
     """What a track takes from a sweep fit: ``c1``, the amplitude scale, their
     covariance in logs, their shifts under each machine tolerance, and a
     reference ``k1`` that says on which side of resonance the pass operates.
-    ``source`` says where it came from (``sweep``, ``file`` or ``prior``)."""
+    ``source`` says where it came from (``sweep``, ``file`` or ``prior``).
+    ``pulse_delay_s`` and its 1-sigma: the phase pulse's delay still to take
+    off the pulse evidence (beyond the machine file's ``phase_pulse_delay_s``,
+    which the tracker took off), as the recording's sweeps measured it
+    (:mod:`.pulse_delay`); NaN: the prior of
+    :func:`pipeline.model.priors.pulse_delay_prior`."""
 
     c1_ns_per_m: float
     scale: float
@@ -96,6 +102,15 @@ class TrackBasis:
     k1_ref_n_per_m: float
     source: str
     machine_shift: dict = field(default_factory=dict)
+    pulse_delay_s: float = float("nan")
+    pulse_delay_std_s: float = float("nan")
+
+    def delay(self, machine) -> tuple[float, float]:
+        """The pulse delay to take off (s) and its 1-sigma (s)."""
+        if np.isfinite(self.pulse_delay_s):
+            return float(self.pulse_delay_s), float(self.pulse_delay_std_s)
+        prior, sd = pulse_delay_prior(machine)
+        return prior - float(machine.phase_pulse_delay_s), sd
 
 
 def basis_from_fit(fit) -> TrackBasis | None:
@@ -123,7 +138,12 @@ def _solve(machine, omega, x1, scale, c1, branch, pulse: bool):
 
 
 def _log_k1(machine, pts, x1, basis, branch, pulse, omega=None, scale=None, c1=None):
-    k, c = _solve(machine, pts.omega_rad_s if omega is None else omega, x1,
+    omega = pts.omega_rad_s if omega is None else omega
+    if pulse:
+        # a pulse stamped late by d puts the tracked phase omega d behind the
+        # shaft's: the measured phasor leads the true one by exp(i omega d)
+        x1 = x1 * np.exp(-1j * omega * basis.delay(machine)[0])
+    k, c = _solve(machine, omega, x1,
                   basis.scale if scale is None else scale,
                   basis.c1_ns_per_m if c1 is None else c1, branch, pulse)
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -170,7 +190,7 @@ def _variances(machine, pts, basis, branch, pulse, base):
         timing = g_phase**2 * np.nan_to_num(pts.phase_std_rad) ** 2
         # the reference angle and the delay are the same for every point
         declared = g_phase**2 * (machine.tolerance("phase_ref_rad") ** 2
-                                 + (w * machine.tolerance("phase_pulse_delay_s")) ** 2)
+                                 + (w * basis.delay(machine)[1]) ** 2)
         g_c1 = np.zeros_like(base)  # measured at the point, not taken from the sweep
     else:
         noise = g_amp**2 * rel_noise**2
@@ -188,8 +208,8 @@ def _variances(machine, pts, basis, branch, pulse, base):
 def track_k1(machine, pts: TrackPoints, basis: TrackBasis) -> np.ndarray:
     """``k1`` at each point (N/m, NaN where none), without its interval."""
     pulse = bool(pts.phase_absolute)
-    k, _ = _solve(machine, pts.omega_rad_s, pts.x1_m, basis.scale, basis.c1_ns_per_m,
-                  _branch(machine, pts, basis), pulse)
+    lk, _ = _log_k1(machine, pts, pts.x1_m, basis, _branch(machine, pts, basis), pulse)
+    k = np.exp(lk)
     return np.where(pts.usable & ~pts.lifted & (k > 0), k, np.nan)
 
 
@@ -228,7 +248,7 @@ def stiffness_track(machine, pts: TrackPoints, basis: TrackBasis) -> StiffnessTr
     return StiffnessTrack(
         t_s=pts.t_s, k1_n_per_m=k1,
         k1_low_n_per_m=np.where(ok, np.exp(base - Z95 * sd), nan),
-        k1_high_n_per_m=np.where(ok, np.exp(base + Z95 * sd), nan),
+        k1_high_n_per_m=np.where(ok, widened_high(k1, np.exp(base + Z95 * sd), machine), nan),
         c1_ns_per_m=np.where(ok, c1, nan), omega_rad_s=pts.omega_rad_s,
         evidence="pulse" if pulse else "amplitude", flag=flag,
         resolution_s=pts.resolution_s, k1_rel_std_pass=np.where(ok, sd_pass, nan),

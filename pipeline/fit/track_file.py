@@ -13,11 +13,13 @@ and the pass's own track, with the spread of ``zeta`` (at least
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
 from pipeline.model.tolerances import scale_tolerance
 
+from .pulse_delay import pass_delay, recording_delay
 from .track import TrackBasis, track_k1
 from .track_pass import attach_track
 
@@ -61,15 +63,16 @@ def file_basis(results, machine) -> tuple[float, float, float, float, str, dict]
     return float(np.exp(np.median(log_s))), var_s, zeta, var_z, "file", shift
 
 
-def _basis_for(machine, pts, fb) -> TrackBasis:
+def _basis_for(machine, pts, fb, delay=None) -> TrackBasis:
     """Iterate ``c1 = 2 zeta sqrt(k1 m1)`` with the pass's own track (twice is
     enough: ``k1`` above resonance hardly depends on ``c1``)."""
     scale, var_s, zeta, var_z, source, shift = fb
     cov = np.diag([var_z, var_s])
     k1_ref = 0.0  # above resonance, where rollers operate, until the track says
     c1 = 0.0
+    d, d_sd = (math.nan, math.nan) if delay is None else (delay.delay_s, delay.std_s)
     for _ in range(2):
-        b = TrackBasis(c1, scale, cov, k1_ref, source, shift)
+        b = TrackBasis(c1, scale, cov, k1_ref, source, shift, d, d_sd)
         with np.errstate(invalid="ignore"):
             ks = track_k1(machine, pts, b)
         ks = ks[np.isfinite(ks)]
@@ -77,7 +80,7 @@ def _basis_for(machine, pts, fb) -> TrackBasis:
             break
         k = float(np.median(ks))
         k1_ref, c1 = float(k), 2.0 * zeta * math.sqrt(float(k) * machine.m1_kg)
-    return TrackBasis(c1, scale, cov, k1_ref, source, shift)
+    return TrackBasis(c1, scale, cov, k1_ref, source, shift, d, d_sd)
 
 
 def _with_own(own: TrackBasis, fb) -> TrackBasis:
@@ -92,9 +95,30 @@ def _with_own(own: TrackBasis, fb) -> TrackBasis:
                       source, shift)
 
 
-def complete_tracks(results, machine, no_sweep) -> list:
+def _file_delay(results, machine):
+    """The pulse delay the file's sound sweep passes measure (:mod:`.pulse_delay`),
+    or None (no such pass: the prior stands)."""
+    per_pass = []
+    for r in results:
+        pts, own = r.track_points, r.track_basis
+        if r.status == "ok" and pts is not None and pts.phase_absolute and own is not None \
+                and own.source == "sweep":
+            per_pass.append(pass_delay(r.machine or machine, pts, own))
+    return recording_delay(per_pass)
+
+
+def _delay_warning(delay, source: str) -> str:
+    return (f"{source}: the phase pulse lags the model's force phase by "
+            f"{1e3 * delay.delay_s:.2f} +- {1e3 * delay.std_s:.2f} ms (from the steady parts of "
+            f"{delay.n_passes} sweep pass(es)); taken off the pulse evidence of every pass. A "
+            "pulse delay, the drum sensor's phase response and a soil damping other than "
+            "viscous are not separable from these data: the figure holds them together")
+
+
+def complete_tracks(results, machine, no_sweep) -> tuple[list, list[str]]:
     """Every pass result with a track: those still holding ``track_points``
-    get one on the file's basis (:func:`file_basis`).
+    get one on the file's basis (:func:`file_basis`); with the phase pulse, on
+    the pulse delay the file's sweeps measure. Also the file's warnings.
 
     Parameters
     ----------
@@ -103,14 +127,30 @@ def complete_tracks(results, machine, no_sweep) -> list:
     machine : pipeline.model.Machine or None
     no_sweep : list of bool
         Per pass: the pass has neither run-up nor run-down.
+
+    Returns
+    -------
+    (list of PassResult, list of str)
     """
     todo = [i for i, r in enumerate(results) if r.track_points is not None]
     if not todo or machine is None:
-        return list(results)
+        return list(results), []
     fb = file_basis(results, machine)
+    delay = _file_delay(results, machine)
+    told = [] if delay is None else [_delay_warning(delay, results[0].source)]
     out = list(results)
     for i in todo:
-        pts, own = results[i].track_points, results[i].track_basis
-        basis = _with_own(own, fb) if own is not None else _basis_for(machine, pts, fb)
-        out[i] = attach_track(results[i], machine, pts, basis, no_sweep[i])
-    return out
+        r = results[i]
+        pts, own = r.track_points, r.track_basis
+        # the pass's own machine: its amplitude setting
+        m = r.machine or machine
+        if r.status == "ok" and own is not None and own.source == "sweep":
+            basis = own  # a sound sweep pass, held back for the file's pulse delay
+        elif own is not None:
+            basis = _with_own(own, fb)
+        else:
+            basis = _basis_for(m, pts, fb, delay)
+        if delay is not None and pts.phase_absolute:
+            basis = replace(basis, pulse_delay_s=delay.delay_s, pulse_delay_std_s=delay.std_s)
+        out[i] = attach_track(r, m, pts, basis, no_sweep[i])
+    return out, told

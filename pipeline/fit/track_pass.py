@@ -10,6 +10,7 @@ from dataclasses import replace
 import numpy as np
 
 from pipeline.model import natural_modes
+from pipeline.model.priors import widened_high
 
 from .columns import TRACK_COLUMNS
 from .track import TRACK_STEP_S, Z95, TrackBasis, stiffness_track
@@ -96,6 +97,7 @@ def _pulse_status(row, machine, track, head, warnings) -> tuple[str, str]:
     if got is None:
         return "not_identifiable", "no sweep, and too few steady points for the phase pulse"
     k, lo, hi, sd = got
+    hi = widened_high(k, hi, machine)  # the vibrating mass only adds to m1
     if sd > MAX_K1_REL_STD * 2:
         return "not_identifiable", (f"no sweep; the phase pulse determines k1 only to "
                                     f"+-{100 * Z95 * sd:.1f} %")

@@ -101,6 +101,9 @@ class PassResult:
     #: file's other passes must supply the basis); None once used.
     track_basis: object | None = None
     track_points: object | None = None
+    #: The machine the pass was analysed with: the machine file with the
+    #: pass's amplitude setting and the vibrating mass (``pipeline.fit.amplitude``).
+    machine: object | None = None
 
 
 @dataclass(frozen=True)

@@ -40,6 +40,13 @@ COLUMNS: tuple[Column, ...] = (
     # -- v2 columns every version keeps, and the pass's absolute time -------------
     Column("warnings", "", "what bears on the pass's k1 even when it is ok", "str"),
     Column("k1_evidence", "", "what k1 stands on: sweep, pulse or empty", "str"),
+    # -- v3 columns every version keeps --------------------------------------------
+    Column("m0r_kgm", "kg m", "the eccentric moment of the amplitude setting the pass ran at "
+           "(before the change, for a pass whose setting changed inside it)"),
+    Column("m0r_evidence", "", "where m0r_kgm comes from: logged (the log's amplitude "
+           "topic or column), inferred (the declared setting the drum's amplitude scale "
+           "says) or machine_file (the only moment declared); empty where it could not be "
+           "inferred (no sweep)", "str"),
     Column("t_start_utc", "", "start of the pass window as UTC time; empty when the log's "
            "clock is not absolute (a CSV export timed from its start)", "datetime64[us, UTC]"),
     Column("t_end_utc", "", "end of the pass window as UTC time; empty as t_start_utc",

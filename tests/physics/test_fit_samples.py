@@ -41,8 +41,8 @@ def analysed(tmp_path_factory):
                              curves)
             rows.append((w, r))
         # the file-level stage: stiffness tracks (and pulse k1) on the file's sweeps
-        done = fit.complete_tracks([r for _, r in rows], rec.machine,
-                                   [w.run_up is None and w.run_down is None for w, _ in rows])
+        done, _ = fit.complete_tracks([r for _, r in rows], rec.machine,
+                                      [w.run_up is None and w.run_down is None for w, _ in rows])
         results[path.stem] = (truth, [(w, r) for (w, _), r in zip(rows, done, strict=True)])
     return results
 
