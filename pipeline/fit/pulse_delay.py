@@ -27,6 +27,8 @@ import numpy as np
 
 from pipeline.model import drum_dynamic_stiffness
 
+from .adequacy import MODEL_FLOOR
+
 #: Least usable points of a pass for its delay.
 MIN_POINTS = 10
 #: Relative step of the sensitivities to ``c1`` and the scale.
@@ -80,9 +82,12 @@ def pass_delay(machine, pts, basis) -> PulseDelay | None:
         dd = _point_delays(machine, pts, basis, c, sc)[ok]
         g.append((float(np.nanmedian(dd)) - mid) / FD)
     g = np.array(g)
-    var = mad**2 / n_eff + float(g @ np.asarray(basis.cov, float) @ g)
+    w_op = float(np.median(pts.omega_rad_s[ok]))
+    # the model floor in phase (as in amplitude, MODEL_FLOOR) is the same at
+    # every point: not averaged away
+    var = mad**2 / n_eff + float(g @ np.asarray(basis.cov, float) @ g) + (MODEL_FLOOR / w_op) ** 2
     if np.isfinite(pts.phase_std_rad):
-        var += (float(pts.phase_std_rad) / float(np.median(pts.omega_rad_s[ok]))) ** 2 / n_eff
+        var += (float(pts.phase_std_rad) / w_op) ** 2 / n_eff
     return PulseDelay(mid, math.sqrt(var), 1)
 
 

@@ -109,7 +109,7 @@ def _file_delay(results, machine):
 
 def _delay_warning(delay, source: str) -> str:
     return (f"{source}: the phase pulse lags the model's force phase by "
-            f"{1e3 * delay.delay_s:.2f} +- {1e3 * delay.std_s:.2f} ms (from the steady parts of "
+            f"{1e3 * delay.delay_s:.3f} +- {1e3 * delay.std_s:.3f} ms (from the steady parts of "
             f"{delay.n_passes} sweep pass(es)); taken off the pulse evidence of every pass. A "
             "pulse delay, the drum sensor's phase response and a soil damping other than "
             "viscous are not separable from these data: the figure holds them together")
