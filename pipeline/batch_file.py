@@ -324,6 +324,8 @@ def _file_analysed(path: str, rec: Recording, traces, windows, readings, spectra
     told = _Warnings(rec)
     for w in notes:
         told.noted(None)(w)
+    if not windows:
+        told.noted(None)(_no_pass_note(rec))
     machine = _machine_mapping(rec.machine)
     drawing = {"columns": pass_view.overlay_columns([s for s, _, _ in spectra if s is not None]),
                "machine": machine, "samples": response_envelopes.drum_samples(
@@ -346,6 +348,21 @@ def _file_analysed(path: str, rec: Recording, traces, windows, readings, spectra
         compaction=compaction, processing=tuple(rec.processing), lot_map=lot_map,
         views=tuple(views),
     )
+
+
+#: The shortest log that can hold a pass (s): a run-up and a run-down of a
+#: second or more each around a few seconds of steady operation.
+MIN_PASS_LOG_S = 10.0
+
+
+def _no_pass_note(rec) -> str:
+    """Why a read log has no pass, in words."""
+    dur = float(rec.t_end_s)
+    if dur < MIN_PASS_LOG_S:
+        return (f"{rec.source}: only {dur:.2f} s of data: too short to hold a pass (a run-up, "
+                f"steady operation and a run-down need {MIN_PASS_LOG_S:.0f} s or more); no k1")
+    return (f"{rec.source}: no pass found in {dur:.1f} s of data: no pass markers, and neither "
+            "the speed pickup nor the drum's vibration shows the vibrator running")
 
 
 def _finite(v: float) -> float | None:

@@ -54,8 +54,11 @@ def rms_envelope(channel: Channel) -> tuple[np.ndarray, np.ndarray]:
         cnt[b0:b0 + (c1 - c0) // n_blk] = ok.reshape(-1, n_blk).sum(axis=1)
     k = max(1, int(round(SMOOTH_S / BLOCK_S)))
     kern = np.ones(k)
-    s = np.convolve(ssq, kern, mode="same")
-    c = np.convolve(cnt, kern, mode="same")
+    # "same" centring with the blocks' own length, also for a record shorter
+    # than the smoothing window (numpy's "same" would return the window's)
+    lo = (k - 1) // 2
+    s = np.convolve(ssq, kern, mode="full")[lo:lo + n_blocks]
+    c = np.convolve(cnt, kern, mode="full")[lo:lo + n_blocks]
     with np.errstate(invalid="ignore", divide="ignore"):
         rms = np.sqrt(s / c)
     rms[c == 0] = np.nan
