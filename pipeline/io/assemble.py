@@ -8,8 +8,9 @@ are copied onto the grid and masked:
 - gaps are ``FLAG_DROPPED`` (NaN);
 - NaN samples are ``FLAG_NAN``; infinite ones ``FLAG_ABSURD``, as
   :mod:`.limits` later masks every value beyond the sensor's reach;
-- runs of 3 or more samples at the channel's extreme value (its rail) are
-  ``FLAG_CLIPPED``;
+- samples at the channel's extreme value (its rail) are ``FLAG_CLIPPED`` when
+  they form runs of 3 or more, or, however short each flat top, when the rail
+  is met at 20 or more cycle peaks (:mod:`.clip`);
 - blocks two publishers of the topic sent with the same counter and time but
   different samples are ``FLAG_CONFLICT``: the data cannot tell which reading
   is the sensor's, so neither is used.
@@ -140,8 +141,11 @@ def assemble_channel(name: str, log: BlockLog, warn: Warn) -> Assembled | None:
         for s, e in clip:
             flags[s:e] |= FLAG_CLIPPED
         hit = sorted({float(values[s]) for s, _ in clip})
+        span = (f"from {iso_time(at(clip[0][0]), 0.0)} to {iso_time(at(clip[-1][1] - 1), 0.0)}"
+                f", {len(clip)} flat top(s) of {min(e - s for s, e in clip)} to "
+                f"{max(e - s for s, e in clip)} sample(s)")
         warn(f"{sum(e - s for s, e in clip)} sample(s) clipped at the rail "
-             f"({', '.join(f'{r:g}' for r in hit)} m/s^2) masked", at(clip[0][0]))
+             f"({', '.join(f'{r:g}' for r in hit)} m/s^2) masked, {span}", at(clip[0][0]))
     return Assembled(name, origin, rate, values, flags, log.sensor,
                      tuple(placed.clock_steps), placed.anchor, placed.nominal,
                      placed.seq_range)

@@ -1,11 +1,18 @@
-"""How good the data inside one pass window are."""
+"""How good the data inside one pass window are.
+
+Clipping is judged here per pass as well as per file (:mod:`pipeline.io.clip`):
+a sensor's rail may be met in some passes only, and the declared sensor range
+(``drum_range_mps2``, ``frame_range_mps2``) is known once the machine is.
+"""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, replace
 
 import numpy as np
 
+from ..io.clip import find_clipping, runs
 from ..recording import (
     ACCEL_CHANNELS,
     FLAG_ABSURD,
@@ -77,6 +84,9 @@ class PassQuality:
     drum_only : bool
         Both frame channels missing or unusable.
     notes : tuple of str
+    warnings : tuple of str
+        What bears on the pass's ``k1`` (samples newly found clipped), each
+        naming the channel and the time.
     """
 
     pass_index: int
@@ -89,6 +99,7 @@ class PassQuality:
     reduced: bool
     drum_only: bool
     notes: tuple[str, ...] = ()
+    warnings: tuple[str, ...] = ()
 
     def channel(self, name: str) -> ChannelQuality | None:
         for c in self.channels:
@@ -160,8 +171,12 @@ def pass_quality(recording: Recording, window: PassWindow) -> PassQuality:
     20 % invalid (truncation not counted) or more than 5 % clipped. A missing or
     more than 20 % invalid frame channel makes the pass ``reduced`` (both:
     ``drum_only``), never bad_data.
+
+    First flags the window's clipped samples in ``recording``
+    (:func:`flag_pass_clipping`), so that every later stage leaves them out.
     """
     t0, t1 = window.t_start_s, window.t_end_s
+    clip_warnings = flag_pass_clipping(recording, window)
     chans = tuple(channel_quality(recording.channels[name], t0, t1)
                   for name in ACCEL_CHANNELS if name in recording.channels)
     missing = tuple(name for name in ACCEL_CHANNELS if name not in recording.channels)
@@ -187,7 +202,7 @@ def pass_quality(recording: Recording, window: PassWindow) -> PassQuality:
                            f"{_causes(recording.channels[DRUM], t0, t1)} {where}{run}")
         if drum.clipped_frac > MAX_DRUM_CLIPPED_FRAC:
             reasons.append(f"{DRUM}: {100 * drum.clipped_frac:.1f} % of samples clipped "
-                           f"{where}{run}")
+                           f"(at the sensor's rail) {where}{run}")
     unusable = list(c for c in FRAME_CHANNELS if c in missing)
     for c in unusable:
         notes.append(f"{c}: channel missing; chassis motion from the remaining sensors")
@@ -205,7 +220,64 @@ def pass_quality(recording: Recording, window: PassWindow) -> PassQuality:
                      f"{where}")
     return PassQuality(window.index, chans, missing, cov, gap, bool(reasons),
                        "; ".join(reasons), bool(unusable), len(unusable) == len(FRAME_CHANNELS),
-                       tuple(notes))
+                       tuple(notes), clip_warnings)
+
+
+def _range_of(machine, name: str) -> float:
+    """The declared range of the channel's sensor (m/s^2), NaN when none."""
+    key = "drum_range_mps2" if name == DRUM else "frame_range_mps2"
+    try:
+        v = float(getattr(machine, key, math.nan))
+    except (TypeError, ValueError):
+        return math.nan
+    return v if math.isfinite(v) and v > 0 else math.nan
+
+
+def flag_pass_clipping(recording: Recording, window: PassWindow) -> tuple[str, ...]:
+    """Flag ``FLAG_CLIPPED`` on the accelerometer samples of the pass window
+    that sit at their sensor's rail, however short each flat top
+    (:func:`pipeline.io.clip.find_clipping`); the good samples beside stay.
+
+    A channel whose flags cannot be written (compacted, a file's buffer) is
+    replaced in ``recording.channels`` by a copy with writable flags.
+
+    Returns
+    -------
+    tuple of str
+        One warning per channel with newly flagged samples: the count, the
+        rail values, the flat tops' lengths and the time span.
+    """
+    out = []
+    for name in ACCEL_CHANNELS:
+        ch = recording.channels.get(name)
+        if ch is None:
+            continue
+        i0, i1 = ch.index_of(window.t_start_s), ch.index_of(window.t_end_s)
+        f = ch.flags[i0:i1]
+        rng = _range_of(recording.machine, name)
+        mask, rails = find_clipping(ch.values[i0:i1], (f & ~FLAG_CLIPPED) == 0, rng)
+        new = mask & ((f & FLAG_CLIPPED) == 0)
+        if not new.any():
+            continue
+        if not ch.flags.flags.writeable:
+            ch = replace(ch, flags=np.array(ch.flags, np.uint8))
+            recording.channels[name] = ch
+        ch.flags[i0:i1][new] |= FLAG_CLIPPED
+        out.append(_clip_warning(recording, ch, i0, new, rails, rng))
+    return tuple(out)
+
+
+def _clip_warning(recording: Recording, ch: Channel, i0: int, new: np.ndarray,
+                  rails: tuple[float, ...], range_mps2: float) -> str:
+    s, e = runs(new)
+    ta, tb = ch.t0_s + (i0 + s[0]) / ch.rate_hz, ch.t0_s + (i0 + e[-1] - 1) / ch.rate_hz
+    declared = (f", the declared range {range_mps2:g} m/s^2" if math.isfinite(range_mps2)
+                else "")
+    return (f"{ch.name}: {int(new.sum())} sample(s) at the sensor's rail "
+            f"({', '.join(f'{r:g}' for r in rails)} m/s^2{declared}) in {s.size} flat top(s) "
+            f"of {int(np.min(e - s))} to {int(np.max(e - s))} sample(s), from t={ta:.3f} s "
+            f"({recording.iso(ta)}) to t={tb:.3f} s, masked as clipped: clipping is the "
+            "sensor's limit, no evidence of lift-off, and contact is judged without them")
 
 
 def _truncated_only(channel: Channel, t0: float, t1: float) -> float:

@@ -82,6 +82,37 @@ def below_nyquist(orders, omega_rad_s: np.ndarray, rate_hz: float,
         return (k * f + 0.5 * f_stop) < 0.5 * float(rate_hz)
 
 
+#: Harmonics of the excitation (orders 1 to this) checked for folding onto
+#: the tracked orders: a drum off the soil carries them (its contact force a
+#: pulse train), and a logger without an anti-alias filter folds them back.
+FOLD_HARMONICS = 8
+
+
+def folded_onto(orders, omega_rad_s: np.ndarray, rate_hz: float,
+                omega_min_rad_s: float = OMEGA_MIN_RAD_S,
+                harmonics: int = FOLD_HARMONICS) -> np.ndarray:
+    """Mask (n_frames, n_orders): a harmonic of the excitation folds onto order ``k``.
+
+    Harmonic ``h`` (1 to ``harmonics``) at ``h f`` is sampled as
+    ``|h f - m rate_hz|`` (``m >= 1``); where that lies within ``f_stop`` (the
+    order low-pass's stop band, ``0.5 omega_min / (2 pi)``) of ``k f``, order
+    ``k`` reads the harmonic as its own. Example: at 200 Hz, a 40 Hz
+    excitation's harmonic 3 (120 Hz) folds to 80 Hz, onto order 2.
+    """
+    f = np.asarray(omega_rad_s, float)[:, None, None] / (2.0 * np.pi)
+    k = np.asarray(orders, float)[None, :, None]
+    h = np.arange(1, harmonics + 1, dtype=float)[None, None, :]
+    f_stop = 0.5 * omega_min_rad_s / (2.0 * np.pi)
+    fs = float(rate_hz)
+    f_top = float(np.nanmax(f, initial=0.0))
+    hit = np.zeros((f.shape[0], k.shape[1]), bool)
+    with np.errstate(invalid="ignore"):
+        for m in range(1, int(np.ceil((harmonics * f_top + f_stop) / fs)) + 1):
+            near = np.abs(np.abs(h * f - m * fs) - k * f) < f_stop
+            hit |= near.any(axis=2)
+    return hit
+
+
 def _channel_orders(channel: Channel, excitation: Excitation, orders, sigma_s,
                     omega_min_rad_s: float = OMEGA_MIN_RAD_S, theta_of_t=None):
     t = excitation.t_s
