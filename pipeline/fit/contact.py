@@ -7,7 +7,10 @@ jump there and nowhere else. So contact is judged over the fit's own windows
 (the run-up and run-down) as well as over steady operation, from the
 spectral stage's lift-off frames (:mod:`pipeline.spectral.indicators`, which
 leaves out frames whose drum samples hit the sensor's rail: clipping is a
-sensor's limit, not a jump).
+sensor's limit, not a jump). Where more than ``MAX_LIFTOFF_FRACTION`` of a
+window's frames could not be judged (clipped, or orders unresolved or folded
+onto) and no lift-off was found, the judgement says so (``not_judged``): the
+pass keeps the status its fit earns, never silently on a check not made.
 
 Operating modes (Adam and Kopf 2004; Anderegg and Kaufmann 2004), from the
 drum's orders in the lifted frames:
@@ -59,6 +62,9 @@ class ContactJudgement:
         The operating mode (module notes).
     where : str
         ``steady operation``, ``the resonance crossing`` or both, in words.
+    not_judged : str
+        ``contact not judged: ...`` when no lift-off was found but too much of
+        a window could not be judged (which share, and why); else empty.
     """
 
     steady_fraction: float
@@ -67,6 +73,7 @@ class ContactJudgement:
     lost: bool
     mode: str
     where: str
+    not_judged: str = ""
 
 
 def _within(t: np.ndarray, spans) -> np.ndarray:
@@ -134,8 +141,44 @@ def judge_contact(indicators, steady, sweeps, omega_rad_s=None,
     if lost:
         lifted = lo & (st | sw)
         first = float(t[lifted][0]) if lifted.any() else first
+    unjudged = "" if lost else _not_judged(indicators, t, judged, steady, sweeps,
+                                           None if omega_rad_s is None else
+                                           np.asarray(omega_rad_s) >= omega_min_rad_s)
     return ContactJudgement(f_st, f_sw, None if first is None else float(first), lost, mode,
-                            where)
+                            where, unjudged)
+
+
+def _not_judged(indicators, t, judged, steady, sweeps, fast) -> str:
+    """``contact not judged: ...`` when more than ``MAX_LIFTOFF_FRACTION`` of
+    the steady or of the sweep frames were left out for clipping or judged on
+    a part of the orders only; empty otherwise."""
+    n = t.size
+    clipped = np.asarray(getattr(indicators, "clipped", np.zeros(n, bool)), bool)
+    partial = np.asarray(getattr(indicators, "partial", np.zeros(n, bool)), bool)
+    if clipped.size != n or partial.size != n or not (clipped.any() or partial.any()):
+        return ""
+    base = judged | clipped
+    out, why = [], set()
+    for name, sel in (("steady", _within(t, [steady])),
+                      ("sweep", _within(t, sweeps) & (True if fast is None else fast))):
+        b = sel & base
+        if not b.any():
+            continue
+        c, p = clipped & b, partial & judged & b
+        share = float(np.count_nonzero(c | p) / np.count_nonzero(b))
+        if share > MAX_LIFTOFF_FRACTION:
+            out.append(f"{100 * share:.0f} % of the {name} frames")
+            why |= ({"clipped"} if c.any() else set()) | ({"orders"} if p.any() else set())
+    if not out:
+        return ""
+    reasons = []
+    if "clipped" in why:
+        reasons.append("clipped drum samples in their order kernel")
+    if "orders" in why:
+        reasons.append(getattr(indicators, "partial_why", "") or
+                       "orders unresolved or folded onto")
+    return (f"contact not judged: {' and '.join(out)} ({'; '.join(reasons)}); lift-off there "
+            "would go unseen, so the status stands on the fit alone")
 
 
 def contact_message(judgement: ContactJudgement, iso) -> str:

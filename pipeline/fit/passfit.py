@@ -12,6 +12,7 @@ import numpy as np
 from pipeline.model import Machine, k1_for_omega_n3, natural_modes, omega_n3
 from pipeline.model.tolerances import scale_tolerance
 from pipeline.spectral import find_peaks
+from pipeline.spectral.indicators import judged_indicators
 
 from .advice import operating_advice
 from .columns import EXTRA_COLUMNS, empty_row, fill_budget, fill_ends
@@ -173,6 +174,14 @@ def fit_pass(recording, window, quality, excitation, orders, chassis, indicators
     PassResult
     """
     r = _Row(recording, window)
+    for w in getattr(quality, "warnings", ()):  # samples the pass found clipped
+        r.warn(w)
+    if indicators is not None and orders is not None and excitation is not None:
+        # contact judged only where the data allow: no clipped frames, no folded orders
+        orders, indicators = judged_indicators(orders, excitation, window, recording.machine,
+                                               recording.channels.get("drum_accel"))
+        if indicators.partial_why:
+            r.warn(indicators.partial_why)
     result = _fit_pass(r, recording, window, quality, excitation, chassis, indicators, curves)
     return _tracked(result, r, recording.machine, window, orders, excitation, indicators)
 
@@ -246,6 +255,8 @@ def _fit_and_judge(r: _Row, recording, window, excitation, indicators, arrays, o
                  liftoff_fraction_sweep=contact.sweep_fraction,
                  operating_mode=contact.mode)
     lost_msg = contact_message(contact, recording.iso) if contact.lost else None
+    if contact.not_judged:
+        r.warn(contact.not_judged)
     omega_max = float(np.max(excitation.omega_rad_s[excitation.vibrating]))
     r.row["omega_max_rad_s"] = omega_max
     if not segments:

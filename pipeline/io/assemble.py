@@ -10,7 +10,7 @@ are copied onto the grid and masked:
   :mod:`.limits` later masks every value beyond the sensor's reach;
 - samples at the channel's extreme value (its rail) are ``FLAG_CLIPPED`` when
   they form runs of 3 or more, or, however short each flat top, when the rail
-  is met at 20 or more cycle peaks (:mod:`.clip`);
+  is met at 32 or more cycle peaks (:mod:`.clip`);
 - blocks two publishers of the topic sent with the same counter and time but
   different samples are ``FLAG_CONFLICT``: the data cannot tell which reading
   is the sensor's, so neither is used.

@@ -6,7 +6,9 @@ range lies just below the steady peak; either way the rail is the same value,
 met cycle after cycle. So samples at the channel's largest or smallest valid
 value are taken as clipped when they form a run of ``CLIP_RUN`` or more, or,
 however short each run, when the value is met in ``MIN_RAIL_PEAKS`` or more
-separate runs (cycle peaks).
+separate runs (cycle peaks): a steadily clipped drum meets it in every cycle,
+hundreds of times a pass, and a resonance crossing clipped near its peak a few
+dozen times.
 
 Why ``MIN_RAIL_PEAKS`` separate peaks make a rail: a real signal's sampled
 peaks scatter, by the sensor's noise (0.01 to 1 m/s^2 on a drum) and by the
@@ -15,8 +17,10 @@ sample phase (the top sample of a sine sampled ``N`` times a cycle lies up to
 one step of the float32 samples (4e-6 m/s^2 at 50 m/s^2): the largest value
 then occurs once. Even on an ADC of step ``q``, the number of peaks of ``n``
 with amplitude scatter ``sigma`` that share the top step is about
-``q sqrt(2 ln n) / sigma``; reaching 20 needs ``sigma < q / 5`` (``n`` = 1e4),
-a peak steadier than a fifth of a converter step, which no drum gives.
+``q sqrt(2 ln n) / sigma``; reaching 32 needs ``sigma < q / 7`` (``n`` = 1e4),
+a peak steadier than a seventh of a converter step, which no drum gives. Only
+a noise-free synthetic signal repeating itself exactly (a test's sawtooth, a
+sine at a whole number of samples a cycle) meets its extreme that often.
 
 Scanned a piece at a time, so a long channel needs no temporaries of its
 own length. :func:`find_clipping` judges one pass's samples, against the
@@ -34,7 +38,7 @@ import numpy as np
 CLIP_RUN = 3
 #: Separate runs (cycle peaks) at one extreme value that make it a rail,
 #: however short each run (module notes: the false-alarm reasoning).
-MIN_RAIL_PEAKS = 20
+MIN_RAIL_PEAKS = 32
 #: A sensor at its rail may read a little off its nominal range (the logger's
 #: scaling of the converter's full count): the same 2 % as
 #: :data:`pipeline.io.limits.RANGE_MARGIN` allows beyond it.

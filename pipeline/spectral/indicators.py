@@ -33,15 +33,33 @@ flagged where
 both holding for at least ``MIN_LIFTOFF_S``. A linear (bilateral) log has no
 distortion, whatever its amplitude, and stays quiet; the model-based "contact
 force would go negative at the fitted k1" is the fit's warning, not this.
+
+What the indicator cannot judge (:func:`judged_indicators`):
+
+- frames whose kernel holds clipped drum samples: a sample at the rail, or
+  masked there, distorts every order (clipping is the sensor's limit, no
+  evidence of lift-off), so they are left out;
+- orders the channel does not resolve (at or near Nyquist) or onto which a
+  harmonic of the excitation folds (:func:`pipeline.tracking.orders.folded_onto`):
+  they are left out of the distortion, which is then a lower bound. Lift-off
+  it still finds stands; where it finds none, the frame was only partly judged.
 """
 
 from __future__ import annotations
 
-import numpy as np
-from scipy.ndimage import binary_opening
+import dataclasses
 
-from ..recording import PassWindow
-from ..tracking.orders import OMEGA_MIN_RAD_S
+import numpy as np
+from scipy.ndimage import binary_opening, gaussian_filter1d
+
+from ..recording import FLAG_CLIPPED, Channel, PassWindow
+from ..tracking.orders import (
+    NOISE_ORDERS,
+    OMEGA_MIN_RAD_S,
+    below_nyquist,
+    folded_onto,
+    order_sigma_s,
+)
 from ..tracking.types import Excitation, OrderAmplitudes
 from .types import Indicators
 
@@ -165,3 +183,143 @@ def indicators(orders: OrderAmplitudes, excitation: Excitation, window: PassWind
     first = float(t[np.argmax(lift)]) if lift.any() else None
     return Indicators(t, cmv, rmv, ccv, lift, _median(cmv, steady), _median(rmv, steady),
                       _median(ccv, steady), frac, first)
+
+
+#: A frame is not judged when clipped drum samples carry more than this share
+#: of its kernel weight. A sample of weight ``eps`` missing (or flattened) at a
+#: peak of amplitude ``A`` gives each other order about ``2 eps A``, the five
+#: non-unit orders ``10 eps A``; with ``A`` up to 5 ``W/m1`` that is ``50 eps``
+#: in the distortion's units, under a tenth of ``DISTORTION_THRESHOLD`` for
+#: ``eps < 1.6e-4``.
+MAX_CLIPPED_WEIGHT = 1e-4
+
+
+@dataclasses.dataclass(frozen=True)
+class JudgedIndicators(Indicators):
+    """:class:`Indicators` with what the lift-off indicator could not judge.
+
+    Attributes
+    ----------
+    clipped : ndarray of bool
+        Frames left out for clipped drum samples in their kernel.
+    partial : ndarray of bool
+        Frames judged on a part of the orders only (the others unresolved or
+        folded onto): lift-off found there stands, its absence proves nothing.
+    partial_why : str
+        Those orders and their frequencies (Hz) at the steady speed, in words.
+    """
+
+    clipped: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0, bool))
+    partial: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0, bool))
+    partial_why: str = ""
+
+
+def clipped_frames(drum: Channel | None, t_s: np.ndarray,
+                   sigma_s: float | None = None) -> np.ndarray:
+    """Frames at ``t_s`` whose order kernel (Gaussian of ``sigma_s``, the
+    order tracker's) puts more than ``MAX_CLIPPED_WEIGHT`` on clipped samples."""
+    t_s = np.asarray(t_s, float)
+    out = np.zeros(t_s.size, bool)
+    if drum is None or t_s.size == 0:
+        return out
+    sigma_s = order_sigma_s() if sigma_s is None else sigma_s
+    reach = 5.0 * sigma_s
+    w = drum.window(float(t_s[0]) - reach, float(t_s[-1]) + reach)
+    clip = (np.asarray(w.flags) & FLAG_CLIPPED) != 0
+    if not clip.any():
+        return out
+    weight = gaussian_filter1d(clip.astype(float), sigma_s * w.rate_hz, mode="constant",
+                               truncate=5.0)
+    i = np.clip(np.round((t_s - w.t0_s) * w.rate_hz).astype(int), 0, clip.size - 1)
+    return weight[i] > MAX_CLIPPED_WEIGHT
+
+
+def clean_orders(orders, omega_rad_s: np.ndarray, rate_hz: float) -> np.ndarray:
+    """Mask (n_frames, n_orders): resolved at ``rate_hz`` and no harmonic folded onto."""
+    return (below_nyquist(orders, omega_rad_s, rate_hz)
+            & ~folded_onto(orders, omega_rad_s, rate_hz))
+
+
+def _fmt(k: float) -> str:
+    return f"{k:g}"
+
+
+def resolution_note(rate_hz: float, omega_rad_s: float, channels: str,
+                    orders=None) -> str:
+    """The orders ``rate_hz`` does not resolve, and the harmonics folding onto
+    the others, at the excitation ``omega_rad_s``, with their frequencies (Hz);
+    empty when every order is clean."""
+    orders = tuple(orders) if orders is not None else ()
+    f = omega_rad_s / (2.0 * np.pi)
+    if not np.isfinite(f) or f <= 0 or not orders:
+        return ""
+    w = np.array([omega_rad_s])
+    res = below_nyquist(orders, w, rate_hz)[0]
+    parts = []
+    lost = [k for k, ok in zip(orders, res, strict=True) if not ok]
+    if lost:
+        parts.append("order(s) " + ", ".join(f"{_fmt(k)} ({k * f:.1f} Hz)" for k in lost)
+                     + f" at or within the order filter's band of the Nyquist frequency "
+                       f"{0.5 * rate_hz:g} Hz: not resolved")
+    f_stop = 0.5 * OMEGA_MIN_RAD_S / (2.0 * np.pi)
+    folds = []
+    for k in (k for k, ok in zip(orders, res, strict=True) if ok):
+        for h in range(1, 9):
+            for m in range(1, int(np.ceil(8 * f / rate_hz)) + 2):
+                a = abs(h * f - m * rate_hz)
+                if abs(a - k * f) < f_stop:
+                    folds.append(f"harmonic {h} ({h * f:.1f} Hz) folds to {a:.1f} Hz onto "
+                                 f"order {_fmt(k)} ({k * f:.1f} Hz)")
+    if folds:
+        parts.append("; ".join(folds))
+    if not parts:
+        return ""
+    return (f"{channels} sampled at {rate_hz:g} Hz, excitation {f:.1f} Hz: "
+            + "; ".join(parts))
+
+
+def _speed_of(excitation: Excitation, window: PassWindow, t_s: np.ndarray) -> float:
+    """The pass's steady excitation frequency (rad/s), else its top one."""
+    w = excitation.omega_at(t_s)
+    on = np.interp(t_s, excitation.t_s, excitation.vibrating.astype(float)) > 0.999
+    if window.steady is not None:
+        st = on & (t_s >= window.steady[0]) & (t_s < window.steady[1])
+        if st.any():
+            return float(np.median(w[st]))
+    return float(np.max(w[on])) if on.any() else float("nan")
+
+
+def judged_indicators(orders: OrderAmplitudes, excitation: Excitation, window: PassWindow,
+                      machine, drum: Channel | None
+                      ) -> tuple[OrderAmplitudes, JudgedIndicators]:
+    """The indicators judged only where the data allow (module notes).
+
+    Returns the orders with the frames holding clipped drum samples not
+    ``valid`` (their order 1 is biased too: a masked peak sample lowers it by
+    about the masked share of the kernel), and the indicators without those
+    frames and without the unresolved or folded-onto orders.
+    """
+    t = np.asarray(orders.t_s, float)
+    clipped = clipped_frames(drum, t)
+    w = excitation.omega_at(t)
+    kept = dataclasses.replace(orders, valid=np.asarray(orders.valid, bool) & ~clipped)
+    if drum is None:
+        ind = indicators(kept, excitation, window, machine)
+        return kept, JudgedIndicators(**vars(ind), clipped=clipped,
+                                      partial=np.zeros(t.size, bool))
+    clean = clean_orders(orders.orders, w, drum.rate_hz)
+    amp = np.array(orders.drum_mps2, copy=True)
+    unit = np.array([k == 1.0 for k in orders.orders])
+    amp[~clean & ~unit[None, :]] = np.nan  # order 1 stays: the waveform needs it
+    lift = indicators(dataclasses.replace(kept, drum_mps2=amp), excitation, window, machine)
+    # CMV, RMV and CCV as the orders read (the warning names the folded ones);
+    # lift-off from the clean orders alone
+    ind = dataclasses.replace(indicators(kept, excitation, window, machine),
+                              liftoff=lift.liftoff, liftoff_fraction=lift.liftoff_fraction,
+                              liftoff_first_s=lift.liftoff_first_s)
+    noise_clean = clean_orders(NOISE_ORDERS, w, drum.rate_hz)
+    partial = ~(clean.all(axis=1) & noise_clean.all(axis=1))
+    why = resolution_note(drum.rate_hz, _speed_of(excitation, window, t), drum.name,
+                          tuple(orders.orders) + NOISE_ORDERS)
+    return kept, JudgedIndicators(**vars(ind), clipped=clipped, partial=partial,
+                                  partial_why=why)
