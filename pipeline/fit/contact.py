@@ -175,10 +175,10 @@ def _not_judged(indicators, t, judged, steady, sweeps, fast) -> str:
     if "clipped" in why:
         reasons.append("clipped drum samples in their order kernel")
     if "orders" in why:
-        reasons.append(getattr(indicators, "partial_why", "") or
-                       "orders unresolved or folded onto")
-    return (f"contact not judged: {' and '.join(out)} ({'; '.join(reasons)}); lift-off there "
-            "would go unseen, so the status stands on the fit alone")
+        reasons.append("judged on part of the orders only: " + (
+            getattr(indicators, "partial_why", "") or "orders unresolved or folded onto"))
+    return (f"contact not judged in {' and '.join(out)} ({', and '.join(reasons)}): lift-off "
+            "there would go unseen, so the status stands on the fit alone")
 
 
 def contact_message(judgement: ContactJudgement, iso) -> str:

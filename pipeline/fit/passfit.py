@@ -180,8 +180,8 @@ def fit_pass(recording, window, quality, excitation, orders, chassis, indicators
         # contact judged only where the data allow: no clipped frames, no folded orders
         orders, indicators = judged_indicators(orders, excitation, window, recording.machine,
                                                recording.channels.get("drum_accel"))
-        if indicators.partial_why:
-            r.warn(indicators.partial_why)
+        if indicators.resolution:
+            r.warn(indicators.resolution)
     result = _fit_pass(r, recording, window, quality, excitation, chassis, indicators, curves)
     return _tracked(result, r, recording.machine, window, orders, excitation, indicators)
 

@@ -85,7 +85,7 @@ class PassQuality:
         Both frame channels missing or unusable.
     notes : tuple of str
     warnings : tuple of str
-        What bears on the pass's ``k1`` (samples newly found clipped), each
+        What bears on the pass's ``k1`` (clipped samples in the window), each
         naming the channel and the time.
     """
 
@@ -244,8 +244,9 @@ def flag_pass_clipping(recording: Recording, window: PassWindow) -> tuple[str, .
     Returns
     -------
     tuple of str
-        One warning per channel with newly flagged samples: the count, the
-        rail values, the flat tops' lengths and the time span.
+        One warning per channel with clipped samples in the window (found
+        here or when the file was read): the count, the rail values, the flat
+        tops' lengths and the time span.
     """
     out = []
     for name in ACCEL_CHANNELS:
@@ -257,23 +258,30 @@ def flag_pass_clipping(recording: Recording, window: PassWindow) -> tuple[str, .
         rng = _range_of(recording.machine, name)
         mask, rails = find_clipping(ch.values[i0:i1], (f & ~FLAG_CLIPPED) == 0, rng)
         new = mask & ((f & FLAG_CLIPPED) == 0)
-        if not new.any():
-            continue
-        if not ch.flags.flags.writeable:
-            ch = replace(ch, flags=np.array(ch.flags, np.uint8))
-            recording.channels[name] = ch
-        ch.flags[i0:i1][new] |= FLAG_CLIPPED
-        out.append(_clip_warning(recording, ch, i0, new, rails, rng))
+        if new.any():
+            if not ch.flags.flags.writeable:
+                ch = replace(ch, flags=np.array(ch.flags, np.uint8))
+                recording.channels[name] = ch
+            ch.flags[i0:i1][new] |= FLAG_CLIPPED
+        clipped = (ch.flags[i0:i1] & FLAG_CLIPPED) != 0
+        if clipped.any():
+            rails = rails or _rails_of(ch.values[i0:i1], clipped)
+            out.append(_clip_warning(recording, ch, i0, clipped, rails, rng))
     return tuple(out)
 
 
-def _clip_warning(recording: Recording, ch: Channel, i0: int, new: np.ndarray,
+def _rails_of(values: np.ndarray, clipped: np.ndarray) -> tuple[float, ...]:
+    v = values[clipped]
+    return tuple(sorted({float(np.max(v)), float(np.min(v))}))
+
+
+def _clip_warning(recording: Recording, ch: Channel, i0: int, clipped: np.ndarray,
                   rails: tuple[float, ...], range_mps2: float) -> str:
-    s, e = runs(new)
+    s, e = runs(clipped)
     ta, tb = ch.t0_s + (i0 + s[0]) / ch.rate_hz, ch.t0_s + (i0 + e[-1] - 1) / ch.rate_hz
     declared = (f", the declared range {range_mps2:g} m/s^2" if math.isfinite(range_mps2)
                 else "")
-    return (f"{ch.name}: {int(new.sum())} sample(s) at the sensor's rail "
+    return (f"{ch.name}: {int(clipped.sum())} sample(s) at the sensor's rail "
             f"({', '.join(f'{r:g}' for r in rails)} m/s^2{declared}) in {s.size} flat top(s) "
             f"of {int(np.min(e - s))} to {int(np.max(e - s))} sample(s), from t={ta:.3f} s "
             f"({recording.iso(ta)}) to t={tb:.3f} s, masked as clipped: clipping is the "

@@ -54,6 +54,7 @@ from scipy.ndimage import binary_opening, gaussian_filter1d
 
 from ..recording import FLAG_CLIPPED, Channel, PassWindow
 from ..tracking.orders import (
+    FOLD_HARMONICS,
     NOISE_ORDERS,
     OMEGA_MIN_RAD_S,
     below_nyquist,
@@ -207,11 +208,14 @@ class JudgedIndicators(Indicators):
         folded onto): lift-off found there stands, its absence proves nothing.
     partial_why : str
         Those orders and their frequencies (Hz) at the steady speed, in words.
+    resolution : str
+        The same with the harmonics folding onto each order (the pass's warning).
     """
 
     clipped: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0, bool))
     partial: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0, bool))
     partial_why: str = ""
+    resolution: str = ""
 
 
 def clipped_frames(drum: Channel | None, t_s: np.ndarray,
@@ -240,42 +244,47 @@ def clean_orders(orders, omega_rad_s: np.ndarray, rate_hz: float) -> np.ndarray:
             & ~folded_onto(orders, omega_rad_s, rate_hz))
 
 
-def _fmt(k: float) -> str:
-    return f"{k:g}"
+def _hz_list(items) -> str:
+    """``a, b and c`` of the items' texts."""
+    items = list(items)
+    return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]
 
 
-def resolution_note(rate_hz: float, omega_rad_s: float, channels: str,
-                    orders=None) -> str:
+def _resolution(rate_hz: float, f_hz: float, orders) -> tuple[list, dict]:
+    """The orders not resolved at ``rate_hz``, and per resolved order the
+    harmonics (1 to ``FOLD_HARMONICS``) folding onto it, at excitation ``f_hz``."""
+    res = below_nyquist(orders, np.array([2.0 * np.pi * f_hz]), rate_hz)[0]
+    f_stop = 0.5 * OMEGA_MIN_RAD_S / (2.0 * np.pi)
+    lost = [k for k, ok in zip(orders, res, strict=True) if not ok]
+    folds: dict[float, list[int]] = {}
+    for k in (k for k, ok in zip(orders, res, strict=True) if ok):
+        for h in range(1, FOLD_HARMONICS + 1):
+            ms = range(1, int(np.ceil(FOLD_HARMONICS * f_hz / rate_hz)) + 2)
+            if any(abs(abs(h * f_hz - m * rate_hz) - k * f_hz) < f_stop for m in ms):
+                folds.setdefault(k, []).append(h)
+    return lost, folds
+
+
+def resolution_note(rate_hz: float, omega_rad_s: float, channel: str, orders,
+                    short: bool = False) -> str:
     """The orders ``rate_hz`` does not resolve, and the harmonics folding onto
     the others, at the excitation ``omega_rad_s``, with their frequencies (Hz);
-    empty when every order is clean."""
-    orders = tuple(orders) if orders is not None else ()
+    empty when every order is clean. ``short``: the orders only."""
     f = omega_rad_s / (2.0 * np.pi)
-    if not np.isfinite(f) or f <= 0 or not orders:
+    if not np.isfinite(f) or f <= 0:
         return ""
-    w = np.array([omega_rad_s])
-    res = below_nyquist(orders, w, rate_hz)[0]
+    lost, folds = _resolution(rate_hz, f, tuple(orders))
+    if not lost and not folds:
+        return ""
     parts = []
-    lost = [k for k, ok in zip(orders, res, strict=True) if not ok]
     if lost:
-        parts.append("order(s) " + ", ".join(f"{_fmt(k)} ({k * f:.1f} Hz)" for k in lost)
-                     + f" at or within the order filter's band of the Nyquist frequency "
-                       f"{0.5 * rate_hz:g} Hz: not resolved")
-    f_stop = 0.5 * OMEGA_MIN_RAD_S / (2.0 * np.pi)
-    folds = []
-    for k in (k for k, ok in zip(orders, res, strict=True) if ok):
-        for h in range(1, 9):
-            for m in range(1, int(np.ceil(8 * f / rate_hz)) + 2):
-                a = abs(h * f - m * rate_hz)
-                if abs(a - k * f) < f_stop:
-                    folds.append(f"harmonic {h} ({h * f:.1f} Hz) folds to {a:.1f} Hz onto "
-                                 f"order {_fmt(k)} ({k * f:.1f} Hz)")
-    if folds:
-        parts.append("; ".join(folds))
-    if not parts:
-        return ""
-    return (f"{channels} sampled at {rate_hz:g} Hz, excitation {f:.1f} Hz: "
-            + "; ".join(parts))
+        parts.append(f"order(s) {_hz_list([f'{k:g} ({k * f:.1f} Hz)' for k in lost])} not "
+                     f"resolved (at or near the Nyquist frequency {0.5 * rate_hz:g} Hz)")
+    for k, hs in sorted(folds.items()):
+        by = "" if short else " by harmonic(s) " + _hz_list([f"{h} ({h * f:.1f} Hz)"
+                                                          for h in hs])
+        parts.append(f"order {k:g} ({k * f:.1f} Hz) folded onto{by}")
+    return f"{channel} sampled at {rate_hz:g} Hz, excitation {f:.1f} Hz: " + ", ".join(parts)
 
 
 def _speed_of(excitation: Excitation, window: PassWindow, t_s: np.ndarray) -> float:
@@ -319,7 +328,10 @@ def judged_indicators(orders: OrderAmplitudes, excitation: Excitation, window: P
                               liftoff_first_s=lift.liftoff_first_s)
     noise_clean = clean_orders(NOISE_ORDERS, w, drum.rate_hz)
     partial = ~(clean.all(axis=1) & noise_clean.all(axis=1))
-    why = resolution_note(drum.rate_hz, _speed_of(excitation, window, t), drum.name,
-                          tuple(orders.orders) + NOISE_ORDERS)
-    return kept, JudgedIndicators(**vars(ind), clipped=clipped, partial=partial,
-                                  partial_why=why)
+    f_op = _speed_of(excitation, window, t)
+    every = tuple(orders.orders) + NOISE_ORDERS
+    where = f"{drum.name} in t={window.t_start_s:.3f}..{window.t_end_s:.3f} s"
+    return kept, JudgedIndicators(
+        **vars(ind), clipped=clipped, partial=partial,
+        partial_why=resolution_note(drum.rate_hz, f_op, drum.name, every, short=True),
+        resolution=resolution_note(drum.rate_hz, f_op, where, every))

@@ -53,6 +53,10 @@ def test_a_rail_met_in_one_pass_only_is_masked_there_with_a_warning():
     w = q2.warnings[0]
     assert w.startswith("drum_accel:") and "t=10." in w and "-40, 40 m/s^2" in w
     assert "flat top(s) of 1 to 1 sample(s)" in w
+    # judged again (as a pass's analysis may be): the same samples, the same words
+    again = pass_quality(rec, PASS_2)
+    assert again.warnings == q2.warnings
+    assert np.array_equal((rec.channels["drum_accel"].flags & FLAG_CLIPPED) != 0, truth)
     # a few % of one-sample tops: not bad data by itself
     assert not q2.bad_data
 
