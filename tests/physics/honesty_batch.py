@@ -1,12 +1,16 @@
 """Logs from the independent simulator, written as a logger would, with the
 world departing from the machine file: sensor gains, machine parameters,
-soil varying along the lane, ramps, unilateral contact.
+soil varying along the lane, ramps, unilateral contact; amplitude settings
+(per pass, or changed inside one, logged or not), more mass vibrating with
+the drum than the file's (soil moving with it), a phase pulse later than
+the file says.
 
 Each log holds the passes of one machine (they share its true parameters and
 its sensors). The truth of each pass is its soil stiffness where the run-up
 and the run-down cross the resonance and its mean over steady operation.
 Generated logs are cached under pytest's cache folder by a hash of this
 module and of :mod:`independent`, so a batch is simulated once per generator.
+Reading them back against the truth is :mod:`honesty_analysis`.
 """
 
 from __future__ import annotations
@@ -22,10 +26,17 @@ import numpy as np
 
 from pipeline.io.mcap_writer import write_mcap
 from pipeline.model.tolerances import calibrated
-from pipeline.recording import Channel, PassMarker, Recording, SpeedSeries
+from pipeline.recording import AmplitudeSeries, Channel, PassMarker, Recording, SpeedSeries
 from pipeline.simulate.samples import heavy_roller, paper_damped
 
 from . import independent as ind
+from .honesty_analysis import (  # noqa: F401  (the batches' one import place)
+    analyze_logs,
+    analyzed_files,
+    cache_folder,
+    covered,
+    track_coverage,
+)
 
 RATE_HZ = 1000.0
 PICKUP_HZ = 50.0
@@ -49,6 +60,18 @@ class PassPlan:
     soil_extra: tuple = ()
     #: markers inside the steady part: a pass with neither run-up nor run-down
     steady_only: bool = False
+    #: the amplitude setting the pass runs at (kg m, nominal: the true moment
+    #: is it times the log's ``m0r`` factor); NaN: the machine file's ``m0r_kgm``
+    m0r_kgm: float = math.nan
+    #: a change of setting inside the pass, to ``switch_to_kgm`` (kg m): a
+    #: raised cosine of ``switch_s`` from ``switch_t_s`` after the run-up's
+    #: start; NaN: none
+    switch_to_kgm: float = math.nan
+    switch_t_s: float = 0.0
+    switch_s: float = 0.3
+    #: mass vibrating with the drum beyond the true drum's (soil moving with
+    #: it), relative to the drum: 0.05 is 5 % more
+    m1_added: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -57,7 +80,7 @@ class LogPlan:
     its passes and its sensors' noise."""
 
     name: str
-    machine: str  # "paper" or "heavy"
+    machine: str  # "paper", "paper_low" or "heavy"
     factors: dict  # TrueRoller factors against the machine file
     drum_gain: float
     frame_gain: float
@@ -73,6 +96,15 @@ class LogPlan:
     #: the eccentric's phase pulse (theta = phase_ref_rad + 2 pi k) with this
     #: timing jitter (s, 1-sigma); NaN: no pulse
     pulse_jitter_s: float = math.nan
+    #: the amplitude settings the machine file declares (kg m, its
+    #: ``m0r_settings_kgm``; its ``m0r_kgm`` is then the first); (): none
+    m0r_settings_kgm: tuple = ()
+    #: the setting in force logged (``/vibrator/amplitude``) at each pass's
+    #: start and at each change; False: the analysis must find it
+    amplitude_logged: bool = False
+    #: every logged pulse this much (s) behind the true instant, the machine
+    #: file declaring none (``phase_pulse_delay_s`` 0)
+    pulse_delay_s: float = 0.0
 
 
 def machine_file(kind: str):
@@ -83,6 +115,23 @@ def machine_file(kind: str):
     m = paper_damped()
     return dataclasses.replace(m, m0r_kgm=1.0, machine_id="bratu-low-amplitude") \
         if kind == "paper_low" else m
+
+
+def declared_machine(lp: LogPlan, with_tolerances: bool = True):
+    """The machine file as the log declares it: its kind, its amplitude
+    settings (``m0r_kgm`` the first) and its tolerances."""
+    m = machine_file(lp.machine)
+    if lp.m0r_settings_kgm:
+        settings = tuple(float(v) for v in lp.m0r_settings_kgm)
+        m = dataclasses.replace(m, m0r_kgm=settings[0], m0r_settings_kgm=settings)
+    if with_tolerances and lp.tolerances is not None:
+        m = calibrated(m, **lp.tolerances)
+    return m
+
+
+def pass_setting_kgm(pp: PassPlan, machine) -> float:
+    """The nominal setting a pass starts at (kg m)."""
+    return float(pp.m0r_kgm) if np.isfinite(pp.m0r_kgm) else float(machine.m0r_kgm)
 
 
 def generator_hash() -> str:
@@ -102,7 +151,26 @@ def _pass_truth(roller: ind.TrueRoller, soil: ind.Soil, drive: ind.PassDrive, of
             "k1_up": k(tu) if np.isfinite(tu) else math.nan,
             "k1_down": k(td) if np.isfinite(td) else math.nan,
             "k1_steady": float(np.mean(soil.k1_at(ts, drive))),
-            "t_start_s": offset + t1, "t_end_s": offset + drive.edges[3]}
+            "t_start_s": offset + t1, "t_end_s": offset + drive.edges[3],
+            "m1_kg": roller.m1, "switch_t_s": offset + drive.m0r_switch_t_s}
+
+
+def _pass_world(r: ind.TrueRoller, machine, pp: PassPlan):
+    """The true roller and the drive of one pass: its amplitude setting, a
+    change of it inside the pass, the mass moving with the drum."""
+    changes = {}
+    setting = pass_setting_kgm(pp, machine)
+    if np.isfinite(pp.m0r_kgm):
+        # the log's m0r factor (the eccentric as machined) holds at every setting
+        changes["m0r"] = r.m0r * setting / machine.m0r_kgm
+    if pp.m1_added:
+        changes["m1"] = r.m1 * (1.0 + pp.m1_added)
+    roller = dataclasses.replace(r, **changes) if changes else r
+    d = ind.PassDrive(pp.omega_op, pp.t_up, pp.t_steady, pp.t_down)
+    if np.isfinite(pp.switch_to_kgm):
+        d = dataclasses.replace(d, m0r_switch_t_s=d.edges[0] + pp.switch_t_s,
+                                m0r_ratio=pp.switch_to_kgm / setting, m0r_switch_s=pp.switch_s)
+    return roller, d
 
 
 def simulate_logs(plans: list[LogPlan]) -> tuple[list[Recording], list[list[dict]]]:
@@ -110,16 +178,17 @@ def simulate_logs(plans: list[LogPlan]) -> tuple[list[Recording], list[list[dict
     logs with their sensors. Returns the recordings and the truth per pass."""
     rollers, soils, drives, where = [], [], [], []
     for li, lp in enumerate(plans):
-        r = ind.TrueRoller.of(machine_file(lp.machine), **lp.factors)
+        machine = declared_machine(lp, with_tolerances=False)
+        r = ind.TrueRoller.of(machine, **lp.factors)
         for pi, pp in enumerate(lp.passes):
-            d = ind.PassDrive(pp.omega_op, pp.t_up, pp.t_steady, pp.t_down)
+            roller, d = _pass_world(r, machine, pp)
             t1, _, t3, _ = d.edges
             extra = {k: (v + t1 if k in ("box_t0_s", "box_t1_s") else v)
                      for k, v in pp.soil_extra}
             soils.append(ind.Soil(pp.k1, pp.zeta, pp.gradient, pp.spot_depth,
                                   spot_t_s=0.5 * (d.edges[1] + t3), unilateral=pp.unilateral,
                                   **extra))
-            rollers.append(r)
+            rollers.append(roller)
             drives.append(d)
             where.append((li, pi))
     res = ind.simulate_batch(rollers, soils, drives, RATE_HZ)
@@ -133,30 +202,63 @@ def simulate_logs(plans: list[LogPlan]) -> tuple[list[Recording], list[list[dict
     return recs, truths
 
 
+def _settings_log(lp: LogPlan, machine, drives, offsets) -> AmplitudeSeries | None:
+    """The logged setting: one entry at each pass's start, one at each change
+    (when the operator's command comes: the transition's start)."""
+    if not lp.amplitude_logged:
+        return None
+    t, m = [], []
+    for pp, d, off in zip(lp.passes, drives, offsets, strict=True):
+        t.append(off)
+        m.append(pass_setting_kgm(pp, machine))
+        if np.isfinite(pp.switch_to_kgm):
+            t.append(off + d.m0r_switch_t_s)
+            m.append(float(pp.switch_to_kgm))
+    return AmplitudeSeries(np.array(t, float), np.array(m, float))
+
+
 def _assemble(lp: LogPlan, rollers, soils, drives, res: ind.BatchResult, idx):
     rng = np.random.default_rng(lp.seed)
-    pieces, speed_t, speed_w, markers, truth, pulses = [], [], [], [], [], []
+    machine = declared_machine(lp)
+    pieces, speed_t, speed_w, markers, truth, pulses, offsets = [], [], [], [], [], [], []
     offset = 0.0
     for k, b in enumerate(idx):
-        n = int(round(drives[k].duration_s * RATE_HZ))
-        acc = res.accel_mps2[b, :n]
-        pieces.append(acc)
-        tp = np.arange(0.0, drives[k].duration_s, 1.0 / PICKUP_HZ)
-        w = ind.drive_arrays([drives[k]], tp - lp.lag_s)[0][0]
+        pp, d = lp.passes[k], drives[k]
+        n = int(round(d.duration_s * RATE_HZ))
+        pieces.append(res.accel_mps2[b, :n])
+        tp = np.arange(0.0, d.duration_s, 1.0 / PICKUP_HZ)
         speed_t.append(tp + offset)
-        speed_w.append(w)
-        t1, t2, t3, t4 = drives[k].edges
-        m0, m1 = (t2 + 0.5, t3 - 0.5) if lp.passes[k].steady_only else (t1 - 0.5, t4 + 0.5)
+        speed_w.append(ind.drive_arrays([d], tp - lp.lag_s)[0][0])
+        t1, t2, t3, t4 = d.edges
+        m0, m1 = (t2 + 0.5, t3 - 0.5) if pp.steady_only else (t1 - 0.5, t4 + 0.5)
         markers += [PassMarker(offset + m0, k + 1, "start"),
                     PassMarker(offset + m1, k + 1, "end")]
         if np.isfinite(lp.pulse_jitter_s):
-            pulses.append(offset + _pulse_times(drives[k], rng, lp.pulse_jitter_s))
-        tr = _pass_truth(rollers[k], soils[k], drives[k], offset)
+            # the undeclared latency: every pulse logged late by it
+            pulses.append(offset + (_pulse_times(d, rng, lp.pulse_jitter_s)
+                                    + lp.pulse_delay_s))
+        tr = _pass_truth(rollers[k], soils[k], d, offset)
+        setting = pass_setting_kgm(pp, machine)
         tr.update(lifted_steady=float(res.lifted_fraction_steady[b]),
-                  lifted_sweep=float(res.lifted_fraction_sweep[b]), plan=asdict(lp.passes[k]))
+                  lifted_sweep=float(res.lifted_fraction_sweep[b]), plan=asdict(pp),
+                  m0r_kgm=setting, m0r_end_kgm=float(pp.switch_to_kgm)
+                  if np.isfinite(pp.switch_to_kgm) else setting)
         truth.append(tr)
-        offset += drives[k].duration_s
-    acc = np.concatenate(pieces)
+        offsets.append(offset)
+        offset += d.duration_s
+    channels, rpm = _sensors(lp, np.concatenate(pieces), np.concatenate(speed_w), rng)
+    rec = Recording(source=f"{lp.name}.mcap", path="", sha256="", format="mcap", t0_ns=T0_NS,
+                    machine=machine, machine_source="test",
+                    channels=channels, speed=SpeedSeries(np.concatenate(speed_t), rpm),
+                    pass_markers=markers if lp.markers else [],
+                    phase_pulse_t_s=np.concatenate(pulses) if pulses else None,
+                    amplitude=_settings_log(lp, machine, drives, offsets))
+    return rec, truth
+
+
+def _sensors(lp: LogPlan, acc: np.ndarray, omega: np.ndarray, rng):
+    """The accelerometers (gain, bias, noise, the drum's rail) and the speed
+    pickup (whole rpm with 1 rpm of noise) as the logger writes them."""
     n = acc.shape[0]
     gains = np.array([lp.drum_gain, lp.frame_gain, lp.frame_gain])
     noise = np.array([lp.drum_noise, 0.03, 0.03])
@@ -166,18 +268,10 @@ def _assemble(lp: LogPlan, rollers, soils, drives, res: ind.BatchResult, idx):
     channels = {nm: Channel(nm, 0.0, RATE_HZ, acc[:, j].astype(np.float32),
                             np.zeros(n, np.uint8), sensor=f"{nm}-ind")
                 for j, nm in enumerate(NAMES)}
-    rpm = np.concatenate(speed_w) * 60.0 / (2.0 * np.pi)
+    rpm = omega * 60.0 / (2.0 * np.pi)
     rpm = np.where(rpm > 0, np.maximum(np.round(rpm + rng.normal(0.0, 1.0, rpm.size)), 0.0),
                    0.0)
-    machine = machine_file(lp.machine)
-    if lp.tolerances is not None:
-        machine = calibrated(machine, **lp.tolerances)
-    rec = Recording(source=f"{lp.name}.mcap", path="", sha256="", format="mcap", t0_ns=T0_NS,
-                    machine=machine, machine_source="test",
-                    channels=channels, speed=SpeedSeries(np.concatenate(speed_t), rpm),
-                    pass_markers=markers if lp.markers else [],
-                    phase_pulse_t_s=np.concatenate(pulses) if pulses else None)
-    return rec, truth
+    return channels, rpm
 
 
 def _pulse_times(drive: ind.PassDrive, rng, jitter_s: float) -> np.ndarray:
@@ -209,80 +303,7 @@ def write_logs(folder: Path, plans: list[LogPlan]) -> list[tuple[Path, list[dict
     return [(folder / p, t) for p, t in out]
 
 
-def covered(row: dict, truth: dict) -> tuple[bool, float]:
-    """Whether the row's 95 % interval covers the pass's stiffness (either
-    crossing's or the steady mean), and the log error against the nearest."""
-    k, lo, hi = (float(row.get(c, math.nan)) for c in ("k1_n_per_m", "k1_low_n_per_m",
-                                                       "k1_high_n_per_m"))
-    truths = [v for v in (truth["k1_up"], truth["k1_down"], truth["k1_steady"])
-              if np.isfinite(v)]
-    if not np.isfinite(k):
-        return False, math.nan
-    err = min((math.log(k / v) for v in truths), key=abs)
-    return any(lo <= v <= hi for v in truths), err
-
-
-def _rows(path: str) -> list[dict]:
-    from pipeline.batch import analyze_file, single_threaded_blas
-
-    single_threaded_blas()
-    fr = analyze_file(path)
-    assert fr.status == "read", fr.reason
-    rows = []
-    for pa in fr.passes:
-        row = dict(pa.result.row)
-        tr = pa.result.track
-        # the stiffness track rides along for the tests (never written)
-        row["_track"] = None if tr is None else (tr.t_s, tr.k1_n_per_m, tr.k1_low_n_per_m,
-                                                 tr.k1_high_n_per_m, tr.flag)
-        rows.append(row)
-    return rows
-
-
-def track_coverage(row: dict, truth: dict) -> tuple[int, int, float]:
-    """Points of the row's track with a value, how many of their 95 % intervals
-    cover the soil's truth at the point, and their RMS log error."""
-    if row.get("_track") is None:
-        return 0, 0, math.nan
-    t, k, lo, hi, _ = (np.asarray(v) for v in row["_track"])
-    true = np.interp(t, truth["track_t_s"], truth["track_k1"])
-    have = np.isfinite(k)
-    if not have.any():
-        return 0, 0, math.nan
-    err = np.log(k[have] / true[have])
-    return int(have.sum()), int(np.sum((lo[have] <= true[have]) & (true[have] <= hi[have]))), \
-        float(np.sqrt(np.mean(err**2)))
-
-
-def analyze_logs(paths: list[Path], workers: int = 2) -> list[list[dict]]:
-    """Rows of every pass of every log, analyzed by ``analyze_file`` (the whole
-    chain, reader to fit) in ``workers`` processes."""
-    from concurrent.futures import ProcessPoolExecutor
-
-    if workers <= 1:
-        return [_rows(str(p)) for p in paths]
-    with ProcessPoolExecutor(workers) as ex:
-        return list(ex.map(_rows, [str(p) for p in paths]))
-
-
 def analyzed_passes(folder: Path, plans: list[LogPlan]) -> dict[str, list]:
     """Per log name, ``(PassResult, truth)`` of each pass: the logs written (or
     reused) in ``folder`` and analyzed by ``analyze_file``, the whole chain."""
-    from pipeline.batch import analyze_file, single_threaded_blas
-
-    single_threaded_blas()
-    out = {}
-    for path, truth in write_logs(folder, plans):
-        fr = analyze_file(str(path))
-        assert fr.status == "read", fr.reason
-        out[path.stem] = [(pa.result, tr) for pa, tr in zip(fr.passes, truth, strict=True)]
-    return out
-
-
-def cache_folder(request, name: str) -> Path:
-    """pytest's cache folder for the generated logs (kept between runs), or a
-    temporary one when the cache plugin is off."""
-    cache = getattr(request.config, "cache", None)
-    if cache is not None:
-        return Path(cache.mkdir(name))
-    return request.getfixturevalue("tmp_path_factory").mktemp(name)
+    return analyzed_files(write_logs(folder, plans))

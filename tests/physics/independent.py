@@ -24,7 +24,11 @@ all up positive, measured from the static equilibrium):
 - ``m1 x1'' = F(t) + f2 + fs``;
   ``m2 x'' + m23 phi'' = -f2 - f3``; ``m23 x'' + m3 phi'' = a f2 - b f3``;
 - ``F = m0r (omega^2 sin theta - omega' cos theta)``, the drive in closed form
-  (raised-cosine ramps, ``theta`` their exact integral).
+  (raised-cosine ramps, ``theta`` their exact integral); where the amplitude
+  setting changes inside a pass, ``m0r(t) = m0r g(t)`` and the force is the
+  eccentric's whole inertial force ``-d^2/dt^2 (m0r g sin theta)``:
+  ``m0r (g (omega^2 sin theta - omega' cos theta) - 2 g' omega cos theta
+  - g'' sin theta)``.
 """
 
 from __future__ import annotations
@@ -92,6 +96,12 @@ class PassDrive:
     t_steady: float
     t_down: float
     t_idle: float = 2.0
+    #: the amplitude setting changed inside the pass: the eccentric moment goes
+    #: from the roller's ``m0r`` to ``m0r_ratio`` times it by a raised cosine of
+    #: ``m0r_switch_s`` starting at ``m0r_switch_t_s`` (s, pass time); NaN: none
+    m0r_switch_t_s: float = math.nan
+    m0r_ratio: float = 1.0
+    m0r_switch_s: float = 0.3
 
     @property
     def edges(self) -> tuple[float, float, float, float]:
@@ -123,6 +133,22 @@ def drive_arrays(d: list[PassDrive], t: np.ndarray):
           + w_op * np.clip(t - t2, 0.0, t3 - t2)
           + 0.5 * w_op * td * (sd + np.sin(np.pi * sd) / np.pi))
     return w, dw, th
+
+
+def m0r_profile(d: list[PassDrive], t: np.ndarray):
+    """``g``, ``g'``, ``g''`` of each pass at times ``t`` (B, n): the eccentric
+    moment over the roller's, 1 before a switch, ``m0r_ratio`` after it."""
+    t = np.asarray(t, float)[None, :]
+    col = lambda f: np.array([f(p) for p in d], float)[:, None]  # noqa: E731
+    t0, dur = col(lambda p: p.m0r_switch_t_s), col(lambda p: p.m0r_switch_s)
+    dr = col(lambda p: p.m0r_ratio - 1.0)
+    # no switch: t0 NaN, and the comparisons below are all False
+    inside = (t >= t0) & (t < t0 + dur)
+    s = np.where(inside, (t - t0) / dur, np.where(t >= t0 + dur, 1.0, 0.0))
+    g = 1.0 + dr * 0.5 * (1.0 - np.cos(np.pi * s))
+    dg = np.where(inside, dr * 0.5 * np.pi / dur * np.sin(np.pi * s), 0.0)
+    ddg = np.where(inside, dr * 0.5 * (np.pi / dur) ** 2 * np.cos(np.pi * s), 0.0)
+    return g, dg, ddg
 
 
 @dataclass(frozen=True)
@@ -231,7 +257,12 @@ def simulate_batch(rollers: list[TrueRoller], soils: list[Soil], drives: list[Pa
         # drive and soil at every half step of the block
         tt = (j0 * substeps + np.arange(0, 2 * (j1 - j0) * substeps + 1) * 0.5) * h
         w, dw, th = drive_arrays(drives, tt)
-        f_all = p["m0r"][:, None] * (w * w * np.sin(th) - dw * np.cos(th))
+        g, dg, ddg = m0r_profile(drives, tt)
+        # g = 1, g' = g'' = 0 without a switch: the same numbers as m0r times
+        # the constant-moment force, to the bit
+        sin, cos = np.sin(th), np.cos(th)
+        f_all = p["m0r"][:, None] * (g * (w * w * sin - dw * cos) - 2.0 * dg * w * cos
+                                     - ddg * sin)
         k_all = np.stack([soils[i].k1_at(tt, drives[i]) for i in range(B)])
         for j in range(j1 - j0):
             # the output sample at the start of the step
