@@ -151,6 +151,18 @@ def m0r_profile(d: list[PassDrive], t: np.ndarray):
     return g, dg, ddg
 
 
+def eccentric_force(m0r: np.ndarray, d: list[PassDrive], t: np.ndarray) -> np.ndarray:
+    """The eccentric's vertical force on the drum (N, (B, n)): minus the second
+    derivative of its moment's height, ``-d^2/dt^2 (m0r g(t) sin theta)``."""
+    w, dw, th = drive_arrays(d, t)
+    g, dg, ddg = m0r_profile(d, t)
+    sin, cos = np.sin(th), np.cos(th)
+    # g = 1, g' = g'' = 0 without a switch: the same numbers as m0r times the
+    # constant-moment force, to the bit
+    return np.asarray(m0r, float)[:, None] * (g * (w * w * sin - dw * cos)
+                                              - 2.0 * dg * w * cos - ddg * sin)
+
+
 @dataclass(frozen=True)
 class Soil:
     """``k1(t) = k1 (1 + gradient (s - 1/2)) (1 - depth exp(-(t - t_spot)^2 / (2 w^2)))``
@@ -256,13 +268,7 @@ def simulate_batch(rollers: list[TrueRoller], soils: list[Soil], drives: list[Pa
         j1 = min(n_out, j0 + block)
         # drive and soil at every half step of the block
         tt = (j0 * substeps + np.arange(0, 2 * (j1 - j0) * substeps + 1) * 0.5) * h
-        w, dw, th = drive_arrays(drives, tt)
-        g, dg, ddg = m0r_profile(drives, tt)
-        # g = 1, g' = g'' = 0 without a switch: the same numbers as m0r times
-        # the constant-moment force, to the bit
-        sin, cos = np.sin(th), np.cos(th)
-        f_all = p["m0r"][:, None] * (g * (w * w * sin - dw * cos) - 2.0 * dg * w * cos
-                                     - ddg * sin)
+        f_all = eccentric_force(p["m0r"], drives, tt)
         k_all = np.stack([soils[i].k1_at(tt, drives[i]) for i in range(B)])
         for j in range(j1 - j0):
             # the output sample at the start of the step
