@@ -15,7 +15,7 @@ from pathlib import Path
 import tomli_w
 
 from ..errors import InputError
-from ..model.machine import KNOWN_KEYS, Machine, MachineError
+from ..model.machine import KNOWN_KEYS, LIST_KEYS, Machine, MachineError
 from .atomic import atomic_open, read_text
 from .strict import did_you_mean, unknown_keys
 
@@ -47,8 +47,10 @@ def read_machine_toml(path: str | os.PathLike) -> Machine:
         TOML file with a ``[machine]`` table holding the contract keys
         (``m1_kg``, ``m2_kg``, ``m3_kgm2``, ``m23_kgm``, ``k2_n_per_m``,
         ``k3_n_per_m``, ``a_m``, ``b_m``, ``m0r_kgm``; optional
-        ``c2_ns_per_m``, ``c3_ns_per_m``, ``machine_id``). Values are numbers or
-        decimal strings, SI units.
+        ``c2_ns_per_m``, ``c3_ns_per_m``, ``machine_id`` and the other
+        contract keys). Values are numbers or decimal strings, SI units; the
+        amplitude settings ``m0r_settings_kgm`` and ``phase_ref_rad_settings``
+        TOML lists (``m0r_settings_kgm = [2.0, 1.0]``).
 
     Returns
     -------
@@ -101,13 +103,17 @@ def unknown_metadata_keys(metadata: Mapping[str, object]) -> list[str]:
 def machine_toml_text(machine: Machine, header: str = "") -> str:
     """The TOML text of ``machine``: optional ``#`` comment header, ``[machine]`` table.
 
-    Numbers are written as TOML floats, which round-trip exactly.
+    Numbers are written as TOML floats, which round-trip exactly; the
+    amplitude settings (``m0r_settings_kgm``, ``phase_ref_rad_settings``) as
+    TOML lists of floats.
     """
     table: dict[str, object] = {}
     if machine.machine_id:
         table["machine_id"] = machine.machine_id
     for key, value in machine.to_mapping().items():
-        if key != "machine_id":
+        if key in LIST_KEYS:
+            table[key] = [float(v) for v in getattr(machine, key)]
+        elif key != "machine_id":
             table[key] = float(value)
     lines = [f"# {line}".rstrip() for line in header.splitlines()]
     head = "\n".join(lines) + ("\n\n" if lines else "")

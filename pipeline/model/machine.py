@@ -19,6 +19,7 @@ from .machine_checks import (
     physical_problems,
     plausibility_problems,
 )
+from .machine_lists import collect_lists, list_plausibility, list_text
 from .tolerances import default_tolerance, tolerance_kind
 
 G_MPS2 = 9.80665
@@ -61,7 +62,10 @@ V2_KEYS = {
     "logger_lowpass_order": math.nan,
 }
 #: v3 keys holding a list: the eccentric moments of the amplitude settings and
-#: the phase pulse's reference angle at each (in the order of the moments).
+#: the phase pulse's reference angle at each (in the order of the moments);
+#: read and checked by :mod:`pipeline.model.machine_lists`. They have no
+#: ``_tol`` keys of their own: ``m0r_kgm_tol`` (relative) applies to every
+#: moment, ``phase_ref_rad_tol`` to every angle.
 LIST_KEYS = ("m0r_settings_kgm", "phase_ref_rad_settings")
 #: v2 keys of the accelerometers' relative sensitivity uncertainty.
 SENSOR_TOL_KEYS = ("drum_gain_tol", "frame_gain_tol")
@@ -114,7 +118,10 @@ class Machine:
         cut-off (Hz) and order; NaN when not declared (v3).
     m0r_settings_kgm, phase_ref_rad_settings : tuple of float, optional
         The eccentric moments of the amplitude settings (kg m) and the pulse's
-        reference angle at each (rad); empty when not declared (v3).
+        reference angle at each (rad), in the same order; empty when not
+        declared (v3). Each moment is > 0; the angles, when given, are as many
+        as the moments. The relative ``m0r_kgm_tol`` applies to every moment,
+        ``phase_ref_rad_tol`` to every angle.
     tolerances : tuple of (str, float), optional
         Declared standard uncertainties, ``(key, value)`` with ``key`` a
         ``<key>_tol`` or sensor-gain key; see :mod:`pipeline.model.tolerances`
@@ -165,6 +172,7 @@ class Machine:
         where = f"machine {self.machine_id!r}" if self.machine_id else ""
         problems: list[tuple[str, object, str]] = []
         self._check_v2(problems)
+        self._check_lists(problems)
         ok = True
         for f in fields(self):
             if f.name in ("machine_id", "tolerances", *LIST_KEYS) or f.name in V2_KEYS:
@@ -207,6 +215,12 @@ class Machine:
             tols.append((str(key), v))
         object.__setattr__(self, "tolerances", tuple(sorted(tols)))
 
+    def _check_lists(self, problems: list) -> None:
+        """The amplitude settings as tuples of floats, checked."""
+        lists = collect_lists({k: getattr(self, k) for k in LIST_KEYS}, problems)
+        for key in LIST_KEYS:
+            object.__setattr__(self, key, lists.get(key, ()))
+
     def tolerance(self, key: str) -> float:
         """The standard uncertainty of ``key`` (``m1_kg``, ``drum_gain``, ...):
         declared, else the documented default (:mod:`pipeline.model.tolerances`)."""
@@ -221,7 +235,9 @@ class Machine:
     def from_mapping(cls, values: Mapping[str, object], where: str = "") -> Machine:
         """Build from contract keys (``roller`` metadata or ``[machine]`` table).
 
-        Values may be numbers or decimal strings. Unknown keys are ignored, as the
+        Values may be numbers or decimal strings; the list keys (:data:`LIST_KEYS`)
+        TOML lists, lists or tuples, or comma-separated decimal strings
+        (``"2.0,1.0"``). Unknown keys are ignored, as the
         contract asks. Every problem is reported at once, in one
         :class:`MachineError`: a missing required key, a value that is not a
         finite number, a physical impossibility (a negative chassis mass or
@@ -239,6 +255,9 @@ class Machine:
             if key in values and values[key] not in (None, ""):
                 if (v := _collect(key, values[key], problems)) is not None:
                     kwargs[key] = v
+        lists = collect_lists(values, problems)
+        if all(math.isfinite(v) for entries in lists.values() for v in entries):
+            kwargs.update(lists)  # else the Machine is built only for its other problems
         tols = {}
         for k in (k for k in KNOWN_KEYS if k.endswith(TOL_SUFFIX)):
             if k in values and values[k] not in (None, ""):
@@ -262,6 +281,7 @@ class Machine:
         problems += [p for p in plausibility_problems(numbers, {
             k: (tolerance_kind(k.removesuffix(TOL_SUFFIX)), v) for k, v in tols.items()})
             if p[0] not in named]
+        problems += list_plausibility(lists)
         if machine is not None and not problems:
             return machine
         raise MachineError.of(problems, where)
@@ -321,7 +341,8 @@ class Machine:
 
     # -- derived ----------------------------------------------------------------
     def to_mapping(self) -> dict[str, str]:
-        """Contract keys to decimal strings (``repr`` round-trips floats exactly)."""
+        """Contract keys to decimal strings (``repr`` round-trips floats exactly);
+        the list keys comma-separated, as in a ``roller`` record."""
         out = {"machine_id": self.machine_id}
         for key in CONTRACT_KEYS:
             out[key] = repr(float(getattr(self, key)))
@@ -329,6 +350,9 @@ class Machine:
             v = float(getattr(self, key))
             if not (v == absent or (math.isnan(v) and math.isnan(absent))):
                 out[key] = repr(v)
+        for key in LIST_KEYS:
+            if getattr(self, key):
+                out[key] = list_text(getattr(self, key))
         for key, v in self.tolerances:
             out[key] = repr(float(v))
         return out

@@ -6,7 +6,10 @@ for any key, and ``drum_gain_tol`` / ``frame_gain_tol`` for the
 accelerometers' sensitivity. Their kind follows the key:
 
 - ``relative``: masses, stiffnesses, ``m0r`` and gains; ``0.02`` is a 1-sigma
-  of 2 % of the value.
+  of 2 % of the value. ``m0r_kgm_tol`` applies to every moment of the
+  amplitude settings (``m0r_settings_kgm``, contract v3), as
+  ``phase_ref_rad_tol`` does to every angle of ``phase_ref_rad_settings``:
+  the list keys have no ``_tol`` keys of their own.
 - ``log``: damping, a factor's natural-log standard deviation; ``0.5`` means
   the true value lies within x/÷ 1.65 of the stated one at 1 sigma.
 - ``absolute``: lengths, angles, delays and offsets, in the key's own unit.

@@ -214,3 +214,47 @@ def test_unknown_key_and_implausible_value_are_listed_together(tmp_path):
     msg = str(err.value)
     assert "unknown key 'c2_Ns_per_m' in [machine]; did you mean 'c2_ns_per_m'?" in msg
     assert "'k2_n_per_m'" in msg and "plausible range" in msg
+
+
+def test_amplitude_settings_as_toml_lists_round_trip(tmp_path):
+    body = "\n".join(f'{k} = "{v}"' for k, v in PAPER_STRINGS.items())
+    p = tmp_path / "amp.machine.toml"
+    p.write_text(f"[machine]\n{body}\nm0r_settings_kgm = [2.0, 1.0]\n"
+                 "phase_ref_rad_settings = [1.5707963, -1.5707963]\n"
+                 "drum_sensor_resonance_hz = 4000.0\nlogger_lowpass_hz_tol = 5.0\n")
+    m = read_machine_toml(p)
+    assert m.m0r_settings_kgm == (2.0, 1.0)
+    assert m.phase_ref_rad_settings == (1.5707963, -1.5707963)
+    out = tmp_path / "written.machine.toml"
+    write_machine_toml(out, m)
+    assert "m0r_settings_kgm = [" in out.read_text()  # a TOML list, not a string
+    assert read_machine_toml(out) == m
+
+
+def test_amplitude_settings_from_a_roller_record(tmp_path):
+    log = tmp_path / "run.mcap"
+    meta = {**PAPER_STRINGS, "m0r_settings_kgm": "2.0,1.0", "phase_ref_rad_settings": "0,3.1"}
+    m, _ = resolve_machine(log, None, meta)
+    assert m.m0r_settings_kgm == (2.0, 1.0) and m.phase_ref_rad_settings == (0.0, 3.1)
+
+
+def test_bad_settings_in_a_machine_file_are_named_with_the_file(tmp_path):
+    body = "\n".join(f'{k} = "{v}"' for k, v in PAPER_STRINGS.items())
+    p = tmp_path / "bad.machine.toml"
+    p.write_text(f'[machine]\n{body}\nm0r_settings_kgm = [2.0, -1.0]\n'
+                 'phase_ref_rad_settings = [0.0]\n')
+    with pytest.raises(MachineError) as err:
+        read_machine_toml(p)
+    assert str(p) in str(err.value)
+    assert "entry 2 of 2 must be > 0" in str(err.value)
+    assert "1 angle(s) for 2 amplitude setting(s)" in str(err.value)
+
+
+def test_no_tolerance_key_of_the_settings_own(tmp_path):
+    body = "\n".join(f'{k} = "{v}"' for k, v in PAPER_STRINGS.items())
+    p = tmp_path / "tol.machine.toml"
+    p.write_text(f"[machine]\n{body}\nm0r_settings_kgm = [2.0, 1.0]\n"
+                 "m0r_settings_kgm_tol = 0.02\n")
+    with pytest.raises(InputError, match="unknown key 'm0r_settings_kgm_tol' in "
+                       r"\[machine\]; did you mean"):
+        read_machine_toml(p)
