@@ -1,5 +1,5 @@
-"""A fast, batched decoder for the contract's ``roller.AccelBlock``, ``roller.SpeedSample``
-and ``roller.PhasePulse``.
+"""A fast, batched decoder for the contract's ``roller.AccelBlock``, ``roller.SpeedSample``,
+``roller.PhasePulse`` and ``roller.AmplitudeSetting``.
 
 The generic path decodes one message at a time (``mcap_protobuf``'s decoder,
 then the fields read one by one into the collector); for a log of hours that
@@ -37,7 +37,7 @@ from typing import Any
 
 import numpy as np
 
-from .schemas import ACCEL_BLOCK, PHASE_PULSE, SPEED_SAMPLE
+from .schemas import ACCEL_BLOCK, AMPLITUDE_SETTING, PHASE_PULSE, SPEED_SAMPLE
 
 _MAX_FIELD = (1 << 29) - 1  # largest valid field number
 #: Layouts tried per batch before the batch is left to the generic decoder.
@@ -54,6 +54,7 @@ SPECS: dict[str, dict[int, tuple[str, str]]] = {
                   4: ("seq", _UINT64), 5: ("sensor", _STRING)},
     SPEED_SAMPLE: {1: ("t_ns", _INT64), 2: ("rpm", _DOUBLE)},
     PHASE_PULSE: {1: ("t_ns", _INT64)},
+    AMPLITUDE_SETTING: {1: ("t_ns", _INT64), 2: ("m0r_kgm", _DOUBLE)},
 }
 
 

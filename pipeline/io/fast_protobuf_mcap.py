@@ -15,7 +15,13 @@ from mcap.records import Schema
 from mcap_protobuf.decoder import DecoderFactory as ProtobufDecoderFactory
 
 from .fast_protobuf import BATCH, SPECS, Batch, NeedsGeneric, decode_batch, decode_one
-from .schemas import ACCEL_BLOCK, PHASE_PULSE, SPEED_SAMPLE, file_descriptor_proto
+from .schemas import (
+    ACCEL_BLOCK,
+    AMPLITUDE_SETTING,
+    PHASE_PULSE,
+    SPEED_SAMPLE,
+    file_descriptor_proto,
+)
 
 
 # -- the schema check ------------------------------------------------------------
@@ -110,16 +116,21 @@ class BatchCollector:
     speed_topic : str
     phase_topic : str, optional
         The phase pulse's topic; its ``t_ns`` go to ``col.phase_t_ns``.
+    amplitude_topic : str, optional
+        The amplitude setting's topic; its ``t_ns`` and ``m0r_kgm`` go to
+        ``col.amplitude_t_ns`` and ``col.amplitude_m0r_kgm``.
     batch : int
         Messages per topic decoded together.
     """
 
     def __init__(self, col: Any, slow: Callable[[str, Callable, Any], None],
-                 speed_topic: str, phase_topic: str | None = None, batch: int = BATCH) -> None:
+                 speed_topic: str, phase_topic: str | None = None,
+                 amplitude_topic: str | None = None, batch: int = BATCH) -> None:
         self.col = col
         self.slow = slow
         self.speed_topic = speed_topic
         self.phase_topic = phase_topic
+        self.amplitude_topic = amplitude_topic
         self.batch = batch
         self.pending: dict[str, tuple[Callable, list]] = {}
 
@@ -137,7 +148,8 @@ class BatchCollector:
         name = getattr(decode, "fast_schema", None)
         if name is None or not (topic in self.col.blocks and name == ACCEL_BLOCK
                                 or topic == self.speed_topic and name == SPEED_SAMPLE
-                                or topic == self.phase_topic and name == PHASE_PULSE):
+                                or topic == self.phase_topic and name == PHASE_PULSE
+                                or topic == self.amplitude_topic and name == AMPLITUDE_SETTING):
             return False
         self.pending[topic] = (decode, [message])
         if self.batch <= 1:
@@ -162,6 +174,9 @@ class BatchCollector:
                                [getattr(m, "channel_id", 0) for m in messages])
             elif name == PHASE_PULSE:
                 self.col.phase_t_ns.frombytes(b.fields["t_ns"].tobytes())
+            elif name == AMPLITUDE_SETTING:
+                self.col.amplitude_t_ns.frombytes(b.fields["t_ns"].tobytes())
+                self.col.amplitude_m0r_kgm.frombytes(b.fields["m0r_kgm"].tobytes())
             else:
                 self.col.speed_t_ns.frombytes(b.fields["t_ns"].tobytes())
                 self.col.speed_rpm.frombytes(b.fields["rpm"].tobytes())

@@ -4,7 +4,8 @@ Accelerometer blocks are assembled into uniform channels
 (:mod:`.assemble`), joined by those an input mapping reads from per-sample
 topics (:mod:`.mcap_mapped`); a channel whose clock reads far from the others is placed
 by its counter (:mod:`.clock`); the clock steps the counted channels show are
-taken out of the speed samples and pass events; speed samples still timed far
+taken out of the speed samples, phase pulses, amplitude settings and pass
+events; speed samples still timed far
 outside the accelerometer data are left out; after a cut, the channels cut
 earliest are padded to the end of the longest.
 """
@@ -20,14 +21,17 @@ import numpy as np
 
 from ..recording import (
     ACCEL_TOPICS,
+    AMPLITUDE_TOPIC,
     FLAG_TRUNCATED,
     PASS_TOPIC,
     PHASE_TOPIC,
     SPEED_TOPIC,
+    AmplitudeSeries,
     PassMarker,
     Recording,
     SpeedSeries,
 )
+from .amplitude import checked_amplitude
 from .assemble import Assembled, BlockLog, assemble_channel
 from .clock import clock_steps, correct_uncounted, describe, place_far_channels
 from .pulses import checked_pulses
@@ -60,22 +64,20 @@ def accel_channels(col: Any, pending: Pending,
 
 
 def correct_clock(col: Any, built: dict[str, Assembled | None], pending: Pending) -> None:
-    """Take the counted channels' clock steps out of the speed samples and pass events."""
+    """Take the counted channels' clock steps out of the speed samples, phase
+    pulses, amplitude settings and pass events."""
     steps = clock_steps(list(built.values()))
     if not steps:
         return
-    if len(col.speed_t_ns):
-        t, applied = correct_uncounted(np.frombuffer(col.speed_t_ns, dtype=np.int64), steps)
+    for attr, topic, what in (("speed_t_ns", SPEED_TOPIC, "speed sample(s)"),
+                              ("phase_t_ns", PHASE_TOPIC, "phase pulse(s)"),
+                              ("amplitude_t_ns", AMPLITUDE_TOPIC, "amplitude setting(s)")):
+        if not len(getattr(col, attr)):
+            continue
+        t, applied = correct_uncounted(np.frombuffer(getattr(col, attr), dtype=np.int64), steps)
         for i, n, before, shift, names in applied:
-            pending.append((SPEED_TOPIC, describe(n, "speed sample(s)", shift, names, before),
-                            int(t[i])))
-        col.speed_t_ns = array("q", t.tobytes())
-    if len(col.phase_t_ns):
-        t, applied = correct_uncounted(np.frombuffer(col.phase_t_ns, dtype=np.int64), steps)
-        for i, n, before, shift, names in applied:
-            pending.append((PHASE_TOPIC, describe(n, "phase pulse(s)", shift, names, before),
-                            int(t[i])))
-        col.phase_t_ns = array("q", t.tobytes())
+            pending.append((topic, describe(n, what, shift, names, before), int(t[i])))
+        setattr(col, attr, array("q", t.tobytes()))
     if col.passes:
         t, applied = correct_uncounted(np.array([p[0] for p in col.passes], np.int64), steps)
         for i, n, before, shift, names in applied:
@@ -139,6 +141,18 @@ def phase_pulses(col: Any, t0_ns: int, rec: Recording, topic: str) -> np.ndarray
         return None
     t_s = (np.frombuffer(col.phase_t_ns, dtype=np.int64) - t0_ns) / 1e9
     return checked_pulses(t_s, rec, topic, rec.t_end_s)
+
+
+def amplitude_series(col: Any, t0_ns: int, rec: Recording, topic: str
+                     ) -> AmplitudeSeries | None:
+    """The amplitude settings (s from ``t0_ns``), checked (:mod:`.amplitude`):
+    bad moments and entries timed far outside the file's data left out; None
+    when the log has none."""
+    if not len(col.amplitude_t_ns):
+        return None
+    t_s = (np.frombuffer(col.amplitude_t_ns, dtype=np.int64) - t0_ns) / 1e9
+    m0r = np.frombuffer(col.amplitude_m0r_kgm, dtype=np.float64)
+    return checked_amplitude(t_s, m0r, rec, topic, rec.t_end_s)
 
 
 def markers(col: Any, t0_ns: int, rec: Recording) -> list[PassMarker]:

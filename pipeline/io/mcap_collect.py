@@ -25,17 +25,17 @@ from mcap.records import Channel as McapChannel
 from mcap.records import Message, Metadata, Schema
 from mcap_protobuf.decoder import DecoderFactory as ProtobufDecoderFactory
 
-from ..recording import ACCEL_TOPICS, PASS_TOPIC, PHASE_TOPIC, SPEED_TOPIC
+from ..recording import ACCEL_TOPICS, AMPLITUDE_TOPIC, PASS_TOPIC, PHASE_TOPIC, SPEED_TOPIC
 from .assemble import BlockLog
 from .fast_protobuf_mcap import BatchCollector, FastProtobufDecoderFactory
 from .gnss import GNSS_TOPIC, LOCATION_FIX, GnssCollector
 from .mcap_mapped import Mapped, find_decoder
 from .mcap_scan import PARSE_ERRORS, ScanState, scan_records, summary_definitions
-from .schemas import ACCEL_BLOCK, PASS_EVENT, PHASE_PULSE, SPEED_SAMPLE
+from .schemas import ACCEL_BLOCK, AMPLITUDE_SETTING, PASS_EVENT, PHASE_PULSE, SPEED_SAMPLE
 
 EXPECTED_SCHEMA = {**dict.fromkeys(ACCEL_TOPICS, ACCEL_BLOCK), SPEED_TOPIC: SPEED_SAMPLE,
                    PASS_TOPIC: PASS_EVENT, PHASE_TOPIC: PHASE_PULSE,
-                   GNSS_TOPIC: LOCATION_FIX}
+                   AMPLITUDE_TOPIC: AMPLITUDE_SETTING, GNSS_TOPIC: LOCATION_FIX}
 METADATA_NAME = "roller"
 # What decoding and field extraction of one damaged message can raise.
 _DECODE_ERRORS = PARSE_ERRORS + (DecodeError, TypeError, AttributeError, KeyError)
@@ -89,6 +89,8 @@ class Collector:
         self.passes: list[tuple[int, int, str]] = []
         self.phase_t_ns = array("q")
         self.phase_seen = False  # a /vibrator/phase channel (or mapped topic) exists
+        self.amplitude_t_ns = array("q")
+        self.amplitude_m0r_kgm = array("d")  # NaN where the message had no value
         self.gnss = GnssCollector()
         self.metadata: dict[str, str] | None = None
         #: (byte offset, log time of the last message before) of a differing copy
@@ -110,6 +112,11 @@ class Collector:
                                 str(_field(obj, "event") or "")))
         elif topic == PHASE_TOPIC:
             self.phase_t_ns.append(int(_field(obj, "t_ns")))
+        elif topic == AMPLITUDE_TOPIC:
+            t_ns = int(_field(obj, "t_ns"))
+            m0r = _field(obj, "m0r_kgm")
+            self.amplitude_t_ns.append(t_ns)
+            self.amplitude_m0r_kgm.append(np.nan if m0r is None else float(m0r))
         elif topic == GNSS_TOPIC:
             self.gnss.add(obj)
 
@@ -185,7 +192,7 @@ def collect(fh, state: ScanState, mapped: Mapped) -> tuple[Collector, dict]:
     collected per topic, and what :meth:`_Scan.info` reports of the scan."""
     scan = _Scan(state, mapped)
     chans, skipped, slow = scan.chans, scan.skipped, scan.slow
-    batch = BatchCollector(scan.col, slow, SPEED_TOPIC, PHASE_TOPIC)
+    batch = BatchCollector(scan.col, slow, SPEED_TOPIC, PHASE_TOPIC, AMPLITUDE_TOPIC)
     # Definitions from the summary first: the data section's copies may be damaged.
     for rec in itertools.chain(summary_definitions(fh, state.size), scan_records(fh, state)):
         # the messages, by far the most records, are handled here, not in a call each

@@ -24,13 +24,14 @@ from pathlib import Path
 
 from ..errors import InputError
 from ..model.machine import MachineError
-from ..recording import ACCEL_TOPICS, PHASE_TOPIC, SPEED_TOPIC, Recording
+from ..recording import ACCEL_TOPICS, AMPLITUDE_TOPIC, PHASE_TOPIC, SPEED_TOPIC, Recording
 from .gnss import mcap_series
 from .input_map import InputMap
 from .limits import mask_absurd
 from .machine_file import METADATA_SOURCE, resolve_machine, unknown_metadata_keys
 from .mcap_channels import (
     accel_channels,
+    amplitude_series,
     correct_clock,
     drop_stray_speed,
     markers,
@@ -158,6 +159,8 @@ def _recording(p: Path, sha: str, size: int, col: Collector, state: ScanState,
     rec.phase_pulse_t_s = phase_pulses(col, t0_ns, rec, mapped.topic_of("phase_pulse",
                                                                         PHASE_TOPIC))
     rec.gnss = mcap_series(col.gnss, t0_ns, rec)
+    rec.amplitude = amplitude_series(col, t0_ns, rec, mapped.topic_of("amplitude",
+                                                                      AMPLITUDE_TOPIC))
     _cut(rec, state, size)
     if col.metadata_conflict is not None:
         offset, t_ns = col.metadata_conflict

@@ -3,7 +3,9 @@
 Topics ``/drum/accel``, ``/frame/front/accel``, ``/frame/rear/accel``
 (``roller.AccelBlock``), ``/vibrator/speed`` (``roller.SpeedSample``),
 optionally ``/pass/event`` (``roller.PassEvent``), ``/vibrator/phase``
-(``roller.PhasePulse``, when the recording has phase pulses) and ``/gnss/fix``
+(``roller.PhasePulse``, when the recording has phase pulses),
+``/vibrator/amplitude`` (``roller.AmplitudeSetting``, when it has the amplitude
+setting) and ``/gnss/fix``
 (Foxglove's ``foxglove.LocationFix``, when it has GNSS fixes), plus the
 ``roller`` metadata record, through the official ``mcap`` writer. The output is
 deterministic: the same recording and options give the same bytes.
@@ -22,6 +24,7 @@ from mcap.writer import CompressionType, IndexType, Writer
 from .. import __version__
 from ..recording import (
     ACCEL_TOPICS,
+    AMPLITUDE_TOPIC,
     FLAG_DROPPED,
     FLAG_NAN,
     FLAG_TRUNCATED,
@@ -60,6 +63,7 @@ class _Encoder:
             self._speed = schemas.message_class(schemas.SPEED_SAMPLE)
             self._pass = schemas.message_class(schemas.PASS_EVENT)
             self._phase = schemas.message_class(schemas.PHASE_PULSE)
+            self._amplitude = schemas.message_class(schemas.AMPLITUDE_SETTING)
 
     def accel(self, t0_ns: int, rate_hz: float, samples: np.ndarray, seq: int,
               sensor: str) -> bytes:
@@ -85,11 +89,16 @@ class _Encoder:
         msg = self._pass(**{"t_ns": t_ns, "pass": int(pass_no), "event": event})
         return msg.SerializeToString(deterministic=True)
 
-
     def phase_pulse(self, t_ns: int) -> bytes:
         if self.json:
             return f'{{"t_ns":{t_ns}}}'.encode()
         return self._phase(t_ns=t_ns).SerializeToString(deterministic=True)
+
+    def amplitude(self, t_ns: int, m0r_kgm: float) -> bytes:
+        if self.json:
+            text = repr(float(m0r_kgm)) if np.isfinite(m0r_kgm) else "null"
+            return f'{{"t_ns":{t_ns},"m0r_kgm":{text}}}'.encode()
+        return self._amplitude(t_ns=t_ns, m0r_kgm=m0r_kgm).SerializeToString(deterministic=True)
 
 
 def _json_str(s: str) -> str:
@@ -145,6 +154,15 @@ def _phase_messages(rec: Recording, rank: int,
     for i, t_s in enumerate(np.asarray(rec.phase_pulse_t_s, dtype=float)):
         t_ns = _ns(rec.t0_ns, t_s)
         yield max(0, t_ns), rank, i, enc.phase_pulse(t_ns)
+
+
+def _amplitude_messages(rec: Recording, rank: int,
+                        enc: _Encoder) -> Iterator[tuple[int, int, int, bytes]]:
+    """One message per entry of the amplitude setting, in time order."""
+    a = rec.amplitude
+    for i in np.argsort(a.t_s, kind="stable"):
+        t_ns = _ns(rec.t0_ns, a.t_s[i])
+        yield max(0, t_ns), rank, int(i), enc.amplitude(t_ns, float(a.m0r_kgm[i]))
 
 
 def _gnss_messages(rec: Recording, rank: int,
@@ -213,7 +231,9 @@ def write_mcap(
         (skipped when the recording has no machine).
 
     The recording's ``phase_pulse_t_s``, when not None, goes on
-    ``/vibrator/phase``, one ``roller.PhasePulse`` per pulse.
+    ``/vibrator/phase``, one ``roller.PhasePulse`` per pulse; its
+    ``amplitude``, when not None, on ``/vibrator/amplitude``, one
+    ``roller.AmplitudeSetting`` per entry.
 
     Notes
     -----
@@ -230,6 +250,7 @@ def write_mcap(
         raise ValueError(f"block_samples {block_samples!r} must be >= 1")
     enc = _Encoder(encoding)
     pulses = recording.phase_pulse_t_s is not None
+    amplitude = recording.amplitude is not None
     if encoding == "json":
         schema_enc, msg_enc = "jsonschema", "json"
 
@@ -239,7 +260,7 @@ def write_mcap(
         schema_enc, msg_enc = "protobuf", "protobuf"
 
         def schema_data(name: str) -> bytes:
-            return schemas.file_descriptor_set_bytes(phase_pulse=pulses)
+            return schemas.file_descriptor_set_bytes(phase_pulse=pulses, amplitude=amplitude)
 
     with atomic_open(path, "wb") as fh:
         writer = Writer(
@@ -272,7 +293,9 @@ def _register(writer, recording: Recording, enc, encoding: str, schema_enc: str,
     rank, seq, payload)`` in time order; the rank keeps the topics' order
     among equal times)."""
     pulses = recording.phase_pulse_t_s is not None
-    names = schemas.SCHEMA_NAMES + ((schemas.PHASE_PULSE,) if pulses else ())
+    amplitude = recording.amplitude is not None
+    names = (schemas.SCHEMA_NAMES + ((schemas.PHASE_PULSE,) if pulses else ())
+             + ((schemas.AMPLITUDE_SETTING,) if amplitude else ()))
     schema_ids = {name: writer.register_schema(name, schema_enc, schema_data(name))
                   for name in names}
     streams = []
@@ -298,6 +321,11 @@ def _register(writer, recording: Recording, enc, encoding: str, schema_enc: str,
         channel_ids[rank] = writer.register_channel(
             PHASE_TOPIC, msg_enc, schema_ids[schemas.PHASE_PULSE])
         streams.append(_phase_messages(recording, rank, enc))
+    rank += 1
+    if amplitude:
+        channel_ids[rank] = writer.register_channel(
+            AMPLITUDE_TOPIC, msg_enc, schema_ids[schemas.AMPLITUDE_SETTING])
+        streams.append(_amplitude_messages(recording, rank, enc))
     rank += 1
     if recording.gnss is not None:
         fix_schema = writer.register_schema(

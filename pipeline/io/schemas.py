@@ -1,12 +1,12 @@
 """The contract's message schemas: JSON Schema documents and protobuf descriptors.
 
 Both encodings describe the same messages (package ``roller``):
-``AccelBlock``, ``SpeedSample`` and ``PassEvent``, and contract v2's optional
-``PhasePulse``. The protobuf schema is a ``FileDescriptorSet`` built in code
-from ``descriptor_pb2`` (no ``protoc`` step); message classes come from
-``message_factory.GetMessageClass``. A log without the phase pulse gets the
-``roller.proto`` of the first three messages only, so such logs stay the
-bytes they were before ``PhasePulse`` existed.
+``AccelBlock``, ``SpeedSample`` and ``PassEvent``, contract v2's optional
+``PhasePulse`` and v3's optional ``AmplitudeSetting``. The protobuf schema is
+a ``FileDescriptorSet`` built in code from ``descriptor_pb2`` (no ``protoc``
+step); message classes come from ``message_factory.GetMessageClass``. A log
+without the phase pulse or the amplitude setting gets the ``roller.proto``
+without that message, so such logs stay the bytes they were before it existed.
 
 Readers never use these classes: they decode with the schema found in the
 file. Writers and tests use them.
@@ -24,7 +24,9 @@ ACCEL_BLOCK = "roller.AccelBlock"
 SPEED_SAMPLE = "roller.SpeedSample"
 PASS_EVENT = "roller.PassEvent"
 PHASE_PULSE = "roller.PhasePulse"
-#: Schemas every contract log registers; PHASE_PULSE only a log with the pulse.
+AMPLITUDE_SETTING = "roller.AmplitudeSetting"
+#: Schemas every contract log registers; PHASE_PULSE only a log with the pulse,
+#: AMPLITUDE_SETTING only a log with the amplitude setting.
 SCHEMA_NAMES = (ACCEL_BLOCK, SPEED_SAMPLE, PASS_EVENT)
 PROTO_FILE_NAME = "roller.proto"
 
@@ -51,7 +53,13 @@ _FIELDS: dict[str, tuple[tuple[str, int, int, int], ...]] = {
     "PhasePulse": (
         ("t_ns", 1, _F.TYPE_INT64, _F.LABEL_OPTIONAL),
     ),
+    "AmplitudeSetting": (
+        ("t_ns", 1, _F.TYPE_INT64, _F.LABEL_OPTIONAL),
+        ("m0r_kgm", 2, _F.TYPE_DOUBLE, _F.LABEL_OPTIONAL),
+    ),
 }
+#: The optional messages, left out of the ``roller.proto`` of a log without them.
+_OPTIONAL_MESSAGES = {"PhasePulse": "phase_pulse", "AmplitudeSetting": "amplitude"}
 
 JSON_SCHEMAS: dict[str, dict] = {
     ACCEL_BLOCK: {
@@ -104,6 +112,19 @@ JSON_SCHEMAS: dict[str, dict] = {
         },
         "required": ["t_ns"],
     },
+    AMPLITUDE_SETTING: {
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "title": AMPLITUDE_SETTING,
+        "description": "The amplitude setting in force from t_ns on.",
+        "type": "object",
+        "properties": {
+            "t_ns": {"type": "integer",
+                     "description": "from when it holds, ns since the UNIX epoch"},
+            "m0r_kgm": {"type": "number",
+                        "description": "eccentric moment m0*r of the setting, kg m"},
+        },
+        "required": ["t_ns", "m0r_kgm"],
+    },
 }
 
 
@@ -113,13 +134,16 @@ def json_schema_bytes(name: str) -> bytes:
 
 
 @cache
-def file_descriptor_proto(phase_pulse: bool = True) -> descriptor_pb2.FileDescriptorProto:
+def file_descriptor_proto(phase_pulse: bool = True,
+                          amplitude: bool = True) -> descriptor_pb2.FileDescriptorProto:
     """The ``roller.proto`` file descriptor (proto3, ``samples`` packed); without
-    ``PhasePulse`` when ``phase_pulse`` is false."""
+    ``PhasePulse`` when ``phase_pulse`` is false, without ``AmplitudeSetting``
+    when ``amplitude`` is false."""
     fdp = descriptor_pb2.FileDescriptorProto(name=PROTO_FILE_NAME, package=PACKAGE,
                                              syntax="proto3")
+    wanted = {"phase_pulse": phase_pulse, "amplitude": amplitude}
     for msg_name, msg_fields in _FIELDS.items():
-        if msg_name == "PhasePulse" and not phase_pulse:
+        if not wanted.get(_OPTIONAL_MESSAGES.get(msg_name, ""), True):
             continue
         msg = fdp.message_type.add(name=msg_name)
         for name, number, ftype, label in msg_fields:
@@ -131,11 +155,12 @@ def file_descriptor_proto(phase_pulse: bool = True) -> descriptor_pb2.FileDescri
 
 
 @cache
-def file_descriptor_set_bytes(phase_pulse: bool = False) -> bytes:
+def file_descriptor_set_bytes(phase_pulse: bool = False, amplitude: bool = False) -> bytes:
     """Schema data of a ``protobuf`` MCAP schema record: a serialized
-    ``FileDescriptorSet``, with ``PhasePulse`` for a log that carries it."""
+    ``FileDescriptorSet``, with ``PhasePulse`` and ``AmplitudeSetting`` for a
+    log that carries them."""
     fds = descriptor_pb2.FileDescriptorSet()
-    fds.file.append(file_descriptor_proto(phase_pulse))
+    fds.file.append(file_descriptor_proto(phase_pulse, amplitude))
     return fds.SerializeToString(deterministic=True)
 
 

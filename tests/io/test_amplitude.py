@@ -1,0 +1,179 @@
+"""The amplitude setting (contract v3 ``/vibrator/amplitude``, CSV ``m0r_kgm``)
+through the writers and readers: times and values back as written, bad entries
+named by file, channel and time without losing the good ones beside them."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+from google.protobuf import descriptor_pb2
+from mcap.records import Message
+from mcap.writer import CompressionType, Writer
+
+from pipeline.io import fast_protobuf_mcap as fpm
+from pipeline.io import mcap_reader, schemas
+from pipeline.io.amplitude import checked_amplitude
+from pipeline.io.mcap_collect import Collector
+from pipeline.io.mcap_writer import write_mcap
+from pipeline.model import Machine
+from pipeline.recording import AMPLITUDE_TOPIC, AmplitudeSeries
+
+from .conftest import make_recording
+
+SETTINGS = AmplitudeSeries(np.array([0.25, 1.0, 1.0, 2.125]), np.array([2.0, 1.0, 1.0, 2.0]))
+
+
+def _with(settings: AmplitudeSeries | None):
+    return dataclasses.replace(make_recording(), amplitude=settings)
+
+
+def _own(rec, topic: str = AMPLITUDE_TOPIC) -> list:
+    return [w for w in rec.warnings if w.channel == topic]
+
+
+@pytest.mark.parametrize("encoding", ["json", "protobuf"])
+def test_mcap_gives_back_every_setting_to_the_nanosecond(tmp_path, encoding):
+    rec = _with(SETTINGS)
+    path = tmp_path / f"amp_{encoding}.mcap"
+    write_mcap(path, rec, encoding=encoding)
+    got = mcap_reader.read(path)
+    assert got.t0_ns == rec.t0_ns
+    assert np.max(np.abs(got.amplitude.t_s - SETTINGS.t_s)) <= 1e-9
+    assert np.array_equal(got.amplitude.m0r_kgm, SETTINGS.m0r_kgm)  # repeats kept, silently
+    assert not _own(got)
+    assert got.amplitude.at(1.5) == 1.0 and np.isnan(got.amplitude.at(0.0))
+
+
+def test_a_log_without_the_setting_reads_none_and_keeps_its_schema(tmp_path):
+    path = tmp_path / "none.mcap"
+    write_mcap(path, _with(None), encoding="protobuf")
+    assert mcap_reader.read(path).amplitude is None
+    fds = descriptor_pb2.FileDescriptorSet.FromString(schemas.file_descriptor_set_bytes())
+    assert "AmplitudeSetting" not in [m.name for m in fds.file[0].message_type]
+    assert b"AmplitudeSetting" not in path.read_bytes()
+
+
+@pytest.mark.parametrize(("encoding", "bad"), [("json", np.nan), ("protobuf", 0.0),
+                                               ("protobuf", -1.0), ("protobuf", np.inf)])
+def test_a_bad_moment_is_left_out_naming_topic_and_time(tmp_path, encoding, bad):
+    settings = AmplitudeSeries(np.array([0.25, 1.5, 2.0]), np.array([2.0, bad, 1.0]))
+    path = tmp_path / "bad.mcap"
+    write_mcap(path, _with(settings), encoding=encoding)
+    got = mcap_reader.read(path)
+    assert got.amplitude.t_s.tolist() == pytest.approx([0.25, 2.0], abs=1e-9)
+    assert got.amplitude.m0r_kgm.tolist() == [2.0, 1.0]
+    (w,) = _own(got)
+    assert w.file == "bad.mcap" and w.t_s == pytest.approx(1.5, abs=1e-9)
+    text = str(w)
+    assert AMPLITUDE_TOPIC in text and "t=1.500 s" in text and "left out" in text
+    assert w.t_iso.startswith("2025-06-15T")
+
+
+def test_settings_far_outside_the_data_are_left_out(tmp_path):
+    settings = AmplitudeSeries(np.array([-1000.0, 0.5, 2.0, 5000.0]),
+                               np.array([1.5, 2.0, 1.0, 1.5]))
+    path = tmp_path / "stray.mcap"
+    write_mcap(path, _with(settings), encoding="json")
+    got = mcap_reader.read(path)
+    assert got.amplitude.t_s.tolist() == pytest.approx([0.5, 2.0], abs=1e-9)
+    assert got.amplitude.m0r_kgm.tolist() == [2.0, 1.0]
+    (w,) = _own(got)
+    assert "2 amplitude setting(s) timed more than 60 s outside" in str(w)
+    assert w.t_s == pytest.approx(-1000.0)
+
+
+def test_settings_out_of_order_are_sorted_and_none_left_is_none():
+    rec = _with(None)
+    got = checked_amplitude(np.array([2.0, 0.5, 1.0]), np.array([1.0, 2.0, 1.5]), rec, "m0r_kgm")
+    assert got.t_s.tolist() == [0.5, 1.0, 2.0] and got.m0r_kgm.tolist() == [2.0, 1.5, 1.0]
+    (w,) = _own(rec, "m0r_kgm")
+    assert "1 amplitude setting(s) out of time order; sorted" in str(w) and w.t_s == 0.5
+    assert checked_amplitude(np.array([1.0]), np.array([0.0]), rec, "m0r_kgm") is None
+
+
+def _raw_log(path, messages, metadata):
+    """A JSON MCAP log of ``(topic, payload)`` in file order, log time the payload's."""
+    names = {"/drum/accel": schemas.ACCEL_BLOCK, "/vibrator/speed": schemas.SPEED_SAMPLE,
+             AMPLITUDE_TOPIC: schemas.AMPLITUDE_SETTING}
+    with open(path, "wb") as fh:
+        w = Writer(fh, compression=CompressionType.NONE)
+        w.start(profile="", library="test")
+        w.add_metadata("roller", metadata)
+        ids = {}
+        for topic, name in names.items():
+            sid = w.register_schema(name, "jsonschema", schemas.json_schema_bytes(name))
+            ids[topic] = w.register_channel(topic, "json", sid)
+        for topic, payload in messages:
+            t = payload.get("t0_ns", payload.get("t_ns"))
+            w.add_message(ids[topic], log_time=t, publish_time=t,
+                          data=json.dumps(payload).encode())
+        w.finish()
+
+
+def test_a_clock_step_is_taken_out_of_the_settings(tmp_path):
+    t0, s, hour = 1_750_000_000_000_000_000, 10**9, 3600 * 10**9
+    jump = t0 + 8 * s
+
+    def back(t):  # the logger's clock set back an hour at 8 s
+        return t - hour if t >= jump else t
+
+    msgs = []
+    for k in range(150):
+        t = t0 + k * s // 10
+        msgs.append(("/drum/accel", {"t0_ns": back(t), "rate_hz": 1000.0, "seq": k,
+                                     "samples": [float(i % 7) for i in range(100)]}))
+        msgs.append(("/vibrator/speed", {"t_ns": back(t), "rpm": 1800.0}))
+        if k in (10, 100):
+            msgs.append((AMPLITUDE_TOPIC, {"t_ns": back(t), "m0r_kgm": 2.0 if k == 10 else 1.0}))
+    path = tmp_path / "jump.mcap"
+    _raw_log(path, msgs, Machine.paper().to_mapping())
+    got = mcap_reader.read(path)
+    assert got.amplitude.t_s.tolist() == pytest.approx([1.0, 10.0], abs=1e-9)
+    assert got.amplitude.m0r_kgm.tolist() == [2.0, 1.0]
+    (w,) = _own(got)
+    assert "1 amplitude setting(s)" in str(w) and "3600" in str(w)
+
+
+def test_the_batched_protobuf_path_equals_the_generic_one():
+    from mcap.records import Schema
+    from mcap_protobuf.decoder import DecoderFactory
+
+    schema = Schema(id=1, name=schemas.AMPLITUDE_SETTING, encoding="protobuf",
+                    data=schemas.file_descriptor_set_bytes(amplitude=True))
+    fast = fpm.FastProtobufDecoderFactory().decoder_for("protobuf", schema)
+    generic = DecoderFactory().decoder_for("protobuf", schema)
+    assert fast is not None and generic is not None
+    cls = schemas.message_class(schemas.AMPLITUDE_SETTING)
+    payloads = [cls(t_ns=1_750_000_000_000_000_000 + k, m0r_kgm=v).SerializeToString()
+                for k, v in enumerate([2.0, 1.0, 0.0, -3.5, np.inf, 1e-300])]
+    payloads.append(b"")  # every field at its default
+    want = Collector()
+    for p in payloads:
+        want.add(AMPLITUDE_TOPIC, generic(p))
+    for batch in (1, 3, 4096):
+        got = Collector()
+        bc = fpm.BatchCollector(got, lambda *a: pytest.fail("no generic fallback"),
+                                "/vibrator/speed", amplitude_topic=AMPLITUDE_TOPIC, batch=batch)
+        for i, p in enumerate(payloads):
+            msg = Message(channel_id=1, sequence=i, log_time=i, publish_time=i, data=p)
+            assert bc.offer(AMPLITUDE_TOPIC, fast, msg)
+        bc.flush()
+        assert bytes(got.amplitude_t_ns) == bytes(want.amplitude_t_ns)
+        assert bytes(got.amplitude_m0r_kgm) == bytes(want.amplitude_m0r_kgm)
+
+
+def test_schemas_are_the_contracts_field_table():
+    F = descriptor_pb2.FieldDescriptorProto
+    fds = descriptor_pb2.FileDescriptorSet.FromString(
+        schemas.file_descriptor_set_bytes(phase_pulse=True, amplitude=True))
+    msg = next(m for m in fds.file[0].message_type if m.name == "AmplitudeSetting")
+    assert {f.name: (f.number, f.type) for f in msg.field} == {
+        "t_ns": (1, F.TYPE_INT64), "m0r_kgm": (2, F.TYPE_DOUBLE)}
+    # a log with the pulse but not the setting keeps the bytes it had before v3
+    assert b"AmplitudeSetting" not in schemas.file_descriptor_set_bytes(phase_pulse=True)
+    doc = json.loads(schemas.json_schema_bytes(schemas.AMPLITUDE_SETTING))
+    assert set(doc["properties"]) == {"t_ns", "m0r_kgm"}
+    assert doc["title"] == schemas.AMPLITUDE_SETTING
