@@ -13,7 +13,7 @@ import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .input_map import ACCEL_UNITS, RPM_UNITS, TIME_UNITS, CsvDialect
+from .input_map import ACCEL_UNITS, MOMENT_UNITS, RPM_UNITS, TIME_UNITS, CsvDialect
 
 #: Delimiters tried, in order of preference on a tie.
 DELIMITERS = (",", ";", "\t", "|")
@@ -24,7 +24,7 @@ AGREE_LINES = 3
 _UNIT = re.compile(r"^(.*?)\s*\[([^\]]*)\]\s*$")
 _COMMA_NUMBER = re.compile(r"^[-+]?\d+,\d+(?:[eE][-+]?\d+)?$")
 _DOT_NUMBER = re.compile(r"^[-+]?\d*\.\d+(?:[eE][-+]?\d+)?$")
-KNOWN_UNITS = {*ACCEL_UNITS, *RPM_UNITS, *TIME_UNITS, "-"}
+KNOWN_UNITS = {*ACCEL_UNITS, *RPM_UNITS, *TIME_UNITS, *MOMENT_UNITS, "-"}
 _ISO = re.compile(r"^\d{4}-\d{2}-\d{2}[T ]\d{2}:\d{2}")
 
 

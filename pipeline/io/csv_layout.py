@@ -4,7 +4,7 @@ The contract's header (``time_s,drum_accel_mps2,...``) reads as it is; any
 other export through its sniffed dialect (:mod:`pipeline.io.csv_dialect`)
 and the input mapping's ``column`` names, matched as written or without
 their unit (``Bandage [g]`` matches ``Bandage``). A unit in brackets is
-converted (``[g]`` -> m/s^2, ``[ms]`` -> s, ``[Hz]`` -> rpm); a mapping's
+converted (``[g]`` -> m/s^2, ``[ms]`` -> s, ``[Hz]`` -> rpm, ``[kg cm]`` -> kg m); a mapping's
 ``scale`` wins over it. A file that cannot be laid out is refused naming its
 header, the delimiter guessed and the closest match.
 """
@@ -15,18 +15,17 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..errors import InputError
-from ..recording import ACCEL_CHANNELS, CSV_COLUMNS
+from ..recording import ACCEL_CHANNELS, AMPLITUDE_COLUMN, CSV_COLUMNS
 from .csv_dialect import DELIMITERS, Sniffed, first_line_fields, is_iso_time, sniff, split_unit
 from .gnss import GNSS_COLUMNS
 from .input_map import (
-    ACCEL_UNITS,
+    AMPLITUDE_NAME,
     PASS_NAME,
     PHASE_NAME,
     RPM_NAME,
-    RPM_UNITS,
-    TIME_UNITS,
     InputMap,
     unit_factor,
+    units_of,
 )
 from .refusals import csv_refusal
 
@@ -34,11 +33,13 @@ TIME_COLUMN = "time_s"
 RPM_COLUMN = "vibrator_rpm"
 PASS_COLUMN = "pass"
 PHASE_COLUMN = "phase_pulse"
-#: The unit in the contract's accelerometer column names.
-UNIT_SUFFIX = "_mps2"
+#: The units in the contract's column names (accelerations, the eccentric moment).
+UNIT_SUFFIXES = ("_mps2", "_kgm")
 #: Contract column of each channel, by channel name.
 CONTRACT_COLUMN = {**CSV_COLUMNS, RPM_NAME: RPM_COLUMN, PASS_NAME: PASS_COLUMN,
-                   PHASE_NAME: PHASE_COLUMN}
+                   PHASE_NAME: PHASE_COLUMN, AMPLITUDE_NAME: AMPLITUDE_COLUMN}
+#: Channels an export may leave out without a warning.
+OPTIONAL_CHANNELS = (PASS_NAME, PHASE_NAME, AMPLITUDE_NAME)
 
 
 @dataclass(frozen=True)
@@ -82,12 +83,12 @@ def contract_header(path: Path) -> list[str] | None:
 
 def _find(header: list[str], want: str) -> str | None:
     """The header field for ``want``: as written, or with the unit in brackets
-    instead of in the name (``drum_accel [g]`` for ``drum_accel_mps2``)."""
+    instead of in the name (``drum_accel [g]`` for ``drum_accel_mps2``,
+    ``m0r [kg m]`` for ``m0r_kgm``)."""
     if want in header:
         return want
     bases = {split_unit(want)[0]}
-    if want.endswith(UNIT_SUFFIX):
-        bases.add(want[:-len(UNIT_SUFFIX)])
+    bases |= {want[:-len(s)] for s in UNIT_SUFFIXES if want.endswith(s)}
     for h in header:
         if split_unit(h)[0] in bases:
             return h
@@ -113,8 +114,7 @@ def _unit(source: str, column: str, channel: str, input_map: InputMap | None
         return 1.0, offset, "contract unit" + how
     factor = unit_factor(unit, channel)
     if factor is None:
-        known = (TIME_UNITS if channel == "time" else RPM_UNITS if channel == RPM_NAME
-                 else {"": 1} if channel in (PASS_NAME, PHASE_NAME) else ACCEL_UNITS)
+        known = units_of(channel)
         raise InputError(source, f"column {column!r}: unit {unit!r} unknown for {channel} "
                          f"(known: {', '.join(k for k in known if k)}); set scale in "
                          f"[input.{channel}]", channel)
@@ -165,7 +165,7 @@ def resolve_layout(path: Path, source: str, input_map: InputMap | None) -> Layou
                     {name: mapped}, given)
         if hit is not None:
             columns[contract] = hit
-        elif name not in (PASS_NAME, PHASE_NAME):
+        elif name not in OPTIONAL_CHANNELS:
             wanted[name] = contract
     for name in GNSS_COLUMNS:  # optional (v2), read as written
         if name in sn.header:

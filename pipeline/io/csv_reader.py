@@ -1,7 +1,7 @@
 """Read a CSV export into a :class:`~pipeline.recording.Recording`.
 
 ``time_s,drum_accel_mps2,frame_front_accel_mps2,frame_rear_accel_mps2,vibrator_rpm[,pass]``
-``[,phase_pulse]``
+``[,phase_pulse][,m0r_kgm]``
 
 Other exports (another delimiter, decimal commas, a preamble, units in
 brackets, other column names, ISO times) are laid out by
@@ -23,6 +23,10 @@ what was assumed goes into the processing record.
 - ``pass`` (optional): changes of the pass number become start/end markers.
 - ``phase_pulse`` (optional, v2): each row that is 1 after a 0 is a phase
   pulse at that row's time (:mod:`pipeline.io.pulses`), good to one sample.
+- ``m0r_kgm`` (optional, v3): the eccentric moment of the amplitude setting
+  in force, given where it changed and empty elsewhere; each row with a value
+  is an entry of ``recording.amplitude`` (:mod:`pipeline.io.amplitude`), a
+  moment not > 0 is left out with a warning.
 - ``latitude_deg``, ``longitude_deg``, ``gnss_quality`` (optional, v2): GNSS
   fixes where a row has them (:mod:`pipeline.io.gnss`).
 """
@@ -40,6 +44,7 @@ from ..errors import InputError
 from ..model.machine import MachineError
 from ..recording import (
     ACCEL_CHANNELS,
+    AMPLITUDE_COLUMN,
     CSV_COLUMNS,
     FLAG_CLIPPED,
     FLAG_DROPPED,
@@ -49,6 +54,7 @@ from ..recording import (
     Recording,
     SpeedSeries,
 )
+from .amplitude import checked_amplitude
 from .assemble import clip_runs
 from .csv_layout import (  # noqa: F401 (NAME, SUFFIXES, detect: this format's, with read)
     NAME,
@@ -132,7 +138,7 @@ def _read_columns(path: Path, source: str, layout: Layout) -> tuple[dict, dict]:
                 if factor != 1.0 or offset != 0.0:
                     num = num * factor - offset
                 # Samples and pass numbers fit float32 exactly: half the memory.
-                keep64 = c in (TIME_COLUMN, RPM_COLUMN, *GNSS_COLUMNS)
+                keep64 = c in (TIME_COLUMN, RPM_COLUMN, AMPLITUDE_COLUMN, *GNSS_COLUMNS)
                 parts[c].append(num if keep64 else num.astype(np.float32))
     except (ValueError, pd.errors.ParserError, UnicodeDecodeError) as err:
         raise InputError(source, f"not a readable CSV export: {err}") from None
@@ -265,8 +271,9 @@ def _warn_untimed(rec: Recording, good_t: np.ndarray, t: np.ndarray, t_first: fl
 
 
 def _fill(rec: Recording, data: dict, layout, t_rel: np.ndarray) -> None:
-    """The channels on their uniform grid, the speed, markers, phase pulses and
-    position of the timed rows (``t_rel``: their times from the first, s)."""
+    """The channels on their uniform grid, the speed, markers, phase pulses,
+    position and amplitude setting of the timed rows (``t_rel``: their times
+    from the first, s)."""
     t = data[TIME_COLUMN]
     idx, rate = _grid(t, rec.source)
     rows, at, n_grid = _place_rows(t, t_rel, idx, rate, rec)
@@ -285,6 +292,10 @@ def _fill(rec: Recording, data: dict, layout, t_rel: np.ndarray) -> None:
         raw = pulses_from_column(t_rel[order], data[PHASE_COLUMN][order], rec, column)
         rec.phase_pulse_t_s = checked_pulses(raw, rec, column, rec.t_end_s)
     rec.gnss = csv_series(data, t_rel, rec)
+    if AMPLITUDE_COLUMN in data:
+        given = ~np.isnan(data[AMPLITUDE_COLUMN])  # empty: the setting unchanged
+        rec.amplitude = checked_amplitude(t_rel[given], data[AMPLITUDE_COLUMN][given], rec,
+                                          layout.columns[AMPLITUDE_COLUMN])
     rec.record(f"uniform grid {rate:g} Hz, {n_grid} samples")
 
 

@@ -1,7 +1,7 @@
 """Write a :class:`~pipeline.recording.Recording` as the contract's CSV export.
 
 ``time_s,drum_accel_mps2,frame_front_accel_mps2,frame_rear_accel_mps2,vibrator_rpm[,pass][,phase_pulse]``
-(then ``latitude_deg,longitude_deg,gnss_quality`` when the recording has GNSS
+``[,m0r_kgm]`` (then ``latitude_deg,longitude_deg,gnss_quality`` when the recording has GNSS
 fixes, each at the row nearest its time), one row per accelerometer sample,
 plus ``<stem>.machine.toml`` beside it.
 
@@ -18,6 +18,10 @@ Choices (a DAQ export's conventions):
 - ``phase_pulse`` is written when the recording has phase pulses: 1 in the
   row nearest each pulse, 0 elsewhere, so a pulse is quantized to half a
   sample period (+-0.5 ms, about +-7.6 degrees at 42 Hz, at 1 kHz);
+- ``m0r_kgm`` is written when the recording has the amplitude setting: each
+  entry's moment on the first row at or after its time (so the setting is
+  in force on that row), empty elsewhere; of entries falling on one row the
+  last holds, and entries after the last row are not written;
 - accelerometer values are written with the shortest text that reads back to
   the same float32, rpm with the shortest text of its float64.
 """
@@ -30,6 +34,7 @@ import numpy as np
 
 from ..recording import (
     ACCEL_CHANNELS,
+    AMPLITUDE_COLUMN,
     CSV_COLUMNS,
     FLAG_DROPPED,
     FLAG_NAN,
@@ -84,6 +89,24 @@ def _pulse_column(rec: Recording, t_start_s: float, rate_hz: float,
     return col
 
 
+def _amplitude_column(rec: Recording, t_start_s: float, rate_hz: float,
+                      n_rows: int) -> np.ndarray | None:
+    """Each setting's moment (kg m) on the first row at or after its time, NaN
+    elsewhere; None without the setting."""
+    a = rec.amplitude
+    if a is None:
+        return None
+    col = np.full(n_rows, np.nan)
+    t = np.asarray(a.t_s, dtype=float)
+    order = np.argsort(t, kind="stable")
+    # the 1e-6 of a sample: a time on the grid stays on its own row
+    j = np.maximum(np.ceil((t[order] - t_start_s) * rate_hz - 1e-6), 0).astype(np.int64)
+    # of entries on one row (j is sorted) the last holds there
+    last = (j < n_rows) & np.append(j[1:] != j[:-1], True)
+    col[j[last]] = np.asarray(a.m0r_kgm, dtype=float)[order][last]
+    return col
+
+
 def write_csv(path: str | os.PathLike, recording: Recording, *, machine_file: bool = True,
               chunk_rows: int = 100_000) -> None:
     """Write ``recording`` as the contract's CSV export, atomically.
@@ -121,11 +144,13 @@ def write_csv(path: str | os.PathLike, recording: Recording, *, machine_file: bo
     rpm = _rpm_column(recording, t_start, rate, n_rows)
     with_pass = bool(recording.pass_markers)
     pulse = _pulse_column(recording, t_start, rate, n_rows)
+    amplitude = _amplitude_column(recording, t_start, rate, n_rows)
     decimals = _time_decimals(t_start, rate)
     gnss = _gnss_columns(recording, t_start, rate, n_rows)
 
     header = (list(HEADER) + ([PASS_COLUMN] if with_pass else [])
                + ([PHASE_COLUMN] if pulse is not None else [])
+               + ([AMPLITUDE_COLUMN] if amplitude is not None else [])
                + (list(GNSS_COLUMNS) if gnss else []))
     with atomic_open(path, "w", encoding="utf-8", newline="") as fh:
         fh.write(",".join(header) + "\n")
@@ -140,6 +165,8 @@ def write_csv(path: str | os.PathLike, recording: Recording, *, machine_file: bo
                 cols.append(_pass_column(recording, times).astype(str))
             if pulse is not None:
                 cols.append(pulse[i0:i1].astype(str))
+            if amplitude is not None:
+                cols.append(_text(amplitude[i0:i1]))
             cols.extend(c[i0:i1] for c in gnss)
             rows = zip(*(c.tolist() for c in cols), strict=True)
             fh.write("\n".join(",".join(r) for r in rows) + "\n")

@@ -17,8 +17,10 @@ An ``[input]`` table, in the machine file or in a profile named by
     time_format = "seconds"             # or "iso" (ISO 8601 times: absolute)
 
 Channels: ``drum_accel``, ``frame_front_accel``, ``frame_rear_accel``,
-``vibrator_rpm``, ``pass`` and ``phase_pulse`` (each row or sample above 0.5
-after one that is not is a pulse). A contract value is ``raw * scale - offset``.
+``vibrator_rpm``, ``pass``, ``phase_pulse`` (each row or sample above 0.5
+after one that is not is a pulse) and ``amplitude`` (contract v3: the
+eccentric moment of the amplitude setting in force, kg m, from each message
+or each row that gives one). A contract value is ``raw * scale - offset``.
 The table is strict: an unknown key names the closest known one.
 ``docs/input_mapping.md`` documents the ready profiles.
 """
@@ -42,7 +44,11 @@ PASS_NAME = "pass"
 #: Contract v2's eccentric phase pulse: a topic whose messages (or whose field's
 #: rising edges above 0.5) are pulses, or a 0/1 column.
 PHASE_NAME = "phase_pulse"
-CHANNEL_NAMES = (*ACCEL_NAMES, RPM_NAME, PASS_NAME, PHASE_NAME)
+#: Contract v3's amplitude setting in force: its eccentric moment (kg m).
+AMPLITUDE_NAME = "amplitude"
+#: Channels that are events or settings, not uniformly sampled accelerations.
+EVENT_NAMES = (RPM_NAME, PASS_NAME, PHASE_NAME, AMPLITUDE_NAME)
+CHANNEL_NAMES = (*ACCEL_NAMES, *EVENT_NAMES)
 CHANNEL_KEYS = ("topic", "column", "field", "time", "time_unit", "scale", "offset")
 CSV_KEYS = ("delimiter", "decimal", "time_column", "time_format", "header_row")
 TABLE_KEYS = (*CHANNEL_NAMES, "csv")
@@ -57,15 +63,27 @@ ACCEL_UNITS = {"g": G_MPS2, "m/s^2": 1.0, "m/s²": 1.0, "m/s2": 1.0, "mps2": 1.0
 RPM_UNITS = {"rpm": 1.0, "1/min": 1.0, "min^-1": 1.0, "u/min": 1.0, "hz": 60.0,
              "rad/s": 60.0 / (2.0 * math.pi)}
 TIME_UNITS = {"s": 1.0, "ms": 1e-3, "us": 1e-6, "µs": 1e-6, "ns": 1e-9}
+#: Factor to kg m, the contract unit of an eccentric moment.
+MOMENT_UNITS = {"kg m": 1.0, "kgm": 1.0, "kg*m": 1.0, "kg·m": 1.0, "kg.m": 1.0,
+                "kg cm": 1e-2, "kgcm": 1e-2, "g cm": 1e-5, "gcm": 1e-5}
 TIME_FORMATS = ("seconds", "iso")
+
+
+def units_of(channel: str) -> dict[str, float]:
+    """The units known for ``channel`` (or ``time``), each with its factor to
+    the contract unit."""
+    return (RPM_UNITS if channel == RPM_NAME else
+            TIME_UNITS if channel == "time" else
+            MOMENT_UNITS if channel == AMPLITUDE_NAME else
+            {"": 1.0, "-": 1.0} if channel in (PASS_NAME, PHASE_NAME) else ACCEL_UNITS)
 
 
 def unit_factor(unit: str, channel: str) -> float | None:
     """Factor from ``unit`` to the contract unit of ``channel``; None if unknown."""
-    table = (RPM_UNITS if channel == RPM_NAME else
-             TIME_UNITS if channel == "time" else
-             {"": 1.0, "-": 1.0} if channel in (PASS_NAME, PHASE_NAME) else ACCEL_UNITS)
-    return table.get(unit.strip().lower() if channel == RPM_NAME else unit.strip())
+    text = unit.strip()
+    if channel in (RPM_NAME, AMPLITUDE_NAME):
+        text = " ".join(text.lower().split())  # "Kg  m" is kg m
+    return units_of(channel).get(text)
 
 
 @dataclass(frozen=True)
@@ -172,7 +190,7 @@ def _scale(value: object, channel: str, where: str) -> tuple[float, str]:
     text = _text(value, f"[input.{channel}] scale", where)
     factor = unit_factor(text, channel)
     if factor is None:
-        known = RPM_UNITS if channel == RPM_NAME else ACCEL_UNITS
+        known = units_of(channel)
         raise InputError(where, f"[input.{channel}] scale = {text!r}: unknown unit (known: "
                          f"{', '.join(known)}, or a number){did_you_mean(text, known)}")
     return factor, text

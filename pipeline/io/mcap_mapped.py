@@ -19,16 +19,17 @@ from mcap.records import Schema
 from mcap_protobuf.decoder import DecoderFactory as ProtobufDecoderFactory
 from mcap_ros2.decoder import DecoderFactory as Ros2DecoderFactory
 
-from ..recording import ACCEL_TOPICS, PASS_TOPIC, PHASE_TOPIC, SPEED_TOPIC
+from ..recording import ACCEL_TOPICS, AMPLITUDE_TOPIC, PASS_TOPIC, PHASE_TOPIC, SPEED_TOPIC
 from .cdr_fast import FastCdr, Unsupported
-from .input_map import LOG_TIME, PASS_NAME, PHASE_NAME, RPM_NAME, InputMap
+from .input_map import AMPLITUDE_NAME, LOG_TIME, PASS_NAME, PHASE_NAME, RPM_NAME, InputMap
 from .per_sample import SampleCollector, assemble_samples
 
 #: The contract topic of each channel a mapping may name.
 #: Messages of a ROS 2 topic read at once.
 BATCH = 8192
 CONTRACT_TOPIC = {**{name: topic for topic, name in ACCEL_TOPICS.items()},
-                  RPM_NAME: SPEED_TOPIC, PASS_NAME: PASS_TOPIC, PHASE_NAME: PHASE_TOPIC}
+                  RPM_NAME: SPEED_TOPIC, PASS_NAME: PASS_TOPIC, PHASE_NAME: PHASE_TOPIC,
+                  AMPLITUDE_NAME: AMPLITUDE_TOPIC}
 
 
 class Mapped:
@@ -122,7 +123,8 @@ class Mapped:
                               t_log)
 
     def build(self, col, built: dict, pending: list, topics: dict) -> None:
-        """Mapped accelerations into ``built``, speed and pass numbers into ``col``."""
+        """Mapped accelerations into ``built``; speed, pass numbers, phase pulses
+        and amplitude settings into ``col``."""
         if self.map is None:
             return
         for topic in list(self._batches):
@@ -151,6 +153,10 @@ class Mapped:
         if PASS_NAME in self.samples.series:
             t_ns, p = self.samples.arrays(PASS_NAME)
             col.passes.extend(pass_events(t_ns, p))
+        if AMPLITUDE_NAME in self.samples.series:  # each message an entry, checked later
+            t_ns, m0r = self.samples.arrays(AMPLITUDE_NAME)
+            col.amplitude_t_ns.frombytes(t_ns.tobytes())
+            col.amplitude_m0r_kgm.frombytes(m0r.tobytes())
         m = self.map.channels.get(PHASE_NAME)
         if m is not None and m.topic:
             col.phase_seen = True

@@ -19,7 +19,7 @@ import numpy as np
 from ..recording import FLAG_CLIPPED, FLAG_DROPPED, FLAG_NAN
 from .assemble import Assembled, clip_runs
 from .grid import GridError, first_of_each, fit_grid
-from .input_map import LOG_TIME, PASS_NAME, PHASE_NAME, RPM_NAME, TIME_UNITS, ChannelMap
+from .input_map import EVENT_NAMES, LOG_TIME, TIME_UNITS, ChannelMap
 
 Warn = Callable[[str, int | None], None]  # (message, epoch ns or None)
 
@@ -136,7 +136,7 @@ class SampleCollector:
         return (np.frombuffer(s.t_ns, dtype=np.int64), np.frombuffer(s.values, dtype=np.float64))
 
     def accel_channels(self) -> list[str]:
-        return [c for c in self.series if c not in (RPM_NAME, PASS_NAME, PHASE_NAME)
+        return [c for c in self.series if c not in EVENT_NAMES
                 and len(self.series[c].t_ns)]
 
 
