@@ -10,6 +10,9 @@ An ``[input]`` table, in the machine file or in a profile named by
     scale = "g"                         # "g", a unit ("m/s^2", "rpm", "Hz") or a factor
     offset = "remove gravity"           # subtracted after scaling: "remove gravity" or m/s^2
 
+    [input.frame_front_accel]
+    topic = "/imu/front"                # no field: the contract's own message on another topic
+
     [input.csv]
     delimiter = ";"                     # each CSV key may be left out: it is sniffed
     decimal = ","
@@ -128,7 +131,9 @@ class ChannelMap:
         out = f"{self.channel} <- {src}"
         if self.field:
             out += f" field {self.field}"
-        if self.topic:
+        if self.topic and not self.field:
+            out += " (the contract's own message, as it is)"
+        elif self.topic:
             out += f", time from {self.time}"
         if self.scale_text:
             out += f", scale {self.scale_text} (x{self.factor:g})"
@@ -157,12 +162,19 @@ class InputMap:
     source: str = ""  # where it came from, in words
 
     def by_topic(self) -> dict[str, list[ChannelMap]]:
-        """Mapped MCAP topics and the channels each feeds."""
+        """Mapped MCAP topics of per-sample messages (a ``field`` given) and the
+        channels each feeds."""
         out: dict[str, list[ChannelMap]] = {}
         for m in self.channels.values():
-            if m.topic:
+            if m.topic and m.field:
                 out.setdefault(m.topic, []).append(m)
         return out
+
+    def renamed(self) -> dict[str, str]:
+        """Topics mapped without a ``field``, each with the channel it carries in
+        the contract's own message (a log of the contract's schemas on other
+        topics)."""
+        return {m.topic: m.channel for m in self.channels.values() if m.topic and not m.field}
 
     def names_csv(self) -> bool:
         """True when the mapping is for CSV exports (columns or an [input.csv] table)."""
@@ -222,8 +234,14 @@ def _channel(channel: str, table: Mapping, where: str) -> ChannelMap:
     if not kw.get("topic") and not kw.get("column"):
         raise InputError(where, f"[input.{channel}] names neither a topic nor a column")
     if kw.get("topic") and not kw.get("field"):
-        raise InputError(where, f"[input.{channel}] topic {kw['topic']!r} needs a field "
-                         "(the value's path in the message, e.g. linear_acceleration.z)")
+        # a topic alone renames the contract's topic: its messages are the
+        # contract's own (roller.AccelBlock, ...), whose times and units are fixed
+        given = [k for k in ("time", "time_unit", "scale", "offset") if k in table]
+        if given:
+            raise InputError(where, f"[input.{channel}] topic {kw['topic']!r} without a field "
+                             "is read as the contract's own message, as it is: "
+                             f"{', '.join(given)} need(s) a field (the value's path in a "
+                             "per-sample message, e.g. linear_acceleration.z)")
     if "time_unit" in kw and unit_factor(str(kw["time_unit"]), "time") is None:
         raise InputError(where, f"[input.{channel}] time_unit = {kw['time_unit']!r}: expected "
                          f"one of {', '.join(TIME_UNITS)}")

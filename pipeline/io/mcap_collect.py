@@ -156,8 +156,18 @@ class _Scan:
         schema = self.schemas.get(rec.schema_id)
         self.topics.setdefault(rec.topic, (schema.name if schema else "", rec.message_encoding))
         self.col.phase_seen |= rec.topic == PHASE_TOPIC and not mapped.leaves_out(PHASE_TOPIC)
+        renamed = mapped.contract_topic(rec.topic)
         if mapped.takes(rec.topic):
             self.chans[rec.id] = (rec.topic, mapped.decoder(rec, self.schemas, unusable))
+        elif renamed is not None:  # the contract's own message on another topic
+            self.col.phase_seen |= renamed == PHASE_TOPIC
+            decode = find_decoder(rec, self.schemas, self.factories, unusable,
+                                  EXPECTED_SCHEMA[renamed])
+            # without a decoder its messages are counted under the topic of the file
+            self.chans[rec.id] = (renamed if decode is not None else rec.topic, decode)
+            if isinstance(unusable.get(rec.topic), str):
+                unusable[rec.topic] += ("; a topic mapped without a field must carry the "
+                                        "contract's message (give a field for per-sample ones)")
         elif rec.topic not in EXPECTED_SCHEMA or mapped.leaves_out(rec.topic):
             return  # a topic neither the contract nor the mapping names
         else:

@@ -40,9 +40,13 @@ class Mapped:
         self.by_topic = input_map.by_topic() if input_map is not None else {}
         self.samples = SampleCollector(self.by_topic)
         self.factories = [Ros2DecoderFactory(), json_factory, ProtobufDecoderFactory()]
+        #: topic -> contract topic, for the contract's own messages on other topics
+        self.renames = ({t: CONTRACT_TOPIC[c] for t, c in input_map.renamed().items()}
+                        if input_map is not None else {})
         # only a channel mapped to a topic leaves its contract topic out
         mapped = {c for c, m in input_map.channels.items() if m.topic} if input_map else set()
-        self.dropped = {CONTRACT_TOPIC[c] for c in mapped} - set(self.by_topic)
+        self.dropped = ({CONTRACT_TOPIC[c] for c in mapped} - set(self.by_topic)
+                        - set(self.renames))
         self._fast: dict[str, FastCdr] = {}
         self._batches: dict[str, tuple[list[bytes], array, Callable]] = {}
         self.bad: dict[str, list] = {}  # topic -> [count, first log time, error]
@@ -54,6 +58,10 @@ class Mapped:
 
     def takes(self, topic: str) -> bool:
         return topic in self.by_topic
+
+    def contract_topic(self, topic: str) -> str | None:
+        """The contract topic whose messages a topic mapped without a field carries."""
+        return self.renames.get(topic)
 
     def leaves_out(self, topic: str) -> bool:
         """A contract topic whose channel the mapping takes from another topic."""

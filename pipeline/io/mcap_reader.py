@@ -222,8 +222,9 @@ def _position(offset: int, t_s: float | None, message: str = "") -> str:
 def _refusal(state: ScanState, info: dict, mapped: Mapped) -> str:
     """The refusal of a file with no usable data: its topics, schemas and encodings."""
     lost = "; ".join(i.message for i in state.issues[:3])
-    expected = [*mapped.by_topic, *(t for t in EXPECTED_SCHEMA if not mapped.leaves_out(t)
-                                    and t not in mapped.by_topic)]
+    expected = [*mapped.by_topic, *mapped.renames,
+                *(t for t in EXPECTED_SCHEMA if not mapped.leaves_out(t)
+                  and t not in mapped.by_topic and t not in mapped.renames)]
     # each channel's topic, as the mapping names it, for the closest-match hint
     wanted = {name: mapped.topic_of(name, topic) for topic, name in ACCEL_TOPICS.items()}
     wanted["vibrator_rpm"] = mapped.topic_of("vibrator_rpm", SPEED_TOPIC)

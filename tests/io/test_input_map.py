@@ -37,7 +37,8 @@ def test_unknown_key_names_the_closest():
 
 
 @pytest.mark.parametrize("table, words", [
-    ({"drum_accel": {"topic": "/a"}}, "needs a field"),
+    ({"drum_accel": {"topic": "/a", "scale": "g"}}, "scale need(s) a field"),
+    ({"drum_accel": {"topic": "/a", "time": "ts"}}, "the contract's own message"),
     ({"drum_accel": {"field": "z"}}, "names neither a topic nor a column"),
     ({"drum_accel": {"column": "a", "scale": "furlong"}}, "unknown unit"),
     ({"drum_accel": {"column": "a", "scale": 0}}, "non-zero"),
