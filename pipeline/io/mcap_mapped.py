@@ -19,16 +19,17 @@ from mcap.records import Schema
 from mcap_protobuf.decoder import DecoderFactory as ProtobufDecoderFactory
 from mcap_ros2.decoder import DecoderFactory as Ros2DecoderFactory
 
-from ..recording import ACCEL_TOPICS, PASS_TOPIC, PHASE_TOPIC, SPEED_TOPIC
+from ..recording import ACCEL_TOPICS, AMPLITUDE_TOPIC, PASS_TOPIC, PHASE_TOPIC, SPEED_TOPIC
 from .cdr_fast import FastCdr, Unsupported
-from .input_map import LOG_TIME, PASS_NAME, PHASE_NAME, RPM_NAME, InputMap
+from .input_map import AMPLITUDE_NAME, LOG_TIME, PASS_NAME, PHASE_NAME, RPM_NAME, InputMap
 from .per_sample import SampleCollector, assemble_samples
 
 #: The contract topic of each channel a mapping may name.
 #: Messages of a ROS 2 topic read at once.
 BATCH = 8192
 CONTRACT_TOPIC = {**{name: topic for topic, name in ACCEL_TOPICS.items()},
-                  RPM_NAME: SPEED_TOPIC, PASS_NAME: PASS_TOPIC, PHASE_NAME: PHASE_TOPIC}
+                  RPM_NAME: SPEED_TOPIC, PASS_NAME: PASS_TOPIC, PHASE_NAME: PHASE_TOPIC,
+                  AMPLITUDE_NAME: AMPLITUDE_TOPIC}
 
 
 class Mapped:
@@ -39,9 +40,13 @@ class Mapped:
         self.by_topic = input_map.by_topic() if input_map is not None else {}
         self.samples = SampleCollector(self.by_topic)
         self.factories = [Ros2DecoderFactory(), json_factory, ProtobufDecoderFactory()]
+        #: topic -> contract topic, for the contract's own messages on other topics
+        self.renames = ({t: CONTRACT_TOPIC[c] for t, c in input_map.renamed().items()}
+                        if input_map is not None else {})
         # only a channel mapped to a topic leaves its contract topic out
         mapped = {c for c, m in input_map.channels.items() if m.topic} if input_map else set()
-        self.dropped = {CONTRACT_TOPIC[c] for c in mapped} - set(self.by_topic)
+        self.dropped = ({CONTRACT_TOPIC[c] for c in mapped} - set(self.by_topic)
+                        - set(self.renames))
         self._fast: dict[str, FastCdr] = {}
         self._batches: dict[str, tuple[list[bytes], array, Callable]] = {}
         self.bad: dict[str, list] = {}  # topic -> [count, first log time, error]
@@ -53,6 +58,10 @@ class Mapped:
 
     def takes(self, topic: str) -> bool:
         return topic in self.by_topic
+
+    def contract_topic(self, topic: str) -> str | None:
+        """The contract topic whose messages a topic mapped without a field carries."""
+        return self.renames.get(topic)
 
     def leaves_out(self, topic: str) -> bool:
         """A contract topic whose channel the mapping takes from another topic."""
@@ -122,7 +131,8 @@ class Mapped:
                               t_log)
 
     def build(self, col, built: dict, pending: list, topics: dict) -> None:
-        """Mapped accelerations into ``built``, speed and pass numbers into ``col``."""
+        """Mapped accelerations into ``built``; speed, pass numbers, phase pulses
+        and amplitude settings into ``col``."""
         if self.map is None:
             return
         for topic in list(self._batches):
@@ -151,6 +161,10 @@ class Mapped:
         if PASS_NAME in self.samples.series:
             t_ns, p = self.samples.arrays(PASS_NAME)
             col.passes.extend(pass_events(t_ns, p))
+        if AMPLITUDE_NAME in self.samples.series:  # each message an entry, checked later
+            t_ns, m0r = self.samples.arrays(AMPLITUDE_NAME)
+            col.amplitude_t_ns.frombytes(t_ns.tobytes())
+            col.amplitude_m0r_kgm.frombytes(m0r.tobytes())
         m = self.map.channels.get(PHASE_NAME)
         if m is not None and m.topic:
             col.phase_seen = True

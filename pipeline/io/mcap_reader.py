@@ -24,13 +24,14 @@ from pathlib import Path
 
 from ..errors import InputError
 from ..model.machine import MachineError
-from ..recording import ACCEL_TOPICS, PHASE_TOPIC, SPEED_TOPIC, Recording
+from ..recording import ACCEL_TOPICS, AMPLITUDE_TOPIC, PHASE_TOPIC, SPEED_TOPIC, Recording
 from .gnss import mcap_series
 from .input_map import InputMap
 from .limits import mask_absurd
 from .machine_file import METADATA_SOURCE, resolve_machine, unknown_metadata_keys
 from .mcap_channels import (
     accel_channels,
+    amplitude_series,
     correct_clock,
     drop_stray_speed,
     markers,
@@ -158,6 +159,8 @@ def _recording(p: Path, sha: str, size: int, col: Collector, state: ScanState,
     rec.phase_pulse_t_s = phase_pulses(col, t0_ns, rec, mapped.topic_of("phase_pulse",
                                                                         PHASE_TOPIC))
     rec.gnss = mcap_series(col.gnss, t0_ns, rec)
+    rec.amplitude = amplitude_series(col, t0_ns, rec, mapped.topic_of("amplitude",
+                                                                      AMPLITUDE_TOPIC))
     _cut(rec, state, size)
     if col.metadata_conflict is not None:
         offset, t_ns = col.metadata_conflict
@@ -219,8 +222,9 @@ def _position(offset: int, t_s: float | None, message: str = "") -> str:
 def _refusal(state: ScanState, info: dict, mapped: Mapped) -> str:
     """The refusal of a file with no usable data: its topics, schemas and encodings."""
     lost = "; ".join(i.message for i in state.issues[:3])
-    expected = [*mapped.by_topic, *(t for t in EXPECTED_SCHEMA if not mapped.leaves_out(t)
-                                    and t not in mapped.by_topic)]
+    expected = [*mapped.by_topic, *mapped.renames,
+                *(t for t in EXPECTED_SCHEMA if not mapped.leaves_out(t)
+                  and t not in mapped.by_topic and t not in mapped.renames)]
     # each channel's topic, as the mapping names it, for the closest-match hint
     wanted = {name: mapped.topic_of(name, topic) for topic, name in ACCEL_TOPICS.items()}
     wanted["vibrator_rpm"] = mapped.topic_of("vibrator_rpm", SPEED_TOPIC)
