@@ -1,14 +1,19 @@
 """The independent simulator's change of amplitude setting inside a pass:
 the eccentric force against the moment's height differentiated numerically,
 and the drum's steady amplitude on either side of the change against the
-ratio of the settings (a linear drum on bilateral soil)."""
+ratio of the settings (a linear drum on bilateral soil); and the honesty
+batch's log carrying the settings, the logged setting and the pulse's
+undeclared latency as the contract writes them."""
 
 from __future__ import annotations
 
 import numpy as np
+import pytest
+
+from pipeline.io import read
 
 from . import independent as ind
-from .honesty_batch import machine_file
+from .honesty_batch import LogPlan, PassPlan, machine_file, write_logs
 
 DRIVE = ind.PassDrive(264.0, 1.0, 4.0, 1.0, t_idle=0.5, m0r_switch_t_s=3.0, m0r_ratio=0.5,
                       m0r_switch_s=0.3)
@@ -49,3 +54,26 @@ def test_drum_amplitude_follows_the_setting():
     ratio = order1(3.8, 5.3) / order1(2.0, 3.0)
     print(f"\ndrum order-1 amplitude after / before the switch: {ratio:.5f} (settings 0.5)")
     assert abs(ratio - 0.5) < 2e-3
+
+
+def test_settings_and_latency_reach_the_log(tmp_path):
+    """The log as written: the machine file's settings, the logged setting at
+    each pass's start and change, the pulses late by the undeclared delay."""
+    passes = (PassPlan(2e7, 0.2, 264.0, 1.0, 1.0, t_steady=2.0, m0r_kgm=1.0),
+              PassPlan(2e7, 0.2, 264.0, 1.0, 1.0, t_steady=2.0, switch_to_kgm=1.0,
+                       switch_t_s=1.5))
+    plan = LogPlan("settings", "paper", {}, 1.0, 1.0, passes, m0r_settings_kgm=(2.0, 1.0),
+                   amplitude_logged=True, pulse_jitter_s=0.0, pulse_delay_s=0.5e-3)
+    (path, truth), = write_logs(tmp_path, [plan])
+    rec = read(path)
+    assert rec.machine.m0r_settings_kgm == (2.0, 1.0) and rec.machine.m0r_kgm == 2.0
+    assert rec.machine.phase_pulse_delay_s == 0.0
+    amp = rec.amplitude
+    assert amp is not None
+    assert amp.m0r_kgm.tolist() == [1.0, 2.0, 1.0]
+    assert amp.t_s[2] == pytest.approx(truth[1]["switch_t_s"], abs=1e-6)
+    # the first pulse of the log: theta = 2 pi, 0.5 ms late
+    first = ind.PassDrive(264.0, 1.0, 2.0, 1.0)
+    t = np.arange(0.0, first.duration_s, 1e-5)
+    true = np.interp(2 * np.pi, ind.drive_arrays([first], t)[2][0], t)
+    assert rec.phase_pulse_t_s[0] - true == pytest.approx(0.5e-3, abs=2e-6)
