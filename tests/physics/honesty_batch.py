@@ -72,7 +72,8 @@ class PassPlan:
     switch_t_s: float = 0.0
     switch_s: float = 0.3
     #: mass vibrating with the drum beyond the true drum's (soil moving with
-    #: it), relative to the drum: 0.05 is 5 % more
+    #: it), relative to the drum: 0.05 is 5 % more; its weight rests on the
+    #: soil spring with the drum's (the unilateral contact's static load)
     m1_added: float = 0.0
 
 
