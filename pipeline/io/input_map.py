@@ -10,6 +10,9 @@ An ``[input]`` table, in the machine file or in a profile named by
     scale = "g"                         # "g", a unit ("m/s^2", "rpm", "Hz") or a factor
     offset = "remove gravity"           # subtracted after scaling: "remove gravity" or m/s^2
 
+    [input.frame_front_accel]
+    topic = "/imu/front"                # no field: the contract's own message on another topic
+
     [input.csv]
     delimiter = ";"                     # each CSV key may be left out: it is sniffed
     decimal = ","
@@ -17,8 +20,10 @@ An ``[input]`` table, in the machine file or in a profile named by
     time_format = "seconds"             # or "iso" (ISO 8601 times: absolute)
 
 Channels: ``drum_accel``, ``frame_front_accel``, ``frame_rear_accel``,
-``vibrator_rpm``, ``pass`` and ``phase_pulse`` (each row or sample above 0.5
-after one that is not is a pulse). A contract value is ``raw * scale - offset``.
+``vibrator_rpm``, ``pass``, ``phase_pulse`` (each row or sample above 0.5
+after one that is not is a pulse) and ``amplitude`` (contract v3: the
+eccentric moment of the amplitude setting in force, kg m, from each message
+or each row that gives one). A contract value is ``raw * scale - offset``.
 The table is strict: an unknown key names the closest known one.
 ``docs/input_mapping.md`` documents the ready profiles.
 """
@@ -42,7 +47,11 @@ PASS_NAME = "pass"
 #: Contract v2's eccentric phase pulse: a topic whose messages (or whose field's
 #: rising edges above 0.5) are pulses, or a 0/1 column.
 PHASE_NAME = "phase_pulse"
-CHANNEL_NAMES = (*ACCEL_NAMES, RPM_NAME, PASS_NAME, PHASE_NAME)
+#: Contract v3's amplitude setting in force: its eccentric moment (kg m).
+AMPLITUDE_NAME = "amplitude"
+#: Channels that are events or settings, not uniformly sampled accelerations.
+EVENT_NAMES = (RPM_NAME, PASS_NAME, PHASE_NAME, AMPLITUDE_NAME)
+CHANNEL_NAMES = (*ACCEL_NAMES, *EVENT_NAMES)
 CHANNEL_KEYS = ("topic", "column", "field", "time", "time_unit", "scale", "offset")
 CSV_KEYS = ("delimiter", "decimal", "time_column", "time_format", "header_row")
 TABLE_KEYS = (*CHANNEL_NAMES, "csv")
@@ -57,15 +66,27 @@ ACCEL_UNITS = {"g": G_MPS2, "m/s^2": 1.0, "m/s²": 1.0, "m/s2": 1.0, "mps2": 1.0
 RPM_UNITS = {"rpm": 1.0, "1/min": 1.0, "min^-1": 1.0, "u/min": 1.0, "hz": 60.0,
              "rad/s": 60.0 / (2.0 * math.pi)}
 TIME_UNITS = {"s": 1.0, "ms": 1e-3, "us": 1e-6, "µs": 1e-6, "ns": 1e-9}
+#: Factor to kg m, the contract unit of an eccentric moment.
+MOMENT_UNITS = {"kg m": 1.0, "kgm": 1.0, "kg*m": 1.0, "kg·m": 1.0, "kg.m": 1.0,
+                "kg cm": 1e-2, "kgcm": 1e-2, "g cm": 1e-5, "gcm": 1e-5}
 TIME_FORMATS = ("seconds", "iso")
+
+
+def units_of(channel: str) -> dict[str, float]:
+    """The units known for ``channel`` (or ``time``), each with its factor to
+    the contract unit."""
+    return (RPM_UNITS if channel == RPM_NAME else
+            TIME_UNITS if channel == "time" else
+            MOMENT_UNITS if channel == AMPLITUDE_NAME else
+            {"": 1.0, "-": 1.0} if channel in (PASS_NAME, PHASE_NAME) else ACCEL_UNITS)
 
 
 def unit_factor(unit: str, channel: str) -> float | None:
     """Factor from ``unit`` to the contract unit of ``channel``; None if unknown."""
-    table = (RPM_UNITS if channel == RPM_NAME else
-             TIME_UNITS if channel == "time" else
-             {"": 1.0, "-": 1.0} if channel in (PASS_NAME, PHASE_NAME) else ACCEL_UNITS)
-    return table.get(unit.strip().lower() if channel == RPM_NAME else unit.strip())
+    text = unit.strip()
+    if channel in (RPM_NAME, AMPLITUDE_NAME):
+        text = " ".join(text.lower().split())  # "Kg  m" is kg m
+    return units_of(channel).get(text)
 
 
 @dataclass(frozen=True)
@@ -110,7 +131,9 @@ class ChannelMap:
         out = f"{self.channel} <- {src}"
         if self.field:
             out += f" field {self.field}"
-        if self.topic:
+        if self.topic and not self.field:
+            out += " (the contract's own message, as it is)"
+        elif self.topic:
             out += f", time from {self.time}"
         if self.scale_text:
             out += f", scale {self.scale_text} (x{self.factor:g})"
@@ -139,12 +162,19 @@ class InputMap:
     source: str = ""  # where it came from, in words
 
     def by_topic(self) -> dict[str, list[ChannelMap]]:
-        """Mapped MCAP topics and the channels each feeds."""
+        """Mapped MCAP topics of per-sample messages (a ``field`` given) and the
+        channels each feeds."""
         out: dict[str, list[ChannelMap]] = {}
         for m in self.channels.values():
-            if m.topic:
+            if m.topic and m.field:
                 out.setdefault(m.topic, []).append(m)
         return out
+
+    def renamed(self) -> dict[str, str]:
+        """Topics mapped without a ``field``, each with the channel it carries in
+        the contract's own message (a log of the contract's schemas on other
+        topics)."""
+        return {m.topic: m.channel for m in self.channels.values() if m.topic and not m.field}
 
     def names_csv(self) -> bool:
         """True when the mapping is for CSV exports (columns or an [input.csv] table)."""
@@ -172,7 +202,7 @@ def _scale(value: object, channel: str, where: str) -> tuple[float, str]:
     text = _text(value, f"[input.{channel}] scale", where)
     factor = unit_factor(text, channel)
     if factor is None:
-        known = RPM_UNITS if channel == RPM_NAME else ACCEL_UNITS
+        known = units_of(channel)
         raise InputError(where, f"[input.{channel}] scale = {text!r}: unknown unit (known: "
                          f"{', '.join(known)}, or a number){did_you_mean(text, known)}")
     return factor, text
@@ -204,8 +234,14 @@ def _channel(channel: str, table: Mapping, where: str) -> ChannelMap:
     if not kw.get("topic") and not kw.get("column"):
         raise InputError(where, f"[input.{channel}] names neither a topic nor a column")
     if kw.get("topic") and not kw.get("field"):
-        raise InputError(where, f"[input.{channel}] topic {kw['topic']!r} needs a field "
-                         "(the value's path in the message, e.g. linear_acceleration.z)")
+        # a topic alone renames the contract's topic: its messages are the
+        # contract's own (roller.AccelBlock, ...), whose times and units are fixed
+        given = [k for k in ("time", "time_unit", "scale", "offset") if k in table]
+        if given:
+            raise InputError(where, f"[input.{channel}] topic {kw['topic']!r} without a field "
+                             "is read as the contract's own message, as it is: "
+                             f"{', '.join(given)} need(s) a field (the value's path in a "
+                             "per-sample message, e.g. linear_acceleration.z)")
     if "time_unit" in kw and unit_factor(str(kw["time_unit"]), "time") is None:
         raise InputError(where, f"[input.{channel}] time_unit = {kw['time_unit']!r}: expected "
                          f"one of {', '.join(TIME_UNITS)}")
