@@ -23,6 +23,7 @@ from .input_map import (
     PASS_NAME,
     PHASE_NAME,
     RPM_NAME,
+    TIME_UNITS,
     InputMap,
     unit_factor,
     units_of,
@@ -151,8 +152,10 @@ def resolve_layout(path: Path, source: str, input_map: InputMap | None) -> Layou
     given = dialect is not None and dialect.delimiter is not None
     want_time = (dialect.time_column if dialect is not None and dialect.time_column
                  else TIME_COLUMN)
-    time_col = _find(sn.header, want_time) or (None if want_time != TIME_COLUMN else next(
-        (h for h in sn.header if split_unit(h) == ("time", "s")), None))
+    time_col = _find(sn.header, want_time)
+    found_by_unit = time_col is None and want_time == TIME_COLUMN
+    if found_by_unit:
+        time_col = _time_by_unit(sn.header)
     if time_col is None:
         _refuse(source, f"no {want_time!r} column", sn, {"time": want_time}, given)
     columns = {TIME_COLUMN: time_col}
@@ -173,7 +176,21 @@ def resolve_layout(path: Path, source: str, input_map: InputMap | None) -> Layou
     if not any(CSV_COLUMNS[n] in columns for n in ACCEL_CHANNELS):
         _refuse(source, "no accelerometer column (expected one of "
                 + ", ".join(CSV_COLUMNS.values()) + ")", sn, wanted, given)
-    return _with_units(source, sn, columns, input_map)
+    layout = _with_units(source, sn, columns, input_map)
+    if found_by_unit:
+        layout.notes.append(f"time column {time_col!r} sniffed: no {TIME_COLUMN!r} column, "
+                            "its unit a time")
+    return layout
+
+
+def _time_by_unit(header: list[str]) -> str | None:
+    """The time column of a DAQ export that names it in its own language: a
+    ``time [s]`` anywhere, else the first column when its unit is a time
+    (``Zeit [s]``, ``Temps [ms]``); a later column in seconds may be a duration."""
+    hit = next((h for h in header if split_unit(h) == ("time", "s")), None)
+    if hit is None and header and split_unit(header[0])[1] in TIME_UNITS:
+        hit = header[0]
+    return hit
 
 
 def _with_units(source: str, sn: Sniffed, columns: dict[str, str],

@@ -7,7 +7,10 @@ import pytest
 
 import pipeline.io as pio
 from pipeline.errors import InputError
+from pipeline.io import csv_reader
 from pipeline.io.csv_writer import HEADER, write_csv
+from pipeline.io.input_map import parse_input_table
+from pipeline.io.machine_file import write_machine_toml
 from pipeline.model import Machine
 from pipeline.recording import FLAG_CLIPPED, FLAG_DROPPED, FLAG_NAN, PassMarker
 
@@ -173,3 +176,40 @@ def test_round_trip_rates_that_do_not_print_exactly(tmp_path, rate_hz):
         assert back.channels[name].rate_hz == rate_hz
         assert same_values(back.channels[name].values, ch.values)
     assert not back.warnings
+
+
+# -- a DAQ export's time column found by its unit --------------------------------
+def _daq(tmp_path, header: str, scale_s: float = 1.0):
+    rows = [header]
+    for i in range(300):
+        rows.append(f"{i / 500 / scale_s:g};{np.sin(i / 4):.5f};{'1800' if i % 10 == 0 else ''}")
+    p = tmp_path / "daq.csv"
+    p.write_text("\n".join(rows) + "\n")
+    write_machine_toml(tmp_path / "daq.machine.toml", Machine.paper())
+    return p
+
+
+@pytest.mark.parametrize(("time_header", "scale_s"), [("Zeit [s]", 1.0), ("Temps [ms]", 1e-3)])
+def test_the_first_column_in_a_time_unit_is_the_time_unnamed(tmp_path, time_header, scale_s):
+    p = _daq(tmp_path, f"{time_header};drum_accel [m/s^2];vibrator_rpm [rpm]", scale_s)
+    rec = csv_reader.read(p)  # no mapping names the time column
+    assert rec.channels["drum_accel"].rate_hz == pytest.approx(500.0)
+    assert len(rec.channels["drum_accel"]) == 300
+    assert rec.speed.t_s[:2].tolist() == pytest.approx([0.0, 0.02])
+    layout = next(s for s in rec.processing if s.startswith("CSV layout"))
+    assert f"time column {time_header!r} sniffed" in layout
+
+
+def test_the_first_column_is_the_time_with_a_mapping_of_the_channels_only(tmp_path):
+    p = _daq(tmp_path, "Zeit [s];Bandage [m/s^2];Drehzahl [1/min]")
+    mapping = parse_input_table({"drum_accel": {"column": "Bandage"},
+                                 "vibrator_rpm": {"column": "Drehzahl"}}, "p.toml")
+    rec = csv_reader.read(p, input_map=mapping)
+    assert rec.channels["drum_accel"].rate_hz == pytest.approx(500.0)
+
+
+def test_a_later_column_in_seconds_is_not_taken_for_the_time(tmp_path):
+    from pipeline.errors import InputError
+    p = _daq(tmp_path, "drum_accel [m/s^2];Dauer [s];vibrator_rpm")
+    with pytest.raises(InputError, match="no 'time_s' column"):
+        csv_reader.read(p)

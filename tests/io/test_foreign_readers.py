@@ -133,8 +133,9 @@ def test_daq_csv_without_mapping_is_refused_in_the_readers_words(tmp_path, rec):
         pio.read(p, machine_file="paper")
     msg = str(err.value)
     assert "unknown log format" not in msg
-    assert "no 'time_s' column (header: Zeit [s];Bandage [g];" in msg
-    assert "delimiter ';' guessed" in msg and "did you mean 'Zeit [s]' -> time" in msg
+    # the first column is the time by its unit [s]; the accelerometers need the mapping
+    assert "no accelerometer column" in msg and "(header: Zeit [s];Bandage [g];" in msg
+    assert "delimiter ';' guessed" in msg and "did you mean 'Bandage [g]' -> drum_accel" in msg
 
 
 def test_contract_names_with_units_in_brackets_are_converted(tmp_path, rec):
