@@ -117,7 +117,8 @@ def write_csv(path: str | os.PathLike, recording: Recording, *, machine_file: bo
         Destination ``.csv``; its folder must exist.
     recording : Recording
         Accelerometer channels (all at one sample rate, on one time grid),
-        speed pickup, pass markers, machine.
+        speed pickup, pass markers, phase pulses, amplitude setting, GNSS
+        fixes, machine.
     machine_file : bool
         Also write ``<stem>.machine.toml`` from ``recording.machine``.
     chunk_rows : int
