@@ -25,6 +25,7 @@ from .amplitude import (
     settings_of,
 )
 from .timefit import fit_k1
+from .verdict import SCALE_SIGMAS
 
 __all__ = ["force_factors", "settle_setting", "sweep_fit"]
 
@@ -57,33 +58,44 @@ def force_factors(setting: PassSetting, segments, names) -> dict[str, float] | N
             for (a, b), n in zip(segments, names, strict=True)}
 
 
+def _at(r, setting: PassSetting, args: tuple, kwargs: dict):
+    """The sweep fit with the pass's machine at ``setting``."""
+    return fit_k1(pass_machine(r.file_machine, setting), *args, **kwargs,
+                  force_factors=force_factors(setting, args[6], kwargs["segment_names"]))
+
+
+def _explains(fit, scale_std: float) -> bool:
+    """The fit's amplitude scale is what the sensor's gain and ``m0r`` allow."""
+    return fit is not None and np.isfinite(fit.scale) \
+        and abs(math.log(fit.scale)) <= max(MATCH_LOG, SCALE_SIGMAS * scale_std)
+
+
 def sweep_fit(r, args: tuple, kwargs: dict):
     """The sweep fit at the pass's setting. Where the setting is to be inferred,
-    the declared setting nearest to what the drum's amplitude scale says (the
-    grid's scale before any prior, or the fit's), and the fit again at it.
-    ``(fit, message)``: the message, where not None, says that no declared
-    setting explains the drum's amplitude."""
+    the declared settings in the order of their distance to what the drum's
+    amplitude scale says at the file's ``m0r_kgm`` (the grid's scale before
+    any prior, or the fit's), each fitted until one explains the scale within
+    its prior. ``(fit, message)``: the message, where not None, says that no
+    declared setting explains the drum's amplitude."""
     setting = r.setting
-    fit = fit_k1(r.machine, *args, **kwargs,
-                 force_factors=force_factors(setting, args[6], kwargs["segment_names"]))
+    fit = _at(r, setting, args, kwargs)
     if setting.evidence or fit is None or not np.isfinite(fit.scale):
         return fit, None
     seen = fit.scale * setting.m0r_kgm
     file_machine = r.file_machine
-    best, dist = nearest_setting(file_machine, seen)
-    if dist > max(MATCH_LOG, 4.0 * kwargs["scale_std"]):
-        listed = ", ".join(f"{v:g}" for v in settings_of(file_machine))
-        return fit, (f"the drum's amplitude says an eccentric moment of about {seen:.2f} kg m, "
-                     f"none of the declared settings ({listed} kg m): automatic amplitude "
-                     "control or an undeclared setting; no k1")
-    after = math.nan
-    if setting.switched:  # the step's ratio, matched to the declared settings
-        after = nearest_setting(file_machine, best * setting.ratio_after)[0]
-    r.setting = PassSetting(best, INFERRED, setting.switch_t_s, after)
-    r.machine = pass_machine(file_machine, r.setting)
-    r.row.update(m0r_kgm=best, m0r_evidence=INFERRED)
-    if best == setting.m0r_kgm and r.setting.ratio_after == setting.ratio_after:
-        return fit, None  # the fit was already at this setting
-    return fit_k1(r.machine, *args, **kwargs,
-                  force_factors=force_factors(r.setting, args[6],
-                                               kwargs["segment_names"])), None
+    order = sorted(settings_of(file_machine), key=lambda v: abs(math.log(seen / v)))
+    for cand in order:
+        after = math.nan
+        if setting.switched:  # the step's ratio, matched to the declared settings
+            after = nearest_setting(file_machine, cand * setting.ratio_after)[0]
+        trial = PassSetting(cand, INFERRED, setting.switch_t_s, after)
+        same = cand == setting.m0r_kgm and trial.ratio_after == setting.ratio_after
+        got = fit if same else _at(r, trial, args, kwargs)
+        if _explains(got, kwargs["scale_std"]):
+            r.setting, r.machine = trial, pass_machine(file_machine, trial)
+            r.row.update(m0r_kgm=cand, m0r_evidence=INFERRED)
+            return got, None
+    listed = ", ".join(f"{v:g}" for v in settings_of(file_machine))
+    return fit, (f"the drum's amplitude says an eccentric moment of about {seen:.2f} kg m, "
+                 f"none of the declared settings ({listed} kg m): automatic amplitude "
+                 "control or an undeclared setting; no k1")
