@@ -49,7 +49,9 @@ def _analyze_pass(rec, window, excitation, machine, keep_orders: bool = False):
     unless ``keep_orders``: the outputs draw the chassis motion and indicators
     made from them."""
     quality = segment.pass_quality(rec, window)
-    orders = tracking.order_amplitudes(rec, window, excitation)
+    # the accelerations themselves, where the machine declares its sensors' response
+    orders = tracking.sensor_corrected(tracking.order_amplitudes(rec, window, excitation),
+                                       excitation, machine)
     chassis = tracking.chassis_motion(orders, excitation, machine)
     curves = tuple(spectral.response_curves(window, excitation, chassis))
     peaks = tuple(pk for c in curves for pk in spectral.find_peaks(c))

@@ -9,7 +9,8 @@ from .types import CONTRACT_COLUMNS, K1Fit
 #: The stiffness track's statistics in a pass's row (:mod:`.track_pass`).
 TRACK_COLUMNS = ("k1_track_median_n_per_m", "k1_track_min_n_per_m", "k1_track_max_n_per_m",
                  "k1_track_cv", "k1_track_points", "k1_track_weak_fraction",
-                 "k1_track_heterogeneity", "k1_track_basis")
+                 "k1_track_heterogeneity", "k1_track_basis", "k1_track_sweep_z",
+                 "k1_track_systematic")
 
 #: Budget columns: 1-sigma of ``log k1`` (relative) by source (:mod:`.summary`).
 BUDGET_COLUMNS = {

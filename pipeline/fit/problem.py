@@ -16,6 +16,15 @@ Parameters, in this order (``names``):
 Residuals are the measured minus the simulated envelope magnitudes of the
 active segments, over a common weight (the noise level), followed by one row
 per prior.
+
+A declared sensor chain (the drum accelerometer's mount resonance, the
+logger's low-pass: :mod:`pipeline.model.sensor_response`) filters the model's
+drum acceleration before its envelope, rather than the measured envelope
+being divided by the response at the instantaneous frequency: the chain's
+group delay (4 ms for a 4th-order 100 Hz low-pass) shifts the envelope of a
+one-second resonance crossing, which a per-frame division would leave in, and
+filtering keeps the fit's rule that model and measurement pass the same
+operators. Undeclared, nothing is filtered.
 """
 
 from __future__ import annotations
@@ -27,6 +36,7 @@ import numpy as np
 
 from pipeline.model import Machine
 from pipeline.model.drum_filter import DriveForce, drum_poles
+from pipeline.model.sensor_response import drum_sample_filter
 
 from .drum_model import drive_force, simulate_drum_accel
 from .envelope import FrameEnvelope, edge_s
@@ -108,6 +118,9 @@ class EnvelopeProblem:
                                                                     strict=True)]
         self.drive = [(theta[s.i0:s.i1], omega[s.i0:s.i1], domega[s.i0:s.i1]) for s in segs]
         self.omega = omega
+        # the sensor chain is the sensors', not the machine file's: a
+        # perturbed file (tolerance sensitivities) keeps it
+        self.sensor = drum_sample_filter(machine, rate_hz)
         self.weight = 1.0
         self.active = list(range(len(segs)))
         self._pole_cache: dict[tuple, object] = {}
@@ -189,13 +202,17 @@ class EnvelopeProblem:
                     self._force.clear()
                 self._force[fkey] = drive_force(m, th, w, dw, self.dt)
             force = self._force[fkey]
-        z = self.env[j].magnitude(simulate_drum_accel(m, k1, c1, th, w, dw, self.dt,
-                                                      self._poles(m, k1, c1), force))
+        acc = simulate_drum_accel(m, k1, c1, th, w, dw, self.dt, self._poles(m, k1, c1), force)
+        z = self.env[j].magnitude(self.as_measured(acc))
         if plain:
             if len(self._env_cache) > 32:
                 self._env_cache.clear()
             self._env_cache[key] = z
         return z
+
+    def as_measured(self, accel_mps2: np.ndarray) -> np.ndarray:
+        """The model's drum acceleration as the declared sensor chain reads it."""
+        return accel_mps2 if self.sensor is None else self.sensor(accel_mps2)
 
     def data_residuals(self, p, segments=None) -> np.ndarray:
         """Measured minus simulated envelopes of the active (or given) segments,

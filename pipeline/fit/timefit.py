@@ -266,7 +266,7 @@ def _rebuild_drive(prob: EnvelopeProblem, p) -> None:
     for j, s in enumerate(prob.segs):
         sl = slice(s.i0, s.i1)
         th, w, dw = prob.drive[j]
-        sim = simulate_drum_accel(prob.machine, k1, c1, th, w, dw, dt)
+        sim = prob.as_measured(simulate_drum_accel(prob.machine, k1, c1, th, w, dw, dt))
         c = phase_correction(prob.meas[sl], sim, prob.valid[sl], th, 1.0 / dt, prob.sigma_s)
         prob.drive[j] = corrected_drive(th, w, dw, c, dt)
     prob._force.clear()

@@ -152,7 +152,8 @@ def _branch(machine, pts, basis) -> np.ndarray:
 
 
 def _variances(machine, pts, basis, branch, pulse, base):
-    """Variance of ``log k1`` per point by source, and the amplitude sensitivity."""
+    """Variance of ``log k1`` per point by source, the amplitude sensitivity and
+    the sensitivity to a relative error of the complex response."""
     x1, w = pts.x1_m, pts.omega_rad_s
     g_amp = (_log_k1(machine, pts, x1 * (1 + FD), basis, branch, pulse)[0] - base) / FD
     g_w = (_log_k1(machine, pts, x1, basis, branch, pulse, omega=w * (1 + FD))[0]
@@ -172,9 +173,11 @@ def _variances(machine, pts, basis, branch, pulse, base):
         declared = g_phase**2 * (machine.tolerance("phase_ref_rad") ** 2
                                  + (w * machine.tolerance("phase_pulse_delay_s")) ** 2)
         g_c1 = np.zeros_like(base)  # measured at the point, not taken from the sweep
+        g_x1 = np.hypot(g_amp, g_phase)
     else:
         noise = g_amp**2 * rel_noise**2
         timing = declared = np.zeros_like(base)
+        g_x1 = np.abs(g_amp)
     g = np.stack([g_c1, g_s], axis=-1)
     fit = np.einsum("ni,ij,nj->n", g, basis.cov, g) + declared
     return {
@@ -182,7 +185,7 @@ def _variances(machine, pts, basis, branch, pulse, base):
         "tracking": (g_w * pts.omega_std_rad_s) ** 2 + timing,
         "fit": fit,
         "machine": _machine_var(machine, pts, basis, branch, pulse, base, g_c1, g_s),
-    }, g_amp
+    }, g_amp, g_x1
 
 
 def track_k1(machine, pts: TrackPoints, basis: TrackBasis) -> np.ndarray:
@@ -215,7 +218,7 @@ def stiffness_track(machine, pts: TrackPoints, basis: TrackBasis) -> StiffnessTr
     pulse = bool(pts.phase_absolute)
     branch = _branch(machine, pts, basis)
     base, c1 = _log_k1(machine, pts, pts.x1_m, basis, branch, pulse)
-    var, g_amp = _variances(machine, pts, basis, branch, pulse, base)
+    var, g_amp, g_x1 = _variances(machine, pts, basis, branch, pulse, base)
     sd_pass = np.sqrt(var["noise"] + var["tracking"])
     sd_shared = np.sqrt(var["fit"] + var["machine"])
     sd = np.hypot(sd_pass, sd_shared)
@@ -232,4 +235,5 @@ def stiffness_track(machine, pts: TrackPoints, basis: TrackBasis) -> StiffnessTr
         c1_ns_per_m=np.where(ok, c1, nan), omega_rad_s=pts.omega_rad_s,
         evidence="pulse" if pulse else "amplitude", flag=flag,
         resolution_s=pts.resolution_s, k1_rel_std_pass=np.where(ok, sd_pass, nan),
-        k1_rel_std_shared=np.where(ok, sd_shared, nan), basis=basis.source)
+        k1_rel_std_shared=np.where(ok, sd_shared, nan), basis=basis.source,
+        k1_sensitivity=np.where(ok, g_x1, nan))

@@ -13,6 +13,7 @@ from pipeline.model import natural_modes
 
 from .columns import TRACK_COLUMNS
 from .track import TRACK_STEP_S, Z95, TrackBasis, stiffness_track
+from .track_ends import ends_disagreement, ends_warning, with_systematic
 from .types import PassResult, StiffnessTrack
 from .verdict import MAX_K1_REL_STD
 
@@ -72,6 +73,13 @@ def attach_track(result: PassResult, machine, pts, basis: TrackBasis,
     head = f"{result.source}: pass {result.pass_no}: "
     stats = track_stats(track)
     row.update(stats)
+    if result.status == "ok" and basis.source == "sweep":
+        # the sweep's ends and the track's measure the same soil (.track_ends)
+        found = ends_disagreement(track, row)
+        row.update(k1_track_sweep_z=found["z"], k1_track_systematic=found["delta"])
+        if found["delta"] > 0:
+            track = with_systematic(track, found["delta"])
+            warnings.append(head + ends_warning(found))
     if stats["k1_track_heterogeneity"] > HETEROGENEITY_RATIO:
         warnings.append(head + (
             f"k1 along the pass varies from {stats['k1_track_min_n_per_m']:.3g} to "

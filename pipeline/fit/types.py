@@ -63,6 +63,10 @@ class StiffnessTrack:
     basis : str
         Where ``c1`` and the scale came from: ``sweep`` (the pass's own),
         ``file`` (the file's other passes), ``declared`` or ``prior``.
+    k1_sensitivity : ndarray (n,) or None
+        ``|d log k1 / d log X1|`` per point: how much a relative error of the
+        drum's order-1 response moves the point's ``k1`` (its amplitude; with
+        the pulse, amplitude and phase together).
     """
 
     t_s: np.ndarray
@@ -77,6 +81,7 @@ class StiffnessTrack:
     k1_rel_std_pass: np.ndarray | None = None
     k1_rel_std_shared: np.ndarray | None = None
     basis: str = "sweep"
+    k1_sensitivity: np.ndarray | None = None
 
 
 @dataclass(frozen=True)

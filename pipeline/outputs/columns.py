@@ -125,6 +125,12 @@ COLUMNS: tuple[Column, ...] = (
            "warning that the soil varies along the lane"),
     Column("k1_track_basis", "", "where the track's c1 and amplitude scale came from: sweep, "
            "file, declared or prior", "str"),
+    Column("k1_track_sweep_z", "", "largest disagreement of the track's first or last second "
+           "with the run-up's or run-down's own k1, in their combined standard deviation "
+           "(the pass's own sweep, ok passes); empty when no end compares"),
+    Column("k1_track_systematic", "", "relative error of the drum's response that disagreement "
+           "implies (1-sigma), carried by every track point as g times it (g its sensitivity "
+           "|d log k1 / d log X1|) in k1_rel_std_shared; 0 when the ends agree within 1.96"),
 )
 
 #: ``k1_track.csv`` / ``k1_track.parquet``: one row per point of a pass's stiffness track.
@@ -150,7 +156,8 @@ TRACK_TABLE: tuple[Column, ...] = (
     Column("k1_rel_std_pass", "", "1-sigma of log k1 that differs from point to point (noise, "
            "tracking)"),
     Column("k1_rel_std_shared", "", "1-sigma of log k1 the pass's points share (sweep fit's c1 "
-           "and scale, machine file, pulse reference)"),
+           "and scale, machine file, pulse reference, and the sweep's disagreement with the "
+           "track's ends: k1_track_systematic)"),
 )
 
 BY_NAME = {c.name: c for c in COLUMNS}

@@ -25,6 +25,7 @@ import numpy as np
 from ..fit.drum_model import simulate_drum_accel
 from ..fit.envelope import FrameEnvelope
 from ..model import Machine
+from ..model.sensor_response import drum_sample_filter
 from .file_result import FileResult, PassAnalysis, Trace
 
 #: Simulation lead before a sweep (s), from the steady state, as the fit does.
@@ -113,6 +114,8 @@ def _sweep(machine, p: PassAnalysis, curve, samples, k1: float, c1: float,
     valid = np.ones(t.size, bool) if values is None else np.isfinite(values)
     op = FrameEnvelope(valid, 1.0 / dt, th, idx)
     sim = simulate_drum_accel(machine, k1, c1, th, w, dw, dt)
+    sensor = drum_sample_filter(machine, 1.0 / dt)  # as the fit compares it
+    sim = sim if sensor is None else sensor(sim)
     w_f = e.omega_at(t[idx])
     to_m = 1.0 / np.where(w_f >= omega_min, w_f, np.nan) ** 2
     measured = None

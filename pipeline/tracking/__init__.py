@@ -9,7 +9,7 @@ __getattr__, __dir__, __all__ = lazy.attach(
     submod_attrs={
         "chassis": ["chassis_motion", "displacement_orders"],
         "excitation": ["FileLag", "PassReadings", "file_lag", "pass_readings", "track_excitation", "track_pass"],
-        "orders": ["order_amplitudes"],
+        "orders": ["order_amplitudes", "sensor_corrected"],
         "types": ["ORDERS", "ChassisMotion", "Excitation", "OrderAmplitudes"],
     },
 )

@@ -32,8 +32,16 @@ apart; the channel's ``valid`` frames need order 1.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
+from ..model.sensor_response import (
+    drum_chain_declared,
+    drum_response,
+    frame_response,
+    lowpass_declared,
+)
 from ..recording import Channel, PassWindow, Recording
 from .demod import (
     OrderMixer,
@@ -170,3 +178,45 @@ def _noise_power(channel: Channel, excitation: Excitation, sigma, omega_min_rad_
     p = np.abs(amp[fast]) ** 2
     p = p[np.isfinite(p)]
     return float(np.median(p) / np.log(2.0)) if p.size >= 10 else float("nan")
+
+
+def sensor_corrected(orders: OrderAmplitudes, excitation: Excitation,
+                     machine) -> OrderAmplitudes:
+    """The order amplitudes of the accelerations themselves: each channel's
+    order ``k`` divided by its declared sensor chain's response at ``k f``
+    (:mod:`pipeline.model.sensor_response`), amplitude and phase.
+
+    The drum's chain is its mount and the logger's low-pass, a frame sensor's
+    the low-pass alone, so the lift-off indicator, the chassis motion and the
+    stiffness track all read corrected orders. The drum's noise power is
+    divided by the chain's power gain at order 1 (median over the frames),
+    the band the track uses it in. Undeclared: ``orders`` itself, untouched.
+
+    Parameters
+    ----------
+    orders : OrderAmplitudes
+        From :func:`order_amplitudes`, on ``excitation``'s frames.
+    excitation : Excitation
+        Its ``omega_rad_s`` gives each frame's frequency.
+    machine : pipeline.model.Machine or None
+        The ``drum_sensor_*`` and ``logger_lowpass_*`` keys.
+
+    Returns
+    -------
+    OrderAmplitudes
+    """
+    if not drum_chain_declared(machine):
+        return orders
+    f = np.nan_to_num(np.asarray(excitation.omega_rad_s, float)) / (2.0 * np.pi)
+    fk = f[:, None] * np.asarray(orders.orders, float)[None, :]
+    h_drum = drum_response(machine, fk)
+    h_frame = frame_response(machine, fk)
+    lowpass = lowpass_declared(machine)
+    frame = lambda a: a / h_frame if a is not None and lowpass else a  # noqa: E731
+    noise = orders.drum_noise_power
+    if np.isfinite(noise) and 1.0 in orders.orders:
+        gain = np.abs(h_drum[excitation.vibrating, orders.order_index(1.0)]) ** 2
+        noise = noise / float(np.median(gain)) if gain.size else noise
+    return replace(orders, drum_mps2=orders.drum_mps2 / h_drum,
+                   front_mps2=frame(orders.front_mps2), rear_mps2=frame(orders.rear_mps2),
+                   drum_noise_power=noise)

@@ -1,0 +1,112 @@
+"""Where the sweep and the track measure the same soil: their disagreement
+carried into the track's interval.
+
+Just after the run-up and just before the run-down, the track's points and
+the sweep's own ``k1`` (``k1_up_*``, ``k1_down_*``, each end fitted alone)
+stand on the same soil. Above resonance the track reads the drum's amplitude
+at the operating speed, the sweep its shape through resonance: what acts on
+one and not the other shows as their disagreement. Three causes are
+confounded there, and the data cannot tell them apart: a sensor chain
+that is not flat (a drum sensor's mount resonance, a logger's low-pass: the
+gain at the operating speed differs from the gain through resonance, which
+the sweep's scale absorbs), a delay of the phase pulse (the force's phase),
+and the soil's damping law (a viscous ``c1`` fixed on the sweep, carried to
+another frequency).
+
+First order: an end's disagreement ``d = log(k1_track / k1_sweep)`` beyond
+:data:`ENDS_Z` of their combined standard deviation is read as a relative
+error ``delta = d / g`` of the drum's response, ``g`` the track's sensitivity
+``|d log k1 / d log X1|`` at that end; every point then carries
+``g_i |delta|`` (its own sensitivity) as a shared term of its interval, never
+divided by the number of points. The larger end's ``delta`` is taken.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+
+from .track import Z95
+from .types import StiffnessTrack
+
+#: Points of the track's end compared with the sweep's end (0.1 s apart: the
+#: first and last second of the track, about three independent points).
+END_POINTS = 10
+#: Fewest points with a value an end needs.
+MIN_END_POINTS = 5
+#: Disagreement, in the combined standard deviation, beyond which it is
+#: carried (the two-sided 95 % of the combined intervals).
+ENDS_Z = Z95
+
+
+def _end(track: StiffnessTrack, which: str):
+    """``(log k1, sd, sensitivity)`` of the track at its first (``up``) or last
+    (``down``) points with a value, None with too few."""
+    have = np.flatnonzero(np.isfinite(track.k1_n_per_m))
+    idx = have[:END_POINTS] if which == "up" else have[-END_POINTS:]
+    if idx.size < MIN_END_POINTS or track.k1_sensitivity is None:
+        return None
+    n_eff = max(1.0, idx.size * 0.1 / max(track.resolution_s, 0.1))
+    # the points' own scatter averages, what they share does not
+    sd = math.hypot(float(np.median(track.k1_rel_std_shared[idx])),
+                    float(np.median(track.k1_rel_std_pass[idx])) / math.sqrt(n_eff))
+    return (float(np.median(np.log(track.k1_n_per_m[idx]))), sd,
+            float(np.median(track.k1_sensitivity[idx])))
+
+
+def _sweep_end(row: dict, which: str):
+    """``(log k1, sd)`` of the sweep's end from its row, None when not fitted."""
+    k, lo, hi = (float(row.get(f"k1_{which}_{c}", math.nan))
+                 for c in ("n_per_m", "low_n_per_m", "high_n_per_m"))
+    if not (np.isfinite(k) and k > 0 and np.isfinite(lo) and lo > 0 and hi > lo):
+        return None
+    return math.log(k), math.log(hi / lo) / (2.0 * Z95)
+
+
+def ends_disagreement(track: StiffnessTrack, row: dict) -> dict[str, float]:
+    """The largest disagreement of the track's ends with the sweep's.
+
+    Returns
+    -------
+    dict
+        ``z``: the largest ``|d|`` over its combined standard deviation (NaN
+        when no end compares); ``delta``: the relative response error it
+        implies, 0 unless some ``z`` exceeds :data:`ENDS_Z`; ``d``: that end's
+        log disagreement; ``end``: ``up`` or ``down``.
+    """
+    out = {"z": math.nan, "delta": 0.0, "d": math.nan, "end": ""}
+    for which in ("up", "down"):
+        t, s = _end(track, which), _sweep_end(row, which)
+        if t is None or s is None:
+            continue
+        d = t[0] - s[0]
+        z = abs(d) / math.hypot(t[1], s[1])
+        if not z <= out["z"]:  # the first, or a larger one (NaN compares False)
+            out.update(z=z, d=d, end=which,
+                       delta=abs(d) / max(t[2], 1e-9) if z > ENDS_Z else 0.0)
+    return out
+
+
+def with_systematic(track: StiffnessTrack, delta: float) -> StiffnessTrack:
+    """``track`` with ``g_i delta`` added to each point's shared 1-sigma and
+    its interval widened to match."""
+    if not delta > 0 or track.k1_sensitivity is None:
+        return track
+    shared = np.hypot(track.k1_rel_std_shared, track.k1_sensitivity * delta)
+    sd = np.hypot(track.k1_rel_std_pass, shared)
+    logk = np.log(track.k1_n_per_m)
+    return replace(track, k1_rel_std_shared=shared, k1_low_n_per_m=np.exp(logk - Z95 * sd),
+                   k1_high_n_per_m=np.exp(logk + Z95 * sd))
+
+
+def ends_warning(found: dict[str, float]) -> str:
+    """The pass's one warning, naming what the data cannot separate."""
+    where = "after the run-up" if found["end"] == "up" else "before the run-down"
+    return (f"the stiffness track just {where} and the sweep's own k1 disagree by "
+            f"{100 * math.expm1(found['d']):+.1f} % ({found['z']:.1f} x their combined "
+            "uncertainty): a drum-sensor mount resonance or logger low-pass (undeclared "
+            "drum_sensor_resonance_hz, logger_lowpass_hz), a phase-pulse delay and the "
+            "soil's damping law are confounded in the data; the track's intervals carry "
+            f"it as a {100 * found['delta']:.2f} % response error (k1_track_systematic)")
