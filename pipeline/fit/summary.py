@@ -137,7 +137,8 @@ def _c1_scale(cov: np.ndarray, i_s: int | None, full_rank: bool, mach) -> dict:
     shifts = {} if mach is None else {
         k: (float(dp[1]), float(dp[i_s]) if i_s is not None else 0.0)
         for k, dp in mach.dp.items()}
-    return {"c1_scale_cov": sub, "machine_shift": shifts}
+    k1_shift = {} if mach is None else {k: float(dp[0]) for k, dp in mach.dp.items()}
+    return {"c1_scale_cov": sub, "machine_shift": shifts, "k1_machine_shift": k1_shift}
 
 
 def _tracking(prob: EnvelopeProblem, p, J, cov, omega_std) -> tuple[float, list, float]:

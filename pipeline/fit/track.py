@@ -96,6 +96,8 @@ class TrackBasis:
     k1_ref_n_per_m: float
     source: str
     machine_shift: dict = field(default_factory=dict)
+    #: ``key -> d log k1`` of the sweep fit under one standard deviation of the key
+    k1_shift: dict = field(default_factory=dict)
 
 
 def basis_from_fit(fit) -> TrackBasis | None:
@@ -104,7 +106,8 @@ def basis_from_fit(fit) -> TrackBasis | None:
             or not np.isfinite(fit.k1_n_per_m):
         return None
     return TrackBasis(fit.c1_ns_per_m, fit.scale, np.asarray(fit.c1_scale_cov, float),
-                      fit.k1_n_per_m, "sweep", dict(fit.machine_shift))
+                      fit.k1_n_per_m, "sweep", dict(fit.machine_shift),
+                      dict(fit.k1_machine_shift))
 
 
 def _solve(machine, omega, x1, scale, c1, branch, pulse: bool):
@@ -130,8 +133,9 @@ def _log_k1(machine, pts, x1, basis, branch, pulse, omega=None, scale=None, c1=N
         return np.log(k), c
 
 
-def _machine_var(machine, pts, basis, branch, pulse, base, g_c1, g_s):
-    var = np.zeros_like(base)
+def _machine_shifts(machine, pts, basis, branch, pulse, base, g_c1, g_s) -> dict:
+    """``key -> d log k1`` per point under one standard deviation of the key."""
+    out = {}
     for key in PROPAGATED_KEYS:
         sigma = machine.tolerance(key)
         v = float(getattr(machine, key))
@@ -140,8 +144,8 @@ def _machine_var(machine, pts, basis, branch, pulse, base, g_c1, g_s):
         m = replace(machine, **{key: perturbed_value(v, key, FD)})
         direct = (_log_k1(m, pts, pts.x1_m, basis, branch, pulse)[0] - base) / FD * sigma
         dc1, ds = basis.machine_shift.get(key, (0.0, 0.0))
-        var += (direct + g_c1 * dc1 + g_s * ds) ** 2
-    return var
+        out[key] = direct + g_c1 * dc1 + g_s * ds
+    return out
 
 
 def _branch(machine, pts, basis) -> np.ndarray:
@@ -180,12 +184,13 @@ def _variances(machine, pts, basis, branch, pulse, base):
         g_x1 = np.abs(g_amp)
     g = np.stack([g_c1, g_s], axis=-1)
     fit = np.einsum("ni,ij,nj->n", g, basis.cov, g) + declared
+    shifts = _machine_shifts(machine, pts, basis, branch, pulse, base, g_c1, g_s)
     return {
         "noise": noise + (g_amp * MODEL_FLOOR) ** 2,
         "tracking": (g_w * pts.omega_std_rad_s) ** 2 + timing,
         "fit": fit,
-        "machine": _machine_var(machine, pts, basis, branch, pulse, base, g_c1, g_s),
-    }, g_amp, g_x1
+        "machine": sum((v**2 for v in shifts.values()), np.zeros_like(base)),
+    }, g_amp, g_x1, shifts
 
 
 def track_k1(machine, pts: TrackPoints, basis: TrackBasis) -> np.ndarray:
@@ -218,7 +223,7 @@ def stiffness_track(machine, pts: TrackPoints, basis: TrackBasis) -> StiffnessTr
     pulse = bool(pts.phase_absolute)
     branch = _branch(machine, pts, basis)
     base, c1 = _log_k1(machine, pts, pts.x1_m, basis, branch, pulse)
-    var, g_amp, g_x1 = _variances(machine, pts, basis, branch, pulse, base)
+    var, g_amp, g_x1, shifts = _variances(machine, pts, basis, branch, pulse, base)
     sd_pass = np.sqrt(var["noise"] + var["tracking"])
     sd_shared = np.sqrt(var["fit"] + var["machine"])
     sd = np.hypot(sd_pass, sd_shared)
@@ -236,4 +241,5 @@ def stiffness_track(machine, pts: TrackPoints, basis: TrackBasis) -> StiffnessTr
         evidence="pulse" if pulse else "amplitude", flag=flag,
         resolution_s=pts.resolution_s, k1_rel_std_pass=np.where(ok, sd_pass, nan),
         k1_rel_std_shared=np.where(ok, sd_shared, nan), basis=basis.source,
-        k1_sensitivity=np.where(ok, g_x1, nan))
+        k1_sensitivity=np.where(ok, g_x1, nan),
+        machine_shift={k: np.where(ok, v, nan) for k, v in shifts.items()})

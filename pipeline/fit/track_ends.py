@@ -14,7 +14,10 @@ and the soil's damping law (a viscous ``c1`` fixed on the sweep, carried to
 another frequency).
 
 First order: an end's disagreement ``d = log(k1_track / k1_sweep)`` beyond
-:data:`ENDS_Z` of their combined standard deviation is read as a relative
+:data:`ENDS_Z` of their combined standard deviation (what the two do not
+share: each one's own scatter, the sweep fit's ``c1`` and scale as the track
+carries them, and each machine tolerance by the difference of its shifts of
+the two; the file's tolerances move both, mostly alike) is read as a relative
 error ``delta = d / g`` of the drum's response, ``g`` the track's sensitivity
 ``|d log k1 / d log X1|`` at that end; every point then carries
 ``g_i |delta|`` (its own sensitivity) as a shared term of its interval, never
@@ -41,48 +44,68 @@ MIN_END_POINTS = 5
 ENDS_Z = Z95
 
 
-def _end(track: StiffnessTrack, which: str):
+def _end(track: StiffnessTrack, which: str, k1_shift: dict):
     """``(log k1, sd, sensitivity)`` of the track at its first (``up``) or last
-    (``down``) points with a value, None with too few."""
+    (``down``) points with a value, None with too few. ``sd`` is what the
+    track's end and the sweep do not share: the points' own scatter averaged,
+    the sweep fit's ``c1`` and scale, and the machine file's tolerances by the
+    difference of their shifts of the two (``k1_shift``: the sweep's)."""
     have = np.flatnonzero(np.isfinite(track.k1_n_per_m))
     idx = have[:END_POINTS] if which == "up" else have[-END_POINTS:]
     if idx.size < MIN_END_POINTS or track.k1_sensitivity is None:
         return None
     n_eff = max(1.0, idx.size * 0.1 / max(track.resolution_s, 0.1))
-    # the points' own scatter averages, what they share does not
-    sd = math.hypot(float(np.median(track.k1_rel_std_shared[idx])),
-                    float(np.median(track.k1_rel_std_pass[idx])) / math.sqrt(n_eff))
-    return (float(np.median(np.log(track.k1_n_per_m[idx]))), sd,
+    machine = sum((track.machine_shift[k][idx] ** 2 for k in track.machine_shift),
+                  np.zeros(idx.size))
+    fit_var = np.clip(track.k1_rel_std_shared[idx] ** 2 - machine, 0.0, None)
+    apart = sum((float(np.median(v[idx])) - float(k1_shift.get(k, 0.0))) ** 2
+                for k, v in track.machine_shift.items())
+    var = (float(np.median(track.k1_rel_std_pass[idx])) ** 2 / n_eff
+           + float(np.median(fit_var)) + apart)
+    return (float(np.median(np.log(track.k1_n_per_m[idx]))), math.sqrt(var),
             float(np.median(track.k1_sensitivity[idx])))
 
 
 def _sweep_end(row: dict, which: str):
-    """``(log k1, sd)`` of the sweep's end from its row, None when not fitted."""
+    """``(log k1, sd)`` of the sweep's end fitted alone from its row, without
+    the shared part (sensors, machine) its interval adds; None when not fitted."""
     k, lo, hi = (float(row.get(f"k1_{which}_{c}", math.nan))
                  for c in ("n_per_m", "low_n_per_m", "high_n_per_m"))
     if not (np.isfinite(k) and k > 0 and np.isfinite(lo) and lo > 0 and hi > lo):
         return None
-    return math.log(k), math.log(hi / lo) / (2.0 * Z95)
+    shared = float(row.get("k1_rel_std_shared", math.nan))
+    sd = math.log(hi / lo) / (2.0 * Z95)
+    own = math.sqrt(max(sd * sd - shared * shared, 0.0)) if np.isfinite(shared) else sd
+    return math.log(k), own
 
 
-def ends_disagreement(track: StiffnessTrack, row: dict) -> dict[str, float]:
+def ends_disagreement(track: StiffnessTrack, row: dict, k1_shift: dict) -> dict[str, float]:
     """The largest disagreement of the track's ends with the sweep's.
+
+    Parameters
+    ----------
+    track : StiffnessTrack
+        On the pass's own sweep fit.
+    row : dict
+        The pass's row: ``k1_up_*``, ``k1_down_*``, ``k1_rel_std_shared``.
+    k1_shift : dict
+        ``key -> d log k1`` of the sweep fit under each machine tolerance.
 
     Returns
     -------
     dict
         ``z``: the largest ``|d|`` over its combined standard deviation (NaN
         when no end compares); ``delta``: the relative response error it
-        implies, 0 unless some ``z`` exceeds :data:`ENDS_Z`; ``d``: that end's
+        implies, 0 unless that ``z`` exceeds :data:`ENDS_Z`; ``d``: that end's
         log disagreement; ``end``: ``up`` or ``down``.
     """
     out = {"z": math.nan, "delta": 0.0, "d": math.nan, "end": ""}
     for which in ("up", "down"):
-        t, s = _end(track, which), _sweep_end(row, which)
+        t, s = _end(track, which, k1_shift), _sweep_end(row, which)
         if t is None or s is None:
             continue
         d = t[0] - s[0]
-        z = abs(d) / math.hypot(t[1], s[1])
+        z = abs(d) / max(math.hypot(t[1], s[1]), 1e-12)
         if not z <= out["z"]:  # the first, or a larger one (NaN compares False)
             out.update(z=z, d=d, end=which,
                        delta=abs(d) / max(t[2], 1e-9) if z > ENDS_Z else 0.0)

@@ -75,7 +75,7 @@ def attach_track(result: PassResult, machine, pts, basis: TrackBasis,
     row.update(stats)
     if result.status == "ok" and basis.source == "sweep":
         # the sweep's ends and the track's measure the same soil (.track_ends)
-        found = ends_disagreement(track, row)
+        found = ends_disagreement(track, row, basis.k1_shift)
         row.update(k1_track_sweep_z=found["z"], k1_track_systematic=found["delta"])
         if found["delta"] > 0:
             track = with_systematic(track, found["delta"])

@@ -67,6 +67,10 @@ class StiffnessTrack:
         ``|d log k1 / d log X1|`` per point: how much a relative error of the
         drum's order-1 response moves the point's ``k1`` (its amplitude; with
         the pulse, amplitude and phase together).
+    machine_shift : dict
+        ``key -> ndarray (n,)``: ``d log k1`` of each point under one standard
+        deviation of the machine-file key (with the sweep fit's shifts of
+        ``c1`` and the scale); the squares sum to the machine's variance.
     """
 
     t_s: np.ndarray
@@ -82,6 +86,7 @@ class StiffnessTrack:
     k1_rel_std_shared: np.ndarray | None = None
     basis: str = "sweep"
     k1_sensitivity: np.ndarray | None = None
+    machine_shift: dict = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -162,6 +167,8 @@ class K1Fit:
     machine_shift : dict
         ``key -> (d log c1, d log scale)`` under one standard deviation of the
         machine-file key: how the fit's ``c1`` and scale move with it.
+    k1_machine_shift : dict
+        ``key -> d log k1`` under one standard deviation of the key.
     """
 
     k1_n_per_m: float
@@ -187,6 +194,7 @@ class K1Fit:
     ends: dict = field(default_factory=dict)
     c1_scale_cov: np.ndarray | None = None
     machine_shift: dict = field(default_factory=dict)
+    k1_machine_shift: dict = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
