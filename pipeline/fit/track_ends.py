@@ -125,11 +125,17 @@ def with_systematic(track: StiffnessTrack, delta: float) -> StiffnessTrack:
 
 
 def ends_warning(found: dict[str, float]) -> str:
-    """The pass's one warning, naming what the data cannot separate."""
-    where = "after the run-up" if found["end"] == "up" else "before the run-down"
-    return (f"the stiffness track just {where} and the sweep's own k1 disagree by "
-            f"{100 * math.expm1(found['d']):+.1f} % ({found['z']:.1f} x their combined "
-            "uncertainty): a drum-sensor mount resonance or logger low-pass (undeclared "
-            "drum_sensor_resonance_hz, logger_lowpass_hz), a phase-pulse delay and the "
+    """The pass's one warning, naming what the data cannot separate
+    (``found["file"]``: the disagreement is the file's other passes')."""
+    if found.get("file"):
+        what = "the stiffness tracks and sweeps of the file's other passes disagree"
+    else:
+        where = "after the run-up" if found["end"] == "up" else "before the run-down"
+        what = (f"the stiffness track just {where} and the sweep's own k1 disagree by "
+                f"{100 * math.expm1(found['d']):+.1f} % ({found['z']:.1f} x their combined "
+                "uncertainty)")
+    return (what + ": a drum-sensor mount resonance or logger low-pass (not declared, or "
+            "not as declared: drum_sensor_resonance_hz, logger_lowpass_hz), a phase-pulse "
+            "delay and the "
             "soil's damping law are confounded in the data; the track's intervals carry "
             f"it as a {100 * found['delta']:.2f} % response error (k1_track_systematic)")

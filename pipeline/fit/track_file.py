@@ -108,9 +108,13 @@ def complete_tracks(results, machine, no_sweep) -> list:
     if not todo or machine is None:
         return list(results)
     fb = file_basis(results, machine)
+    # the sensors' disagreement with the sweeps is the machine's (.track_ends)
+    found = (float(r.row.get("k1_track_systematic", 0.0)) for r in results
+             if r.track is not None)
+    systematic = max((v for v in found if v > 0), default=0.0)  # NaN: not measured
     out = list(results)
     for i in todo:
         pts, own = results[i].track_points, results[i].track_basis
         basis = _with_own(own, fb) if own is not None else _basis_for(machine, pts, fb)
-        out[i] = attach_track(results[i], machine, pts, basis, no_sweep[i])
+        out[i] = attach_track(results[i], machine, pts, basis, no_sweep[i], systematic)
     return out

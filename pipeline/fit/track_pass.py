@@ -64,10 +64,11 @@ def pulse_k1(track: StiffnessTrack) -> tuple[float, float, float, float] | None:
 
 
 def attach_track(result: PassResult, machine, pts, basis: TrackBasis,
-                 no_sweep: bool) -> PassResult:
+                 no_sweep: bool, file_systematic: float = 0.0) -> PassResult:
     """``result`` with its track, the track's columns and warnings; a pass
     without a sweep gets a ``pulse`` ``k1`` where the pulse and a known scale
-    determine it."""
+    determine it. ``file_systematic``: the largest ``k1_track_systematic`` of
+    the file's passes, carried by a track without a sweep of its own."""
     track = stiffness_track(machine, pts, basis)
     row, warnings = dict(result.row), list(result.warnings)
     head = f"{result.source}: pass {result.pass_no}: "
@@ -80,6 +81,11 @@ def attach_track(result: PassResult, machine, pts, basis: TrackBasis,
         if found["delta"] > 0:
             track = with_systematic(track, found["delta"])
             warnings.append(head + ends_warning(found))
+    elif file_systematic > 0:
+        # the machine's sensors are the same in every pass of the file
+        track = with_systematic(track, file_systematic)
+        row["k1_track_systematic"] = file_systematic
+        warnings.append(head + ends_warning({"file": True, "delta": file_systematic}))
     if stats["k1_track_heterogeneity"] > HETEROGENEITY_RATIO:
         warnings.append(head + (
             f"k1 along the pass varies from {stats['k1_track_min_n_per_m']:.3g} to "

@@ -142,6 +142,14 @@ def test_lowpass_declared_pulse_evidence(lowpass, monkeypatch):
     with monkeypatch.context() as m:
         m.setattr(track_ends, "ENDS_Z", math.inf)
         _report("low-pass undeclared, before:", _analyze(lowpass["plain"], lowpass["truth"]))
+    plain = _analyze(lowpass["plain"], lowpass["truth"])
+    _report("low-pass undeclared, after:", plain)
+    for result, truth in plain:
+        # far beyond first order: the track is not to be trusted, and says so
+        assert result.row["warnings"].count("confounded") == 1
+        if truth["plan"]["steady_only"]:
+            ok, _ = covered(result.row, truth)
+            assert ok or result.status != "ok", "an undeclared low-pass: a pulse k1 uncovered"
     passes = _analyze(lowpass["declared"], lowpass["truth"])
     _report("low-pass declared:", passes)
     for result, truth in passes:
