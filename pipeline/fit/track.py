@@ -102,6 +102,8 @@ class TrackBasis:
     k1_ref_n_per_m: float
     source: str
     machine_shift: dict = field(default_factory=dict)
+    #: ``key -> d log k1`` of the sweep fit under one standard deviation of the key
+    k1_shift: dict = field(default_factory=dict)
     pulse_delay_s: float = float("nan")
     pulse_delay_std_s: float = float("nan")
 
@@ -119,7 +121,8 @@ def basis_from_fit(fit) -> TrackBasis | None:
             or not np.isfinite(fit.k1_n_per_m):
         return None
     return TrackBasis(fit.c1_ns_per_m, fit.scale, np.asarray(fit.c1_scale_cov, float),
-                      fit.k1_n_per_m, "sweep", dict(fit.machine_shift))
+                      fit.k1_n_per_m, "sweep", dict(fit.machine_shift),
+                      dict(fit.k1_machine_shift))
 
 
 def _solve(machine, omega, x1, scale, c1, branch, pulse: bool):
@@ -150,8 +153,9 @@ def _log_k1(machine, pts, x1, basis, branch, pulse, omega=None, scale=None, c1=N
         return np.log(k), c
 
 
-def _machine_var(machine, pts, basis, branch, pulse, base, g_c1, g_s):
-    var = np.zeros_like(base)
+def _machine_shifts(machine, pts, basis, branch, pulse, base, g_c1, g_s) -> dict:
+    """``key -> d log k1`` per point under one standard deviation of the key."""
+    out = {}
     for key in PROPAGATED_KEYS:
         sigma = machine.tolerance(key)
         v = float(getattr(machine, key))
@@ -160,8 +164,8 @@ def _machine_var(machine, pts, basis, branch, pulse, base, g_c1, g_s):
         m = replace(machine, **{key: perturbed_value(v, key, FD)})
         direct = (_log_k1(m, pts, pts.x1_m, basis, branch, pulse)[0] - base) / FD * sigma
         dc1, ds = basis.machine_shift.get(key, (0.0, 0.0))
-        var += (direct + g_c1 * dc1 + g_s * ds) ** 2
-    return var
+        out[key] = direct + g_c1 * dc1 + g_s * ds
+    return out
 
 
 def _branch(machine, pts, basis) -> np.ndarray:
@@ -172,7 +176,8 @@ def _branch(machine, pts, basis) -> np.ndarray:
 
 
 def _variances(machine, pts, basis, branch, pulse, base):
-    """Variance of ``log k1`` per point by source, and the amplitude sensitivity."""
+    """Variance of ``log k1`` per point by source, the amplitude sensitivity and
+    the sensitivity to a relative error of the complex response."""
     x1, w = pts.x1_m, pts.omega_rad_s
     g_amp = (_log_k1(machine, pts, x1 * (1 + FD), basis, branch, pulse)[0] - base) / FD
     g_w = (_log_k1(machine, pts, x1, basis, branch, pulse, omega=w * (1 + FD))[0]
@@ -192,17 +197,20 @@ def _variances(machine, pts, basis, branch, pulse, base):
         declared = g_phase**2 * (machine.tolerance("phase_ref_rad") ** 2
                                  + (w * basis.delay(machine)[1]) ** 2)
         g_c1 = np.zeros_like(base)  # measured at the point, not taken from the sweep
+        g_x1 = np.hypot(g_amp, g_phase)
     else:
         noise = g_amp**2 * rel_noise**2
         timing = declared = np.zeros_like(base)
+        g_x1 = np.abs(g_amp)
     g = np.stack([g_c1, g_s], axis=-1)
     fit = np.einsum("ni,ij,nj->n", g, basis.cov, g) + declared
+    shifts = _machine_shifts(machine, pts, basis, branch, pulse, base, g_c1, g_s)
     return {
         "noise": noise + (g_amp * MODEL_FLOOR) ** 2,
         "tracking": (g_w * pts.omega_std_rad_s) ** 2 + timing,
         "fit": fit,
-        "machine": _machine_var(machine, pts, basis, branch, pulse, base, g_c1, g_s),
-    }, g_amp
+        "machine": sum((v**2 for v in shifts.values()), np.zeros_like(base)),
+    }, g_amp, g_x1, shifts
 
 
 def track_k1(machine, pts: TrackPoints, basis: TrackBasis) -> np.ndarray:
@@ -235,7 +243,7 @@ def stiffness_track(machine, pts: TrackPoints, basis: TrackBasis) -> StiffnessTr
     pulse = bool(pts.phase_absolute)
     branch = _branch(machine, pts, basis)
     base, c1 = _log_k1(machine, pts, pts.x1_m, basis, branch, pulse)
-    var, g_amp = _variances(machine, pts, basis, branch, pulse, base)
+    var, g_amp, g_x1, shifts = _variances(machine, pts, basis, branch, pulse, base)
     sd_pass = np.sqrt(var["noise"] + var["tracking"])
     sd_shared = np.sqrt(var["fit"] + var["machine"])
     sd = np.hypot(sd_pass, sd_shared)
@@ -252,4 +260,6 @@ def stiffness_track(machine, pts: TrackPoints, basis: TrackBasis) -> StiffnessTr
         c1_ns_per_m=np.where(ok, c1, nan), omega_rad_s=pts.omega_rad_s,
         evidence="pulse" if pulse else "amplitude", flag=flag,
         resolution_s=pts.resolution_s, k1_rel_std_pass=np.where(ok, sd_pass, nan),
-        k1_rel_std_shared=np.where(ok, sd_shared, nan), basis=basis.source)
+        k1_rel_std_shared=np.where(ok, sd_shared, nan), basis=basis.source,
+        k1_sensitivity=np.where(ok, g_x1, nan),
+        machine_shift={k: np.where(ok, v, nan) for k, v in shifts.items()})

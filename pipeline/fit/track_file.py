@@ -72,7 +72,7 @@ def _basis_for(machine, pts, fb, delay=None) -> TrackBasis:
     c1 = 0.0
     d, d_sd = (math.nan, math.nan) if delay is None else (delay.delay_s, delay.std_s)
     for _ in range(2):
-        b = TrackBasis(c1, scale, cov, k1_ref, source, shift, d, d_sd)
+        b = TrackBasis(c1, scale, cov, k1_ref, source, shift, pulse_delay_s=d, pulse_delay_std_s=d_sd)
         with np.errstate(invalid="ignore"):
             ks = track_k1(machine, pts, b)
         ks = ks[np.isfinite(ks)]
@@ -80,7 +80,7 @@ def _basis_for(machine, pts, fb, delay=None) -> TrackBasis:
             break
         k = float(np.median(ks))
         k1_ref, c1 = float(k), 2.0 * zeta * math.sqrt(float(k) * machine.m1_kg)
-    return TrackBasis(c1, scale, cov, k1_ref, source, shift, d, d_sd)
+    return TrackBasis(c1, scale, cov, k1_ref, source, shift, pulse_delay_s=d, pulse_delay_std_s=d_sd)
 
 
 def _with_own(own: TrackBasis, fb) -> TrackBasis:
@@ -139,18 +139,27 @@ def complete_tracks(results, machine, no_sweep) -> tuple[list, list[str]]:
     delay = _file_delay(results, machine)
     told = [] if delay is None else [_delay_warning(delay, results[0].source)]
     out = list(results)
-    for i in todo:
+    # sound sweep passes first (held back for the file's pulse delay): their
+    # tracks' disagreement with their sweeps is the sensors' (.track_ends)
+    sound = [i for i in todo if results[i].status == "ok" and results[i].track_basis is not None
+             and results[i].track_basis.source == "sweep"]
+    for i in sound:
+        out[i] = _attached(results[i], machine, results[i].track_basis, delay, no_sweep[i], 0.0)
+    found = (float(r.row.get("k1_track_systematic", 0.0)) for r in out if r.track is not None)
+    systematic = max((v for v in found if v > 0), default=0.0)  # NaN: not measured
+    for i in (i for i in todo if i not in sound):
         r = results[i]
-        pts, own = r.track_points, r.track_basis
-        # the pass's own machine: its amplitude setting
-        m = r.machine or machine
-        if r.status == "ok" and own is not None and own.source == "sweep":
-            basis = own  # a sound sweep pass, held back for the file's pulse delay
-        elif own is not None:
-            basis = _with_own(own, fb)
-        else:
-            basis = _basis_for(m, pts, fb, delay)
-        if delay is not None and pts.phase_absolute:
-            basis = replace(basis, pulse_delay_s=delay.delay_s, pulse_delay_std_s=delay.std_s)
-        out[i] = attach_track(r, m, pts, basis, no_sweep[i])
+        m = r.machine or machine  # the pass's own machine: its amplitude setting
+        own = r.track_basis
+        basis = _with_own(own, fb) if own is not None else _basis_for(m, r.track_points, fb,
+                                                                       delay)
+        out[i] = _attached(r, machine, basis, delay, no_sweep[i], systematic)
     return out, told
+
+
+def _attached(r, machine, basis: TrackBasis, delay, no_sweep: bool, systematic: float):
+    """``r`` with its track on ``basis``, the file's pulse delay in it (with the pulse)."""
+    pts = r.track_points
+    if delay is not None and pts.phase_absolute:
+        basis = replace(basis, pulse_delay_s=delay.delay_s, pulse_delay_std_s=delay.std_s)
+    return attach_track(r, r.machine or machine, pts, basis, no_sweep, systematic)
