@@ -72,7 +72,8 @@ def _basis_for(machine, pts, fb, delay=None) -> TrackBasis:
     c1 = 0.0
     d, d_sd = (math.nan, math.nan) if delay is None else (delay.delay_s, delay.std_s)
     for _ in range(2):
-        b = TrackBasis(c1, scale, cov, k1_ref, source, shift, pulse_delay_s=d, pulse_delay_std_s=d_sd)
+        b = TrackBasis(c1, scale, cov, k1_ref, source, shift, pulse_delay_s=d,
+                       pulse_delay_std_s=d_sd)
         with np.errstate(invalid="ignore"):
             ks = track_k1(machine, pts, b)
         ks = ks[np.isfinite(ks)]
@@ -80,7 +81,8 @@ def _basis_for(machine, pts, fb, delay=None) -> TrackBasis:
             break
         k = float(np.median(ks))
         k1_ref, c1 = float(k), 2.0 * zeta * math.sqrt(float(k) * machine.m1_kg)
-    return TrackBasis(c1, scale, cov, k1_ref, source, shift, pulse_delay_s=d, pulse_delay_std_s=d_sd)
+    return TrackBasis(c1, scale, cov, k1_ref, source, shift, pulse_delay_s=d,
+                      pulse_delay_std_s=d_sd)
 
 
 def _with_own(own: TrackBasis, fb) -> TrackBasis:
