@@ -114,7 +114,7 @@ def _delay_warning(delay, source: str) -> str:
             f"{1e3 * delay.delay_s:.3f} +- {1e3 * delay.std_s:.3f} ms (from the steady parts of "
             f"{delay.n_passes} sweep pass(es)); taken off the pulse evidence of every pass. A "
             "pulse delay, the drum sensor's phase response and a soil damping other than "
-            "viscous are not separable from these data: the figure holds them together")
+            "viscous are confounded in these data: the figure holds them together")
 
 
 def complete_tracks(results, machine, no_sweep) -> tuple[list, list[str]]:

@@ -65,6 +65,12 @@ def _analyze(path, truth):
     return [(pa.result, tr) for pa, tr in zip(fr.passes, truth, strict=True)]
 
 
+def _file_warnings(path) -> tuple[str, ...]:
+    from pipeline.batch import analyze_file
+
+    return analyze_file(str(path)).warnings
+
+
 def _track(result, truth):
     tr = result.track
     if tr is None:
@@ -144,12 +150,16 @@ def test_lowpass_declared_pulse_evidence(lowpass, monkeypatch):
         _report("low-pass undeclared, before:", _analyze(lowpass["plain"], lowpass["truth"]))
     plain = _analyze(lowpass["plain"], lowpass["truth"])
     _report("low-pass undeclared, after:", plain)
+    # the low-pass's phase lag reads as a pulse delay, which the file's sweeps
+    # measure (pipeline.fit.pulse_delay): named once for the file, confounded
+    said = [w for w in _file_warnings(lowpass["plain"]) if "confounded" in w]
+    assert len(said) == 1, said
     for result, truth in plain:
-        # far beyond first order: the track is not to be trusted, and says so
-        assert result.row["warnings"].count("confounded") == 1
-        if truth["plan"]["steady_only"]:
-            ok, _ = covered(result.row, truth)
-            assert ok or result.status != "ok", "an undeclared low-pass: a pulse k1 uncovered"
+        assert result.row["warnings"].count("confounded") <= 1  # one warning a pass at most
+        ok, _ = covered(result.row, truth)
+        _, cov, _ = _track(result, truth)
+        assert result.status != "ok" or (ok and cov >= 0.9), (truth["plan"]["k1"],
+                                                              result.message)
     passes = _analyze(lowpass["declared"], lowpass["truth"])
     _report("low-pass declared:", passes)
     for result, truth in passes:
