@@ -108,6 +108,10 @@ class LogPlan:
     #: every logged pulse this much (s) behind the true instant, the machine
     #: file declaring none (``phase_pulse_delay_s`` 0)
     pulse_delay_s: float = 0.0
+    #: the drum sensor's rail at this fraction of the log's steady drum peak
+    #: (after the gain), undeclared: flat tops of a sample or two a cycle; NaN:
+    #: ``drum_range`` alone
+    drum_rail_of_steady_peak: float = math.nan
 
 
 def machine_file(kind: str):
@@ -253,7 +257,10 @@ def _assemble(lp: LogPlan, rollers, soils, drives, res: ind.BatchResult, idx):
         truth.append(tr)
         offsets.append(offset)
         offset += d.duration_s
-    channels, rpm = _sensors(lp, np.concatenate(pieces), np.concatenate(speed_w), rng)
+    acc = np.concatenate(pieces)
+    if np.isfinite(lp.drum_rail_of_steady_peak):
+        lp = dataclasses.replace(lp, drum_range=_steady_rail(lp, acc, drives, offsets))
+    channels, rpm = _sensors(lp, acc, np.concatenate(speed_w), rng)
     rec = Recording(source=f"{lp.name}.mcap", path="", sha256="", format="mcap", t0_ns=T0_NS,
                     machine=machine, machine_source="test",
                     channels=channels, speed=SpeedSeries(np.concatenate(speed_t), rpm),
@@ -261,6 +268,16 @@ def _assemble(lp: LogPlan, rollers, soils, drives, res: ind.BatchResult, idx):
                     phase_pulse_t_s=np.concatenate(pulses) if pulses else None,
                     amplitude=_settings_log(lp, machine, drives, offsets))
     return rec, truth
+
+
+def _steady_rail(lp: LogPlan, acc: np.ndarray, drives, offsets) -> float:
+    """The rail at ``drum_rail_of_steady_peak`` of the drum's largest steady
+    reading (m/s^2, after the sensor's gain)."""
+    t = np.arange(acc.shape[0]) / RATE_HZ
+    steady = np.zeros(t.size, bool)
+    for d, off in zip(drives, offsets, strict=True):
+        steady |= (t >= off + d.edges[1]) & (t < off + d.edges[2])
+    return float(lp.drum_rail_of_steady_peak * lp.drum_gain * np.max(np.abs(acc[steady, 0])))
 
 
 def _sensors(lp: LogPlan, acc: np.ndarray, omega: np.ndarray, rng):

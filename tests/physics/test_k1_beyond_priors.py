@@ -11,6 +11,8 @@ Departures, drawn per log (one machine, its sensors) and per pass:
 | vibrating mass | in half the logs, 0-10 % above the true drum per pass (soil moving with it) |
 | phase pulse | in half the logs, 10 us jitter and 0-1 ms late, undeclared; a pass marked inside its steady part |
 | amplitude setting | the paper roller declares 2.0 and 1.0 kg m and runs at 1.0; three of the six heavy rollers declare 4.5 and 2.25 and run at 2.25; logged in every other log |
+| drum sensor's range | in three logs, a rail at 99.5 % of the steady drum peak, undeclared: flat tops of a sample or two a cycle |
+| drum sensor's mount | two more logs (8 passes) with the machine departures of the top band and a bracket resonating at 250 Hz (Q 10) between drum and sensor, undeclared (``sensor_chain``) |
 | soil, drive, sensors | as the robustness batch: k1 1e7-4.5e7 rising along the log, zeta 0.08-0.3, +-2 % along the pass, 3-8 s ramps, unilateral contact, noise 0.05-0.5 m/s^2, pickup lag 20-60 ms |
 
 The machine file is the nominal one with default tolerances. Printed (``pytest
@@ -39,6 +41,7 @@ from .honesty_batch import (
     machine_file,
     write_logs,
 )
+from .sensor_chain import write_chain_logs
 
 pytestmark = pytest.mark.slow
 
@@ -113,7 +116,24 @@ def beyond_plans(n_logs: int = N_LOGS, seed: int = SEED) -> tuple[list[LogPlan],
             markers=pulses or i % 4 != 0, seed=300 + i,
             pulse_jitter_s=10e-6 if pulses else math.nan,
             pulse_delay_s=float(rng.uniform(0.0, 1e-3)) if pulses else 0.0,
-            m0r_settings_kgm=settings, amplitude_logged=bool(settings) and i % 2 == 0))
+            m0r_settings_kgm=settings, amplitude_logged=bool(settings) and i % 2 == 0,
+            drum_rail_of_steady_peak=0.995 if i % 4 == 1 else math.nan))
+    return plans, z_max
+
+
+def mount_plans(seed: int = SEED + 1) -> tuple[list[LogPlan], dict]:
+    """Two logs of the top band on an undeclared bracket (no pulse, no settings:
+    the sensor chain's simulator takes the plain plans)."""
+    rng = np.random.default_rng(seed)
+    plans, z_max = [], {}
+    for i, kind in enumerate(("paper_low", "heavy")):
+        name = f"mount{i:02d}"
+        fac, z_max[name] = _departures(rng, BANDS[-1])
+        drum_gain, frame_gain = fac.pop("drum_gain"), fac.pop("frame_gain")
+        plans.append(LogPlan(name, kind, fac, drum_gain, frame_gain,
+                             _passes(rng, kind, math.nan, False, False),
+                             drum_noise=float(rng.uniform(0.05, 0.5)),
+                             lag_s=float(rng.uniform(0.02, 0.06)), seed=400 + i))
     return plans, z_max
 
 
@@ -126,16 +146,36 @@ def outcomes(request):
     for lp, (_, truth), file_rows in zip(plans, logs, rows, strict=True):
         assert len(file_rows) == len(truth), (lp.name, len(file_rows), len(truth))
         for row, tr in zip(file_rows, truth, strict=True):
-            cov, err = covered(row, tr)
-            half = 0.5 * math.log(row["k1_high_n_per_m"] / row["k1_low_n_per_m"]) \
-                if np.isfinite(row["k1_n_per_m"]) else math.nan
-            out.append(dict(log=lp.name, status=row["status"], covered=cov, err=err, half=half,
-                            z=z_max[lp.name], m1_added=tr["plan"]["m1_added"],
-                            delay_s=lp.pulse_delay_s if np.isfinite(lp.pulse_jitter_s)
-                            else math.nan, evidence=row["k1_evidence"],
-                            setting=_setting_label(lp), message=row["message"]))
+            out.append(_outcome(lp, row, tr, z_max[lp.name], "none"))
+    out += _mount_outcomes(request)
     _print(out)
     return out
+
+
+def _mount_outcomes(request) -> list[dict]:
+    plans, z_max = mount_plans()
+    logs = write_chain_logs(cache_folder(request, "honesty-beyond-mount"), plans,
+                            bracket=(250.0, 10.0))
+    rows = analyze_logs([logs[lp.name]["plain"] for lp in plans], workers=1)
+    out = []
+    for lp, file_rows in zip(plans, rows, strict=True):
+        truth = logs[lp.name]["truth"]
+        assert len(file_rows) == len(truth), (lp.name, len(file_rows), len(truth))
+        for row, tr in zip(file_rows, truth, strict=True):
+            out.append(_outcome(lp, row, tr, z_max[lp.name], "250 Hz bracket"))
+    return out
+
+
+def _outcome(lp: LogPlan, row: dict, tr: dict, z: float, mount: str) -> dict:
+    cov, err = covered(row, tr)
+    half = 0.5 * math.log(row["k1_high_n_per_m"] / row["k1_low_n_per_m"]) \
+        if np.isfinite(row["k1_n_per_m"]) else math.nan
+    return dict(log=lp.name, status=row["status"], covered=cov, err=err, half=half, z=z,
+                m1_added=tr["plan"].get("m1_added", 0.0),
+                delay_s=lp.pulse_delay_s if np.isfinite(lp.pulse_jitter_s) else math.nan,
+                evidence=row["k1_evidence"], setting=_setting_label(lp),
+                message=row["message"], mount=mount,
+                clipped=bool(np.isfinite(lp.drum_rail_of_steady_peak)))
 
 
 def _setting_label(lp: LogPlan) -> str:
@@ -175,6 +215,9 @@ def _print(out: list[dict]) -> None:
             ("0.5-1 ms", lambda o: o["delay_s"] > 0.5e-3)],
         "amplitude setting": [(s, lambda o, s=s: o["setting"] == s)
                               for s in ("the file's m0r", "low, logged", "low, inferred")],
+        "drum sensor": [("as it should", lambda o: o["mount"] == "none" and not o["clipped"]),
+                        ("rail in steady", lambda o: o["clipped"]),
+                        ("250 Hz bracket", lambda o: o["mount"] != "none")],
     }
     for title, bands in groups.items():
         print(f"  by {title}:\n{head}")
@@ -192,6 +235,6 @@ def _print(out: list[dict]) -> None:
 def test_intervals_cover_beyond_the_priors(outcomes):
     """Goal: 90 % of the intervals cover the truth over the passes with a ``k1``."""
     with_k1 = [o for o in outcomes if np.isfinite(o["err"])]
-    assert len(outcomes) == N_LOGS * PASSES_PER_LOG
+    assert len(outcomes) == (N_LOGS + len(mount_plans()[0])) * PASSES_PER_LOG
     assert with_k1, "no pass gave a k1"
     assert np.mean([o["covered"] for o in with_k1]) >= 0.90
