@@ -34,7 +34,8 @@ EXTRA_COLUMNS = tuple(sorted((
     "n_effective", "n_frames_used", "omega_max_rad_s", "omega_peak_rad_s", "operating_mode",
     "operating_ratio", "pickup_lag_s", "post_resonance_ok", "recommended_rpm", "rmv",
     "sensors", "zeta1", "drum_scale", "drum_scale_rel_std", "fit_gof_ratio", "fit_gof_limit",
-    "noise_rms_mps2", "warnings", "k1_evidence", "m0r_kgm", "m0r_evidence", *BUDGET_COLUMNS, *ENDS_COLUMNS,
+    "noise_rms_mps2", "warnings", "k1_evidence", "m0r_kgm", "m0r_evidence", *BUDGET_COLUMNS,
+    *ENDS_COLUMNS,
     *TRACK_COLUMNS,
 )))
 _TEXT = ("source", "status", "message", "interval_method", "advice", "operating_mode",

@@ -47,7 +47,9 @@ def settle_setting(r, recording, window, pts) -> None:
                "amplitude change the machine file does not declare (automatic amplitude "
                "control or an undeclared setting)")
     r.setting, r.machine = setting, pass_machine(file_machine, setting)
-    r.row.update(m0r_kgm=setting.m0r_kgm, m0r_evidence=setting.evidence)
+    # a setting still to be inferred has no moment to report until the fit says
+    r.row.update(m0r_kgm=setting.m0r_kgm if setting.evidence else math.nan,
+                 m0r_evidence=setting.evidence)
 
 
 def force_factors(setting: PassSetting, segments, names) -> dict[str, float] | None:

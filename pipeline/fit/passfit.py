@@ -16,7 +16,7 @@ from pipeline.spectral import find_peaks
 from pipeline.spectral.indicators import judged_indicators
 
 from .advice import operating_advice
-from .amplitude import PassSetting, setting_track_points
+from .amplitude import INFERRED, PassSetting, setting_track_points
 from .columns import EXTRA_COLUMNS, empty_row, fill_budget, fill_ends
 from .contact import contact_message, judge_contact
 from .contactfit import fit_k1_contact, lifted_window
@@ -308,7 +308,13 @@ def _fit_and_judge(r: _Row, recording, window, excitation, indicators, arrays, o
         # the linear model does not hold: its k1 only as a flagged extra, and
         # the unilateral model's where it determines one
         r.row["k1_linear_n_per_m"] = fit.k1_n_per_m
-        _contact_k1(r, machine, arrays, indicators, fit)
+        if r.setting is not None and r.setting.evidence == INFERRED:
+            # a sweep the drum left the soil in cannot say which setting drove it
+            r.warn("the amplitude setting is not logged and a sweep with contact loss cannot "
+                   "tell which declared setting drove it: no k1 through the contact loss")
+            r.row["m0r_kgm"], r.row["m0r_evidence"] = math.nan, ""
+        else:
+            _contact_k1(r, machine, arrays, indicators, fit)
         return r.done("loss_of_contact", lost_msg)
     return _status_after_fit(r, machine, fit, t, omega, segments, drum_only, op, omega_peak,
                              scale_std)

@@ -107,6 +107,12 @@ def attach_track(result: PassResult, machine, pts, basis: TrackBasis,
 
 
 def _pulse_status(row, machine, track, head, warnings) -> tuple[str, str]:
+    if row.get("m0r_evidence", "x") == "":
+        listed = ", ".join(f"{v:g}" for v in machine.m0r_settings_kgm)
+        return "not_identifiable", (
+            f"no sweep and no amplitude setting logged: which of the declared settings "
+            f"({listed} kg m) drove the pass cannot be told from its amplitude alone (the "
+            "stiffness and the force trade off); no k1")
     got = pulse_k1(track)
     if got is None:
         return "not_identifiable", "no sweep, and too few steady points for the phase pulse"
