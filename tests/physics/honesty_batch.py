@@ -83,7 +83,7 @@ class LogPlan:
     its passes and its sensors' noise."""
 
     name: str
-    machine: str  # "paper", "paper_low" or "heavy"
+    machine: str  # "paper", "paper_low", "heavy" or "light"
     factors: dict  # TrueRoller factors against the machine file
     drum_gain: float
     frame_gain: float
@@ -110,11 +110,22 @@ class LogPlan:
     pulse_delay_s: float = 0.0
 
 
+def light_roller():
+    """A light single-drum roller: 1.2 t drum, 1.5 t chassis, 0.5 t traction group."""
+    return machine_module.Machine.from_physical(
+        m1_kg=1200.0, chassis_kg=1500.0, traction_kg=500.0, chassis_j_kgm2=1800.0,
+        k2_n_per_m=0.8e6, k3_n_per_m=1.0e6, a_m=0.9, b_m=1.0, m0r_kgm=0.8,
+        c2_ns_per_m=6.0e3, c3_ns_per_m=6.0e3, machine_id="light-roller-sim")
+
+
 def machine_file(kind: str):
     """``paper`` (the paper's machine, damped mounts), ``paper_low`` (the same
-    at its low amplitude, m0r halved) or ``heavy``."""
+    at its low amplitude, m0r halved), ``heavy`` (4.5 t drum) or ``light``
+    (1.2 t drum)."""
     if kind == "heavy":
         return heavy_roller()
+    if kind == "light":
+        return light_roller()
     m = paper_damped()
     return dataclasses.replace(m, m0r_kgm=1.0, machine_id="bratu-low-amplitude") \
         if kind == "paper_low" else m
@@ -246,6 +257,8 @@ def _assemble(lp: LogPlan, rollers, soils, drives, res: ind.BatchResult, idx):
                                     + lp.pulse_delay_s))
         tr = _pass_truth(rollers[k], soils[k], d, offset)
         setting = pass_setting_kgm(pp, machine)
+        tr.update({k: float(v[b]) for k, v in res.extra.items()},
+                  static_load_n=rollers[k].static_drum_load_n)
         tr.update(lifted_steady=float(res.lifted_fraction_steady[b]),
                   lifted_sweep=float(res.lifted_fraction_sweep[b]), plan=asdict(pp),
                   m0r_kgm=setting, m0r_end_kgm=float(pp.switch_to_kgm)

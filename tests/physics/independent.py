@@ -21,6 +21,12 @@ all up positive, measured from the static equilibrium):
 - soil: bilateral ``fs = -k1 x1 - c1 x1'``; unilateral, the total contact
   force ``W + fs`` cannot pull, so ``fs = max(-k1 x1 - c1 x1', -W)`` with ``W``
   the static drum load;
+- soil with a force-dependent stiffness (a drum whose contact width grows
+  with the load, :func:`line_contact_force`): the total contact force is
+  ``Fc(delta) = W (delta / delta0)^(1 / (1 - p))`` of the penetration
+  ``delta = delta0 - x1`` below the unloaded surface, ``delta0 = W / ((1 - p) k1)``,
+  so its tangent stiffness is ``k1 (Fc / W)^p`` (``k1`` at the static load);
+  ``fs = max(Fc - W - c1 x1', -W)``, unilateral always;
 - ``m1 x1'' = F(t) + f2 + fs``;
   ``m2 x'' + m23 phi'' = -f2 - f3``; ``m23 x'' + m3 phi'' = a f2 - b f3``;
 - ``F = m0r (omega^2 sin theta - omega' cos theta)``, the drive in closed form
@@ -186,6 +192,9 @@ class Soil:
     field_sd: float = 0.0
     field_corr_s: float = 1.0
     field_seed: int = 0
+    #: force-dependent stiffness ``k(F) = k1 (F / W)^p`` of a line contact
+    #: (module notes, :func:`line_contact_force`); 0: the linear soil
+    contact_exponent: float = 0.0
 
     def k1_at(self, t: np.ndarray, drive: PassDrive) -> np.ndarray:
         t = np.asarray(t, float)
@@ -223,6 +232,24 @@ class BatchResult:
     extra: dict = field(default_factory=dict)
 
 
+def line_contact_force(x1, v1, k1, c1, w_load, exponent):
+    """Dynamic soil force (N) of a soil whose stiffness grows with the contact
+    force, ``k(F) = k1 (F / W)^p``, unilateral.
+
+    A cylinder on a half-space touches it along a strip whose width grows with
+    the load (Hertz's line contact: ``b ~ sqrt(F)``), and the soil under a wider
+    strip is stiffer; ``p = 1/3`` makes ``Fc ~ delta^(3/2)``, Hertz's law for a
+    compliant body, ``p = 0`` the linear soil. ``x1`` up from the static
+    equilibrium (m), ``v1`` its rate (m/s), ``k1`` the tangent stiffness at the
+    static load ``W`` (N/m, N), ``c1`` the dashpot (N s/m).
+    """
+    ex = 1.0 / (1.0 - exponent)
+    delta0 = w_load / ((1.0 - exponent) * k1)
+    pen = np.maximum(1.0 - x1 / delta0, 0.0)  # penetration over the static one
+    fc = w_load * pen ** ex
+    return np.maximum(fc - w_load - c1 * v1, -w_load)
+
+
 def _rhs(z, f_ecc, k1, c1, p):
     """``z' `` of the written-out equations, vectorized over passes (B, 6)."""
     x1, x, ph, v1, v, w = z.T
@@ -233,6 +260,8 @@ def _rhs(z, f_ecc, k1, c1, p):
     f3 = p["k3"] * d3 + p["c3"] * (v + p["b"] * w)
     fs = -k1 * x1 - c1 * v1
     fs = np.where(p["uni"], np.maximum(fs, -p["W"]), fs)
+    if "hertz" in p:  # only batches with such a soil: the others' numbers stay as they were
+        fs = np.where(p["hertz"], line_contact_force(x1, v1, k1, c1, p["W"], p["pexp"]), fs)
     a1 = (f_ecc + f2 + fs) / p["m1"]
     r1, r2 = -f2 - f3, p["a"] * f2 - p["b"] * f3
     ax = p["i11"] * r1 + p["i12"] * r2
@@ -259,8 +288,12 @@ def simulate_batch(rollers: list[TrueRoller], soils: list[Soil], drives: list[Pa
     p.update(i11=p["m3"] / det, i12=-p["m23"] / det, i22=p["m2"] / det,
              W=arr(lambda i: rollers[i].static_drum_load_n),
              uni=np.array([s.unilateral for s in soils]))
+    pexp = arr(lambda i: soils[i].contact_exponent)
+    if np.any(pexp != 0.0):
+        p.update(hertz=pexp != 0.0, pexp=pexp)
     c1 = arr(lambda i: soils[i].c1(rollers[i].m1))
     z = np.zeros((B, 6))
+    soil_force = np.zeros((B, n_out))
     out = np.zeros((B, n_out, 3))
     lifted = np.zeros((B, n_out), bool)
     block = 500  # output samples per block of precomputed drive
@@ -276,7 +309,8 @@ def simulate_batch(rollers: list[TrueRoller], soils: list[Soil], drives: list[Pa
             out[:, j0 + j, 0] = dz[:, 3]
             out[:, j0 + j, 1] = dz[:, 4] - p["a"] * dz[:, 5]
             out[:, j0 + j, 2] = dz[:, 4] + p["b"] * dz[:, 5]
-            lifted[:, j0 + j] = p["uni"] & (fs <= -p["W"])
+            lifted[:, j0 + j] = (p["uni"] | p.get("hertz", False)) & (fs <= -p["W"])
+            soil_force[:, j0 + j] = fs
             for s in range(substeps):
                 i = 2 * (j * substeps + s)
                 k1a, k1b, k1c = k_all[:, i], k_all[:, i + 1], k_all[:, i + 2]
@@ -293,7 +327,24 @@ def simulate_batch(rollers: list[TrueRoller], soils: list[Soil], drives: list[Pa
                       for d in drives])
     frac = lambda m: np.array([lifted[i][m[i]].mean() if m[i].any() else 0.0  # noqa: E731
                                for i in range(B)])
-    return BatchResult(t, out, frac(steady), frac(sweep))
+    return BatchResult(t, out, frac(steady), frac(sweep),
+                       extra=_soil_force_figures(soil_force, steady, p["W"],
+                                                 drive_arrays(drives, t)[2]))
+
+
+def _soil_force_figures(soil_force, steady, w_load, theta) -> dict:
+    """Per pass, over steady operation: the dynamic soil force's order-1
+    amplitude (N, demodulated at the eccentric's angle) and the peak total
+    contact force (N)."""
+    amp, peak = [], []
+    for fs, m, w, th in zip(soil_force, steady, w_load, theta, strict=True):
+        if not m.any():
+            amp.append(0.0)
+            peak.append(float(w))
+            continue
+        amp.append(float(2.0 * abs(np.mean(fs[m] * np.exp(-1j * th[m])))))
+        peak.append(float(w + fs[m].max()))
+    return {"soil_force_amplitude_n": np.array(amp), "contact_force_peak_n": np.array(peak)}
 
 
 def crossing_times(roller: TrueRoller, soil: Soil, drive: PassDrive) -> tuple[float, float]:
