@@ -17,7 +17,7 @@ every candidate, so it runs only on passes that lose contact.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.stats
@@ -63,6 +63,8 @@ class ContactFit:
     k1_high_n_per_m: float
     zeta1: float
     window_s: tuple[float, float]
+    #: 1-sigma of ``log k1`` by source: noise, machine, scale, static_load, model
+    budget: dict = field(default_factory=dict)
 
 
 def lifted_window(t_frames: np.ndarray, lifted: np.ndarray) -> tuple[float, float] | None:
@@ -104,20 +106,21 @@ class _Window:
         self.force_half = drum_force_n(machine, th_s(th_h), w_s(th_h), np.interp(th_h, tt,
                                                                                  domega[sl]))
 
-    def costs(self, machine, k1, c1, scale) -> np.ndarray:
+    def costs(self, machine, k1, c1, scale, load=None) -> np.ndarray:
         z0 = np.stack([steady_state0(machine, float(a), float(b), float(self.theta[0]),
                                      float(self.omega[0]), modal_state_space(machine, a, b))
                        if self.omega[0] > 1.0 else np.zeros(6) for a, b in zip(k1, c1,
                                                                                strict=True)])
         acc, _ = unilateral_drum_accel(machine, k1, c1, self.force_half,
-                                       self.dt / SUBSTEPS, SUBSTEPS, z0)
+                                       self.dt / SUBSTEPS, SUBSTEPS, z0, load)
         z = np.stack([self.env.magnitude(a) for a in acc])
         return np.sum((self.z_meas[None, :] - np.asarray(scale)[:, None] * z) ** 2, axis=1)
 
 
 def fit_k1_contact(machine: Machine, t, meas, valid, theta, omega, domega,
                    window: tuple[float, float], k1_linear: float, zeta_linear: float,
-                   scale: float, scale_std: float, machine_log_std: float) -> ContactFit | None:
+                   scale: float, scale_std: float, machine_log_std: float,
+                   load_std: float = 0.0) -> ContactFit | None:
     """Fit the unilateral model over ``window`` (s); None where the cost has no
     interior minimum (the data do not determine ``k1`` through the contact loss).
 
@@ -136,6 +139,10 @@ def fit_k1_contact(machine: Machine, t, meas, valid, theta, omega, domega,
     machine_log_std : float
         1-sigma of ``log k1`` from the machine file's tolerances (the linear
         fit's; they act on both models alike).
+    load_std : float
+        1-sigma of ``log W``, the static drum load at which the soil lets go
+        (:func:`pipeline.model.tolerances.static_load_tolerance`); its effect
+        on ``k1`` joins the interval (the linear model has no such term).
     """
     w = _Window(machine, t, meas, valid, theta, omega, domega, window)
     if not w.ok:
@@ -143,21 +150,37 @@ def fit_k1_contact(machine: Machine, t, meas, valid, theta, omega, domega,
     m1 = machine.m1_kg
     kk, zz = np.meshgrid(k1_linear * COARSE_K1, zeta_linear * np.asarray(COARSE_ZETA),
                          indexing="ij")
-    k, z = kk.ravel(), zz.ravel()
-    cost = w.costs(machine, k, 2 * z * np.sqrt(k * m1), np.full(k.size, scale))
+    cost = w.costs(machine, kk.ravel(), _c1(kk.ravel(), zz.ravel(), m1),
+                   np.full(kk.size, scale)).reshape(kk.shape)
     i, j = np.unravel_index(int(np.argmin(cost)), kk.shape)
     if i in (0, kk.shape[0] - 1):
         return None
-    k_c, z_c = float(kk[i, j]), float(zz[i, j])
-    # the fine grid, and along k1 the scale one standard deviation either way:
-    # its share of the interval (the linear fit's scale is itself biased by the
-    # lift-off, so the contact model takes the machine file's, under its prior)
+    return _fine(w, machine, float(kk[i, j]), float(zz[i, j]), scale, scale_std,
+                 machine_log_std, load_std, window)
+
+
+def _c1(k1, zeta, m1):
+    return 2 * zeta * np.sqrt(k1 * m1)
+
+
+def _fine(w: _Window, machine, k_c, z_c, scale, scale_std, machine_log_std, load_std,
+          window) -> ContactFit | None:
+    """The fine grid around the coarse minimum and, along ``k1``, the scale and
+    the static load one standard deviation either way: their shares of the
+    interval (the linear fit's scale is itself biased by the lift-off, so the
+    contact model takes the machine file's, under its prior)."""
+    nk, w0 = FINE_K1.size, machine.static_drum_load_n
+    n_lines = 4 if load_std else 2  # without a load tolerance, no load lines
     kf, zf = np.meshgrid(k_c * FINE_K1, z_c * np.asarray(FINE_ZETA), indexing="ij")
-    ks = np.concatenate([kf.ravel(), k_c * FINE_K1, k_c * FINE_K1])
-    zs = np.concatenate([zf.ravel(), np.full(2 * FINE_K1.size, z_c)])
-    ss = np.concatenate([np.full(kf.size, scale), np.full(FINE_K1.size, scale * np.exp(scale_std)),
-                         np.full(FINE_K1.size, scale * np.exp(-scale_std))])
-    all_costs = w.costs(machine, ks, 2 * zs * np.sqrt(ks * m1), ss)
+    line = np.tile(k_c * FINE_K1, n_lines)
+    ks = np.concatenate([kf.ravel(), line])
+    zs = np.concatenate([zf.ravel(), np.full(line.size, z_c)])
+    ones = np.ones(nk)
+    ss = scale * np.concatenate([np.ones(kf.size), np.exp(scale_std) * ones,
+                                 np.exp(-scale_std) * ones, *([ones] * (n_lines - 2))])
+    loads = w0 * np.concatenate([np.ones(kf.size + 2 * nk), *[np.exp(sg * load_std) * ones
+                                                              for sg in (1, -1)][:n_lines - 2]])
+    all_costs = w.costs(machine, ks, _c1(ks, zs, machine.m1_kg), ss, loads)
     fine = all_costs[:kf.size].reshape(kf.shape)
     i, j = np.unravel_index(int(np.argmin(fine)), kf.shape)
     if i in (0, kf.shape[0] - 1):
@@ -166,22 +189,27 @@ def fit_k1_contact(machine: Machine, t, meas, valid, theta, omega, domega,
     x0 = parabola_vertex(x, fine[:, j], i)
     c0, c1, c2 = fine[i - 1:i + 2, j]
     curv = (c0 - 2 * c1 + c2) / (x[i] - x[i - 1]) ** 2  # d2 cost / d(log k1)^2
-    n = w.idx.size
     if not curv > 0:
         return None
-    x_hi, x_lo = (_vertex(np.log(k_c * FINE_K1), all_costs[kf.size + o:kf.size + o
-                                                            + FINE_K1.size])
-                  for o in (0, FINE_K1.size))
-    scale_part = 0.5 * abs(x_hi - x_lo) if np.isfinite(x_hi - x_lo) else scale_std
+    xl = np.log(k_c * FINE_K1)
+    v = [_vertex(xl, all_costs[kf.size + o * nk:kf.size + (o + 1) * nk])
+         for o in range(n_lines)] + [0.0] * (4 - n_lines)
+    scale_part = 0.5 * abs(v[0] - v[1]) if np.isfinite(v[0] - v[1]) else scale_std
+    # a vertex off the line: the load moves k1 by more than the fine grid spans
+    load_part = 0.5 * abs(v[2] - v[3]) if np.isfinite(v[2] - v[3]) else float(
+        np.log(FINE_K1[-1]))
+    n = w.idx.size
     infl = variance_inflation(FRAME_S, SIGMA_S)
     s2 = float(fine[i, j]) / max(n - 2, 1) * infl
     noise_std = float(np.sqrt(2.0 * s2 / curv))
     tq = float(scipy.stats.t.ppf(0.975, max(n / infl - 2, 1.0)))
-    half = float(np.sqrt((tq * noise_std) ** 2 + 1.96**2 * (machine_log_std**2
-                                                          + scale_part**2
-                                                          + CONTACT_MODEL_STD**2)))
+    budget = {"noise": noise_std, "machine": machine_log_std, "scale": scale_part,
+              "static_load": load_part, "model": CONTACT_MODEL_STD}
+    half = float(np.sqrt((tq * noise_std) ** 2 + 1.96**2 * sum(
+        b**2 for key, b in budget.items() if key != "noise")))
     k1 = float(np.exp(x0))
-    return ContactFit(k1, k1 * np.exp(-half), k1 * np.exp(half), float(zf[i, j]), window)
+    return ContactFit(k1, k1 * np.exp(-half), k1 * np.exp(half), float(zf[i, j]), window,
+                      budget)
 
 
 def _vertex(x: np.ndarray, cost: np.ndarray) -> float:

@@ -94,6 +94,34 @@ def dynamic_soil_force_n(machine: Machine, k1_n_per_m: float, c1_ns_per_m: float
     return float(abs((k1_n_per_m + 1j * omega_rad_s * c1_ns_per_m) * x1))
 
 
+def contact_force_amplitude_n(machine: Machine, k1_n_per_m: float, c1_ns_per_m: float,
+                              omega_rad_s: float, a1_m: float) -> float:
+    """Order-1 amplitude of the dynamic soil force at the operating point (N).
+
+    From the drum's balance, whatever the soil's law: the soil force is what
+    the eccentric, the drum's inertia and the mounts leave,
+    ``Fs = -(m0r w^2 + m1 (-w^2) X1 ... )``, in phasors
+    ``|m0r w^2 - m1 w^2 X1 + F2|`` with ``X1`` the drum displacement and ``F2``
+    the mount force. The measured amplitude ``|X1| = a1_m`` (m) carries the
+    drum's motion; the phase of ``X1`` against the force and the mount force
+    (scaled to ``a1_m``) come from the model at ``k1``, ``c1`` (N/m, N s/m),
+    the tracked phase having no absolute reference. NaN without an amplitude.
+    """
+    if not (np.isfinite(omega_rad_s) and np.isfinite(a1_m) and a1_m > 0
+            and np.isfinite(k1_n_per_m) and k1_n_per_m > 0):
+        return float("nan")
+    c1 = float(c1_ns_per_m) if np.isfinite(c1_ns_per_m) else 0.0
+    w = float(omega_rad_s)
+    r = steady_response(machine, k1_n_per_m, np.array([w]), c1)
+    x1, x, phi = r.x1_m[0], r.x_m[0], r.phi_rad[0]
+    s = a1_m / abs(x1)
+    d2 = (x - machine.a_m * phi - x1) * s
+    f2 = (machine.k2_n_per_m + 1j * w * machine.c2_ns_per_m) * d2
+    # m1 x1'' = F + f2 + fs with x1'' = -w^2 X1 and F = m0r w^2
+    fs = -machine.m1_kg * w * w * x1 * s - machine.m0r_kgm * w * w - f2
+    return float(abs(fs))
+
+
 def liftoff_warning(machine: Machine, k1_n_per_m: float, c1_ns_per_m: float,
                     omega_op_rad_s: float) -> str | None:
     """A warning when the fitted model predicts a negative contact force at

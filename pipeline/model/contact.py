@@ -22,7 +22,9 @@ from .machine import Machine
 
 def unilateral_drum_accel(machine: Machine, k1_n_per_m: np.ndarray, c1_ns_per_m: np.ndarray,
                           force_half_n: np.ndarray, step_s: float, substeps: int,
-                          z0: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+                          z0: np.ndarray | None = None,
+                          static_load_n: np.ndarray | None = None
+                          ) -> tuple[np.ndarray, np.ndarray]:
     """Drum acceleration of ``B`` soil candidates under one drive, by RK4.
 
     Parameters
@@ -38,6 +40,10 @@ def unilateral_drum_accel(machine: Machine, k1_n_per_m: np.ndarray, c1_ns_per_m:
         Steps per output sample.
     z0 : ndarray (B, 6) or (6,), optional
         ``[q, qdot]`` at the start; default at rest.
+    static_load_n : ndarray (B,), optional
+        Static drum load of each candidate (N), where the soil lets go;
+        default the machine's (``Machine.static_drum_load_n``). The fit varies
+        it to carry the masses' tolerances into its interval.
 
     Returns
     -------
@@ -54,7 +60,8 @@ def unilateral_drum_accel(machine: Machine, k1_n_per_m: np.ndarray, c1_ns_per_m:
         raise ValueError(f"force_half_n has {f.size} samples: need 2 n + 1 with n a multiple "
                          f"of {substeps}")
     m = machine
-    w_load = m.static_drum_load_n
+    w_load = (m.static_drum_load_n if static_load_n is None else
+              np.broadcast_to(np.asarray(static_load_n, float), k1.shape))
     k2, c2, k3, c3, a, b = (m.k2_n_per_m, m.c2_ns_per_m, m.k3_n_per_m, m.c3_ns_per_m,
                             m.a_m, m.b_m)
     det = m.m2_kg * m.m3_kgm2 - m.m23_kgm**2

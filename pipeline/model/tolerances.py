@@ -129,3 +129,28 @@ def calibrated(machine, **sigmas: float):
     for k, v in sigmas.items():
         tols[k if k.endswith("_tol") else k + "_tol"] = float(v)
     return dataclasses.replace(machine, tolerances=tuple(sorted(tols.items())))
+
+
+#: The keys the static drum load depends on (:attr:`Machine.static_drum_load_n`).
+STATIC_LOAD_KEYS = ("m1_kg", "m2_kg", "m23_kgm", "a_m", "b_m")
+
+
+def static_load_tolerance(machine) -> float:
+    """1-sigma of ``log W``, the static drum load, from the tolerances of the
+    masses and the geometry it is made of (first order, independent keys).
+
+    Examples
+    --------
+    >>> from pipeline.model import Machine
+    >>> round(static_load_tolerance(Machine.paper()), 4)
+    0.0226
+    """
+    w0 = machine.static_drum_load_n
+    var = 0.0
+    for key in STATIC_LOAD_KEYS:
+        s = machine.tolerance(key)
+        if s:
+            moved = dataclasses.replace(machine, **{key: perturbed_value(getattr(machine, key),
+                                                                         key, s)})
+            var += math.log(moved.static_drum_load_n / w0) ** 2
+    return float(math.sqrt(var))
