@@ -254,6 +254,19 @@ def _compaction(passes, told: _Warnings, source: str):
         return None
 
 
+def _amplitude_dependence(passes, told: _Warnings, source: str) -> None:
+    """The soil's amplitude dependence where the file ran two settings
+    (:func:`pipeline.fit.amplitude_dependence`), told as a file warning."""
+    try:
+        with numeric_warnings(told.noted(None), f"{source}: amplitude dependence"):
+            found = fit.amplitude_dependence([p.result for p in passes])
+    except Exception as err:  # noqa: BLE001 - a figure beside the passes
+        told.noted(None)(f"{source}: amplitude dependence failed: {type(err).__name__}: {err}")
+        return
+    for dep in found:
+        told.noted(None)(dep.text(source))
+
+
 def _lot_map(rec, passes, map_options: dict | None, noted) -> object | None:
     """The map of a log with position (None without); the map stage is loaded
     only for such a log."""
@@ -335,6 +348,7 @@ def _file_analysed(path: str, rec: Recording, traces, windows, readings, spectra
     passes = _complete_tracks(passes, rec.machine, told, rec.source)
     spectrograms = _spectrograms(spectra, told)
     compaction = _compaction(passes, told, rec.source)
+    _amplitude_dependence(passes, told, rec.source)
     lot_map = _lot_map(rec, passes, map_options, told.noted)
     return file_result.FileResult(
         source=rec.source, path=path, sha256=rec.sha256, status=file_result.STATUS_READ,

@@ -10,6 +10,7 @@ __getattr__, __dir__, __all__ = lazy.attach(
     submod_attrs={
         "compaction": ["compaction_curve"],
         "passfit": ["fit_pass"],
+        "soil_amplitude": ["amplitude_dependence"],
         "timefit": ["fit_k1"],
         "track_file": ["complete_tracks"],
         "types": ["CONTRACT_COLUMNS", "STATUSES", "CompactionCurve", "FittedCurve", "K1Fit",

@@ -27,7 +27,7 @@ ENDS_COLUMNS = ("k1_up_n_per_m", "k1_up_low_n_per_m", "k1_up_high_n_per_m", "k1_
 #: Extra columns after the contract's, in name order (a stable order however a
 #: row is stored and read back); ``warnings`` and ``k1_evidence`` are contract v2's.
 EXTRA_COLUMNS = tuple(sorted((
-    "advice", "ccv", "cmv", "fit_residual_rms_mps2", "interval_method", "isolation_ok",
+    "advice", "ccv", "cmv", "contact_force_amplitude_n", "fit_residual_rms_mps2", "interval_method", "isolation_ok",
     "k1_kb_n_per_m", "k1_contact_n_per_m", "k1_contact_low_n_per_m", "k1_contact_high_n_per_m",
     "k1_linear_n_per_m", "k1_rel_std", "k1_sdof_n_per_m", "k1_budget_top",
     "lag_correction_s", "liftoff_fraction", "liftoff_fraction_sweep", "low_modes_in_band",

@@ -43,6 +43,18 @@ DOUBLE_JUMP_RMV = 60.0
 #: Coefficient of variation of RMV over the lifted frames above which the
 #: motion is called chaotic (no stable period).
 CHAOTIC_RMV_CV = 0.5
+#: Operating modes in which no ``k1_contact`` is given, with their words: the
+#: drum landing every other cycle (or without period) is a motion the order-1
+#: envelope of the unilateral model does not pin down; on the held-out contact
+#: batch (tests/physics/test_k1_contact_held_out.py) none of its 3 values was
+#: covered (-24 to -77 %), as on the outside logs (-40 and -60 %).
+NO_CONTACT_K1_MODES = {"double_jump": "double jump", "chaotic": "chaotic motion"}
+#: Median RMV over the lifted frames from which no ``k1_contact`` is given
+#: either: the half order of a drum beginning to land every other cycle (far
+#: below the double jump's 60). Set on the held-out contact batch (covered
+#: values at 0.1-0.2, the three misses of partial uplift at 17-24, -49 to
+#: -127 %); judged on the robustness batch (tests/physics/test_k1_honesty.py).
+MAX_CONTACT_K1_RMV = 10.0
 NOT_OBSERVABLE = "rocking about the travel axis is not observable with one drum sensor"
 
 
@@ -65,6 +77,8 @@ class ContactJudgement:
     not_judged : str
         ``contact not judged: ...`` when no lift-off was found but too much of
         a window could not be judged (which share, and why); else empty.
+    rmv_lifted : float
+        Median RMV (300 A0.5/A1) over the lifted frames.
     """
 
     steady_fraction: float
@@ -74,6 +88,9 @@ class ContactJudgement:
     mode: str
     where: str
     not_judged: str = ""
+    #: median RMV over the lifted frames (NaN without): the half order the
+    #: contact force carries where the drum is in the air
+    rmv_lifted: float = float("nan")
 
 
 def _within(t: np.ndarray, spans) -> np.ndarray:
@@ -82,6 +99,11 @@ def _within(t: np.ndarray, spans) -> np.ndarray:
         if span is not None:
             sel |= (t >= span[0]) & (t < span[1])
     return sel
+
+
+def _rmv_lifted(lift: np.ndarray, rmv: np.ndarray) -> float:
+    r = rmv[lift & np.isfinite(rmv)]
+    return float(np.median(r)) if r.size else float("nan")
 
 
 def _mode(lift: np.ndarray, rmv: np.ndarray) -> str:
@@ -138,6 +160,7 @@ def judge_contact(indicators, steady, sweeps, omega_rad_s=None,
     where = " and ".join(w for w, f in (("steady operation", f_st), ("the sweeps", f_sw))
                          if f > MAX_LIFTOFF_FRACTION)
     mode = _mode(lo & (st | sw), np.asarray(indicators.rmv, float))
+    rmv_lifted = _rmv_lifted(lo & (st | sw), np.asarray(indicators.rmv, float))
     if lost:
         lifted = lo & (st | sw)
         first = float(t[lifted][0]) if lifted.any() else first
@@ -145,7 +168,7 @@ def judge_contact(indicators, steady, sweeps, omega_rad_s=None,
                                            None if omega_rad_s is None else
                                            np.asarray(omega_rad_s) >= omega_min_rad_s)
     return ContactJudgement(f_st, f_sw, None if first is None else float(first), lost, mode,
-                            where, unjudged)
+                            where, unjudged, rmv_lifted)
 
 
 def _not_judged(indicators, t, judged, steady, sweeps, fast) -> str:

@@ -11,17 +11,23 @@ import numpy as np
 
 from pipeline.model import Machine, k1_for_omega_n3, natural_modes, omega_n3
 from pipeline.model.priors import widened_high
-from pipeline.model.tolerances import scale_tolerance
+from pipeline.model.tolerances import scale_tolerance, static_load_tolerance
 from pipeline.spectral import find_peaks
 from pipeline.spectral.indicators import judged_indicators
 
 from .advice import operating_advice
 from .amplitude import PassSetting, setting_track_points
 from .columns import EXTRA_COLUMNS, empty_row, fill_budget, fill_ends
-from .contact import contact_message, judge_contact
+from .contact import MAX_CONTACT_K1_RMV, NO_CONTACT_K1_MODES, contact_message, judge_contact
 from .contactfit import fit_k1_contact, lifted_window
 from .pass_setting import settle_setting, sweep_fit
-from .readings import fitted_curve, k1_sdof_n_per_m, liftoff_warning, operating_point
+from .readings import (
+    contact_force_amplitude_n,
+    fitted_curve,
+    k1_sdof_n_per_m,
+    liftoff_warning,
+    operating_point,
+)
 from .track import basis_from_fit
 from .track_pass import attach_track
 from .track_points import track_points
@@ -308,7 +314,7 @@ def _fit_and_judge(r: _Row, recording, window, excitation, indicators, arrays, o
         # the linear model does not hold: its k1 only as a flagged extra, and
         # the unilateral model's where it determines one
         r.row["k1_linear_n_per_m"] = fit.k1_n_per_m
-        _contact_k1(r, machine, arrays, indicators, fit)
+        _contact_k1(r, machine, arrays, indicators, fit, (contact, op))
         return r.done("loss_of_contact", lost_msg)
     return _status_after_fit(r, machine, fit, t, omega, segments, drum_only, op, omega_peak,
                              scale_std)
@@ -341,6 +347,9 @@ def _status_after_fit(r: _Row, machine, fit, t, omega, segments, drum_only, op, 
         return r.done(verdict.status, verdict.message)
     r.row.update(c1_ns_per_m=c1, omega_n1_rad_s=wn[0], omega_n2_rad_s=wn[1],
                  omega_n3_rad_s=wn[2])
+    if op is not None:
+        r.row["contact_force_amplitude_n"] = contact_force_amplitude_n(
+            machine, k1, c1, op.omega_op_rad_s, op.a1_op_m)
     if np.isfinite(omega_peak):
         # the 1-DOF reading only where the 3-DOF one stands beside it
         r.row["k1_sdof_n_per_m"] = k1_sdof_n_per_m(machine, omega_peak)
@@ -352,22 +361,36 @@ def _status_after_fit(r: _Row, machine, fit, t, omega, segments, drum_only, op, 
     return r.done(verdict.status, verdict.message, curve)
 
 
-def _contact_k1(r: _Row, machine, arrays, indicators, fit) -> None:
+def _contact_k1(r: _Row, machine, arrays, indicators, fit, contact_op) -> None:
     """``k1_contact_*`` from the unilateral-contact model over the longest
-    lift-off stretch (:mod:`.contactfit`)."""
+    lift-off stretch (:mod:`.contactfit`), with the contact force amplitude
+    at its value; none in the modes of :data:`NO_CONTACT_K1_MODES`."""
+    contact, op = contact_op
     window = lifted_window(np.asarray(indicators.t_s), np.asarray(indicators.liftoff, bool))
     if window is None or not fit.converged:
         return
+    rmv = contact.rmv_lifted
+    if contact.mode in NO_CONTACT_K1_MODES or rmv >= MAX_CONTACT_K1_RMV:
+        what = NO_CONTACT_K1_MODES.get(contact.mode, f"toward double jump (RMV {rmv:.0f} in "
+                                                     "the lifted frames)")
+        r.warn(f"{what}: the contact model does not determine k1 (the drum does not land "
+               "every cycle alike; rocking about the travel axis, were it the cause, is not "
+               "observable with one drum sensor)")
+        return
     t, acc, valid, theta, omega, domega = arrays
-    scale_std = scale_tolerance(machine)
     cf = fit_k1_contact(machine, t, acc, valid, theta, omega, domega, window, fit.k1_n_per_m,
-                        fit.zeta1, 1.0, scale_std, fit.budget.get("machine", 0.0))
+                        fit.zeta1, 1.0, scale_tolerance(machine), fit.budget.get("machine", 0.0),
+                        static_load_tolerance(machine))
     if cf is None:
         r.warn("the unilateral-contact model does not determine k1 through the contact loss")
         return
     r.row.update(k1_contact_n_per_m=cf.k1_n_per_m, k1_contact_low_n_per_m=cf.k1_low_n_per_m,
                  k1_contact_high_n_per_m=widened_high(cf.k1_n_per_m, cf.k1_high_n_per_m,
                                                       machine))
+    if op is not None:
+        c1 = 2.0 * cf.zeta1 * np.sqrt(cf.k1_n_per_m * machine.m1_kg)
+        r.row["contact_force_amplitude_n"] = contact_force_amplitude_n(
+            machine, cf.k1_n_per_m, c1, op.omega_op_rad_s, op.a1_op_m)
 
 
 def _not_crossed(omega_max: float, wn3: float) -> str:

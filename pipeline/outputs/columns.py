@@ -57,6 +57,10 @@ COLUMNS: tuple[Column, ...] = (
            "0.5 to 3 against 0.5 and 1)"),
     Column("cmv", "", "compaction meter value of the steady part (2nd harmonic over the "
            "fundamental, scaled)"),
+    Column("contact_force_amplitude_n", "N", "order-1 amplitude of the dynamic soil force at "
+           "omega_op, from the drum's balance |m0r w^2 + m1 w^2 X1 + F2| with the measured "
+           "a1_op and the phase of the model at k1 (k1_contact where contact is lost): the "
+           "load at which k1 was measured, for telling a soil's amplitude dependence"),
     Column("fit_residual_rms_mps2", "m/s^2", "RMS of the fit's envelope residual"),
     Column("interval_method", "", "how the k1 interval was built", "str"),
     Column("isolation_ok", "", "isolation_pct >= 95; empty when isolation is unknown",
@@ -64,7 +68,8 @@ COLUMNS: tuple[Column, ...] = (
     Column("k1_kb_n_per_m", "N/m", "contact-force stiffness of the drum alone "
            "(Anderegg and Kaufmann's k_B style), beside the 3-DOF k1"),
     Column("k1_contact_n_per_m", "N/m", "k1 of the unilateral-contact model fitted through "
-           "the contact loss (loss_of_contact passes)"),
+           "the contact loss (loss_of_contact passes); empty, with the reason in warnings, "
+           "where that model does not determine it (double jump, chaotic motion)"),
     Column("k1_contact_low_n_per_m", "N/m", "lower end of the 95 % interval of k1_contact"),
     Column("k1_contact_high_n_per_m", "N/m", "upper end of the 95 % interval of k1_contact"),
     Column("k1_linear_n_per_m", "N/m", "the linear fit's k1 where the pass lost contact "

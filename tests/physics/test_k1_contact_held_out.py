@@ -22,6 +22,8 @@ import math
 import numpy as np
 import pytest
 
+from pipeline.batch import analyze_file
+from pipeline.fit.soil_amplitude import amplitude_dependence
 from pipeline.model import omega_n3
 
 from .honesty_batch import LogPlan, PassPlan, analyze_logs, cache_folder, machine_file, write_logs
@@ -137,3 +139,57 @@ def test_partial_uplift_on_the_linear_soil_gives_a_contact_k1(outcomes):
     pu = [o for o in outcomes if o["status"] == "loss_of_contact" and o["law"] == "linear"
           and o["mode"] == "partial_uplift"]
     assert pu and sum(o["covered"] is not None for o in pu) >= 0.5 * len(pu)
+
+
+def amplitude_plans() -> list[LogPlan]:
+    """Two settings passed in turn on an even linear soil in contact (the
+    ratio's truth 1), on the paper's machine at its two settings, logged."""
+    rng = np.random.default_rng(SEED + 1)
+    m = machine_file("paper_low")
+    k = float(rng.uniform(1.5e7, 2.5e7))
+    w_op = 1.8 * omega_n3(m, k)
+    passes = tuple(PassPlan(k, 0.15, w_op, 4.0, 4.0, t_steady=4.0, unilateral=False,
+                            m0r_kgm=s) for s in (1.0, 0.5, 1.0, 0.5))
+    return [LogPlan("two_settings", "paper_low", {}, 1.0, 1.0, passes, m0r_settings_kgm=(1.0, 0.5),
+                    amplitude_logged=True, seed=7410)]
+
+
+@pytest.fixture(scope="module")
+def two_settings(request):
+    logs = write_logs(cache_folder(request, "k1-amplitude-dependence"), amplitude_plans())
+    fr = analyze_file(str(logs[0][0]))
+    assert fr.status == "read", fr.reason
+    return fr, logs[0][1]
+
+
+@pytest.mark.slow
+def test_contact_force_amplitude_is_the_soil_force_at_order_one(two_settings, outcomes):
+    fr, truth = two_settings
+    errs = []
+    for pa, tr in zip(fr.passes, truth, strict=True):
+        assert pa.result.status == "ok", pa.result.message
+        errs.append(math.log(pa.result.row["contact_force_amplitude_n"]
+                             / tr["soil_force_amplitude_n"]))
+    given = [(o["row"]["contact_force_amplitude_n"], o["truth"]["soil_force_amplitude_n"])
+             for o in outcomes if o["covered"] is not None]
+    lost = [math.log(a / b) for a, b in given]
+    print(f"\ncontact force amplitude against the simulator's order-1 soil force: in contact "
+          f"{' '.join(f'{100 * e:+.1f}' for e in errs)} %; through the contact loss "
+          f"{' '.join(f'{100 * e:+.1f}' for e in lost)} %")
+    assert max(abs(e) for e in errs) < 0.05
+    assert all(np.isfinite(lost)) and max(abs(e) for e in lost) < 0.3
+
+
+@pytest.mark.slow
+def test_two_settings_give_the_soils_amplitude_ratio(two_settings):
+    fr, _ = two_settings
+    notes = [w for w in fr.warnings if "soil amplitude dependence" in w]
+    print("\n" + "\n".join(notes))
+    assert len(notes) == 1 and "not matched by position" in notes[0]
+    passes = [pa.result for pa in fr.passes]
+    (dep,) = amplitude_dependence(passes)
+    assert (dep.m0r_low_kgm, dep.m0r_high_kgm, dep.pairs) == (0.5, 1.0, 3)
+    # the soil is linear: the ratio's interval covers 1, and the force doubles
+    assert dep.ratio_low <= 1.0 <= dep.ratio_high, dep
+    assert dep.ratio_high / dep.ratio_low < 1.1
+    assert 1.8 < dep.force_high_n / dep.force_low_n < 2.2
