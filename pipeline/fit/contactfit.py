@@ -50,7 +50,9 @@ FINE_ZETA = (0.8, 0.9, 1.0, 1.12, 1.25)
 #: amplitude scale is not fitted here. Set on the robustness batch
 #: (tests/physics/test_k1_honesty.py): without it, 30 of 41 contact intervals
 #: covered the truth, the misses 1.1-1.8 times their half-width beyond it, two
-#: 3.4 and 5.4 times; with it, 39 of 41. Not yet checked on a batch of its own.
+#: 3.4 and 5.4 times; with it, 39 of 41. Checked on a batch of its own drawn
+#: after (tests/physics/test_k1_contact_held_out.py): the 7 values given there
+#: (partial uplift, linear and force-dependent soil, three machines) covered.
 CONTACT_MODEL_STD = 0.06
 
 
