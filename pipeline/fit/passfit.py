@@ -11,15 +11,15 @@ import numpy as np
 
 from pipeline.model import Machine, k1_for_omega_n3, natural_modes, omega_n3
 from pipeline.model.priors import widened_high
-from pipeline.model.tolerances import scale_tolerance, static_load_tolerance
+from pipeline.model.tolerances import scale_tolerance
 from pipeline.spectral import find_peaks
 from pipeline.spectral.indicators import judged_indicators
 
 from .advice import operating_advice
-from .amplitude import INFERRED, PassSetting, setting_track_points
+from .amplitude import PassSetting, setting_track_points
 from .columns import EXTRA_COLUMNS, empty_row, fill_budget, fill_ends
-from .contact import MAX_CONTACT_K1_RMV, NO_CONTACT_K1_MODES, contact_message, judge_contact
-from .contactfit import fit_k1_contact, lifted_window
+from .contact import contact_message, judge_contact
+from .pass_contact import contact_k1
 from .pass_setting import settle_setting, sweep_fit
 from .readings import (
     contact_force_amplitude_n,
@@ -314,13 +314,7 @@ def _fit_and_judge(r: _Row, recording, window, excitation, indicators, arrays, o
         # the linear model does not hold: its k1 only as a flagged extra, and
         # the unilateral model's where it determines one
         r.row["k1_linear_n_per_m"] = fit.k1_n_per_m
-        if r.setting is not None and r.setting.evidence == INFERRED:
-            # a sweep the drum left the soil in cannot say which setting drove it
-            r.warn("the amplitude setting is not logged and a sweep with contact loss cannot "
-                   "tell which declared setting drove it: no k1 through the contact loss")
-            r.row["m0r_kgm"], r.row["m0r_evidence"] = math.nan, ""
-        else:
-            _contact_k1(r, machine, arrays, indicators, fit, (contact, op))
+        contact_k1(r, machine, arrays, indicators, fit, (contact, op))
         return r.done("loss_of_contact", lost_msg)
     return _status_after_fit(r, machine, fit, t, omega, segments, drum_only, op, omega_peak,
                              scale_std)
@@ -365,38 +359,6 @@ def _status_after_fit(r: _Row, machine, fit, t, omega, segments, drum_only, op, 
             r.warn(w)
         r.row.update(operating_advice(machine, k1, c1, op, lifting=bool(w)))
     return r.done(verdict.status, verdict.message, curve)
-
-
-def _contact_k1(r: _Row, machine, arrays, indicators, fit, contact_op) -> None:
-    """``k1_contact_*`` from the unilateral-contact model over the longest
-    lift-off stretch (:mod:`.contactfit`), with the contact force amplitude
-    at its value; none in the modes of :data:`NO_CONTACT_K1_MODES`."""
-    contact, op = contact_op
-    window = lifted_window(np.asarray(indicators.t_s), np.asarray(indicators.liftoff, bool))
-    if window is None or not fit.converged:
-        return
-    rmv = contact.rmv_lifted
-    if contact.mode in NO_CONTACT_K1_MODES or rmv >= MAX_CONTACT_K1_RMV:
-        what = NO_CONTACT_K1_MODES.get(contact.mode, f"toward double jump (RMV {rmv:.0f} in "
-                                                     "the lifted frames)")
-        r.warn(f"{what}: the contact model does not determine k1 (the drum does not land "
-               "every cycle alike; rocking about the travel axis, were it the cause, is not "
-               "observable with one drum sensor)")
-        return
-    t, acc, valid, theta, omega, domega = arrays
-    cf = fit_k1_contact(machine, t, acc, valid, theta, omega, domega, window, fit.k1_n_per_m,
-                        fit.zeta1, 1.0, scale_tolerance(machine), fit.budget.get("machine", 0.0),
-                        static_load_tolerance(machine))
-    if cf is None:
-        r.warn("the unilateral-contact model does not determine k1 through the contact loss")
-        return
-    r.row.update(k1_contact_n_per_m=cf.k1_n_per_m, k1_contact_low_n_per_m=cf.k1_low_n_per_m,
-                 k1_contact_high_n_per_m=widened_high(cf.k1_n_per_m, cf.k1_high_n_per_m,
-                                                      machine))
-    if op is not None:
-        c1 = 2.0 * cf.zeta1 * np.sqrt(cf.k1_n_per_m * machine.m1_kg)
-        r.row["contact_force_amplitude_n"] = contact_force_amplitude_n(
-            machine, cf.k1_n_per_m, c1, op.omega_op_rad_s, op.a1_op_m)
 
 
 def _not_crossed(omega_max: float, wn3: float) -> str:
