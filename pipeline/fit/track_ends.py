@@ -31,6 +31,8 @@ from dataclasses import replace
 
 import numpy as np
 
+from pipeline.model.priors import widened_high
+
 from .track import Z95
 from .types import StiffnessTrack
 
@@ -112,16 +114,18 @@ def ends_disagreement(track: StiffnessTrack, row: dict, k1_shift: dict) -> dict[
     return out
 
 
-def with_systematic(track: StiffnessTrack, delta: float) -> StiffnessTrack:
+def with_systematic(track: StiffnessTrack, delta: float, machine) -> StiffnessTrack:
     """``track`` with ``g_i delta`` added to each point's shared 1-sigma and
-    its interval widened to match."""
+    its interval widened to match (the upper bound with the vibrating mass's
+    excess, :func:`pipeline.model.priors.widened_high`, as before)."""
     if not delta > 0 or track.k1_sensitivity is None:
         return track
     shared = np.hypot(track.k1_rel_std_shared, track.k1_sensitivity * delta)
     sd = np.hypot(track.k1_rel_std_pass, shared)
     logk = np.log(track.k1_n_per_m)
+    high = widened_high(track.k1_n_per_m, np.exp(logk + Z95 * sd), machine)
     return replace(track, k1_rel_std_shared=shared, k1_low_n_per_m=np.exp(logk - Z95 * sd),
-                   k1_high_n_per_m=np.exp(logk + Z95 * sd))
+                   k1_high_n_per_m=high)
 
 
 def ends_warning(found: dict[str, float]) -> str:
@@ -136,6 +140,7 @@ def ends_warning(found: dict[str, float]) -> str:
                 "uncertainty)")
     return (what + ": a drum-sensor mount resonance or logger low-pass (not declared, or "
             "not as declared: drum_sensor_resonance_hz, logger_lowpass_hz), a phase-pulse "
-            "delay and the "
-            "soil's damping law are confounded in the data; the track's intervals carry "
+            "delay, the soil's damping law and soil that differs between the resonance "
+            "crossing and the steady part's end are confounded in the data; the track's "
+            "intervals carry "
             f"it as a {100 * found['delta']:.2f} % response error (k1_track_systematic)")

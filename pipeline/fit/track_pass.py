@@ -80,11 +80,11 @@ def attach_track(result: PassResult, machine, pts, basis: TrackBasis,
         found = ends_disagreement(track, row, basis.k1_shift)
         row.update(k1_track_sweep_z=found["z"], k1_track_systematic=found["delta"])
         if found["delta"] > 0:
-            track = with_systematic(track, found["delta"])
+            track = with_systematic(track, found["delta"], machine)
             warnings.append(head + ends_warning(found))
     elif file_systematic > 0:
         # the machine's sensors are the same in every pass of the file
-        track = with_systematic(track, file_systematic)
+        track = with_systematic(track, file_systematic, machine)
         row["k1_track_systematic"] = file_systematic
         warnings.append(head + ends_warning({"file": True, "delta": file_systematic}))
     if stats["k1_track_heterogeneity"] > HETEROGENEITY_RATIO:
