@@ -1,9 +1,10 @@
 """The ``analyze`` command: the inputs serial, in local processes or on Dask.
 
-:func:`run_analyze` finds the inputs, runs the per-file task
-(:func:`pipeline.batch_file.analyze_file`, here, in local processes or on a
-Dask cluster) and writes every output from this process
-(:mod:`pipeline.outputs.writer`). With ``--workers N`` and one input, the
+:func:`run_analyze` finds the inputs, groups them into recordings (a file,
+or a logger's rotated files: :mod:`pipeline.rotation`), runs the per-recording
+task (:func:`pipeline.batch_file.analyze_file`, here, in local processes or on
+a Dask cluster) and writes every output from this process
+(:mod:`pipeline.outputs.writer`). With ``--workers N`` and one recording, the
 workers share its passes instead.
 """
 
@@ -22,7 +23,7 @@ from pathlib import Path
 
 import lazy_loader as lazy
 
-from . import discovery, pass_pool
+from . import discovery, pass_pool, rotation
 from .batch_file import (  # noqa: F401 (the per-file task, re-exported)
     ANALYSIS_FAILED,
     _failed,
@@ -61,28 +62,32 @@ def find_inputs(paths: list[str]) -> list[str]:
     return discovery.find_inputs(paths).files
 
 
+def _unit_failed(unit: rotation.Unit, reason: str):
+    """The result of a unit of work whose worker failed."""
+    return dataclasses.replace(_failed(unit.path, unit.sha256, reason), apart=unit.apart)
+
+
 def _run_serial(tasks, machine, input_file=None, map_options=None, pass_workers: int = 1):
-    for i, path in tasks:
-        yield i, analyze_file(path, machine, input_file=input_file, map_options=map_options,
+    for i, unit in tasks:
+        yield i, analyze_file(unit, machine, input_file=input_file, map_options=map_options,
                               pass_workers=pass_workers)
 
 
 def _run_local(tasks, machine, workers: int, input_file=None, map_options=None):
-    """Inputs in ``workers`` local processes; yields (index, result) as they finish."""
+    """Recordings in ``workers`` local processes; yields (index, result) as they finish."""
     # fork: cheap start, the children need nothing but this module
     ctx = multiprocessing.get_context("fork")
     ex = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=pass_pool.ignore_sigint)
     done = False
     try:
-        futs = {ex.submit(analyze_file, path, machine, input_file=input_file,
-                          map_options=map_options): (i, path) for i, path in tasks}
+        futs = {ex.submit(analyze_file, unit, machine, input_file=input_file,
+                          map_options=map_options): (i, unit) for i, unit in tasks}
         for fut in as_completed(futs):
-            i, path = futs.pop(fut)  # the future holds its result: let it go
+            i, unit = futs.pop(fut)  # the future holds its result: let it go
             try:
                 yield i, fut.result()
             except Exception as err:  # noqa: BLE001 - a dead worker fails its input only
-                yield i, _failed(path, _sha_or_empty(path),
-                                 f"worker failed: {type(err).__name__}: {err}")
+                yield i, _unit_failed(unit, f"worker failed: {type(err).__name__}: {err}")
         done = True
     finally:
         if not done:  # interrupted: stop the workers this run started
@@ -92,7 +97,7 @@ def _run_local(tasks, machine, workers: int, input_file=None, map_options=None):
 
 
 def _run_dask(tasks, machine, address: str, input_file=None, map_options=None):
-    """Inputs as tasks on the Dask cluster at ``address``; the results come back here."""
+    """Recordings as tasks on the Dask cluster at ``address``; the results come back here."""
     if machine and os.path.exists(machine):  # a file, not the word "paper"
         machine = os.path.abspath(machine)
     if input_file:
@@ -101,19 +106,18 @@ def _run_dask(tasks, machine, address: str, input_file=None, map_options=None):
     try:
         futs = {}
         pending = []
-        for i, path in tasks:
+        for i, unit in tasks:
             # workers may run elsewhere: absolute paths (the inputs must be visible there)
-            fut = client.submit(analyze_file, os.path.abspath(path), machine,
+            fut = client.submit(analyze_file, unit.absolute(), machine,
                                 input_file=input_file, map_options=map_options, pure=False)
-            futs[fut.key] = (i, path)
+            futs[fut.key] = (i, unit)
             pending.append(fut)
         for fut in distributed.as_completed(pending):
-            i, path = futs[fut.key]
+            i, unit = futs[fut.key]
             try:
-                yield i, dataclasses.replace(fut.result(), path=path)
+                yield i, dataclasses.replace(fut.result(), path=unit.path)
             except Exception as err:  # noqa: BLE001 - a lost worker fails its input only
-                yield i, _failed(path, _sha_or_empty(path),
-                                 f"cluster task failed: {type(err).__name__}: {err}")
+                yield i, _unit_failed(unit, f"cluster task failed: {type(err).__name__}: {err}")
             fut.release()
     finally:
         client.close()
@@ -245,21 +249,22 @@ def _map_options(args) -> dict:
 def _run_analyze(args, found: discovery.Inputs, quiet: bool) -> int:
     """:func:`run_analyze` once the output folder is held."""
     t_start = time.monotonic()
-    inputs = found.files
     for path, why in found.skipped:
         if not quiet:
             sys.stderr.write(f"skipped: {path}: {why}\n")
     try:
         out_dir = outdir.prepare_out_dir(args.out)
     except outdir.OutputError as err:
-        return _write_failed(err, 0, len(inputs), quiet)
-    shas = [_sha_or_empty(p) for p in inputs]
-    stems = files.output_stems(inputs, shas)
+        return _write_failed(err, 0, len(found.files), quiet)
     machine = getattr(args, "machine", None)
+    # the unit of work is a recording: a file, or a logger's rotated files
+    units = rotation.group_inputs(found.files, [_sha_or_empty(p) for p in found.files], machine)
+    inputs = [u.path for u in units]  # each recording by its first file
+    stems = files.output_stems(inputs, [u.sha256 for u in units])
     input_file = getattr(args, "input", None)
     map_options = _map_options(args)
     options = _run_options(machine, input_file, map_options)
-    records, todo = _resumed(args, out_dir, inputs, shas, options)
+    records, todo = _resumed(args, out_dir, units, options)
     n_resumed = len(records)
     workers = int(getattr(args, "workers", 1) or 1)
     scheduler = getattr(args, "scheduler", None)
@@ -267,7 +272,7 @@ def _run_analyze(args, found: discovery.Inputs, quiet: bool) -> int:
     say = terminal.Progress(len(inputs), out_dir, quiet, None if scheduler else workers)
     # one input and workers to spare: its .rrd is written beside its report
     spare_core = not scheduler and workers > 1 and len(todo) == 1
-    say.start([Path(p).name for _, p in todo], n_resumed)
+    say.start([Path(u.path).name for _, u in todo], n_resumed)
     with _ctrl_c() as ctrl_c:
         interrupted, write_error = _finish_inputs(results, records, say, out_dir, stems,
                                                   options, inputs, spare_core, ctrl_c)
@@ -276,8 +281,8 @@ def _run_analyze(args, found: discovery.Inputs, quiet: bool) -> int:
             # the end-of-run files are left as they were: each is whole, and
             # --resume finishes the batch once the output folder takes files again
             return _write_failed(write_error, n_done, len(inputs), quiet)
-        return _finish_run(out_dir, records, found, t_start, interrupted, say, n_resumed,
-                           n_done, quiet, ctrl_c)
+        return _finish_run(out_dir, records, inputs, found.skipped, t_start, interrupted, say,
+                           n_resumed, n_done, quiet, ctrl_c)
 
 
 def _run_options(machine, input_file, map_options: dict) -> dict:
@@ -290,18 +295,20 @@ def _run_options(machine, input_file, map_options: dict) -> dict:
     return options
 
 
-def _resumed(args, out_dir, inputs: list[str], shas: list[str],
-             options: dict) -> tuple[dict[int, dict], list[tuple[int, str]]]:
-    """The records kept from an earlier run (``--resume``), by input index, and
-    the (index, path) of the inputs still to analyse."""
+def _resumed(args, out_dir, units: list[rotation.Unit],
+             options: dict) -> tuple[dict[int, dict], list[tuple[int, rotation.Unit]]]:
+    """The records kept from an earlier run (``--resume``), by recording index,
+    and the (index, unit) of the recordings still to analyse (a recording that
+    a new file continues has another digest: it is analysed again)."""
     records: dict[int, dict] = {}
     todo = []
-    for i, (path, sha) in enumerate(zip(inputs, shas, strict=True)):
-        rec = outdir.resumed(out_dir, sha, options) if getattr(args, "resume", False) else None
+    for i, unit in enumerate(units):
+        rec = (outdir.resumed(out_dir, unit.sha256, options)
+               if getattr(args, "resume", False) else None)
         if rec is not None:
             records[i] = rec
         else:
-            todo.append((i, path))
+            todo.append((i, unit))
     return records, todo
 
 
@@ -359,13 +366,12 @@ def _finish_inputs(results, records: dict[int, dict], say, out_dir, stems: list[
     return interrupted, write_error
 
 
-def _finish_run(out_dir, records: dict[int, dict], found: discovery.Inputs, t_start: float,
-                interrupted: bool, say, n_resumed: int, n_done: int, quiet: bool,
-                ctrl_c: _CtrlC) -> int:
+def _finish_run(out_dir, records: dict[int, dict], inputs: list[str],
+                skipped: list[tuple[str, str]], t_start: float, interrupted: bool, say,
+                n_resumed: int, n_done: int, quiet: bool, ctrl_c: _CtrlC) -> int:
     """Write the end-of-run tables, summary and report; the exit code."""
-    inputs = found.files
     ordered = [records[i] for i in sorted(records)] + [_skipped_record(p, why)
-                                                       for p, why in found.skipped]
+                                                       for p, why in skipped]
     not_run = [Path(p).name for i, p in enumerate(inputs) if i not in records]
     try:
         with ctrl_c.held():
@@ -379,4 +385,4 @@ def _finish_run(out_dir, records: dict[int, dict], found: discovery.Inputs, t_st
     say.end(doc, n_resumed, interrupted, not_run)
     if interrupted:
         return EXIT_INTERRUPTED
-    return EXIT_INPUT_FAILED if totals["failed"] else EXIT_OK
+    return EXIT_INPUT_FAILED if totals["failed"] or totals.get("files_failed") else EXIT_OK

@@ -25,7 +25,7 @@ import lazy_loader as lazy
 
 # the stage packages load their names on first use (lazy_loader.attach in
 # each); the outputs' modules here load when a file first reaches them
-from . import discovery, fit, io, pass_pool, segment, tracking
+from . import batch_unit, discovery, fit, io, pass_pool, rotation, segment, tracking
 from .batch_pass import (  # noqa: F401 - failed_pass re-exported
     ANALYSIS_FAILED,
     failed_pass,
@@ -142,6 +142,18 @@ def _read_log(path: str, machine_file, input_file, notes: list[str]):
     except Exception as err:  # noqa: BLE001 - last resort: one input must not stop the batch
         reason = f"unexpected {type(err).__name__} while reading: {err}"
     return None, _failed(path, _sha_or_empty(path), reason)
+
+
+def _read_recording(unit, machine_file, input_file, notes: list[str]):
+    """``(recording, files, None)`` of a unit of work, or ``(None, files,
+    failed result)``; ``files`` is empty for a recording of one file."""
+    if len(unit.paths) > 1:
+        return batch_unit.read_unit(unit, machine_file, input_file, notes, _read_log)
+    why = discovery.not_regular(unit.path)
+    if why is not None:  # never opened: a named pipe would block the run
+        return None, (), _failed(unit.path, "", f"{Path(unit.path).name}: {why}")
+    rec, failure = _read_log(unit.path, machine_file, input_file, notes)
+    return rec, (), failure
 
 
 def _traces(rec) -> list:
@@ -262,15 +274,17 @@ def _lot_map(rec, passes, map_options: dict | None, noted) -> object | None:
     return batch_map.lot_map(rec, passes, map_options, noted)
 
 
-def analyze_file(path: str, machine_file: str | None = None,
+def analyze_file(path: str | rotation.Unit, machine_file: str | None = None,
                  keep_orders: bool = False, input_file: str | None = None,
                  map_options: dict | None = None, pass_workers: int = 1) -> FileResult:
-    """Run the pipeline on one input file.
+    """Run the pipeline on one recording: an input file, or a logger's rotated files.
 
     Parameters
     ----------
-    path : str
-        A ``*.mcap`` or ``*.csv`` log.
+    path : str or Unit
+        A ``*.mcap`` or ``*.csv`` log, or the files of one recording
+        (:class:`pipeline.rotation.Unit`: a logger's rotated files, joined
+        before the passes are found).
     machine_file : str or None
         ``--machine FILE`` (or ``paper``); wins over the file beside the log
         and the log's metadata.
@@ -295,13 +309,12 @@ def analyze_file(path: str, machine_file: str | None = None,
         ``"failed"`` with the reason when the input cannot be read. Never raises
         for a bad input; an unexpected exception is reported with its type.
     """
-    why = discovery.not_regular(path)
-    if why is not None:  # never opened: a named pipe would block the run
-        return _failed(path, "", f"{Path(path).name}: {why}")
+    unit = path if isinstance(path, rotation.Unit) else rotation.Unit((path,), ("",))
+    path = unit.path
     notes: list[str] = []  # the numeric warnings of the stages, in words
-    rec, failure = _read_log(path, machine_file, input_file, notes)
+    rec, files, failure = _read_recording(unit, machine_file, input_file, notes)
     if failure is not None:
-        return failure
+        return dataclasses.replace(failure, files=files, apart=unit.apart)
     single_threaded_blas()
     # the viewer's traces first, while the recording is all that is held
     traces = _traces(rec)
@@ -312,6 +325,7 @@ def analyze_file(path: str, machine_file: str | None = None,
         return _file_wide_failure(path, rec, err, notes)
     fr = _file_analysed(path, rec, traces, windows, readings, spectra, shared, notes,
                         keep_orders, map_options, pass_workers)
+    fr = dataclasses.replace(fr, files=files, apart=unit.apart)
     del rec, windows, spectra  # the recording's memory freed before the outputs are written
     _heap_trimmed()
     return fr

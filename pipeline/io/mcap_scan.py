@@ -126,6 +126,10 @@ def _summary(fh: BinaryIO, size: int) -> list[tuple[int, bytes]]:
         return []
 
 
+#: The summary's records, for a reader that needs only the summary (:mod:`.probe`).
+summary_records = _summary
+
+
 def _chunk_offsets(fh: BinaryIO, size: int) -> list[int]:
     """Chunk start offsets from the summary's chunk index, if the file is whole."""
     out = []

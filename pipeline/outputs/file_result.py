@@ -89,7 +89,12 @@ class FileResult:
     what the recording and the report draw of each pass, made as the pass was
     analysed (:mod:`.pass_view`; empty when the passes themselves still hold
     their frame-rate arrays, see :func:`.pass_view.file_views`); no
-    parameter of the results, it is not in the summary.
+    parameter of the results, it is not in the summary. ``files`` names the
+    input files of a recording across rotated files, each ``file``, ``path``,
+    ``sha256``, ``status`` (``read`` or ``failed``, with ``reason``) and the
+    span it covers (``t_start_s``, ``t_end_s``, from the recording's first
+    sample); empty for a recording of one file. ``apart`` says, in words, why
+    a neighbouring file did not join the recording.
     """
 
     source: str
@@ -114,6 +119,8 @@ class FileResult:
     extra: dict[str, object] = field(default_factory=dict)
     lot_map: object | None = None  # pipeline.maps.LotMap, for logs with position
     views: tuple[PassView, ...] = ()
+    files: tuple[dict[str, object], ...] = ()
+    apart: tuple[str, ...] = ()
 
     @property
     def ok(self) -> bool:

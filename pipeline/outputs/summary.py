@@ -59,9 +59,28 @@ def input_entry(fr: FileResult, rrd_name: str) -> dict[str, object]:
         "processing": list(fr.processing),
         "rrd": rrd_name,
     }
+    # the input files of the recording (one, or a logger's rotated files)
+    entry["files"] = list(fr.files) or [{"file": fr.source, "path": fr.path,
+                                         "sha256": fr.sha256, "status": fr.status}]
+    if fr.apart:  # why a neighbouring file is a recording of its own
+        entry["kept_apart"] = list(fr.apart)
     if fr.lot_map is not None:  # the lot's statistics (logs with position)
         entry["map"] = dict(fr.lot_map.stats)
     return _json_safe(entry)  # type: ignore[return-value]
+
+
+def input_files(entries: Sequence[Mapping[str, object]]) -> list[dict[str, object]]:
+    """Every input file, in the order of the recordings, with the recording it
+    joined (the ``source`` of its first file) and its place in it."""
+    out = []
+    for e in entries:
+        files = e.get("files") or [{"file": e.get("source"), "path": e.get("path"),
+                                    "sha256": e.get("sha256"), "status": e.get("status")}]
+        for k, f in enumerate(files, start=1):  # type: ignore[arg-type]
+            out.append({"file": f.get("file"), "path": f.get("path"), "sha256": f.get("sha256"),
+                        "recording": e.get("source"), "part": k, "parts": len(files),
+                        "status": f.get("status")})
+    return out
 
 
 def summary_doc(entries: Sequence[Mapping[str, object]], *, run_time_s: float | None = None,
@@ -73,14 +92,20 @@ def summary_doc(entries: Sequence[Mapping[str, object]], *, run_time_s: float | 
     statuses: Counter = Counter()
     for e in entries:
         statuses.update(e.get("pass_status", {}))
+    files = input_files(entries)
     doc = {
         "summary_version": SUMMARY_VERSION,
         "pipeline_version": __version__,
         "inputs": list(entries),
+        "files": files,
         "totals": {
             "inputs": len(entries),
             "read": len(entries) - len(failed),
             "failed": len(failed),
+            "files": len(files),
+            # files left out of a recording that was read (their reason is a warning)
+            "files_failed": sum(1 for e in entries if e.get("status") == "read"
+                                for f in e.get("files") or () if f.get("status") == "failed"),
             "passes": sum(int(e.get("pass_count", 0)) for e in entries),
             "pass_status": dict(sorted(statuses.items())),
         },
