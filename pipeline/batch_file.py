@@ -130,11 +130,14 @@ class _Warnings:
         self.issues.append(file_result.Issue(t_s, "WARN", text.splitlines()[0]))
 
 
-def _read_log(path: str, machine_file, input_file, notes: list[str]):
-    """``(recording, None)``, or ``(None, failed result)`` when the log cannot be read."""
+def _read_log(path: str, machine_file, input_file, notes: list[str],
+              t_zero_ns: int | None = None):
+    """``(recording, None)``, or ``(None, failed result)`` when the log cannot be
+    read; ``t_zero_ns``: the start of the recording the file continues."""
     try:
         with numeric_warnings(notes.append, f"{Path(path).name}: reading"):
-            return io.read(path, machine_file=machine_file, input_file=input_file), None
+            return io.read(path, machine_file=machine_file, input_file=input_file,
+                           t_zero_ns=t_zero_ns), None
     except (PipelineError, MachineError) as err:
         reason = str(err)
     except MemoryError:

@@ -20,6 +20,14 @@ def _file(path: str, sha256: str, status: str, **more: object) -> dict[str, obje
     return {"file": Path(path).name, "path": path, "sha256": sha256, "status": status, **more}
 
 
+def _first_s(rec) -> float:
+    """The time of a file's first sample (s from its time zero)."""
+    firsts = [c.t0_s for c in rec.channels.values() if len(c)]
+    if rec.speed is not None and rec.speed.t_s.size:
+        firsts.append(float(rec.speed.t_s[0]))
+    return min(firsts, default=0.0)
+
+
 def read_unit(unit: Unit, machine_file, input_file, notes: list[str], read_one: Callable):
     """The recording of ``unit``: ``(recording, files, failure)``.
 
@@ -32,8 +40,11 @@ def read_unit(unit: Unit, machine_file, input_file, notes: list[str], read_one: 
     notes : list of str
         The numeric warnings met while reading.
     read_one : callable
-        ``read_one(path, machine_file, input_file, notes) -> (recording,
-        failed result)`` (:func:`pipeline.batch_file._read_log`).
+        ``read_one(path, machine_file, input_file, notes, t_zero_ns) ->
+        (recording, failed result)`` (:func:`pipeline.batch_file._read_log`).
+        The files after the first are read with the first's time zero, so
+        their times, in their warnings' words too, count from the
+        recording's start.
 
     Returns
     -------
@@ -47,7 +58,8 @@ def read_unit(unit: Unit, machine_file, input_file, notes: list[str], read_one: 
     """
     parts, files, failure = [], [], None
     for path, sha in zip(unit.paths, unit.sha256s, strict=True):
-        rec, failed = read_one(path, machine_file, input_file, notes)
+        rec, failed = read_one(path, machine_file, input_file, notes,
+                               parts[0].t0_ns if parts else None)
         if failed is not None:
             files.append(_file(path, sha or failed.sha256, "failed", reason=failed.reason))
             failure = failure or failed
@@ -57,7 +69,7 @@ def read_unit(unit: Unit, machine_file, input_file, notes: list[str], read_one: 
     if not parts:
         return None, tuple(files), failure
     t0_ns = min(p.t0_ns for p in parts)
-    spans = iter([((p.t0_ns - t0_ns) / 1e9, (p.t0_ns - t0_ns) / 1e9 + p.t_end_s)
+    spans = iter([((p.t0_ns - t0_ns) / 1e9 + _first_s(p), (p.t0_ns - t0_ns) / 1e9 + p.t_end_s)
                   for p in parts])  # before the join moves the channels out
     rec = join_recordings(parts, unit.sha256)
     del parts

@@ -160,7 +160,7 @@ def _near_other_machine(i: int, headers: dict[int, Header]) -> str | None:
     for j, o in headers.items():
         gap_s = (h.first_ns - o.last_ns) / 1e9
         if j != i and o.machine != h.machine and -OVERLAP_S <= gap_s <= JOIN_GAP_S:
-            return (f"it follows {Path(o.path).name} within {max(gap_s, 0.0):.1f} s, but the "
+            return (f"it follows {Path(o.path).name} within {max(gap_s, 0.0):.2f} s, but the "
                     f"machine differs ({_machine_difference(o, h)}): a recording of its own")
     return None
 

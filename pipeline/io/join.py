@@ -3,7 +3,9 @@
 The files of one recording (:mod:`pipeline.rotation`) are read one by one
 and joined here before the passes are found, so a pass cut by a rotation is
 one pass. Time zero is the recording's first sample; each file's times are
-shifted by its start. Per channel the files' samples go onto one uniform
+shifted by its start (nothing, when the files were read with the
+recording's time zero, as :func:`pipeline.batch_unit.read_unit` reads them,
+so that the times in the words of their warnings are the recording's too). Per channel the files' samples go onto one uniform
 grid: a gap between files (below the 5 s of a rotation) becomes
 ``FLAG_DROPPED`` samples, never interpolated; samples a logger wrote into
 both files are kept once. Speed samples, pass markers (a ``start`` in one

@@ -66,7 +66,7 @@ def detect(path: str | os.PathLike) -> bool:
 
 
 def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None,
-         input_map: InputMap | None = None) -> Recording:
+         input_map: InputMap | None = None, t_zero_ns: int | None = None) -> Recording:
     """Read one MCAP log: the contract's topics, and those an input mapping names.
 
     Parameters
@@ -80,11 +80,15 @@ def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None,
     input_map : InputMap, optional
         Topics of per-sample messages (ROS 2 ``sensor_msgs/msg/Imu``, a
         vendor's JSON) for contract channels (:mod:`pipeline.io.input_map`).
+    t_zero_ns : int, optional
+        Time zero (ns since the epoch) when the file continues a recording
+        (a logger's rotated file, :mod:`pipeline.io.join`): every time, in
+        the warnings' words too, then counts from the recording's start.
 
     Returns
     -------
     Recording
-        Time zero ``t0_ns`` is the earliest sample of any channel. Problems with
+        Time zero ``t0_ns`` is the earliest sample of any channel, unless given. Problems with
         the data are in ``recording.warnings``; ``complete_until_s`` is set when
         the file was cut short.
 
@@ -109,7 +113,7 @@ def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None,
         grown = p.stat().st_size - size
     except OSError as err:
         raise InputError(source, f"cannot read file: {err.strerror or err}") from None
-    rec = _recording(p, sha, size, col, state, info, mapped)
+    rec = _recording(p, sha, size, col, state, info, mapped, t_zero_ns)
     if grown > 0:
         rec.warn(f"the file grew by {grown} bytes while it was read (still being written?): "
                  f"its first {size} bytes are analyzed", None, rec.t_end_s)
@@ -119,7 +123,7 @@ def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None,
 
 
 def _recording(p: Path, sha: str, size: int, col: Collector, state: ScanState,
-               info: dict, mapped: Mapped) -> Recording:
+               info: dict, mapped: Mapped, t_zero_ns: int | None = None) -> Recording:
     """The Recording (without machine) from what was collected."""
     pending: list[tuple[str | None, str, int | None]] = []  # warnings before t0 is known
     # the mapped per-sample channels join the contract's before any is re-timed
@@ -133,7 +137,7 @@ def _recording(p: Path, sha: str, size: int, col: Collector, state: ScanState,
         t_first.append(min(col.speed_t_ns))
     if not t_first:
         raise InputError(p.name, _refusal(state, info, mapped))
-    t0_ns = int(min(t_first))
+    t0_ns = int(min(t_first) if t_zero_ns is None else t_zero_ns)
     rec = Recording(source=p.name, path=str(p), sha256=sha, format=NAME, t0_ns=t0_ns,
                     machine=None, machine_source="", channels={}, speed=None)
     rec.record(f"read {p.name} ({size} bytes) with pipeline.io.mcap_reader: "

@@ -65,7 +65,7 @@ def detect_format(path: str | os.PathLike) -> ModuleType | None:
 
 
 def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None,
-         input_file: str | os.PathLike | None = None) -> Recording:
+         input_file: str | os.PathLike | None = None, t_zero_ns: int | None = None) -> Recording:
     """Read one log of any registered format.
 
     Parameters
@@ -78,6 +78,9 @@ def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None,
         ``--input FILE``: an input mapping (``[input]`` table) for logs not
         written to the contract; it wins over an ``[input]`` table in the
         machine file (:func:`pipeline.io.input_map.resolve_input`).
+    t_zero_ns : int, optional
+        Time zero of the recording an MCAP file continues (a logger's
+        rotated file): its times then count from there.
 
     Raises
     ------
@@ -95,7 +98,8 @@ def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None,
         reader = _CSV.reader()  # a DAQ export under another suffix (.txt, .dat), mapped as CSV
     if reader is None:
         raise UnknownFormatError(p.name, f"unknown log format; supported: {supported()}")
-    rec = reader.read(p, machine_file=machine_file, input_map=input_map)
+    more = {} if t_zero_ns is None else {"t_zero_ns": int(t_zero_ns)}
+    rec = reader.read(p, machine_file=machine_file, input_map=input_map, **more)
     # a clean channel's flags freed before the analysis holds the recording
     rec.channels = {name: ch.compact() for name, ch in rec.channels.items()}
     return rec
