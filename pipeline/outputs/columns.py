@@ -18,10 +18,12 @@ from .map_columns import map_markdown  # the map files' tables
 
 COLUMNS: tuple[Column, ...] = (
     # -- the contract's columns, in the contract's order ---------------------------
-    Column("source", "", "input file name", "str"),
-    Column("pass", "", "1-based pass index within the file, in time order", "int64"),
-    Column("t_start_s", "s", "start of the pass window, from the file's first sample"),
-    Column("t_end_s", "s", "end of the pass window, from the file's first sample"),
+    Column("source", "", "input file name (of a recording across rotated files, its first "
+           "file)", "str"),
+    Column("pass", "", "1-based pass index within the recording (a file, or rotated files "
+           "joined), in time order", "int64"),
+    Column("t_start_s", "s", "start of the pass window, from the recording's first sample"),
+    Column("t_end_s", "s", "end of the pass window, from the recording's first sample"),
     Column("status", "", "ok, not_identifiable, loss_of_contact, model_misfit, bad_data or "
            "incomplete", "str"),
     Column("k1_n_per_m", "N/m", "fitted soil stiffness; empty unless the data determine it"),
@@ -142,9 +144,10 @@ COLUMNS: tuple[Column, ...] = (
 
 #: ``k1_track.csv`` / ``k1_track.parquet``: one row per point of a pass's stiffness track.
 TRACK_TABLE: tuple[Column, ...] = (
-    Column("source", "", "input file name", "str"),
-    Column("pass", "", "pass number within the file", "int64"),
-    Column("t_s", "s", "time of the point, from the file's first sample"),
+    Column("source", "", "input file name (of a recording across rotated files, its first "
+           "file)", "str"),
+    Column("pass", "", "pass number within the recording", "int64"),
+    Column("t_s", "s", "time of the point, from the recording's first sample"),
     Column("t_utc", "", "absolute time of the point (UTC; empty when the log's clock is "
            "relative)", "datetime64[us, UTC]"),
     Column("k1_n_per_m", "N/m", "soil stiffness at the point; empty where the point has no "
