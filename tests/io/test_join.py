@@ -4,6 +4,10 @@
 from __future__ import annotations
 
 import dataclasses
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -161,3 +165,41 @@ def test_files_are_grouped_by_machine_gap_and_bag(tmp_path):
     assert "machine_id r1 against r2" in units[2].apart[0]
     assert units[0].sha256 != Unit(units[0].paths[:1], units[0].sha256s[:1]).sha256
     assert bag_order(bag) == []  # no list in the metadata: the files' index orders them
+
+
+_PEAK_SCRIPT = textwrap.dedent("""
+    import numpy as np
+    from pipeline.io.join import join_recordings
+    from pipeline.recording import Channel, Recording
+
+    def status(key):
+        with open("/proc/self/status") as fh:
+            for line in fh:
+                if line.startswith(key):
+                    return int(line.split()[1]) * 1024
+
+    n = 8_000_000  # per file: 32 MB of float32; four files, 128 MB
+    parts = []
+    for k in range(4):
+        v = np.random.default_rng(k).normal(0, 1, n).astype(np.float32)
+        ch = Channel("drum_accel", k * n / 1000.0, 1000.0, v, np.broadcast_to(np.uint8(0), (n,)))
+        parts.append(Recording(f"p{k}.mcap", "", "", "mcap", 0, None, "", {"drum_accel": ch},
+                               None))
+        del v, ch
+    with open("/proc/self/clear_refs", "w") as fh:
+        fh.write("5")  # restart the peak (VmHWM) from here
+    before = status("VmRSS")
+    rec = join_recordings(parts, "d")
+    print(status("VmHWM") - before, rec.channels["drum_accel"].values.nbytes)
+""")
+
+
+@pytest.mark.skipif(not Path("/proc/self/clear_refs").exists(), reason="Linux peak RSS")
+def test_joining_does_not_hold_two_copies_of_the_recording():
+    """The peak memory added while four files are joined stays near one file's
+    samples (each file's are freed once copied), far from the recording's."""
+    out = subprocess.run([sys.executable, "-c", _PEAK_SCRIPT], capture_output=True, text=True,
+                         check=True, timeout=120, cwd=Path(__file__).resolve().parents[2])
+    rise, joined = (int(x) for x in out.stdout.split())
+    print(f"\npeak rise {rise / 2**20:.0f} MB joining {joined / 2**20:.0f} MB")
+    assert rise < 0.4 * joined, (rise / 2**20, joined / 2**20)
