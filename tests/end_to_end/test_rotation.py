@@ -149,3 +149,40 @@ def test_a_run_of_every_rotation_on_two_workers_matches_each_alone(runs):
 
 def _key(row: dict) -> tuple:
     return row["source"], row["pass"], row["status"], row["k1_n_per_m"], row["t_start_s"]
+
+
+@pytest.fixture(scope="module")
+def lot_runs(tmp_path_factory):
+    """A simulated lot with GNSS, written without pass markers (passes from the
+    speed pickup), whole and cut into three files: between passes 3 and 4 and
+    inside pass 5."""
+    from pipeline.simulate.samples import _small_lot
+
+    rec, _ = _small_lot()
+    t = [m.t_s for m in rec.pass_markers]
+    cuts_s = [0.5 * (t[5] + t[6]), 0.5 * (t[8] + t[9])]
+    logs = tmp_path_factory.mktemp("lot_logs")
+    write_mcap(logs / "lot.mcap", rec, pass_markers=False)
+    write_parts(logs / "rotated", cut(rec, cuts_s, ["lot_0", "lot_1", "lot_2"]),
+                pass_markers=False)
+    outs = {}
+    for name, path in (("whole", logs / "lot.mcap"), ("rotated", logs / "rotated")):
+        outs[name] = tmp_path_factory.mktemp(f"lot_{name}")
+        proc = analyze(path, "--out", outs[name], "--quiet")
+        assert proc.returncode == 0, proc.stderr
+    return outs
+
+
+def test_a_rotated_lot_gives_the_passes_and_map_of_the_whole_log(lot_runs):
+    whole, joined = _rows(lot_runs["whole"]), _rows(lot_runs["rotated"])
+    print(f"\nlot: {len(joined)} passes joined ({sum(r['status'] == 'ok' for r in joined)} ok), "
+          f"{len(whole)} unrotated")
+    assert [r["status"] for r in joined] == [r["status"] for r in whole]
+    worst = max(abs(float(j["k1_n_per_m"]) / float(w["k1_n_per_m"]) - 1.0)
+                for w, j in zip(whole, joined, strict=True))
+    print(f"  largest k1 difference {100 * worst:.2e} %")
+    assert worst < K1_TOLERANCE
+    maps = [_summary(lot_runs[n])["inputs"][0]["map"] for n in ("whole", "rotated")]
+    print(f"  map: {maps[1]['cells']} cells against {maps[0]['cells']}")
+    assert maps[1]["cells"] == maps[0]["cells"]
+    assert maps[1]["k1_mean_n_per_m"] == pytest.approx(maps[0]["k1_mean_n_per_m"], rel=1e-4)
