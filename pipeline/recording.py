@@ -245,10 +245,11 @@ class GnssSeries:
 
 @dataclass
 class Recording:
-    """One log file in memory.
+    """One log file in memory, or a logger's rotated files joined
+    (:mod:`pipeline.io.join`; then ``source`` and ``path`` name the first).
 
-    ``t0_ns`` is the epoch time of time zero, the file's first sample; every
-    ``*_s`` time in the project counts from it.
+    ``t0_ns`` is the epoch time of time zero, the recording's first sample;
+    every ``*_s`` time in the project counts from it.
     """
 
     source: str  # file name, for messages and tables

@@ -3,8 +3,8 @@
 One simulated contract log (three passes with markers, known ``k1``) is
 written whole and cut as a rotating logger writes it: (a) between two
 passes, (b) inside a pass, (c) into a ROS 2 bag folder of three files (cut
-inside two passes, named so that their sort order is not the bag's), and,
-to stay apart, (d) two files of different machines and (e) two files 30 s
+inside two passes, named so that their sort order is not the bag's), (b')
+inside a pass with half a second lost between the files, and, to stay apart, (d) two files of different machines and (e) two files 30 s
 apart. The joined analyses must give the passes of the whole log: the same
 count and statuses, and each ``k1`` within 0.5 % of the same pass unrotated.
 """
@@ -35,6 +35,8 @@ ROTATIONS = {
     "between": ([19.5], ["between_0", "between_1"]),  # in the idle between passes 1 and 2
     "inside": ([28.0], ["inside_0", "inside_1"]),  # in pass 2's steady part
     "bag": ([10.0, 28.0], ["bag_8", "bag_9", "bag_10"]),  # inside passes 1 and 2
+    # inside pass 2, its 0.5 s between the files lost (the middle part is not written)
+    "lost": ([28.0, 28.5], ["lost_0", "lost_x", "lost_1"]),
     "machines": ([19.5], ["machines_0", "machines_1"]),
     "gap": ([19.5], ["gap_0", "gap_1"]),
 }
@@ -55,6 +57,8 @@ def _write_rotation(folder: Path, name: str, hour: int) -> Path:
         parts[1] = dataclasses.replace(parts[1], machine=other)
     if name == "gap":
         parts[1] = dataclasses.replace(parts[1], t0_ns=parts[1].t0_ns + 30 * 10**9)
+    if name == "lost":
+        del parts[1]
     write_parts(folder / name, parts)
     if name == "bag":
         write_bag_metadata(folder / name, [p.source for p in parts], parts[0].t0_ns)
@@ -92,7 +96,7 @@ def runs(tmp_path_factory):
     return outs
 
 
-@pytest.mark.parametrize("name", ["between", "inside", "bag"])
+@pytest.mark.parametrize("name", ["between", "inside", "bag", "lost"])
 def test_rotated_files_give_the_passes_of_the_whole_log(runs, name):
     whole, joined = _rows(runs["whole"]), _rows(runs[name])
     print(f"\n{name}: {len(joined)} passes joined, {len(whole)} unrotated")
@@ -110,10 +114,10 @@ def test_rotated_files_give_the_passes_of_the_whole_log(runs, name):
     assert [p.name for p in runs[name].glob("*.rrd")] == [f"{ROTATIONS[name][1][0]}.rrd"]
 
 
-@pytest.mark.parametrize("name", ["between", "inside", "bag"])
+@pytest.mark.parametrize("name", ["between", "inside", "bag", "lost"])
 def test_summary_names_the_files_and_their_recording(runs, name):
     doc = _summary(runs[name])
-    stems = ROTATIONS[name][1]
+    stems = [s for s in ROTATIONS[name][1] if not s.endswith("_x")]
     first = f"{stems[0]}.mcap"
     assert doc["totals"]["inputs"] == 1 and doc["totals"]["files"] == len(stems)
     assert [f["file"] for f in doc["files"]] == [f"{s}.mcap" for s in stems]  # the bag's order
@@ -144,7 +148,13 @@ def test_a_run_of_every_rotation_on_two_workers_matches_each_alone(runs):
     together = _rows(runs["all"])
     alone = [r for name in ROTATIONS for r in _rows(runs[name])]
     assert sorted(map(_key, together)) == sorted(map(_key, alone))
-    assert _summary(runs["all"])["totals"]["inputs"] == 7  # 3 joined, 2 + 2 apart
+    assert _summary(runs["all"])["totals"]["inputs"] == 8  # 4 joined, 2 + 2 apart
+
+
+def test_samples_lost_between_files_are_dropped_and_named(runs):
+    (entry,) = _summary(runs["lost"])["inputs"]
+    lost = [w for w in entry["warnings"] if "missing between lost_0.mcap and lost_1.mcap" in w]
+    assert len(lost) == 3 and all("500 sample(s) (0.500 s)" in w for w in lost)
 
 
 def _key(row: dict) -> tuple:
