@@ -31,10 +31,11 @@ noise floor in one order's band), a model floor of
 frequency error, the sweep fit's uncertainty of ``c1`` and the scale (their
 covariance), and every machine-file tolerance, to first order with the shifts
 of ``c1`` and the scale the same tolerance causes in the sweep fit; with the
-pulse, its timing, ``phase_ref_rad`` and ``phase_pulse_delay_s`` too. Where
-``|d log k1 / d log |X1||`` exceeds :data:`WEAK_SENSITIVITY` the point is
-``weak`` (above resonance about ``r^2 - 1``: on soft soil 1 % of amplitude is
-10 % of ``k1``), and its interval says how weak.
+pulse, its timing, ``phase_ref_rad`` and ``phase_pulse_delay_s`` too. A
+point whose 95 % interval reaches more than :data:`WEAK_HALF_WIDTH` of its
+``k1`` to either side is ``weak``: too wide to tell one pass from the next
+(:func:`weak_flags`). The amplitude's leverage on ``k1`` (above resonance about
+``r^2 - 1``) is one cause among several; the interval holds them all.
 """
 
 from __future__ import annotations
@@ -53,9 +54,12 @@ from .types import StiffnessTrack
 
 #: Spacing of the track's points (s); see the module notes on resolution.
 TRACK_STEP_S = 0.1
-#: ``|d log k1 / d log |X1||`` beyond which a point is ``weak``: 1 % of
-#: amplitude (a sensor's calibration) then moves ``k1`` by more than 4 %.
-WEAK_SENSITIVITY = 4.0
+#: Half-width of a point's 95 % interval (relative to its ``k1``, the wider
+#: side before the vibrating mass's one-sided widening) beyond which the point
+#: is ``weak``: a pass's gain on the next is typically 10 to 30 %, so an
+#: interval of +-25 % cannot show it. Ordinary passes of the samples have 11 to
+#: 16 %.
+WEAK_HALF_WIDTH = 0.25
 #: Relative finite-difference step of the sensitivities.
 FD = 1e-5
 Z95 = 1.959963984540054
@@ -213,6 +217,17 @@ def _variances(machine, pts, basis, branch, pulse, base):
     }, g_amp, g_x1, shifts
 
 
+def weak_flags(flag: np.ndarray, sd: np.ndarray) -> np.ndarray:
+    """``flag`` with its ``good`` and ``weak`` points set anew from the 1-sigma
+    ``sd`` of ``log k1`` (``lifted`` and ``invalid`` kept): ``weak`` where the
+    95 % interval's half-width exceeds :data:`WEAK_HALF_WIDTH` of ``k1``."""
+    out = np.array(flag, dtype="<U7", copy=True)
+    wide = ~(np.expm1(Z95 * np.asarray(sd, float)) <= WEAK_HALF_WIDTH)  # NaN counts as wide
+    judged = np.isin(out, ("good", "weak"))
+    out[judged] = np.where(wide[judged], "weak", "good")
+    return out
+
+
 def track_k1(machine, pts: TrackPoints, basis: TrackBasis) -> np.ndarray:
     """``k1`` at each point (N/m, NaN where none), without its interval."""
     pulse = bool(pts.phase_absolute)
@@ -243,14 +258,15 @@ def stiffness_track(machine, pts: TrackPoints, basis: TrackBasis) -> StiffnessTr
     pulse = bool(pts.phase_absolute)
     branch = _branch(machine, pts, basis)
     base, c1 = _log_k1(machine, pts, pts.x1_m, basis, branch, pulse)
-    var, g_amp, g_x1, shifts = _variances(machine, pts, basis, branch, pulse, base)
+    var, _, g_x1, shifts = _variances(machine, pts, basis, branch, pulse, base)
     sd_pass = np.sqrt(var["noise"] + var["tracking"])
     sd_shared = np.sqrt(var["fit"] + var["machine"])
     sd = np.hypot(sd_pass, sd_shared)
     ok = pts.usable & ~pts.lifted & np.isfinite(base) & np.isfinite(sd)
-    flag = np.where(np.abs(g_amp) > WEAK_SENSITIVITY, "weak", "good").astype("<U7")
+    flag = np.full(base.shape, "good", dtype="<U7")
     flag[pts.lifted] = "lifted"
     flag[~(pts.usable & np.isfinite(base) & np.isfinite(sd))] = "invalid"
+    flag = weak_flags(flag, sd)
     nan = np.full(base.shape, np.nan)
     k1 = np.where(ok, np.exp(base), nan)
     return StiffnessTrack(

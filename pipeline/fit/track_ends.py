@@ -31,7 +31,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from .track import Z95
+from .track import Z95, weak_flags
 from .types import StiffnessTrack
 
 #: Points of the track's end compared with the sweep's end (0.1 s apart: the
@@ -121,7 +121,7 @@ def with_systematic(track: StiffnessTrack, delta: float) -> StiffnessTrack:
     sd = np.hypot(track.k1_rel_std_pass, shared)
     logk = np.log(track.k1_n_per_m)
     return replace(track, k1_rel_std_shared=shared, k1_low_n_per_m=np.exp(logk - Z95 * sd),
-                   k1_high_n_per_m=np.exp(logk + Z95 * sd))
+                   k1_high_n_per_m=np.exp(logk + Z95 * sd), flag=weak_flags(track.flag, sd))
 
 
 def ends_warning(found: dict[str, float]) -> str:

@@ -156,8 +156,8 @@ TRACK_TABLE: tuple[Column, ...] = (
     Column("omega_rad_s", "rad/s", "excitation frequency at the point"),
     Column("evidence", "", "amplitude (the drum's order-1 amplitude, c1 and scale from the "
            "sweeps) or pulse (the drum's response relative to the force's phase)", "str"),
-    Column("flag", "", "good; weak (1 % of amplitude moves k1 by more than 4 %: the interval "
-           "says how much); lifted (contact lost); invalid (no usable data)", "str"),
+    Column("flag", "", "good; weak (the 95 % interval reaches more than 25 % of k1 to a "
+           "side: too wide to tell one pass from the next); lifted (contact lost); invalid (no usable data)", "str"),
     Column("basis", "", "where c1 and the amplitude scale came from: sweep (the pass's own), "
            "file (the file's other passes), declared, or prior", "str"),
     Column("k1_rel_std_pass", "", "1-sigma of log k1 that differs from point to point (noise, "

@@ -155,8 +155,8 @@ def _file_data(fr: FileResult, rows, warnings, anchor: str) -> str:
 
 TRACK_CAPTION = ("Beside each: the stiffness track, k1 every 0.1 s of steady operation "
                  "from the drum's amplitude (or, with the phase pulse, its response to the "
-                 "force), with its 95 % interval; weak points are where the amplitude barely "
-                 "depends on k1.")
+                 "force), with its 95 % interval; weak points are where that interval reaches "
+                 "beyond ±25 % of k1: too wide to tell one pass from the next.")
 
 
 def _figure(src: str | None, alt: str, caption: str) -> list[str]:

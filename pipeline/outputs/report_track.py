@@ -62,7 +62,7 @@ class TrackCanvas:
         (self._lo,) = ax.plot([], [], "-", lw=0.7, color=BAND_COLOR, label="95 % interval")
         (self._hi,) = ax.plot([], [], "-", lw=0.7, color=BAND_COLOR)
         (self._weak,) = ax.plot([], [], ".", ms=3, color=WEAK_COLOR,
-                                label="weak point (1 % of amplitude > 4 % of k1)")
+                                label="weak point (95 % interval beyond ±25 %)")
         # in a row above the axes: it hides no part of a track, and stays in the
         # background drawn once
         ax.legend(handles=[self._k1, self._lo, self._weak], fontsize=6.5, ncols=3,

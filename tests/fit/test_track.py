@@ -5,7 +5,7 @@ model's amplitude."""
 import numpy as np
 import pytest
 
-from pipeline.fit.track import TrackBasis, TrackPoints, stiffness_track
+from pipeline.fit.track import WEAK_HALF_WIDTH, TrackBasis, TrackPoints, stiffness_track
 from pipeline.model import steady_response
 from pipeline.model.tolerances import calibrated
 from pipeline.simulate.samples import paper_damped
@@ -54,14 +54,19 @@ def test_scale_uncertainty_follows_the_models_amplitude_sensitivity(k1):
     sd = tr.k1_rel_std_shared  # the scale's part; the model floor is per point
     print(f"k1 {k1:.0e}: d ln A / d ln k1 = {s_model:.3f}, track sd {100 * sd[0]:.2f} %")
     assert np.allclose(sd, 0.01 / abs(s_model), rtol=1e-3)
-    assert (tr.flag == "weak").all() == (1 / abs(s_model) > 4.0)
+    half = np.expm1(1.959963984540054 * np.hypot(tr.k1_rel_std_pass, sd))
+    assert np.array_equal(tr.flag == "weak", half > WEAK_HALF_WIDTH)
 
 
-def test_weak_on_soft_soil_good_on_stiff():
+def test_weak_marks_only_intervals_too_wide_to_use():
+    """An ordinary interval (a 1 % scale) is good on soft and on stiff soil; a
+    10 % scale uncertainty on soft soil (k1 moves ~13 x the amplitude) is weak."""
     m = calibrated(paper_damped())
-    for k1, want in ((1e7, "weak"), (4e7, "good")):
+    for k1, scale_sd, want in ((1e7, 0.002, "good"), (4e7, 0.01, "good"), (1e7, 0.1, "weak")):
         c1 = 2 * 0.2 * np.sqrt(k1 * m.m1_kg)
-        assert set(stiffness_track(m, _points(m, k1, c1), _basis(c1, k1_ref=k1)).flag) == {want}
+        tr = stiffness_track(m, _points(m, k1, c1),
+                             _basis(c1, cov=np.diag([0.0, scale_sd**2]), k1_ref=k1))
+        assert set(tr.flag) == {want}, (k1, scale_sd)
 
 
 def test_machine_tolerance_widens_and_lifted_points_are_empty():
