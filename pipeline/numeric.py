@@ -4,14 +4,18 @@ A raw ``RuntimeWarning: invalid value encountered in multiply`` on stderr,
 with a library's source line, means nothing to a user. The reader masks the
 values that caused them (NaN, absurd values), so in a stage they reveal a
 condition the masking missed: each distinct one becomes one pipeline warning
-naming the file, the stage, the pass and its time, and where it arose.
+naming the file, the stage, the pass and its time, in words; where in the code
+it arose goes to the debug log only.
 """
 
 from __future__ import annotations
 
 import contextlib
+import logging
 import warnings
 from collections.abc import Callable, Iterator
+
+_log = logging.getLogger(__name__)
 
 
 def _where(filename: str, lineno: int) -> str:
@@ -48,5 +52,23 @@ def _tell(caught: list, note: Callable[[str], None], what: str) -> None:
         else:
             warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
     for (message, where), n in seen.items():
-        note(f"{what}: the arithmetic met invalid or overflowing values ({message}, "
-             f"{n} time(s), at {where}); results of this step may rest on them")
+        # where it arose is for the developers (the debug log), not the reader
+        _log.debug("%s: %s, %d time(s), at %s", what, message, n, where)
+        note(f"{what}: the computation met {_kind(message)} {_times(n)}, and its results "
+             "may rest on them")
+
+
+#: A numpy message's cause in words, by the words it starts with.
+_KINDS = (("overflow", "numbers too large to hold"), ("divide by zero", "divisions by zero"),
+          ("invalid value", "undefined values (not a number)"),
+          ("underflow", "numbers too small to hold"))
+
+
+def _kind(message: str) -> str:
+    """What a numpy RuntimeWarning ``message`` met, in words."""
+    low = message.lower()
+    return next((words for key, words in _KINDS if key in low), "values it cannot compute")
+
+
+def _times(n: int) -> str:
+    return "once" if n == 1 else f"{n} times"

@@ -29,7 +29,7 @@ ENDS_COLUMNS = ("k1_up_n_per_m", "k1_up_low_n_per_m", "k1_up_high_n_per_m", "k1_
 EXTRA_COLUMNS = tuple(sorted((
     "advice", "ccv", "cmv", "fit_residual_rms_mps2", "interval_method", "isolation_ok",
     "k1_kb_n_per_m", "k1_contact_n_per_m", "k1_contact_low_n_per_m", "k1_contact_high_n_per_m",
-    "k1_linear_n_per_m", "k1_rel_std", "k1_sdof_n_per_m", "k1_budget_top",
+    "k1_linear_n_per_m", "k1_rel_std", "k1_stiffer_than_n_per_m", "k1_sdof_n_per_m", "k1_budget_top",
     "lag_correction_s", "liftoff_fraction", "liftoff_fraction_sweep", "low_modes_in_band",
     "n_effective", "n_frames_used", "omega_max_rad_s", "omega_peak_rad_s", "operating_mode",
     "operating_ratio", "pickup_lag_s", "post_resonance_ok", "recommended_rpm", "rmv",

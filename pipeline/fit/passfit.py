@@ -63,6 +63,18 @@ def _sensors(quality) -> str:
     return "reduced" if getattr(quality, "reduced", False) else "full"
 
 
+def _sensors_warning(sensors: str, quality) -> str:
+    """One sentence (no ``;``: readers split on it) on the frame sensors a
+    reduced analysis goes without."""
+    gone = [n.split(":", 1)[0] for n in getattr(quality, "notes", ()) if "accel" in n]
+    names = " and ".join(dict.fromkeys(gone)) or "a frame accelerometer"
+    if sensors == "drum_only":
+        return (f"drum-only analysis: no usable frame accelerometer ({names}), so the "
+                "chassis motion and the isolation are not measured")
+    return (f"reduced analysis: {names} missing or unusable, so the chassis heave and "
+            "pitch are not told apart")
+
+
 def peak_omega_rad_s(curves) -> float:
     """Frequency of the measured drum-displacement resonance peak, averaged over
     run-up and run-down (their sweep lags shift it opposite ways): per curve the
@@ -142,8 +154,7 @@ def _prepare(r: _Row, recording, window, quality, excitation, chassis, indicator
     row["pickup_lag_s"] = float(excitation.pickup_lag_s) if excitation is not None else math.nan
     row["sensors"] = _sensors(quality)
     if quality is not None and getattr(quality, "reduced", False):
-        notes = [n for n in getattr(quality, "notes", ()) if "accel" in n]
-        r.warn(f"{row['sensors']} analysis" + (f" ({', '.join(notes)})" if notes else ""))
+        r.warn(_sensors_warning(row["sensors"], quality))
     op = operating_point(excitation, chassis, window.steady) if excitation is not None else None
     if op is not None:
         row.update(omega_op_rad_s=op.omega_op_rad_s, a1_op_mm=op.a1_op_m * 1e3,
@@ -281,7 +292,7 @@ def _fit_and_judge(r: _Row, recording, window, excitation, indicators, arrays, o
                                           "through the resonance is missing")
     if k1_init is not None and omega_max < MIN_CROSSING_RATIO * omega_n3(machine, k1_init):
         return r.done("loss_of_contact", lost_msg) if lost_msg else r.done(
-            "not_identifiable", _not_crossed(omega_max, omega_n3(machine, k1_init)))
+            "not_identifiable", _not_crossed(r, machine, omega_max, omega_n3(machine, k1_init)))
     lag_std = float(excitation.pickup_lag_std_s)
     if not np.isfinite(lag_std) and not drum_only:
         # the tracker could not measure the pickup lag (a single short sweep
@@ -320,7 +331,8 @@ def _status_after_fit(r: _Row, machine, fit, t, omega, segments, drum_only, op, 
     wn = natural_modes(machine, k1).omega_n_rad_s
     curve = fitted_curve(machine, k1, c1, fit.omega_max_rad_s)
     if float(r.row["omega_max_rad_s"]) < MIN_CROSSING_RATIO * wn[2]:
-        return r.done("not_identifiable", _not_crossed(float(r.row["omega_max_rad_s"]), wn[2]))
+        return r.done("not_identifiable",
+                      _not_crossed(r, machine, float(r.row["omega_max_rad_s"]), wn[2]))
     if drum_only and (not fit.converged or fit.budget.get("pass", 1.0)
                       > MAX_K1_REL_STD_DRUM_ONLY):
         return r.done("not_identifiable", (
@@ -370,6 +382,15 @@ def _contact_k1(r: _Row, machine, arrays, indicators, fit) -> None:
                                                       machine))
 
 
-def _not_crossed(omega_max: float, wn3: float) -> str:
+def _not_crossed(r: _Row, machine, omega_max: float, wn3: float) -> str:
+    """The message of a sweep that stayed below the resonance; the row gets the
+    lower bound it still gives (``k1_stiffer_than_n_per_m``): a resonance the
+    sweep would have crossed with margin lies below ``omega_max / 1.2``, so
+    the soil is at least as stiff as the ``k1`` that puts ``omega_n3`` there."""
+    try:
+        r.row["k1_stiffer_than_n_per_m"] = k1_for_omega_n3(machine,
+                                                           omega_max / MIN_CROSSING_RATIO)
+    except ValueError:  # below the drum's resonance on no soil at all: no bound
+        r.row["k1_stiffer_than_n_per_m"] = math.nan
     return (f"the sweep reached {omega_max:.1f} rad/s, below {MIN_CROSSING_RATIO} x omega_n3 "
             f"= {MIN_CROSSING_RATIO * wn3:.1f} rad/s: the resonance was not crossed with margin")

@@ -15,6 +15,7 @@ from pipeline.model.priors import widened_high
 from .columns import TRACK_COLUMNS
 from .track import TRACK_STEP_S, Z95, TrackBasis, stiffness_track
 from .track_ends import ends_disagreement, ends_warning, with_systematic
+from .track_zones import pass_level, soft_zones, track_disagreement, zone_warning
 from .types import PassResult, StiffnessTrack
 from .verdict import MAX_K1_REL_STD
 
@@ -100,10 +101,19 @@ def attach_track(result: PassResult, machine, pts, basis: TrackBasis,
     if no_sweep and status == "not_identifiable" and track.evidence == "pulse" \
             and basis.source in PULSE_BASES:
         status, message = _pulse_status(row, machine, track, head, warnings)
+    warnings += [head + w for w in _findings(row, track)]
     row["status"], row["message"] = status, message
     row["warnings"] = "; ".join(w.split(": ", 2)[-1] for w in warnings)
     return replace(result, status=status, message=message, row=row, warnings=tuple(warnings),
                    track=track, track_basis=basis, track_points=None)
+
+
+def _findings(row, track) -> list[str]:
+    """The track's located soft zones and its disagreement with the pass, in words."""
+    level, low = pass_level(row, track)
+    out = [zone_warning(z) for z in soft_zones(track, level, low)]
+    disagree = track_disagreement(row, track)
+    return out + ([disagree] if disagree else [])
 
 
 def _pulse_status(row, machine, track, head, warnings) -> tuple[str, str]:

@@ -67,6 +67,9 @@ COLUMNS: tuple[Column, ...] = (
            "the contact loss (loss_of_contact passes)"),
     Column("k1_contact_low_n_per_m", "N/m", "lower end of the 95 % interval of k1_contact"),
     Column("k1_contact_high_n_per_m", "N/m", "upper end of the 95 % interval of k1_contact"),
+    Column("k1_stiffer_than_n_per_m", "N/m", "lower bound of k1 for a pass whose sweep "
+           "stayed below the drum-soil resonance (not_identifiable): the k1 at which "
+           "omega_n3 = omega_max_rad_s / 1.2; empty otherwise"),
     Column("k1_linear_n_per_m", "N/m", "the linear fit's k1 where the pass lost contact "
            "(biased: the linear model does not hold there)"),
     Column("k1_rel_std", "", "1-sigma relative uncertainty of k1 behind the interval, all "

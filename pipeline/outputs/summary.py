@@ -17,6 +17,7 @@ import numpy as np
 from .. import __version__
 from .file_result import FileResult
 from .files import atomic_write_text
+from .warning_lines import warning_lines
 
 SUMMARY_VERSION = 1
 
@@ -47,7 +48,10 @@ def input_entry(fr: FileResult, rrd_name: str) -> dict[str, object]:
         "duration_s": fr.duration_s,
         "pass_count": len(fr.passes),
         "pass_status": dict(sorted(statuses.items())),
-        "warnings": list(fr.warnings),
+        # one line per cause (the count the terminal, report and recording show),
+        # then every warning as the analysis told it
+        "warnings": warning_lines(fr.warnings, fr.source),
+        "warnings_detail": list(fr.warnings),
         "pipeline_version": __version__,
         "parameters": {
             "machine": fr.machine,

@@ -24,8 +24,11 @@ from .report_units import STATUS_COLORS, STATUS_WORDS, plural, status_counts_tex
 tqdm = lazy.load("tqdm")
 
 #: Longest warning shown on an input's line (characters); the rest is in the report.
-MAX_WARNING_CHARS = 120
-_PASS = re.compile(r"pass (\d+): ")
+MAX_WARNING_CHARS = 160
+#: A warning line naming its passes (:mod:`.warning_lines`).
+_PASS = re.compile(r"(?:pass \d+|\d+ passes \([^)]*\)): ")
+#: Where a long warning may end: after a whole clause, never inside one.
+_CLAUSE_ENDS = (": ", "; ", ". ")
 
 
 def worst_warning(entry: Mapping[str, object]) -> str:
@@ -40,9 +43,18 @@ def worst_warning(entry: Mapping[str, object]) -> str:
     warnings = [without_source(str(w), source) for w in entry.get("warnings") or []]  # type: ignore[attr-defined]
     on_pass = [w for w in warnings if _PASS.match(w)]
     best = (on_pass or warnings or [""])[0]
-    if len(best) > MAX_WARNING_CHARS:
-        best = best[:MAX_WARNING_CHARS - 1] + "…"
-    return best
+    return shortened(best)
+
+
+def shortened(text: str, limit: int = MAX_WARNING_CHARS) -> str:
+    """``text``, or its first whole clauses within ``limit`` characters and a
+    pointer to the rest (a warning is never cut inside a clause)."""
+    if len(text) <= limit:
+        return text
+    cut = max(text.rfind(sep, 0, limit) for sep in _CLAUSE_ENDS)
+    if cut <= 0:  # one long clause: whole, rather than cut
+        return text
+    return text[:cut] + " (the rest in the report)"
 
 
 def input_line(i: int, n: int, entry: Mapping[str, object]) -> str:

@@ -30,8 +30,12 @@ def test_a_warning_on_a_pass_outranks_a_data_warning():
              "warnings": ["a.mcap: drum_accel: 2 NaN samples masked",
                           "a.mcap: pass 1: the drum would lift off"]}
     assert terminal.worst_warning(entry) == "pass 1: the drum would lift off"
-    long = {**entry, "warnings": ["a.mcap: pass 1: " + "x" * 500]}
-    assert len(terminal.worst_warning(long)) == terminal.MAX_WARNING_CHARS
+    long = {**entry, "warnings": ["a.mcap: pass 1: the model's force (62.2 kN) exceeds the "
+                                  "static load (45.8 kN): " + "the drum would lift off, " * 20]}
+    shown = terminal.worst_warning(long)
+    # cut after a whole clause, never inside a word or a sentence's middle clause
+    assert shown == ("pass 1: the model's force (62.2 kN) exceeds the static load (45.8 kN)"
+                     " (the rest in the report)")
 
 
 def test_run_lines_give_the_status_table_warnings_and_report_path(file_result, tmp_path):

@@ -147,7 +147,7 @@ def test_no_frame_channels_is_a_reduced_drum_only_analysis(bounded, tmp_path, si
     assert_k1_near_truth(pa)  # k1 comes from the drum alone
     # the table says so, and the run's warnings say why
     assert pa.result.row["sensors"] == "drum_only"
-    assert any(f"pass {pa.window.index}: drum_only analysis" in w and FRONT in w and REAR in w
+    assert any(f"pass {pa.window.index}: drum-only analysis" in w and FRONT in w and REAR in w
                for w in pa.result.warnings)
     for key in ("ax_op_mm", "aphi_op_rad", "isolation_pct"):
         assert math.isnan(pa.result.row[key])  # no chassis figure without a chassis sensor

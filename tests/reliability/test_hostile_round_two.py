@@ -236,7 +236,8 @@ def test_a_stage_warning_becomes_a_pipeline_warning(tmp_path, messages, monkeypa
     monkeypatch.setattr(spectral, "indicators", noisy)
     path = cp.write_raw(tmp_path / "sim.mcap", messages[0], metadata=messages[1])
     fr = analyze_file(str(path))
-    (w,) = [w for w in fr.warnings if "arithmetic" in w]
+    (w,) = [w for w in fr.warnings if "computation met" in w]
     assert w.startswith("sim.mcap: pass 1 (t=1.500..14.500 s, 2025-06-15T15:06:41.500000Z)")
-    assert "divide by zero encountered in log" in w and "tests/reliability" not in w
+    # the cause in words; no library message, no code path
+    assert "divisions by zero once" in w and "encountered" not in w and ".py" not in w
     assert fr.passes[0].result.status == "ok"
