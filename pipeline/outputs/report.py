@@ -19,7 +19,6 @@ import base64
 import html
 import io
 import json
-import math
 import os
 import re
 import shutil
@@ -31,15 +30,20 @@ from typing import TextIO
 from .. import __version__
 from .file_result import FileResult, PassAnalysis
 from .files import atomic_open
+from .lanes import distance_along, pass_lanes
 from .pass_view import file_sweeps
 from .report_compaction import MAX_PASS_TICKS, figure_src, pass_points
 from .report_compaction import compaction_plot as _points_plot
+from .report_glossary import glossary
 from .report_map import map_section
 from .report_response import ResponseCanvas, response_title
+from .report_story import advice_lines as _pass_advice
+from .report_story import story_lanes
 from .report_summary import run_summary
 from .report_tables import all_columns_table, pass_table, row_warnings
 from .report_track import TrackCanvas, has_track, track_title
 from .report_units import plural, status_counts_text, without_source
+from .warning_lines import first_pass, warning_lines
 
 __all__ = ["MAX_PASS_TICKS", "ResponseCanvas", "Section", "advice_lines", "compaction_figure",
            "compaction_plot", "file_section", "report_html", "response_figure", "write_report",
@@ -53,7 +57,11 @@ td.notes{max-width:26em;font-size:0.95em}.wide{overflow-x:auto}
 img{max-width:100%}h2{border-bottom:2px solid #ccc;margin-top:2em}.story{font-size:1.05em}
 .caption{font-size:0.85em;color:#444;max-width:60em}:target{background:#fff3c4}
 figure.pass{display:inline-block;vertical-align:top;margin:0.4em 1em 0.4em 0}
-figure.pass figcaption{font-size:0.85em;max-width:38em;margin-bottom:0.2em}"""
+figure.pass figcaption{font-size:0.85em;max-width:38em;margin-bottom:0.2em}
+div.pair{display:flex;flex-wrap:wrap;align-items:flex-start}
+p.notrack{font-size:0.85em;color:#555;max-width:30em;margin:2.5em 1em}
+dl.glossary dt{font-weight:bold;float:left;clear:left;width:9em}
+dl.glossary dd{margin-left:10em;margin-bottom:0.3em;font-size:0.9em}"""
 #: Marks a section's summary data (base64 JSON) inside an HTML comment.
 DATA_MARK = "report-data:"
 _DATA = re.compile(r"<!-- " + DATA_MARK + r"([A-Za-z0-9+/=]*) -->")
@@ -75,16 +83,20 @@ def anchor_of(fr: FileResult) -> str:
     return f"file-{slug}-{(fr.sha256 or 'nosha')[:8]}"
 
 
-def compaction_plot(fr: FileResult):
-    """The file's compaction curve (a matplotlib Figure, not yet drawn), or None
-    when no pass has a k1."""
-    return _points_plot(pass_points([_row(p) for p in fr.passes]),
-                        f"{fr.source}: compaction curve")
+def compaction_plot(fr: FileResult, lanes=None):
+    """The file's compaction curve (a matplotlib Figure, not yet drawn), lane by
+    lane where ``lanes`` (:func:`.lanes.pass_lanes`) are known; None when no
+    pass has a k1."""
+    rows = [_row(p) for p in fr.passes]
+    if lanes is not None:
+        rows = [{**r, "lane": lane} for r, lane in zip(rows, lanes, strict=True)]
+    title = f"{fr.source}: compaction curve" + (", lane by lane" if lanes else "")
+    return _points_plot(pass_points(rows), title)
 
 
-def compaction_figure(fr: FileResult) -> str | None:
+def compaction_figure(fr: FileResult, lanes=None) -> str | None:
     """:func:`compaction_plot` as a PNG data URL, or None."""
-    return figure_src(compaction_plot(fr))
+    return figure_src(compaction_plot(fr, lanes))
 
 
 def response_figure(p: PassAnalysis, canvas: ResponseCanvas | None = None) -> str | None:
@@ -99,19 +111,10 @@ def _row(p: PassAnalysis) -> dict[str, object]:
     return row
 
 
-def advice_lines(fr: FileResult) -> list[str]:
-    """The operating advice: from the compaction curve, then each pass's advice column."""
-    lines = []
-    adv = getattr(fr.compaction, "advice", None)
-    if isinstance(adv, str) and adv:
-        lines.append(adv)
-    elif isinstance(adv, list | tuple):
-        lines += [str(a) for a in adv]
-    for p in fr.passes:
-        a = p.result.row.get("advice")
-        if isinstance(a, str) and a:
-            lines.append(f"pass {p.result.pass_no}: {a}")
-    return lines
+def advice_lines(fr: FileResult, lanes=None) -> list[str]:
+    """The operating advice: one recommendation per pass, lane by lane
+    (:func:`.report_story.advice_lines`)."""
+    return _pass_advice(fr, lanes)
 
 
 def _when(t0_ns: int) -> str:
@@ -120,35 +123,31 @@ def _when(t0_ns: int) -> str:
     return datetime.fromtimestamp(t0_ns / 1e9, UTC).strftime("%Y-%m-%d %H:%M UTC")
 
 
-def _story(fr: FileResult, rows: Sequence[Mapping[str, object]]) -> str:
-    """The file in two sentences: when, how long, passes by status, k1 first to last."""
+def _story(fr: FileResult, rows: Sequence[Mapping[str, object]], lanes=None) -> str:
+    """The file in two sentences: when, how long, passes by status, k1 first to
+    last of each lane (in file order without position)."""
     counts = Counter(str(r.get("status", "")) for r in rows)
     when = _when(fr.t0_ns)
     text = (f"Recorded {when}, " if when else "") + (
         f"{fr.duration_s:.0f} s of log, {plural(len(rows), 'pass')}: {status_counts_text(counts)}.")
-    ok = [(r.get("pass"), float(r["k1_n_per_m"])) for r in rows  # type: ignore[arg-type]
-          if r.get("status") == "ok" and math.isfinite(float(r.get("k1_n_per_m", math.nan)))]  # type: ignore[arg-type]
-    if len(ok) >= 2:
-        text += (f" k1 went from {ok[0][1] / 1e6:.1f} MN/m (pass {ok[0][0]}) to "
-                 f"{ok[-1][1] / 1e6:.1f} MN/m (pass {ok[-1][0]}).")
-    elif ok:
-        text += f" k1 = {ok[0][1] / 1e6:.1f} MN/m (pass {ok[0][0]})."
-    msg = getattr(fr.compaction, "message", "")
-    if isinstance(msg, str) and msg:
-        text += f" {msg[0].upper()}{msg[1:]}."
+    text += story_lanes(fr, rows, lanes)
     return f'<p class="story">{html.escape(text)}</p>'
 
 
-def _file_data(fr: FileResult, rows, warnings, anchor: str) -> str:
-    """The section's summary data, as an HTML comment the run summary reads back."""
+def _file_data(fr: FileResult, rows, warnings, anchor: str, lanes=None) -> str:
+    """The section's summary data, as an HTML comment the run summary reads back:
+    the passes (with their lanes), and the file's warning lines (:mod:`.warning_lines`,
+    the count every output shows) with the first pass each covers."""
     keys = ("pass", "status", "k1_n_per_m", "k1_low_n_per_m", "k1_high_n_per_m", "message")
-    passes = [{**{k: r.get(k) for k in keys}, "warnings": list(w)}
-              for r, w in zip(rows, warnings, strict=True)]
-    pass_w = {w for p in fr.passes for w in p.result.warnings}
+    passes = [{**{k: r.get(k) for k in keys}, "warnings": list(w),
+               "lane": None if lanes is None else lanes[i]}
+              for i, (r, w) in enumerate(zip(rows, warnings, strict=True))]
+    lines = warning_lines(fr.warnings, fr.source)
     doc = {"source": fr.source, "anchor": anchor, "t0_ns": int(fr.t0_ns), "ok": fr.ok,
            "reason": fr.reason, "duration_s": fr.duration_s, "passes": passes,
-           "file_warnings": [without_source(w, fr.source) for w in fr.warnings if w not in pass_w],
-           "n_warnings": len(fr.warnings), "compaction": getattr(fr.compaction, "message", "")}
+           "warning_lines": [[without_source(w, fr.source), first_pass(w, fr.source)]
+                             for w in lines],
+           "n_warnings": len(lines), "compaction": getattr(fr.compaction, "message", "")}
     text = json.dumps(doc, allow_nan=True, default=str)
     return f"<!-- {DATA_MARK}{base64.b64encode(text.encode()).decode('ascii')} -->"
 
@@ -167,20 +166,38 @@ def _figure(src: str | None, alt: str, caption: str) -> list[str]:
             f'<img alt="{html.escape(alt)}" src="{src}"></figure>']
 
 
+def _distance(fr: FileResult):
+    """Metres along the lane at log times for a pass (None without position)."""
+    lot = fr.lot_map
+    if lot is None:
+        return None
+    return lambda p, t: distance_along(lot.track, t, p.window.t_start_s)
+
+
+def _no_track(p: PassAnalysis) -> str:
+    why = ("its stiffness track has no point with a value" if p.result.track is not None
+           else "no stiffness track: " + (p.result.message or p.result.status))
+    return f'<p class="notrack">pass {p.result.pass_no}: {html.escape(why)}</p>'
+
+
 def _responses(fr: FileResult, sweeps=None) -> Iterator[str]:
-    """The response-curve heading, caption and each pass's figures, drawn one
-    at a time (the caller writes each before the next is drawn)."""
+    """The response-curve heading, caption and each pass's pair of figures
+    (response, track) in a row of its own, drawn one at a time (the caller
+    writes each before the next is drawn)."""
     if sweeps is None:
         sweeps = file_sweeps(fr)
     canvas = ResponseCanvas(fr.passes, sweeps)
-    tracks = TrackCanvas(fr.passes)
+    distance = _distance(fr)
+    tracks = TrackCanvas(fr.passes, distance)
     yield "<h3>Response curves: what the fit compares, and k1 along each pass</h3>"
     yield f'<p class="caption">{html.escape(RESPONSE_CAPTION)} {html.escape(TRACK_CAPTION)}</p>'
     for p, s in zip(fr.passes, sweeps, strict=True):
         n = p.result.pass_no
-        yield from _figure(canvas.draw(p, s), f"pass {n} response", response_title(p))
-        if has_track(p):
-            yield from _figure(tracks.draw(p), f"pass {n} stiffness track", track_title(p))
+        pair = _figure(canvas.draw(p, s), f"pass {n} response", response_title(p))
+        # a pass without a track keeps its row: no later figure moves out of its pair
+        pair += (_figure(tracks.draw(p), f"pass {n} stiffness track", track_title(p, distance))
+                 if has_track(p) else [_no_track(p)])
+        yield '<div class="pair">' + "".join(pair) + "</div>"
 
 
 def write_section(fh: TextIO, fr: FileResult, rows: Sequence[Mapping[str, object]],
@@ -210,26 +227,29 @@ def _section_pieces(fr: FileResult, rows: Sequence[Mapping[str, object]],
                     sweeps=None) -> Iterator[str]:
     """The section's pieces in order, made one at a time (joined by newlines)."""
     anchor = anchor_of(fr)
+    lanes = pass_lanes(fr) if fr.ok else None
     warnings = row_warnings(rows, [p.result for p in fr.passes])
-    yield _file_data(fr, rows, warnings, anchor)
+    yield _file_data(fr, rows, warnings, anchor, lanes)
     yield f'<h2 id="{anchor}">{html.escape(fr.source)}</h2>'
     if not fr.ok:
         yield f'<p class="fail">Cannot be read: {html.escape(fr.reason)}</p>'
         return
-    yield _story(fr, rows)
+    yield _story(fr, rows, lanes)
     yield pass_table(rows, warnings, anchor)
-    src = compaction_figure(fr)
+    src = compaction_figure(fr, lanes)
     yield (f'<img alt="compaction curve" src="{src}">' if src else
            "<p>No compaction curve: no pass of this file has a k1.</p>")
     yield from map_section(fr)
-    advice = advice_lines(fr)
-    yield "<h3>Operating advice</h3>"
+    advice = advice_lines(fr, lanes)
+    yield "<h3>Operating advice: one recommendation per pass</h3>"
     yield ("<ul>" + "".join(f"<li>{html.escape(a)}</li>" for a in advice) + "</ul>"
            if advice else "<p>No advice: no pass was fitted.</p>")
     yield from _responses(fr, sweeps)
-    if fr.warnings:
-        yield "<h3>Warnings</h3><ul>" + "".join(
-            f'<li class="warn">{html.escape(w.splitlines()[0])}</li>' for w in fr.warnings) + "</ul>"
+    lines = warning_lines(fr.warnings, fr.source)
+    if lines:
+        yield f"<h3>Warnings ({len(lines)}, one per cause)</h3><ul>" + "".join(
+            f'<li class="warn">{html.escape(without_source(w, fr.source))}</li>'
+            for w in lines) + "</ul>"
     yield all_columns_table(rows)
     yield (f"<p class=\"caption\">sha256 <code>{html.escape(fr.sha256)}</code>; machine "
            f"from {html.escape(fr.machine_source or 'n/a')}</p>")
@@ -281,7 +301,7 @@ def _write_page(fh: TextIO, sections: Sequence[Section]) -> None:
              f'<p class="caption">pipeline {html.escape(__version__)}. Soil stiffness k1 in '
              "MN/m with its 95 % interval; vibrator frequency in Hz and vpm (vibrations per "
              "minute) beside rad/s. passes.csv holds every column in SI units.</p>",
-             run_summary([d for _, d in ordered if d is not None])]
+             run_summary([d for _, d in ordered if d is not None]), glossary()]
     fh.write("\n".join(parts))
     for section, _ in ordered:
         fh.write("\n")

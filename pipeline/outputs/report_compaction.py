@@ -4,6 +4,12 @@ k1 per pass with its 95 % interval. Intervals of a fraction of a percent are
 thinner than a marker, so each point also carries its interval in words
 (``±0.1 %``). A pass without k1 is a marked gap (a band in its status colour,
 named), never a point at zero; the line through the passes breaks there.
+
+Where the log has position, the passes carry their lane (:mod:`.lanes`): a
+line joins the passes of one lane only, in the lane's colour, so a lane
+change is never drawn as the soil softening; the lot's curve then counts
+passes over each lane (1st, 2nd, ...). Without lanes the passes stand in
+file order, and the axis says so.
 """
 
 from __future__ import annotations
@@ -25,14 +31,36 @@ HEADROOM = 0.18
 
 
 def pass_points(passes: Sequence[Mapping[str, object]]) -> list[dict[str, object]]:
-    """Per pass: number, status, k1 and its interval in MN/m (NaN when empty).
+    """Per pass: number, status, lane (None: unknown), k1 and its interval in
+    MN/m (NaN when empty).
 
     ``passes``: rows (or the report's per-pass data) with ``pass``, ``status``,
-    ``k1_n_per_m``, ``k1_low_n_per_m``, ``k1_high_n_per_m``.
+    ``k1_n_per_m``, ``k1_low_n_per_m``, ``k1_high_n_per_m`` and optionally ``lane``.
     """
     return [{"pass": int(number(r.get("pass"))), "status": str(r.get("status", "")),
+             "lane": r.get("lane"),
              **{k: mn_per_m(number(r.get(f"{k}_n_per_m")))
                 for k in ("k1", "k1_low", "k1_high")}} for r in passes]
+
+
+def by_lane(points: Sequence[Mapping[str, object]]) -> list[tuple[int, list[dict]]]:
+    """``(lane, points)`` in lane order, each point with ``x`` its pass over
+    the lane (1, 2, ...); empty when no point has a lane."""
+    lanes: dict[int, list[dict]] = {}
+    for p in points:
+        if p.get("lane") is not None:
+            pts = lanes.setdefault(int(p["lane"]), [])  # type: ignore[call-overload]
+            pts.append({**p, "x": len(pts) + 1})
+    return sorted(lanes.items())
+
+
+def _lane_label(lane: int, pts: Sequence[Mapping[str, object]]) -> str:
+    nos = [int(p["pass"]) for p in pts]  # type: ignore[call-overload]
+    return f"lane {lane}: passes {', '.join(map(str, nos))}"
+
+
+def _x(p: Mapping[str, object]) -> float:
+    return float(p.get("x", p["pass"]))  # type: ignore[arg-type]
 
 
 def _has_k1(p: Mapping[str, object]) -> bool:
@@ -53,7 +81,7 @@ def _runs(points: Sequence[Mapping[str, object]]) -> list[list[Mapping[str, obje
 def _draw_series(ax, points, color: str | None, label: str | None, labels: bool) -> None:
     """Line pieces, interval bars and markers of one file's passes with k1."""
     for run in _runs(points):
-        ax.plot([p["pass"] for p in run], [p["k1"] for p in run], "-", lw=1, alpha=0.5,
+        ax.plot([_x(p) for p in run], [p["k1"] for p in run], "-", lw=1, alpha=0.5,
                 color=color or "#555555")
     if color and label:  # the legend's entry: the file's marker and line
         ax.plot([], [], "o-", color=color, label=label)
@@ -68,9 +96,9 @@ def _draw_series(ax, points, color: str | None, label: str | None, labels: bool)
         down, up = (k1 - lo if math.isfinite(lo) else 0.0), (hi - k1 if math.isfinite(hi) else 0.0)
         # a k1 outside ok (a wide, honest interval) is drawn hollow
         face = c if p["status"] == "ok" else "white"
-        groups.setdefault((c, face), []).append((float(p["pass"]), k1, down, up))  # type: ignore[arg-type]
+        groups.setdefault((c, face), []).append((_x(p), k1, down, up))
         if labels:
-            ax.annotate(f"{k1:.1f} {interval_pct(k1, lo, hi)}", (p["pass"], k1),
+            ax.annotate(f"{k1:.1f} {interval_pct(k1, lo, hi)}", (_x(p), k1),
                         textcoords="offset points", xytext=(8, 4), fontsize=7, color=c)
     for (c, face), pts in groups.items():
         x, k1s, down, up = zip(*pts, strict=True)
@@ -116,14 +144,24 @@ def compaction_plot(points: Sequence[Mapping[str, object]], title: str) -> Figur
     fig.subplots_adjust(left=0.09, right=0.98, bottom=0.15, top=0.9)
     ax = fig.add_subplot()
     _draw_gaps(ax, points)
-    _draw_series(ax, points, None, None, labels=len(points) <= MAX_PASS_TICKS)
+    labels = len(points) <= MAX_PASS_TICKS
+    lanes = by_lane(points)
+    for lane, pts in lanes:
+        # x stays the pass number here: each lane's own line, in its colour
+        _draw_series(ax, [{k: v for k, v in p.items() if k != "x"} for p in pts],
+                     f"C{(lane - 1) % 10}", _lane_label(lane, pts), labels)
+    if not lanes:
+        _draw_series(ax, points, None, None, labels=labels)
     _pass_axis(ax, [int(p["pass"]) for p in points])  # type: ignore[call-overload]
+    if not lanes:
+        ax.set_xlabel("pass, in file order (no position in the log: lanes unknown)")
     _k1_axis(ax, [points])
     ax.set_title(title, fontsize=10)
-    statuses = sorted({str(p["status"]) for p in points if _has_k1(p)})
-    for s in statuses:
-        ax.plot([], [], "o", color=status_color(s), mfc=status_color(s) if s == "ok" else "white",
-                label=s)
+    if not lanes:
+        statuses = sorted({str(p["status"]) for p in points if _has_k1(p)})
+        for s in statuses:
+            ax.plot([], [], "o", color=status_color(s),
+                    mfc=status_color(s) if s == "ok" else "white", label=s)
     ax.legend(fontsize=7, loc="upper left")
     return fig
 
@@ -134,13 +172,23 @@ def lot_plot(files: Sequence[tuple[str, Sequence[Mapping[str, object]]]]) -> Fig
     if not series:
         return None
     fig = new_figure((7, 3.4))
-    fig.subplots_adjust(left=0.09, right=0.7, bottom=0.15, top=0.9)
+    fig.subplots_adjust(left=0.09, right=0.66, bottom=0.15, top=0.9)
     ax = fig.add_subplot()
-    for i, (name, pts) in enumerate(series):
-        _draw_series(ax, pts, f"C{i % 10}", name, labels=False)
-    _pass_axis(ax, [int(p["pass"]) for _, pts in series for p in pts])  # type: ignore[call-overload]
+    drawn = []
+    for name, pts in series:
+        lanes = by_lane(pts)
+        # a file with lanes: one curve per lane over its passes; else file order
+        for lane, lp in lanes or [(None, pts)]:
+            label = name if lane is None else f"{name} {_lane_label(lane, lp)}"
+            _draw_series(ax, lp, f"C{len(drawn) % 10}", label, labels=False)
+            drawn.append(lp)
+    any_lanes = any(by_lane(pts) for _, pts in series)
+    _pass_axis(ax, [int(_x(p)) for lp in drawn for p in lp])
+    ax.set_xlabel("pass over the lane (files without position: pass in file order)"
+                  if any_lanes else "pass, in file order (no position: lanes unknown)")
     _k1_axis(ax, [pts for _, pts in series])
-    ax.set_title("The lot: k1 per pass, every file", fontsize=10)
+    ax.set_title("The lot: k1 per pass, lane by lane" if any_lanes else
+                 "The lot: k1 per pass, every file", fontsize=10)
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
     return fig
 

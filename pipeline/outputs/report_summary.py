@@ -29,11 +29,18 @@ def _passes(d: Data) -> list[Mapping[str, object]]:
 
 
 def _k1_span(d: Data) -> str:
-    ok = [mn_per_m for p in _passes(d) if p.get("status") == "ok"
-          and math.isfinite(mn_per_m := number(p.get("k1_n_per_m")) / 1e6)]
-    if not ok:
-        return ""
-    return f"{ok[0]:.1f}" if len(ok) == 1 else f"{ok[0]:.1f} → {ok[-1]:.1f}"
+    """k1 of the ok passes first to last, per lane where the passes have lanes."""
+    groups: dict[object, list[float]] = {}
+    for p in _passes(d):
+        k = number(p.get("k1_n_per_m")) / 1e6
+        if p.get("status") == "ok" and math.isfinite(k):
+            groups.setdefault(p.get("lane"), []).append(k)
+    spans = [(lane, f"{ks[0]:.1f}" if len(ks) == 1 else f"{ks[0]:.1f} → {ks[-1]:.1f}")
+             for lane, ks in groups.items()]
+    if len(spans) == 1 and spans[0][0] is None:
+        return spans[0][1]
+    return "; ".join(f"lane {lane}: {text}" if lane is not None else text
+                     for lane, text in spans)
 
 
 def _status_cell(counts: Mapping[str, int]) -> str:
@@ -43,7 +50,7 @@ def _status_cell(counts: Mapping[str, int]) -> str:
 
 def _files_table(datas: Sequence[Data]) -> str:
     head = ("<tr><th>file</th><th>recorded (UTC)</th><th>log (s)</th><th>passes</th>"
-            "<th>statuses</th><th>k1 of ok passes, first → last (MN/m)</th>"
+            "<th>statuses</th><th>k1 of ok passes, first → last, per lane (MN/m)</th>"
             "<th>warnings</th></tr>")
     body = []
     for d in datas:
@@ -61,27 +68,33 @@ def _files_table(datas: Sequence[Data]) -> str:
     return f"<table>{head}{''.join(body)}</table>"
 
 
-def attention_items(datas: Sequence[Data]) -> list[tuple[str, str, str]]:
-    """(link target, file, text) of everything that needs a reader's attention:
-    unreadable files, passes that are not ok, warnings on passes, file warnings."""
-    items = []
+def attention_items(datas: Sequence[Data]) -> tuple[list[tuple[str, str, str]],
+                                                   list[tuple[str, str, str]]]:
+    """``(passes, warnings)``, each a list of (link target, file, text): the
+    passes that are not ok, then the unreadable files and the files' warning
+    lines (one per cause, :mod:`.warning_lines`: the count the terminal,
+    ``summary.json`` and the recording give)."""
+    passes, warnings = [], []
     for d in datas:
         src, anchor = str(d["source"]), str(d["anchor"])
         if not d.get("ok"):
-            items.append((anchor, src, f"cannot be read: {d.get('reason', '')}"))
-            continue
+            warnings.append((anchor, src, f"cannot be read: {d.get('reason', '')}"))
         for p in _passes(d):
-            target = row_id(anchor, p.get("pass"))
-            n = int(number(p.get("pass")))
             status = str(p.get("status"))
             if status != "ok":
                 why = str(p.get("message") or STATUS_WORDS.get(status, ""))
-                items.append((target, src, f"pass {n}: {status}: {why}"))
-            for w in p.get("warnings") or []:  # type: ignore[attr-defined]
-                items.append((target, src, f"pass {n} ({status}): {w}"))
-        for w in d.get("file_warnings") or []:  # type: ignore[attr-defined]
-            items.append((anchor, src, str(w)))
-    return items
+                passes.append((row_id(anchor, p.get("pass")), src,
+                               f"pass {int(number(p.get('pass')))}: {status}: {why}"))
+        for text, first in d.get("warning_lines") or []:  # type: ignore[attr-defined]
+            target = row_id(anchor, first) if first is not None else anchor
+            warnings.append((target, src, str(text)))
+    return passes, warnings
+
+
+def _items(items: Sequence[tuple[str, str, str]]) -> str:
+    return "<ul>" + "".join(
+        f'<li><a href="#{html.escape(t)}">{html.escape(src)}</a>: {html.escape(text)}</li>'
+        for t, src, text in items) + "</ul>"
 
 
 def run_summary(datas: Sequence[Data]) -> str:
@@ -101,13 +114,15 @@ def run_summary(datas: Sequence[Data]) -> str:
     src = figure_src(lot_plot([(str(d["source"]), pass_points(_passes(d))) for d in datas]))
     if src:
         out.append(f'<img alt="the lot\'s compaction curve" src="{src}">')
-    items = attention_items(datas)
-    out.append(f"<h3>What needs attention ({len(items)})</h3>")
-    if items:
-        out.append("<ul>" + "".join(
-            f'<li><a href="#{html.escape(t)}">{html.escape(src)}</a>: {html.escape(text)}</li>'
-            for t, src, text in items) + "</ul>")
-    else:
+    passes, warnings = attention_items(datas)
+    out.append(f"<h3>What needs attention: {plural(len(passes), 'pass')} not ok, "
+               f"{plural(len(warnings), 'warning')}</h3>")
+    if passes:
+        out.append(_items(passes))
+    if warnings:
+        out.append(f"<p>Warnings, one line per cause and file ({len(warnings)}):</p>")
+        out.append(_items(warnings))
+    if not passes and not warnings:
         out.append("<p>Nothing: every pass is ok and no warning was raised.</p>")
     out.append("</section>")
     return "\n".join(out)

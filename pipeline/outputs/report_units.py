@@ -78,8 +78,8 @@ def interval_pct(k1: float, low: float, high: float) -> str:
 
 
 def pass_warnings(row: Mapping[str, object], result_warnings: Sequence[str] = ()) -> list[str]:
-    """The warnings bearing on one pass: its row's ``warnings`` column (contract v2:
-    a list, or one string of ``; ``-joined warnings), else the pass result's list;
+    """The warnings bearing on one pass: the pass result's list, else its row's
+    ``warnings`` column (contract v2: a list, or one string of ``; ``-joined warnings);
     each without the ``SOURCE: pass N:`` prefix, first line only (no tracebacks)."""
     raw = row.get("warnings")
     if isinstance(raw, str):
@@ -87,7 +87,11 @@ def pass_warnings(row: Mapping[str, object], result_warnings: Sequence[str] = ()
     elif isinstance(raw, list | tuple):
         items = [str(w) for w in raw if str(w).strip()]
     else:
-        items = list(result_warnings)
+        items = []
+    # the results' whole texts first (a warning may itself hold "; "), then
+    # what the row adds beyond them
+    whole = [str(w) for w in result_warnings]
+    items = whole + [w for w in items if not any(w in x for x in whole)]
     out = []
     for w in items:
         line = _PASS_PREFIX.sub("", str(w).splitlines()[0] if str(w) else "", count=1)

@@ -14,6 +14,7 @@ import rerun.encodings as rre
 from .file_result import FileResult, PassAnalysis
 from .report_units import interval_pct
 from .viewer_data import CHASSIS_HEIGHT_M
+from .warning_lines import warning_lines
 
 ACCEL_ENTITIES = {
     "drum_accel": "/accel/drum",
@@ -26,7 +27,7 @@ TIMELINE = "time_since_first_sample"
 PLOT_ASPECT = 0.6
 
 
-def _ticks(lo: float, hi: float, n: int = 5) -> np.ndarray:
+def ticks(lo: float, hi: float, n: int = 5) -> np.ndarray:
     """Round tick values between ``lo`` and ``hi``."""
     span = max(hi - lo, 1e-12)
     raw = span / n
@@ -39,9 +40,9 @@ def plot_axes(x_lo: float, x_hi: float, y_hi: float, s: float, x_unit: str, y_un
           x_ticks: np.ndarray | None = None, x_labels: list[str] | None = None
           ) -> list[tuple[str, object]]:
     """Axis lines and labelled ticks of a static plot (y scaled by ``s`` and flipped)."""
-    xt = _ticks(x_lo, x_hi) if x_ticks is None else x_ticks
+    xt = ticks(x_lo, x_hi) if x_ticks is None else x_ticks
     xl = [f"{v:g} {x_unit}" for v in xt] if x_labels is None else x_labels
-    yt = _ticks(0.0, y_hi)
+    yt = ticks(0.0, y_hi)
     yt = yt[yt > 0]  # the origin carries the x label
     return [
         ("axes", rr.LineStrips2D([[(x_lo, 0.0), (x_hi, 0.0)], [(x_lo, 0.0), (x_lo, -y_hi * s * 1.1)]],
@@ -82,8 +83,9 @@ def compaction_plot(fr: FileResult) -> list[tuple[str, object]]:
     s = PLOT_ASPECT * (x_hi - x_lo) / top
     has = np.isfinite(k1)
     # the interval in words too: a fraction of a percent is thinner than the marker
-    labels = [f"pass {int(i)}: {k:.1f} MN/m {interval_pct(k, a, b)}"
-              for i, k, a, b in zip(n[has], k1[has], lo[has], hi[has], strict=True)]
+    # short: the pass is named on the axis, and a long label runs into its neighbours'
+    labels = [f"{k:.1f} {interval_pct(k, a, b)}"
+              for k, a, b in zip(k1[has], lo[has], hi[has], strict=True)]
     colors = [STATUS_RGB.get(p.result.status, (0, 0, 0)) for p, h in zip(fr.passes, has,
                                                                       strict=True) if h]
     out: list[tuple[str, object]] = []
@@ -109,7 +111,32 @@ def compaction_plot(fr: FileResult) -> list[tuple[str, object]]:
     return out
 
 
-def _series(origin: str, name: str) -> rrb.TimeSeriesView:
+def track_range_mn_per_m(fr: FileResult) -> tuple[float, float] | None:
+    """The k1 axis of the track view (MN/m): the tracks' bands with a margin,
+    or None without a track (the viewer's default then)."""
+    lo, hi = np.inf, 0.0
+    for p in fr.passes:
+        tr = p.result.track
+        if tr is None or not np.isfinite(tr.k1_n_per_m).any():
+            continue
+        lo = min(lo, float(np.nanmin(tr.k1_low_n_per_m)) / 1e6)
+        hi = max(hi, float(np.nanmax(tr.k1_high_n_per_m)) / 1e6)
+    if not (np.isfinite(lo) and hi > lo):
+        return None
+    pad = 0.08 * (hi - lo)
+    return max(0.0, lo - pad), hi + pad
+
+
+def amplitude_top_mm(fr: FileResult) -> float | None:
+    """Top of the order-1 amplitude view (mm): the largest drawn amplitude with
+    headroom, so the drum's resonance peaks are not clipped; None unknown."""
+    tops = [float(np.nanmax(v[1])) for w in fr.views for v in w.amplitudes.values()
+            if np.size(v[1]) and np.isfinite(v[1]).any()]
+    return 1.1 * max(tops) if tops and max(tops) > 0 else None
+
+
+def _series(origin: str, name: str, y_range: tuple[float, float] | None = None
+            ) -> rrb.TimeSeriesView:
     """A time-series view that opens on its own recording's whole time range.
 
     Every recording of the pipeline shares one application id, so a viewer
@@ -118,11 +145,13 @@ def _series(origin: str, name: str) -> rrb.TimeSeriesView:
     independent axis with infinite bounds opens on the data of the recording
     shown (an axis linked to the global one ignores its own ``view_range``, and
     the web viewer then opens on the minute around the time cursor). The time
-    cursor is still shared by every view.
+    cursor is still shared by every view. ``y_range``: the value axis it opens
+    on (the viewer's own fit otherwise).
     """
     whole = rre.TimeRange(start=rrb.TimeRangeBoundary.infinite(),
                           end=rrb.TimeRangeBoundary.infinite())
-    return rrb.TimeSeriesView(origin=origin, name=name,
+    axis_y = rrb.ScalarAxis(range=y_range, zoom_lock=False) if y_range else None
+    return rrb.TimeSeriesView(origin=origin, name=name, axis_y=axis_y,
                               axis_x=rrb.TimeAxis(link="Independent", view_range=whole))
 
 
@@ -150,6 +179,16 @@ def map_tab() -> rrb.Horizontal:
     )
 
 
+def _warnings_row(fr: FileResult) -> rrb.Horizontal:
+    """The file's warnings, all of them at once (a document: the text log shows
+    only what came before the time cursor), beside the time-stamped log."""
+    n = len(warning_lines(fr.warnings, fr.source)) + (0 if fr.ok else 1)
+    return rrb.Horizontal(
+        rrb.TextDocumentView(origin="/warnings", name=f"Warnings of this file ({n})"),
+        rrb.TextLogView(origin="/log", name="Pass statuses and warnings, at their times"),
+        column_shares=[1, 1])
+
+
 def blueprint(fr: FileResult, active_tab: int = 0) -> rrb.Blueprint:
     """The layout the recording opens with: overview, spectrograms, response, compaction."""
     overview = rrb.Vertical(
@@ -162,19 +201,23 @@ def blueprint(fr: FileResult, active_tab: int = 0) -> rrb.Blueprint:
                 row_shares=[4, 1]),
             column_shares=[3, 2]),
         _series(origin="/speed", name="Vibrator speed: pickup and tracked ω ± 2σ (rad/s)"),
-        _series(origin="/amplitude", name="Order-1 displacement amplitudes"),
+        _series(origin="/amplitude", name="Order-1 displacement amplitudes (mm, mrad)",
+                y_range=(0.0, amp) if (amp := amplitude_top_mm(fr)) else None),
         _series(origin="/indicators", name="CMV / RMV / CCV and lift-off"),
-        _series(origin="/k1_track", name="Stiffness along the lane: k1 and its 95 % band (N/m)"),
-        rrb.TextLogView(origin="/log", name="Warnings and pass statuses"),
-        row_shares=[3, 2, 2, 2, 2, 1.5],
+        _series(origin="/k1_track", name="Stiffness along the lane: k1 and its 95 % band (MN/m)",
+                y_range=track_range_mn_per_m(fr)),
+        _warnings_row(fr),
+        row_shares=[3, 2, 2, 2, 2.5, 2],
         name="Overview",
     )
+    views = [rrb.Spatial2DView(origin=f"/spectrogram/{s.channel}",
+                               name=f"Spectrogram {s.channel} (time →, frequency ↑, dB colour)")
+             for s in fr.spectrograms]
     spectro = rrb.Vertical(
-        *[rrb.Spatial2DView(origin=f"/spectrogram/{s.channel}",
-                            name=f"Spectrogram {s.channel} (time →, frequency ↑, tracked orders)")
-          for s in fr.spectrograms] or [rrb.TextLogView(origin="/log", name="No spectrogram")],
-        name="Spectrograms",
-    )
+        *views, rrb.TextDocumentView(origin="/spectrogram_caption", name="How to read them"),
+        row_shares=[3] * len(views) + [1], name="Spectrograms",
+    ) if views else rrb.Vertical(rrb.TextLogView(origin="/log", name="No spectrogram"),
+                                 name="Spectrograms")
     plots = [rrb.Spatial2DView(origin=f"/response_plot/pass_{p.window.index}",
                                name=f"Pass {p.window.index}: a1 vs ω, envelopes")
              for p in fr.passes if p.curves]
@@ -191,9 +234,9 @@ def blueprint(fr: FileResult, active_tab: int = 0) -> rrb.Blueprint:
         rrb.Spatial2DView(origin="/compaction_plot",
                           name="Compaction curve: k1 per pass, 95 % interval, status"),
         rrb.DataframeView(origin="/passes", contents="/passes",
-                          name="Passes: status, k1 and interval (N/m)"),
-        rrb.TextLogView(origin="/log", name="Pass statuses and warnings"),
-        row_shares=[3, 2, 1.5],
+                          name="Passes: status, k1 and interval (N/m, as in passes.csv)"),
+        _warnings_row(fr),
+        row_shares=[3, 2, 2],
         name="Compaction",
     )
     tabs = [overview, spectro, response, compaction]

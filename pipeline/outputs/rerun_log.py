@@ -36,30 +36,27 @@ from .pass_view import (
     SPEED_SERIES,
     file_views,
 )
+from .report_units import without_source
 from .rerun_layout import ACCEL_ENTITIES, TIMELINE, blueprint, compaction_plot
 from .rerun_map import log_map
 from .rerun_response import pass_columns, response_plot_strips, response_series
 from .rerun_sink import _fd_dir, _PipeCopy
+from .rerun_spectrogram import log_spectrograms
 from .rerun_track import log_track
 from .viewer_data import (
     CHASSIS_HEIGHT_M,
     DRUM_RADIUS_M,
     SERIES_BUCKETS_HZ,  # noqa: F401
-    column_s,
     nice_factor,
-    overlay_step,
     roller_drawing,
-    spectrogram_image,
     thin_minmax,
-    to_pixels,
 )
+from .warning_lines import warning_lines
 
 #: Rows per ``send_columns`` call of a scalar series.
 SEND_ROWS = 1 << 16
 #: Frames per ``send_columns`` call of a roller shape.
 ANIMATION_ROWS = 1 << 12
-#: Orders drawn over the spectrograms.
-OVERLAY_ORDERS = (0.5, 1.0, 2.0, 3.0)
 #: Rerun's 2D views draw y downwards; the roller sketch is drawn y up.
 FLIP_Y = np.array([1.0, -1.0])
 
@@ -189,41 +186,6 @@ def _log_compaction(rec: rr.RecordingStream, fr: FileResult) -> None:
         rec.send_columns(path, indexes=_times(t), columns=rr.Scalars.columns(scalars=col(key)))
 
 
-def _log_spectrograms(rec: rr.RecordingStream, fr: FileResult, views: list) -> None:
-    ex = [(p.window, w) for p, w in zip(fr.passes, views, strict=True) if w.excited]
-    w_max = max((w.omega_max_rad_s for _, w in ex), default=0.0)
-    f_max = max(1.1 * max(OVERLAY_ORDERS) * w_max / (2 * np.pi), 10.0) if w_max > 0 else None
-    for sp in fr.spectrograms:
-        if sp.t_s.size < 2 or sp.f_hz.size < 2:
-            continue
-        img, f_rows = spectrogram_image(sp.psd_db, sp.f_hz, f_max)
-        base = f"/spectrogram/{sp.channel}"
-        rec.log(f"{base}/image", rr.Image(img), static=True)
-        n_cols, radius = img.shape[1], max(0.5, img.shape[0] / 250)
-        col_s = column_s(sp.t_s, n_cols)
-        strips, labels = [], []
-        for _, w in ex:
-            # the pass's excitation frames made for this image's columns (pass_view)
-            t_e, w_e, on_e = w.overlay[overlay_step(col_s, w.frame_s)]
-            for k in OVERLAY_ORDERS:
-                f = np.where(on_e, k * w_e / (2 * np.pi), np.nan)
-                keep = np.isfinite(f) & (f <= f_rows[-1])
-                if np.count_nonzero(keep) > 1:
-                    strips.append(to_pixels(t_e[keep], f[keep], sp.t_s, f_rows, n_cols))
-                    labels.append(f"order {k:g}")
-        if strips:
-            rec.log(f"{base}/orders", rr.LineStrips2D(strips, labels=labels,
-                                                       colors=[(255, 255, 255, 150)],
-                                                       radii=radius), static=True)
-            rec.flush()
-        marks = [to_pixels([w.t_start_s] * 2, [f_rows[0], f_rows[-1]], sp.t_s, f_rows, n_cols)
-                 for w, _ in ex]
-        if marks:
-            rec.log(f"{base}/passes", rr.LineStrips2D(
-                marks, labels=[f"pass {w.index}" for w, _ in ex], colors=[(255, 80, 80)],
-                radii=radius), static=True)
-
-
 def _log_animation(rec: rr.RecordingStream, fr: FileResult, views: list) -> None:
     parts = [w for w in views if w.animated]
     total_s = sum(p.window.duration_s for p, w in zip(fr.passes, views, strict=True)
@@ -301,12 +263,27 @@ def _log_text(rec: rr.RecordingStream, fr: FileResult) -> None:
                                                 level=[LEVEL.get(x[1], "INFO") for x in items]))
 
 
+def _log_warnings(rec: rr.RecordingStream, fr: FileResult) -> None:
+    """The file's warnings, one line per cause (:mod:`.warning_lines`, the count
+    the terminal, the report and ``summary.json`` give), as a static document:
+    the viewer shows all of them as it opens."""
+    lines = [without_source(w, fr.source) for w in warning_lines(fr.warnings, fr.source)]
+    if not fr.ok:
+        lines.insert(0, f"cannot be read: {fr.reason}")
+    text = (f"**{len(lines)} warning{'s' if len(lines) != 1 else ''}** of {fr.source}, one "
+            "line per cause:\n\n" + "\n".join(f"- {w}" for w in lines)) if lines else \
+        f"No warning for {fr.source}."
+    rec.log("/warnings", rr.TextDocument(text, media_type=rr.MediaType.MARKDOWN), static=True)
+
+
 def _log_all(rec: rr.RecordingStream, fr: FileResult, sweeps=None) -> None:
     # the viewer lists recordings by name: the input's file name
     rec.send_recording_name(fr.source)
     if fr.t0_ns:
         rec.send_recording_start_time_nanos(int(fr.t0_ns))
-    rec.log("/", rr.TextDocument(f"{fr.source} (sha256 {fr.sha256})"), static=True)
+    # not at the root: every view's table would repeat it on each row
+    rec.log("/about", rr.TextDocument(f"{fr.source} (sha256 {fr.sha256})"), static=True)
+    _log_warnings(rec, fr)
     views = file_views(fr)
     _log_signals(rec, fr, views)
     _log_orders(rec, views)
@@ -314,7 +291,7 @@ def _log_all(rec: rr.RecordingStream, fr: FileResult, sweeps=None) -> None:
     _log_compaction(rec, fr)
     _log_passes(rec, fr)
     log_track(rec, fr)
-    _log_spectrograms(rec, fr, views)
+    log_spectrograms(rec, fr, views)
     _log_animation(rec, fr, views)
     if fr.lot_map is not None:
         log_map(rec, fr.lot_map, TIMELINE)

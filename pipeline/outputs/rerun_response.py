@@ -106,7 +106,7 @@ def _natural(p: PassAnalysis, w_lo, w_hi, a_hi, s, r) -> list[tuple[str, object]
     for j in (1, 2, 3):
         wn = number(p.result.row.get(f"omega_n{j}_rad_s"))
         if math.isfinite(wn) and w_lo <= wn <= w_hi:
-            top = -a_hi * s * (1.12 + 0.09 * j)
+            top = -a_hi * s * (1.1 + 0.16 * j)
             marks.append([(wn, 0.0), (wn, top)])
             points.append((wn, top))
             labels.append(f"ω_n{j} = {wn:.1f} rad/s = {wn / TWO_PI:.1f} Hz")
@@ -131,7 +131,7 @@ def _legend(p: PassAnalysis, model: bool, steady: bool, w_lo, w_hi, a_hi, s):
     if steady:
         entries.append((STEADY_RGB, "grey: steady state at k1 (not fitted)"))
     x = w_lo + 0.5 * (w_hi - w_lo)
-    pts = [(x, a_hi * s * (0.2 + 0.085 * i)) for i in range(len(entries) + 1)]
+    pts = [(x, a_hi * s * (0.22 + 0.15 * i)) for i in range(len(entries) + 1)]
     # one transparent point past the last row: the view's bounds fit points, not text
     return ("legend", rr.Points2D(pts, labels=[t for _, t in entries] + [""],
                                   colors=[(*c, 255) for c, _ in entries] + [(0, 0, 0, 0)],

@@ -1,5 +1,6 @@
 """The stiffness track in the Rerun recording: per pass, ``k1`` and its 95 %
-band as series on the signals' time axis (``/k1_track``)."""
+band in MN/m (as the report reads it) as series on the signals' time axis
+(``/k1_track``)."""
 
 from __future__ import annotations
 
@@ -21,7 +22,7 @@ def _line(rec: rr.RecordingStream, path: str, t_s: np.ndarray, values: np.ndarra
 
 
 def log_track(rec: rr.RecordingStream, fr: FileResult) -> None:
-    """Each pass's track points with a value: ``k1``, low and high (N/m)."""
+    """Each pass's track points with a value: ``k1``, low and high (MN/m)."""
     for p in fr.passes:
         tr = p.result.track
         if tr is None:
@@ -31,7 +32,8 @@ def log_track(rec: rr.RecordingStream, fr: FileResult) -> None:
             continue
         t = np.asarray(tr.t_s, np.float64)[have]
         base = f"/k1_track/pass_{p.result.pass_no}"
-        _line(rec, f"{base}/k1", t, tr.k1_n_per_m[have], f"k1 pass {p.result.pass_no} "
-              f"({tr.evidence})", K1_COLOR, 2.0)
-        _line(rec, f"{base}/low", t, tr.k1_low_n_per_m[have], "95 % low", BAND_COLOR, 1.0)
-        _line(rec, f"{base}/high", t, tr.k1_high_n_per_m[have], "95 % high", BAND_COLOR, 1.0)
+        _line(rec, f"{base}/k1", t, tr.k1_n_per_m[have] / 1e6, f"k1 pass {p.result.pass_no} "
+              f"({tr.evidence}, MN/m)", K1_COLOR, 2.0)
+        _line(rec, f"{base}/low", t, tr.k1_low_n_per_m[have] / 1e6, "95 % low", BAND_COLOR, 1.0)
+        _line(rec, f"{base}/high", t, tr.k1_high_n_per_m[have] / 1e6, "95 % high", BAND_COLOR,
+              1.0)

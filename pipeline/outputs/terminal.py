@@ -27,6 +27,8 @@ tqdm = lazy.load("tqdm")
 MAX_WARNING_CHARS = 160
 #: A warning line naming its passes (:mod:`.warning_lines`).
 _PASS = re.compile(r"(?:pass \d+|\d+ passes \([^)]*\)): ")
+#: Words of the warnings a reader should see first among a pass's.
+_FINDINGS = ("soft zone", "disagree beyond")
 #: Where a long warning may end: after a whole clause, never inside one.
 _CLAUSE_ENDS = (": ", "; ", ". ")
 
@@ -42,6 +44,8 @@ def worst_warning(entry: Mapping[str, object]) -> str:
         return f"cannot be read: {entry.get('reason', '')}"
     warnings = [without_source(str(w), source) for w in entry.get("warnings") or []]  # type: ignore[attr-defined]
     on_pass = [w for w in warnings if _PASS.match(w)]
+    # a located finding or a disagreement before a pass's other warnings
+    on_pass.sort(key=lambda w: not any(f in w for f in _FINDINGS))
     best = (on_pass or warnings or [""])[0]
     return shortened(best)
 
@@ -51,7 +55,12 @@ def shortened(text: str, limit: int = MAX_WARNING_CHARS) -> str:
     pointer to the rest (a warning is never cut inside a clause)."""
     if len(text) <= limit:
         return text
-    cut = max(text.rfind(sep, 0, limit) for sep in _CLAUSE_ENDS)
+    depth, cut = 0, 0
+    for i, ch in enumerate(text[:limit]):
+        depth += (ch == "(") - (ch == ")")
+        # a clause ends outside any parenthesis
+        if depth == 0 and any(text.startswith(sep, i) for sep in _CLAUSE_ENDS):
+            cut = i
     if cut <= 0:  # one long clause: whole, rather than cut
         return text
     return text[:cut] + " (the rest in the report)"

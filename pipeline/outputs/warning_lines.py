@@ -30,6 +30,8 @@ _SAME_CAUSE = ((re.compile(r"just (?:before the run-down|after the run-up)"),
                 "at an end of the sweep"),)
 #: A soft zone (:mod:`pipeline.fit.track_zones`): from, to, its k1 and depth.
 _ZONE = re.compile(r"^soft zone from t=(\S+) to (\S+) s .*?k1 down to (\S+) MN/m, (\S+) % ")
+#: A track disagreeing with its pass (:mod:`pipeline.fit.track_zones`).
+_DISAGREE = re.compile(r"^the stiffness track \(median (\S+) MN/m.*?the pass's k1 \((\S+) MN/m")
 #: The warning of a track that varies along the lane (:mod:`pipeline.fit.track_pass`).
 _VARIES = re.compile(r"^k1 along the pass varies from (\S+) to (\S+) N/m, (\S+) x ")
 
@@ -147,6 +149,12 @@ def _line(g: _Group) -> str:
         body = _varies_line(g)
     elif all(_ZONE.match(t) for t in g.texts):
         body = _zones_line(g)
+    elif all(_DISAGREE.match(t) for t in g.texts):
+        body = ("the stiffness track's median and the pass's k1 disagree beyond their "
+                "intervals (track against pass, MN/m: " + "; ".join(
+                    f"pass {n}: {m.group(1)} against {m.group(2)}" for n, t in
+                    zip(g.passes, g.texts, strict=True) if (m := _DISAGREE.match(t)))
+                + "): one of them misreads the pass; the soft zones tell where")
     else:
         body = in_mn_per_m(_ranged(g.common))
     return f"{head}: {body}"

@@ -19,6 +19,7 @@ from pipeline.outputs.report import (
     write_report,
     write_section,
 )
+from pipeline.outputs.summary import input_entry
 from pipeline.outputs.tables import pass_row
 from tests.outputs import synthetic
 
@@ -71,9 +72,13 @@ def test_run_summary_counts_and_links_everything_that_needs_attention(file_resul
     assert "2 passes: 1 ok, 1 model_misfit" in summary
     items = re.findall(r'<li><a href="#([^"]+)">[^<]+</a>: ([^<]+)</li>', summary)
     texts = [t for _, t in items]
-    # the status that did not exist when this was written, and the row's warning
+    # the status that did not exist when this was written; the row's warning in its row
     assert any("pass 2: model_misfit: the model misses" in t for t in texts)
-    assert any("pass 2 (model_misfit): drum clipped at 50 g" in t for t in texts)
+    row = text[text.index('-pass-2"><td>'):]
+    assert "drum clipped at 50 g" in row[:row.index("</tr>")]
+    # the file's warnings, one line per cause: as many as summary.json counts
+    n = len(input_entry(fr, "x.rrd")["warnings"])
+    assert f"{n} warning" in summary
     ids, _ = _ids_and_links(text)
     assert all(target in ids for target, _ in items)
     assert any(target.endswith("-pass-2") for target, _ in items)
@@ -310,21 +315,26 @@ def _with_track(fr: FileResult, k1_n_per_m: float) -> FileResult:
     return dataclasses.replace(fr, passes=tuple(passes))
 
 
-def test_blitted_track_figure_shows_what_a_full_draw_shows(file_result):
-    """A track figure on the file's shared canvas is what matplotlib draws whole
-    with the same artists; its title is the caption."""
+def test_track_figure_is_the_passes_own_whatever_was_drawn_before(file_result):
+    """A track figure on the file's canvas (one k1 scale, redrawn per pass) is
+    the same whatever passes were drawn before; its title is the caption."""
+
+    from PIL import Image
 
     from pipeline.outputs.report_track import TrackCanvas, track_title
 
     fr = _with_track(file_result, synthetic.K1)
+    first = TrackCanvas(fr.passes).draw(fr.passes[0])
     canvas = TrackCanvas(fr.passes)
     for p in fr.passes:  # then the first again: nothing left of the others
         canvas.draw(p)
-    blit = _against_a_full_draw(canvas, canvas.draw(fr.passes[0]))
+    again = canvas.draw(fr.passes[0])
+    assert again == first
+    blit = np.asarray(Image.open(io.BytesIO(base64.b64decode(again.split(",", 1)[1]))))
     rgb = blit[..., :3].astype(int)  # the k1 line's dark green pixels
     assert np.count_nonzero(np.abs(rgb - (20, 110, 60)).sum(axis=2) < 60) > 100
-    assert track_title(fr.passes[0]).startswith("pass 1: k1 along the pass (amplitude")
-    assert "<figcaption>pass 1: k1 along the pass (amplitude" in _section(fr)
+    assert track_title(fr.passes[0]).startswith("pass 1 (ok): k1 along the pass (amplitude")
+    assert "<figcaption>pass 1 (ok): k1 along the pass (amplitude" in _section(fr)
 
 
 class _Pieces(io.StringIO):

@@ -28,6 +28,6 @@ def test_track_series_on_the_signals_timeline(tmp_path, file_result):
         d = read_entity(path, f"/k1_track/pass_{n}/{name}")
         got = np.array([v[0] for v in d["Scalars:scalars"]])
         have = np.isfinite(want)
-        np.testing.assert_allclose(got, want[have])
+        np.testing.assert_allclose(got, want[have] / 1e6)  # MN/m, as the report reads
         # the same timeline as the accelerations: the viewer draws them together
         np.testing.assert_allclose(_seconds(d[rerun_log.TIMELINE]), t[have], atol=1e-9)

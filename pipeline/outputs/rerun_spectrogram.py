@@ -1,0 +1,74 @@
+"""The recording's spectrograms: each channel's image with its time and
+frequency labels, the tracked orders and the passes' starts drawn over it, and
+how to read its colours (part of the Rerun output, with :mod:`.rerun_log`)."""
+
+from __future__ import annotations
+
+import numpy as np
+import rerun as rr
+
+from .file_result import FileResult
+from .rerun_layout import ticks
+from .viewer_data import column_s, overlay_step, spectrogram_image, to_pixels
+
+#: Orders drawn over the spectrograms.
+OVERLAY_ORDERS = (0.5, 1.0, 2.0, 3.0)
+
+
+#: The spectrograms' colour scale, in words (:func:`.viewer_data.spectrogram_image`).
+SPECTROGRAM_CAPTION = (
+    "Time runs to the right (s from the log's first sample, labels under the image), "
+    "frequency upwards (Hz, labels at the left). Colour: power spectral density in dB, "
+    "viridis over the top 80 dB of the channel: yellow the strongest, green 20 to 40 dB "
+    "below it, dark blue 80 dB or more below. White lines: the tracked orders 0.5, 1, 2, 3 "
+    "of the vibrator; red: each pass's start.")
+
+
+def _log_spectrogram_axes(rec: rr.RecordingStream, base: str, t_s: np.ndarray,
+                          f_rows: np.ndarray, n_cols: int, radius: float) -> None:
+    """Time and frequency labels along the image's edges (pixel coordinates)."""
+    f_ticks = ticks(float(f_rows[0]), float(f_rows[-1]))
+    t_ticks = ticks(float(t_s[0]), float(t_s[-1]))
+    left = to_pixels(np.full(f_ticks.size, t_s[0]), f_ticks, t_s, f_rows, n_cols)
+    bottom = to_pixels(t_ticks, np.full(t_ticks.size, f_rows[0]), t_s, f_rows, n_cols)
+    rec.log(f"{base}/axes", rr.Points2D(
+        np.concatenate([left, bottom]), radii=radius, colors=[(255, 255, 255)],
+        labels=[f"{f:g} Hz" for f in f_ticks] + [f"{t:g} s" for t in t_ticks]), static=True)
+
+
+def log_spectrograms(rec: rr.RecordingStream, fr: FileResult, views: list) -> None:
+    ex = [(p.window, w) for p, w in zip(fr.passes, views, strict=True) if w.excited]
+    w_max = max((w.omega_max_rad_s for _, w in ex), default=0.0)
+    f_max = max(1.1 * max(OVERLAY_ORDERS) * w_max / (2 * np.pi), 10.0) if w_max > 0 else None
+    if fr.spectrograms:
+        rec.log("/spectrogram_caption", rr.TextDocument(SPECTROGRAM_CAPTION), static=True)
+    for sp in fr.spectrograms:
+        if sp.t_s.size < 2 or sp.f_hz.size < 2:
+            continue
+        img, f_rows = spectrogram_image(sp.psd_db, sp.f_hz, f_max)
+        base = f"/spectrogram/{sp.channel}"
+        rec.log(f"{base}/image", rr.Image(img), static=True)
+        n_cols, radius = img.shape[1], max(0.5, img.shape[0] / 250)
+        _log_spectrogram_axes(rec, base, sp.t_s, f_rows, n_cols, radius)
+        col_s = column_s(sp.t_s, n_cols)
+        strips, labels = [], []
+        for _, w in ex:
+            # the pass's excitation frames made for this image's columns (pass_view)
+            t_e, w_e, on_e = w.overlay[overlay_step(col_s, w.frame_s)]
+            for k in OVERLAY_ORDERS:
+                f = np.where(on_e, k * w_e / (2 * np.pi), np.nan)
+                keep = np.isfinite(f) & (f <= f_rows[-1])
+                if np.count_nonzero(keep) > 1:
+                    strips.append(to_pixels(t_e[keep], f[keep], sp.t_s, f_rows, n_cols))
+                    labels.append(f"order {k:g}")
+        if strips:
+            rec.log(f"{base}/orders", rr.LineStrips2D(strips, labels=labels,
+                                                       colors=[(255, 255, 255, 150)],
+                                                       radii=radius), static=True)
+            rec.flush()
+        marks = [to_pixels([w.t_start_s] * 2, [f_rows[0], f_rows[-1]], sp.t_s, f_rows, n_cols)
+                 for w, _ in ex]
+        if marks:
+            rec.log(f"{base}/passes", rr.LineStrips2D(
+                marks, labels=[f"pass {w.index}" for w, _ in ex], colors=[(255, 80, 80)],
+                radii=radius), static=True)
