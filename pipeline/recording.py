@@ -50,6 +50,11 @@ def rpm_to_rad_s(rpm: np.ndarray | float) -> np.ndarray | float:
     return np.asarray(rpm, dtype=float) * (2.0 * np.pi / 60.0)
 
 
+#: A log's first sample before this (1990-01-01, ns since the epoch) has no
+#: clock time: its times count from its start.
+CLOCK_AFTER_NS = 631_152_000 * 10**9
+
+
 def iso_time(t0_ns: int, t_s: float) -> str:
     """UTC ISO 8601 time of ``t_s`` seconds after the epoch time ``t0_ns``."""
     try:
@@ -284,12 +289,18 @@ class Recording:
         return max(ends) if ends else 0.0
 
     def iso(self, t_s: float) -> str:
+        """The clock time of ``t_s`` (s from the first sample) in ISO 8601 UTC, or
+        ``no clock time`` for a log whose times are relative (a CSV's
+        ``time_s`` from 0: it would read as 1970-01-01)."""
+        if self.t0_ns < CLOCK_AFTER_NS:
+            return "no clock time"
         return iso_time(self.t0_ns, t_s)
 
     def warn(self, message: str, channel: str | None = None, t_s: float | None = None) -> None:
         """Record a warning naming this file, the channel and the time."""
+        clock = t_s is not None and self.t0_ns >= CLOCK_AFTER_NS
         self.warnings.append(DataIssue(self.source, message, channel, t_s,
-                                       None if t_s is None else self.iso(t_s)))
+                                       self.iso(t_s) if clock else None))
 
     def record(self, step: str) -> None:
         """Append a step to the processing record."""
