@@ -22,6 +22,7 @@ from .report_units import (
     status_color,
     vpm,
 )
+from .warning_lines import in_mn_per_m
 
 Row = Mapping[str, object]
 
@@ -84,7 +85,7 @@ def row_id(anchor: str, pass_no: object) -> str:
 def _notes_cell(r: Row, warnings: Sequence[str]) -> str:
     msg = str(r.get("message") or "")
     parts = [html.escape(msg)] if msg else []
-    parts += [f'<span class="warn">⚠ {html.escape(w)}</span>' for w in warnings]
+    parts += [f'<span class="warn">⚠ {html.escape(in_mn_per_m(w))}</span>' for w in warnings]
     return "<br>".join(parts)
 
 

@@ -12,6 +12,7 @@ import rerun.blueprint as rrb
 import rerun.encodings as rre
 
 from .file_result import FileResult, PassAnalysis
+from .lanes import pass_lanes
 from .report_units import interval_pct
 from .viewer_data import CHASSIS_HEIGHT_M
 from .warning_lines import warning_lines
@@ -63,7 +64,9 @@ STATUS_RGB = {"ok": (40, 125, 40), "not_identifiable": (190, 140, 0),
 def compaction_plot(fr: FileResult) -> list[tuple[str, object]]:
     """Static 2D compaction curve: k1 per pass with its 95 % interval, status per pass.
 
-    x is the pass number (scaled to 10 plot units per pass), y is k1 (MN/m).
+    x is the pass number (scaled to 10 plot units per pass; where the log has
+    position, each lane after a gap and its passes labelled ``L2 pass 4``), y
+    is k1 (MN/m).
     A pass without k1 is a vertical line in its status colour, named, not a point at 0.
     """
     if not fr.passes:
@@ -78,8 +81,13 @@ def compaction_plot(fr: FileResult) -> list[tuple[str, object]]:
     lo = np.array([val(p, "k1_low_n_per_m") for p in fr.passes])
     hi = np.array([val(p, "k1_high_n_per_m") for p in fr.passes])
     top = float(np.nanmax(np.concatenate([hi, k1, [1.0]])))
-    x = 10.0 * n
-    x_lo, x_hi = 10.0 * (n.min() - 1), 10.0 * (n.max() + 1)
+    lanes = pass_lanes(fr)
+    # each lane a group of its own, a pass's width apart: a lane change is a
+    # gap on the axis, never a step down of one line
+    shift = np.zeros(n.size) if lanes is None else 10.0 * np.array(
+        [0 if lane is None else lane - 1 for lane in lanes], float)
+    x = 10.0 * n + shift
+    x_lo, x_hi = float(x.min()) - 10.0, float(x.max()) + 10.0
     s = PLOT_ASPECT * (x_hi - x_lo) / top
     has = np.isfinite(k1)
     # the interval in words too: a fraction of a percent is thinner than the marker
@@ -107,7 +115,9 @@ def compaction_plot(fr: FileResult) -> list[tuple[str, object]]:
     if bars:
         out.append(("interval", rr.LineStrips2D(bars, colors=[(60, 60, 60)], radii=0.2)))
     out += plot_axes(x_lo, x_hi, top, s, "", "MN/m", x_ticks=x,
-                 x_labels=[f"pass {int(i)}" for i in n])
+                 x_labels=[f"pass {int(i)}" if lanes is None or lane is None
+                           else f"L{lane} pass {int(i)}"
+                           for i, lane in zip(n, lanes or [None] * n.size, strict=True)])
     return out
 
 
