@@ -33,7 +33,7 @@ import numpy as np
 
 from pipeline.model.priors import widened_high
 
-from .track import Z95
+from .track import Z95, weak_flags
 from .types import StiffnessTrack
 
 #: Points of the track's end compared with the sweep's end (0.1 s apart: the
@@ -125,7 +125,7 @@ def with_systematic(track: StiffnessTrack, delta: float, machine) -> StiffnessTr
     logk = np.log(track.k1_n_per_m)
     high = widened_high(track.k1_n_per_m, np.exp(logk + Z95 * sd), machine)
     return replace(track, k1_rel_std_shared=shared, k1_low_n_per_m=np.exp(logk - Z95 * sd),
-                   k1_high_n_per_m=high)
+                   k1_high_n_per_m=high, flag=weak_flags(track.flag, sd))
 
 
 def ends_warning(found: dict[str, float]) -> str:

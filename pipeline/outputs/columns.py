@@ -74,6 +74,9 @@ COLUMNS: tuple[Column, ...] = (
            "where that model does not determine it (double jump, chaotic motion)"),
     Column("k1_contact_low_n_per_m", "N/m", "lower end of the 95 % interval of k1_contact"),
     Column("k1_contact_high_n_per_m", "N/m", "upper end of the 95 % interval of k1_contact"),
+    Column("k1_stiffer_than_n_per_m", "N/m", "lower bound of k1 for a pass whose sweep "
+           "stayed below the drum-soil resonance (not_identifiable): the k1 at which "
+           "omega_n3 = omega_max_rad_s / 1.2; empty otherwise"),
     Column("k1_linear_n_per_m", "N/m", "the linear fit's k1 where the pass lost contact "
            "(biased: the linear model does not hold there)"),
     Column("k1_rel_std", "", "1-sigma relative uncertainty of k1 behind the interval, all "
@@ -164,8 +167,8 @@ TRACK_TABLE: tuple[Column, ...] = (
     Column("omega_rad_s", "rad/s", "excitation frequency at the point"),
     Column("evidence", "", "amplitude (the drum's order-1 amplitude, c1 and scale from the "
            "sweeps) or pulse (the drum's response relative to the force's phase)", "str"),
-    Column("flag", "", "good; weak (1 % of amplitude moves k1 by more than 4 %: the interval "
-           "says how much); lifted (contact lost); invalid (no usable data)", "str"),
+    Column("flag", "", "good; weak (the 95 % interval reaches more than 25 % of k1 to a "
+           "side: too wide to tell one pass from the next); lifted (contact lost); invalid (no usable data)", "str"),
     Column("basis", "", "where c1 and the amplitude scale came from: sweep (the pass's own), "
            "file (the file's other passes), declared, or prior", "str"),
     Column("k1_rel_std_pass", "", "1-sigma of log k1 that differs from point to point (noise, "
