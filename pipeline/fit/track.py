@@ -31,7 +31,12 @@ noise floor in one order's band), a model floor of
 frequency error, the sweep fit's uncertainty of ``c1`` and the scale (their
 covariance), and every machine-file tolerance, to first order with the shifts
 of ``c1`` and the scale the same tolerance causes in the sweep fit; with the
-pulse, its timing, ``phase_ref_rad`` and ``phase_pulse_delay_s`` too. Where
+pulse, its timing, ``phase_ref_rad`` and ``phase_pulse_delay_s`` too. Without
+the pulse, the soil's damping law (:mod:`.damping_law`): ``k1`` is read with
+the sweep's law (viscous unless measured) and ``c1`` fixed along the lane,
+and the interval reaches the ``k1`` of a frequency-independent loss factor
+and of ``c1 ~ k1^0.5`` (a damping ratio that stays), each as a shared
+1-sigma of ``|shift| / 1.96``. Where
 ``|d log k1 / d log |X1||`` exceeds :data:`WEAK_SENSITIVITY` the point is
 ``weak`` (above resonance about ``r^2 - 1``: on soft soil 1 % of amplitude is
 10 % of ``k1``), and its interval says how weak.
@@ -49,6 +54,7 @@ from pipeline.model.tolerances import LOG, perturbed_value, tolerance_kind
 
 from .adequacy import MODEL_FLOOR
 from .budget import PROPAGATED_KEYS
+from .damping_law import LANE_EXPONENT_MAX, c1_at
 from .types import StiffnessTrack
 
 #: Spacing of the track's points (s); see the module notes on resolution.
@@ -106,6 +112,13 @@ class TrackBasis:
     k1_shift: dict = field(default_factory=dict)
     pulse_delay_s: float = float("nan")
     pulse_delay_std_s: float = float("nan")
+    #: the damping law (:mod:`.damping_law`): ``c1`` is at ``omega_ref_rad_s``
+    #: and goes as ``omega^-law_n``; ``law_measured`` where the pulse gave it
+    law_n: float = 0.0
+    omega_ref_rad_s: float = float("nan")
+    law_measured: bool = False
+    #: the sweep fit under a frequency-independent loss factor (``K1Fit.law_alt``)
+    law_alt: dict = field(default_factory=dict)
 
     def delay(self, machine) -> tuple[float, float]:
         """The pulse delay to take off (s) and its 1-sigma (s)."""
@@ -120,9 +133,22 @@ def basis_from_fit(fit) -> TrackBasis | None:
     if fit is None or not fit.converged or fit.c1_scale_cov is None \
             or not np.isfinite(fit.k1_n_per_m):
         return None
+    alt = dict(fit.law_alt)
     return TrackBasis(fit.c1_ns_per_m, fit.scale, np.asarray(fit.c1_scale_cov, float),
                       fit.k1_n_per_m, "sweep", dict(fit.machine_shift),
-                      dict(fit.k1_machine_shift))
+                      dict(fit.k1_machine_shift),
+                      omega_ref_rad_s=float(alt.get("omega_ref_viscous", float("nan"))),
+                      law_alt=alt)
+
+
+def law_alternative(basis: TrackBasis) -> TrackBasis | None:
+    """``basis`` under the sweep fit's frequency-independent loss factor, or
+    None where that is not the question (measured, or not refitted)."""
+    alt = basis.law_alt
+    if basis.law_measured or not alt or basis.source != "sweep":
+        return None
+    return replace(basis, c1_ns_per_m=alt["c1"], scale=alt["scale"],
+                   omega_ref_rad_s=alt["omega_ref"], law_n=alt["n"])
 
 
 def _solve(machine, omega, x1, scale, c1, branch, pulse: bool):
@@ -146,9 +172,11 @@ def _log_k1(machine, pts, x1, basis, branch, pulse, omega=None, scale=None, c1=N
         # a pulse stamped late by d puts the tracked phase omega d behind the
         # shaft's: the measured phasor leads the true one by exp(i omega d)
         x1 = x1 * np.exp(-1j * omega * basis.delay(machine)[0])
-    k, c = _solve(machine, omega, x1,
-                  basis.scale if scale is None else scale,
-                  basis.c1_ns_per_m if c1 is None else c1, branch, pulse)
+    c1 = basis.c1_ns_per_m if c1 is None else c1
+    if basis.law_n and not pulse:
+        c1 = c1_at(c1, omega, basis.omega_ref_rad_s, basis.law_n)
+    k, c = _solve(machine, omega, x1, basis.scale if scale is None else scale, c1, branch,
+                  pulse)
     with np.errstate(invalid="ignore", divide="ignore"):
         return np.log(k), c
 
@@ -213,6 +241,27 @@ def _variances(machine, pts, basis, branch, pulse, base):
     }, g_amp, g_x1, shifts
 
 
+def _bracket_var(machine, pts, basis, branch, base) -> np.ndarray:
+    """Shared variance of ``log k1`` from the damping's brackets without the
+    pulse: the law (a frequency-independent loss factor against the sweep's
+    law) and ``c1`` along the lane (``c1 ~ k1^p``, ``p`` to
+    :data:`~.damping_law.LANE_EXPONENT_MAX`); each ``(shift / Z95)^2``, so the
+    interval reaches the bracket's other end."""
+    out = np.zeros_like(base)
+    alt = law_alternative(basis)
+    if alt is not None:
+        k_alt = _log_k1(machine, pts, pts.x1_m, alt, branch, False)[0]
+        out += np.nan_to_num((k_alt - base) / Z95) ** 2
+    if basis.k1_ref_n_per_m > 0:
+        lk = base
+        for _ in range(2):  # c1 follows the point's own k1
+            c1 = basis.c1_ns_per_m * np.exp(LANE_EXPONENT_MAX
+                                            * (lk - np.log(basis.k1_ref_n_per_m)))
+            lk = _log_k1(machine, pts, pts.x1_m, basis, branch, False, c1=np.nan_to_num(c1))[0]
+        out += np.nan_to_num((lk - base) / Z95) ** 2
+    return out
+
+
 def track_k1(machine, pts: TrackPoints, basis: TrackBasis) -> np.ndarray:
     """``k1`` at each point (N/m, NaN where none), without its interval."""
     pulse = bool(pts.phase_absolute)
@@ -245,7 +294,8 @@ def stiffness_track(machine, pts: TrackPoints, basis: TrackBasis) -> StiffnessTr
     base, c1 = _log_k1(machine, pts, pts.x1_m, basis, branch, pulse)
     var, g_amp, g_x1, shifts = _variances(machine, pts, basis, branch, pulse, base)
     sd_pass = np.sqrt(var["noise"] + var["tracking"])
-    sd_shared = np.sqrt(var["fit"] + var["machine"])
+    law = 0.0 if pulse else _bracket_var(machine, pts, basis, branch, base)
+    sd_shared = np.sqrt(var["fit"] + var["machine"] + law)
     sd = np.hypot(sd_pass, sd_shared)
     ok = pts.usable & ~pts.lifted & np.isfinite(base) & np.isfinite(sd)
     flag = np.where(np.abs(g_amp) > WEAK_SENSITIVITY, "weak", "good").astype("<U7")

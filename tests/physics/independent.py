@@ -194,7 +194,7 @@ class Soil:
     #: omega(t)``, the excitation's frequency, floored at ``loss_omega_floor``
     #: of the operating speed (the drum hardly moves below it); 0: viscous
     loss_factor: float = 0.0
-    loss_omega_floor: float = 0.2
+    loss_omega_floor: float = 0.1
     #: the damping ratio held as the stiffness varies along the lane:
     #: ``c1 = 2 zeta sqrt(k1(t) m1)``; False: ``c1`` of the mean stiffness
     zeta_follows_k1: bool = False
