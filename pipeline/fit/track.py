@@ -48,13 +48,13 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from pipeline.model import drum_dynamic_stiffness
+from pipeline.model import drum_dynamic_stiffness, omega_n3
 from pipeline.model.priors import pulse_delay_prior, widened_high
 from pipeline.model.tolerances import LOG, perturbed_value, tolerance_kind
 
 from .adequacy import MODEL_FLOOR
 from .budget import PROPAGATED_KEYS
-from .damping_law import LANE_EXPONENT_MAX, c1_at
+from .damping_law import LANE_EXPONENT_MAX, LAW_ALTERNATIVE_N, c1_at
 from .types import StiffnessTrack
 
 #: Spacing of the track's points (s); see the module notes on resolution.
@@ -141,14 +141,21 @@ def basis_from_fit(fit) -> TrackBasis | None:
                       law_alt=alt)
 
 
-def law_alternative(basis: TrackBasis) -> TrackBasis | None:
-    """``basis`` under the sweep fit's frequency-independent loss factor, or
-    None where that is not the question (measured, or not refitted)."""
+def law_alternative(machine, basis: TrackBasis) -> TrackBasis | None:
+    """``basis`` under a frequency-independent loss factor: the sweep fit's
+    refit under it, else its ``c1`` taken as found at the resonance
+    ``omega_n3`` of ``k1_ref`` (a ``zeta`` carried from other passes' sweeps);
+    None where the law was measured or nothing says where the resonance is."""
     alt = basis.law_alt
-    if basis.law_measured or not alt or basis.source != "sweep":
+    if basis.law_measured:
         return None
-    return replace(basis, c1_ns_per_m=alt["c1"], scale=alt["scale"],
-                   omega_ref_rad_s=alt["omega_ref"], law_n=alt["n"])
+    if alt:
+        return replace(basis, c1_ns_per_m=alt["c1"], scale=alt["scale"],
+                       omega_ref_rad_s=alt["omega_ref"], law_n=alt["n"])
+    if not basis.k1_ref_n_per_m > 0:
+        return None
+    return replace(basis, omega_ref_rad_s=omega_n3(machine, basis.k1_ref_n_per_m),
+                   law_n=LAW_ALTERNATIVE_N)
 
 
 def _solve(machine, omega, x1, scale, c1, branch, pulse: bool):
@@ -248,7 +255,7 @@ def _bracket_var(machine, pts, basis, branch, base) -> np.ndarray:
     :data:`~.damping_law.LANE_EXPONENT_MAX`); each ``(shift / Z95)^2``, so the
     interval reaches the bracket's other end."""
     out = np.zeros_like(base)
-    alt = law_alternative(basis)
+    alt = law_alternative(machine, basis)
     if alt is not None:
         k_alt = _log_k1(machine, pts, pts.x1_m, alt, branch, False)[0]
         out += np.nan_to_num((k_alt - base) / Z95) ** 2

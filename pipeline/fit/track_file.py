@@ -21,7 +21,7 @@ from pipeline.model.tolerances import scale_tolerance
 
 from .damping_law import pass_law, recording_law
 from .law_pass import apply_law, law_name
-from .pulse_delay import PulseDelay, pass_delay, recording_delay
+from .pulse_delay import pass_delay, recording_delay
 from .track import TrackBasis, track_k1
 from .track_pass import attach_track
 
@@ -128,23 +128,20 @@ def _file_law(results, machine):
     return recording_law(fits)
 
 
-def _law_warning(law, source: str) -> str:
-    name, _ = law_name(law)
-    return (f"{source}: the soil's damping goes as c1 ~ omega^-n, n = {law.n:.2f} +- "
-            f"{law.n_std:.2f} (taken: {name}), and the phase pulse lags the model's force "
-            f"phase by {1e3 * law.delay_s:.3f} +- {1e3 * law.delay_std_s:.3f} ms, fitted "
-            f"together over the steady parts and sweeps of {law.n_passes} sweep pass(es); the "
-            "delay is taken off the pulse evidence of every pass. A pulse delay and the drum "
-            "sensor's phase response (a low-pass below its cut-off) are confounded in these "
-            "data: the delay holds both")
-
-
-def _delay_warning(delay, source: str) -> str:
-    return (f"{source}: the phase pulse lags the model's force phase by "
+def _delay_warning(delay, source: str, law=None) -> str:
+    head = (f"{source}: the phase pulse lags the model's force phase by "
             f"{1e3 * delay.delay_s:.3f} +- {1e3 * delay.std_s:.3f} ms (from the steady parts of "
-            f"{delay.n_passes} sweep pass(es)); taken off the pulse evidence of every pass. A "
-            "pulse delay, the drum sensor's phase response and a soil damping other than "
-            "viscous are confounded in these data: the figure holds them together")
+            f"{delay.n_passes} sweep pass(es)); taken off the pulse evidence of every pass. ")
+    if law is None:
+        return head + ("A pulse delay, the drum sensor's phase response and a soil damping "
+                       "other than viscous are confounded in these data: the figure holds "
+                       "them together")
+    name, _ = law_name(law)
+    return head + (f"The soil's damping goes as c1 ~ omega^-n, n = {law.n:.2f} +- "
+                   f"{law.n_std:.2f} (taken: {name}), fitted with the delay across the "
+                   f"sweeps' frequencies of {law.n_passes} pass(es); a pulse delay and the drum "
+                   "sensor's phase response (a low-pass below its cut-off) are confounded in "
+                   "these data: the delay holds both")
 
 
 def complete_tracks(results, machine, no_sweep) -> tuple[list, list[str]]:
@@ -170,21 +167,19 @@ def complete_tracks(results, machine, no_sweep) -> tuple[list, list[str]]:
     fb = file_basis(results, machine)
     law = _file_law(results, machine)
     if law is not None:
-        delay = PulseDelay(law.delay_s, law.delay_std_s, law.n_passes)
-        told = [_law_warning(law, results[0].source)]
-    else:
-        delay = _file_delay(results, machine)
-        told = [] if delay is None else [_delay_warning(delay, results[0].source)]
+        # the sound sweep passes at the law the sweeps' frequencies measure; the
+        # delay then from their steady parts under it (.pulse_delay)
+        results = [apply_law(r, law, float(r.row.get("omega_op_rad_s", math.nan)))
+                   if _sound_pulse(r) else r for r in results]
+    delay = _file_delay(results, machine)
+    told = [] if delay is None else [_delay_warning(delay, results[0].source, law)]
     out = list(results)
     # sound sweep passes first (held back for the file's pulse delay): their
     # tracks' disagreement with their sweeps is the sensors' (.track_ends)
     sound = [i for i in todo if results[i].status == "ok" and results[i].track_basis is not None
              and results[i].track_basis.source == "sweep"]
     for i in sound:
-        r = results[i]
-        if law is not None:
-            r = apply_law(r, law, float(r.row.get("omega_op_rad_s", math.nan)))
-        out[i] = _attached(r, machine, r.track_basis, delay, no_sweep[i], 0.0)
+        out[i] = _attached(results[i], machine, results[i].track_basis, delay, no_sweep[i], 0.0)
     found = (float(r.row.get("k1_track_systematic", 0.0)) for r in out if r.track is not None)
     systematic = max((v for v in found if v > 0), default=0.0)  # NaN: not measured
     for i in (i for i in todo if i not in sound):

@@ -88,26 +88,30 @@ def _report(log, result, truth):
 
 
 def test_every_ok_pass_covers_its_truth(logs):
+    missed = []
     for log, passes in logs.items():
         for result, truth in passes:
             ok, _, _ = _report(log, result, truth)
-            if result.status == "ok":
-                assert ok, (log, result.pass_no)
+            if result.status == "ok" and not ok:
+                missed.append((log, result.pass_no))
+    assert not missed
 
 
 def test_pulse_track_under_a_loss_factor(logs):
     """Median |error| <= 1 % and coverage >= 90 % at every pass's points."""
+    figures = []
     for result, truth in logs["eta-pulse"]:
         assert result.track.evidence == "pulse"
         _, _, err, cover = _track(result, truth)
-        assert np.median(np.abs(err)) <= 0.01, result.pass_no
-        assert cover.mean() >= 0.9, result.pass_no
+        figures.append((result.pass_no, float(np.median(np.abs(err))), float(cover.mean())))
+    print("\neta-pulse: pass, median |error|, coverage: " + ", ".join(
+        f"{n} {100 * e:.2f} % {100 * c:.0f} %" for n, e, c in figures))
+    assert all(e <= 0.01 and c >= 0.9 for _, e, c in figures)
 
 
 def test_amplitude_track_under_a_loss_factor(logs):
-    for result, truth in logs["eta-amplitude"]:
-        _, _, err, cover = _track(result, truth)
-        assert cover.mean() >= 0.9, result.pass_no
+    cover = [_track(result, truth)[3].mean() for result, truth in logs["eta-amplitude"]]
+    assert min(cover) >= 0.9
 
 
 def test_track_through_soil_twice_as_stiff_at_constant_zeta(logs):
