@@ -49,7 +49,7 @@ LANE_EXPONENT_MAX = 0.5
 LAW_BELOW, LAW_ABOVE, LAW_FLOOR = 0.7, 1.4, 0.3
 #: Grids of the joint fit: the law's exponent and the pulse delay (s).
 N_GRID = np.linspace(-0.5, 1.5, 81)
-DELAY_GRID_S = np.linspace(-1.5e-3, 3.0e-3, 451)
+DELAY_GRID_S = np.linspace(-2.0e-3, 10.0e-3, 1201)
 #: Fewest frames on each side of the resonance for a law.
 MIN_SIDE = 5
 
@@ -185,8 +185,8 @@ def _from_grid(chi2: np.ndarray, n_frames: int) -> LawFit | None:
     profile (``chi2 <= min + 1`` times the reduced chi-square, at least 1)."""
     i, j = np.unravel_index(int(np.nanargmin(chi2)), chi2.shape)
     lo = float(chi2[i, j])
-    if not np.isfinite(lo):
-        return None
+    if not np.isfinite(lo) or i in (0, chi2.shape[0] - 1) or j in (0, chi2.shape[1] - 1):
+        return None  # on the grid's edge: no minimum of these data
     factor = max(1.0, lo / max(n_frames - 3, 1))
     inside = chi2 <= lo + factor
     d_in = DELAY_GRID_S[inside.any(axis=1)]
