@@ -8,7 +8,7 @@ the drum-soil resonance ``omega_n3`` where the sweep fit's ``c1`` is found
 (the crossing's peak carries it). Rollers operate at 1.5 to 2.6 times
 ``omega_n3``, so under ``n = 1`` the soil's ``c1`` at the operating speed is
 that much lower than the sweep's, and a viscous reading of the same data puts
-``k1`` several percent high (9 % at ``eta`` 0.4 and 2e7 N/m on the
+``k1`` several percent high (8 % at ``eta`` 0.4 and 2e7 N/m on the
 low-amplitude paper machine).
 
 - Without the phase pulse the law cannot be told from amplitudes: ``k1`` is
@@ -21,7 +21,9 @@ low-amplitude paper machine).
   it adds ``-omega d Re(k1 + i omega c1 + D)`` to the imaginary part, whose
   sign flips across the resonance, where any damping adds on both sides; so
   the two are fitted together (a drum sensor's phase response, a near-delay
-  below its cut-off, stays inseparable from the pulse's delay).
+  below its cut-off, stays inseparable from the pulse's delay). The law so
+  chosen (:func:`pipeline.fit.law_pass.law_name`), the delay is then measured
+  from the steady parts under it (:mod:`.pulse_delay`), as for a viscous soil.
 
 Along the lane, without the pulse, ``c1 ~ k1^p`` with ``p`` between 0 (a
 contact damping that stays) and :data:`LANE_EXPONENT_MAX` (a damping ratio

@@ -134,9 +134,12 @@ def basis_from_fit(fit) -> TrackBasis | None:
             or not np.isfinite(fit.k1_n_per_m):
         return None
     alt = dict(fit.law_alt)
+    k1_shift = dict(fit.k1_machine_shift)
+    if alt:
+        # the sweep's own k1 under the loss factor (the tracks' ends compare shifts)
+        k1_shift["damping_law"] = float(np.log(alt["k1"] / fit.k1_n_per_m)) / Z95
     return TrackBasis(fit.c1_ns_per_m, fit.scale, np.asarray(fit.c1_scale_cov, float),
-                      fit.k1_n_per_m, "sweep", dict(fit.machine_shift),
-                      dict(fit.k1_machine_shift),
+                      fit.k1_n_per_m, "sweep", dict(fit.machine_shift), k1_shift,
                       omega_ref_rad_s=float(alt.get("omega_ref_viscous", float("nan"))),
                       law_alt=alt)
 
@@ -248,24 +251,25 @@ def _variances(machine, pts, basis, branch, pulse, base):
     }, g_amp, g_x1, shifts
 
 
-def _bracket_var(machine, pts, basis, branch, base) -> np.ndarray:
-    """Shared variance of ``log k1`` from the damping's brackets without the
-    pulse: the law (a frequency-independent loss factor against the sweep's
-    law) and ``c1`` along the lane (``c1 ~ k1^p``, ``p`` to
-    :data:`~.damping_law.LANE_EXPONENT_MAX`); each ``(shift / Z95)^2``, so the
-    interval reaches the bracket's other end."""
-    out = np.zeros_like(base)
+def _brackets(machine, pts, basis, branch, base) -> dict:
+    """``d log k1`` per point as a 1-sigma from the damping's brackets without
+    the pulse: ``damping_law`` (a frequency-independent loss factor against the
+    sweep's law) and ``c1_lane`` (``c1 ~ k1^p`` along the lane, ``p`` to
+    :data:`~.damping_law.LANE_EXPONENT_MAX`); each the shift over ``Z95``, so
+    the interval reaches the bracket's other end. Carried like a machine
+    tolerance: the sweep moves with the law too (``k1_shift``)."""
+    out = {}
     alt = law_alternative(machine, basis)
     if alt is not None:
         k_alt = _log_k1(machine, pts, pts.x1_m, alt, branch, False)[0]
-        out += np.nan_to_num((k_alt - base) / Z95) ** 2
+        out["damping_law"] = np.nan_to_num((k_alt - base) / Z95)
     if basis.k1_ref_n_per_m > 0:
         lk = base
         for _ in range(2):  # c1 follows the point's own k1
             c1 = basis.c1_ns_per_m * np.exp(LANE_EXPONENT_MAX
                                             * (lk - np.log(basis.k1_ref_n_per_m)))
             lk = _log_k1(machine, pts, pts.x1_m, basis, branch, False, c1=np.nan_to_num(c1))[0]
-        out += np.nan_to_num((lk - base) / Z95) ** 2
+        out["c1_lane"] = np.nan_to_num((lk - base) / Z95)
     return out
 
 
@@ -301,8 +305,8 @@ def stiffness_track(machine, pts: TrackPoints, basis: TrackBasis) -> StiffnessTr
     base, c1 = _log_k1(machine, pts, pts.x1_m, basis, branch, pulse)
     var, g_amp, g_x1, shifts = _variances(machine, pts, basis, branch, pulse, base)
     sd_pass = np.sqrt(var["noise"] + var["tracking"])
-    law = 0.0 if pulse else _bracket_var(machine, pts, basis, branch, base)
-    sd_shared = np.sqrt(var["fit"] + var["machine"] + law)
+    shifts.update({} if pulse else _brackets(machine, pts, basis, branch, base))
+    sd_shared = np.sqrt(var["fit"] + sum((v**2 for v in shifts.values()), np.zeros_like(base)))
     sd = np.hypot(sd_pass, sd_shared)
     ok = pts.usable & ~pts.lifted & np.isfinite(base) & np.isfinite(sd)
     flag = np.where(np.abs(g_amp) > WEAK_SENSITIVITY, "weak", "good").astype("<U7")

@@ -71,6 +71,8 @@ class StiffnessTrack:
         ``key -> ndarray (n,)``: ``d log k1`` of each point under one standard
         deviation of the machine-file key (with the sweep fit's shifts of
         ``c1`` and the scale); the squares sum to the machine's variance.
+        Without the pulse also ``damping_law`` and ``c1_lane``, the damping's
+        brackets (:mod:`pipeline.fit.damping_law`) as 1-sigma shifts.
     """
 
     t_s: np.ndarray
