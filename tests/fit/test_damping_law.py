@@ -10,8 +10,9 @@ import pytest
 
 from pipeline.fit.damping_law import LawFit, c1_at, one_sided, pass_law
 from pipeline.fit.law_pass import law_name
-from pipeline.fit.track import TrackPoints
+from pipeline.fit.track import TrackBasis, TrackPoints, stiffness_track
 from pipeline.model import drum_dynamic_stiffness, omega_n3
+from pipeline.model.tolerances import calibrated
 from pipeline.simulate.samples import paper_damped
 
 MACHINE = dataclasses.replace(paper_damped(), m0r_kgm=1.0)
@@ -60,3 +61,21 @@ def test_selection_and_bracket():
     assert c1_at(1e5, 200.0, 100.0, 0.0) == pytest.approx(1e5)
     lo, hi = one_sided(1.0, 0.9, 1.1, 0.8)
     assert hi == pytest.approx(1.1) and lo < 0.8 < 1.0
+
+
+def test_track_interval_reaches_the_loss_factors_k1():
+    """Without the pulse, a track on a viscous reading covers the k1 the same
+    amplitude gives under a loss factor (the soil's truth written from it)."""
+    wn = omega_n3(MACHINE, K1)
+    c_ref = 0.4 * K1 / wn  # eta 0.4: the sweep's viscous c1 at the resonance
+    pts = dataclasses.replace(_frames(1.0, 0.0, c_ref), phase_absolute=False)
+    op = pts.omega_rad_s > 1.4 * wn
+    pts = dataclasses.replace(pts, usable=op)
+    basis = TrackBasis(c_ref, 1.0, np.zeros((2, 2)), K1, "sweep")
+    tr = stiffness_track(calibrated(MACHINE), pts, basis)
+    k = tr.k1_n_per_m[op]
+    assert np.all(k > 1.02 * K1)  # the viscous reading is high
+    assert np.all((tr.k1_low_n_per_m[op] <= K1) & (K1 <= tr.k1_high_n_per_m[op]))
+    measured = stiffness_track(calibrated(MACHINE), pts, dataclasses.replace(
+        basis, law_measured=True))
+    assert np.all(measured.k1_low_n_per_m[op] > K1)  # the bracket is what covers it
