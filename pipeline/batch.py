@@ -45,6 +45,7 @@ summary = lazy.load("pipeline.outputs.summary", suppress_warning=True)
 terminal = lazy.load("pipeline.outputs.terminal", suppress_warning=True)
 writer = lazy.load("pipeline.outputs.writer", suppress_warning=True)
 distributed = lazy.load("distributed")
+lots = lazy.load("pipeline.site.lots", suppress_warning=True)
 
 
 def find_inputs(paths: list[str]) -> list[str]:
@@ -216,6 +217,8 @@ def run_analyze(args) -> int:
     """
     found = discovery.find_inputs(list(args.paths))
     quiet = bool(args.quiet)
+    if getattr(args, "lot", None):  # a bad lot file stops the run before any analysis
+        lots.read_lots(args.lot)
     try:
         with out_dir_lock(args.out):
             return _run_analyze(args, found, quiet)
@@ -254,12 +257,17 @@ def _run_analyze(args, found: discovery.Inputs, quiet: bool) -> int:
     except outdir.OutputError as err:
         return _write_failed(err, 0, len(inputs), quiet)
     shas = [_sha_or_empty(p) for p in inputs]
+    inputs, shas, duplicates = _site_inputs(args, out_dir, inputs, shas)
     stems = files.output_stems(inputs, shas)
     machine = getattr(args, "machine", None)
     input_file = getattr(args, "input", None)
     map_options = _map_options(args)
     options = _run_options(machine, input_file, map_options)
-    records, todo = _resumed(args, out_dir, inputs, shas, options)
+    records, todo, stale = _resumed(args, out_dir, inputs, shas, options)
+    for path, why in [*duplicates, *stale]:
+        if not quiet:
+            sys.stderr.write(f"warning: {Path(path).name}: {why}\n")
+    site = _site_options(args, map_options, inputs, records, todo, stale, duplicates)
     n_resumed = len(records)
     workers = int(getattr(args, "workers", 1) or 1)
     scheduler = getattr(args, "scheduler", None)
@@ -276,8 +284,8 @@ def _run_analyze(args, found: discovery.Inputs, quiet: bool) -> int:
             # the end-of-run files are left as they were: each is whole, and
             # --resume finishes the batch once the output folder takes files again
             return _write_failed(write_error, n_done, len(inputs), quiet)
-        return _finish_run(out_dir, records, found, t_start, interrupted, say, n_resumed,
-                           n_done, quiet, ctrl_c)
+        return _finish_run(out_dir, records, found, inputs, t_start, interrupted, say,
+                           n_resumed, n_done, quiet, ctrl_c, site)
 
 
 def _run_options(machine, input_file, map_options: dict) -> dict:
@@ -290,19 +298,70 @@ def _run_options(machine, input_file, map_options: dict) -> dict:
     return options
 
 
-def _resumed(args, out_dir, inputs: list[str], shas: list[str],
-             options: dict) -> tuple[dict[int, dict], list[tuple[int, str]]]:
-    """The records kept from an earlier run (``--resume``), by input index, and
-    the (index, path) of the inputs still to analyse."""
+def _resumed(args, out_dir, inputs: list[str], shas: list[str], options: dict):
+    """The records kept from an earlier run (``--resume``), by input index, the
+    (index, path) of the inputs still to analyse, and the (path, why) of those
+    analysed again although a record was there (another pipeline version, other
+    options, outputs missing)."""
     records: dict[int, dict] = {}
     todo = []
+    stale = []
     for i, (path, sha) in enumerate(zip(inputs, shas, strict=True)):
-        rec = outdir.resumed(out_dir, sha, options) if getattr(args, "resume", False) else None
+        rec, why = (outdir.resume_state(out_dir, sha, options) if getattr(args, "resume", False)
+                    else (None, None))
         if rec is not None:
             records[i] = rec
         else:
             todo.append((i, path))
-    return records, todo
+            if why is not None:
+                stale.append((path, f"analysed again: its earlier result was {why}"))
+    return records, todo, stale
+
+
+def _site_inputs(args, out_dir, inputs: list[str], shas: list[str]):
+    """The site's inputs: with ``--resume``, those ``DIR`` holds first (in their
+    order), then the new ones; an input given twice (the same sha256) once.
+
+    Returns the paths, their sha256 and the (path, why) of those left out.
+    """
+    old = outdir.site_inputs(out_dir) if getattr(args, "resume", False) else []
+    given = {}
+    duplicates = []
+    for path, sha in zip(inputs, shas, strict=True):
+        if sha and sha in given:
+            duplicates.append((path, f"the same content as {Path(given[sha]).name} "
+                                     "(sha256): counted once"))
+        elif sha:
+            given[sha] = path
+    paths, digests = [], []
+    for item in old:  # a file given again keeps its place, under its new path
+        sha = str(item.get("sha256") or "")
+        if sha and sha not in digests:
+            paths.append(given.pop(sha, str(item.get("path") or item.get("source") or sha)))
+            digests.append(sha)
+    for path, sha in zip(inputs, shas, strict=True):
+        if not sha:
+            paths.append(path)
+            digests.append(sha)
+        elif given.get(sha) == path:
+            paths.append(given.pop(sha))
+            digests.append(sha)
+    return paths, digests, duplicates
+
+
+def _site_options(args, map_options: dict, inputs, records, todo, stale, duplicates) -> dict:
+    """What the end of the run needs for the site: the lot file, the targets and
+    the run's record (what was analysed, resumed, analysed again, left out)."""
+    out = {k: map_options[k] for k in ("target_k1_n_per_m", "target_passes")
+           if k in map_options}
+    if getattr(args, "lot", None):
+        out["lot"] = os.path.abspath(args.lot)
+    out["run"] = {"resume": bool(getattr(args, "resume", False)),
+                  "analysed": [Path(p).name for _, p in todo],
+                  "resumed": [Path(inputs[i]).name for i in sorted(records)],
+                  "analysed_again": [{"source": Path(p).name, "reason": w} for p, w in stale],
+                  "left_out": [{"path": Path(p).name, "reason": w} for p, w in duplicates]}
+    return out
 
 
 def _results(todo, machine, input_file, map_options: dict, workers: int, scheduler):
@@ -359,18 +418,17 @@ def _finish_inputs(results, records: dict[int, dict], say, out_dir, stems: list[
     return interrupted, write_error
 
 
-def _finish_run(out_dir, records: dict[int, dict], found: discovery.Inputs, t_start: float,
-                interrupted: bool, say, n_resumed: int, n_done: int, quiet: bool,
-                ctrl_c: _CtrlC) -> int:
+def _finish_run(out_dir, records: dict[int, dict], found: discovery.Inputs, inputs: list[str],
+                t_start: float, interrupted: bool, say, n_resumed: int, n_done: int,
+                quiet: bool, ctrl_c: _CtrlC, site: dict) -> int:
     """Write the end-of-run tables, summary and report; the exit code."""
-    inputs = found.files
     ordered = [records[i] for i in sorted(records)] + [_skipped_record(p, why)
                                                        for p, why in found.skipped]
     not_run = [Path(p).name for i, p in enumerate(inputs) if i not in records]
     try:
         with ctrl_c.held():
             doc = writer.finish_run(out_dir, ordered, run_time_s=time.monotonic() - t_start,
-                                    interrupted=interrupted, not_run=not_run)
+                                    interrupted=interrupted, not_run=not_run, site=site)
     except outdir.OutputError as err:
         return _write_failed(err, n_done, len(inputs), quiet)
     except KeyboardInterrupt:  # the deferred Ctrl-C, delivered once the files are whole

@@ -253,9 +253,15 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument("--spot-tests", default=None, metavar="FILE",
                    help="CSV of spot tests (latitude_deg, longitude_deg, test_type, "
                    "modulus_mpa): their cells' k1 and a regression of the modulus on it")
+    a.add_argument("--lot", default=None, metavar="FILE",
+                   help="GeoJSON polygons of the lots (properties name, target_passes, "
+                   "target_k1_n_per_m, target_modulus_mn_per_m2, poisson_ratio): statistics "
+                   "per lot over its area and the areas to roll again; its targets win over "
+                   "--target-k1 and --target-passes")
     a.add_argument("--quiet", action="store_true", help="no progress output")
     a.add_argument("--resume", action="store_true",
-                   help="skip inputs whose results in DIR are up to date")
+                   help="add the inputs to the site DIR holds, analysing only those whose "
+                   "results there are not up to date")
     a.set_defaults(func=cmd_analyze)
     return p
 

@@ -20,6 +20,8 @@ from scipy.spatial import cKDTree
 
 from .drum_track import DrumTrack
 
+#: Row stride of a site cell id: more columns than any UTM zone has at 0.01 m.
+SITE_ROW = 10**8
 #: Densified path spacing, as a fraction of the cell size (and at most 0.1 m).
 SPACING_CELLS = 0.25
 
@@ -29,7 +31,9 @@ class Grid:
     """Square cells aligned to multiples of ``cell_m`` in the projected CRS.
 
     Cell ``i`` has column ``i % nx``, row ``i // nx``, and its centre at
-    ``(e0_m + (col + 0.5) cell_m, n0_m + (row + 0.5) cell_m)``.
+    ``(e0_m + (col + 0.5) cell_m, n0_m + (row + 0.5) cell_m)``. ``e0_m`` and
+    ``n0_m`` are whole multiples of ``cell_m``, so the grid is a window on the
+    site's grid, whose cell ids (:meth:`site_ids`) are the same in every input.
     """
 
     epsg: int
@@ -38,6 +42,14 @@ class Grid:
     n0_m: float
     nx: int
     ny: int
+
+    def site_ids(self, cells: np.ndarray) -> np.ndarray:
+        """The cells' ids on the site grid: ``row * SITE_ROW + column``, column
+        and row counted from easting and northing 0 (``floor(e / cell_m)``)."""
+        cells = np.asarray(cells, dtype=np.int64)
+        col0 = int(round(self.e0_m / self.cell_m))
+        row0 = int(round(self.n0_m / self.cell_m))
+        return (cells // self.nx + row0) * SITE_ROW + (cells % self.nx + col0)
 
     def centres(self, cells: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Easting and northing (m) of the cells' centres."""

@@ -107,7 +107,9 @@ def build_lot_map(gnss: GnssSeries, machine, windows: Sequence, results: Sequenc
     good = gnss.valid & np.isfinite(gnss.latitude_deg) & np.isfinite(gnss.longitude_deg)
     if good.sum() < 3:
         return None, [("fewer than 3 good GNSS fixes: no map of the lot", None)]
-    epsg = utm_epsg(gnss.latitude_deg[good], gnss.longitude_deg[good])
+    # the zone of the first good fix: every input of a site in one zone shares its grid
+    first = int(np.argmax(good))
+    epsg = utm_epsg(gnss.latitude_deg[first:first + 1], gnss.longitude_deg[first:first + 1])
     e, n = to_projected(epsg, gnss.latitude_deg[good], gnss.longitude_deg[good])
     track, notes = drum_track(gnss.t_s[good], e, n, gnss.horizontal_std_m[good],
                               float(machine.antenna_forward_m), float(machine.antenna_left_m))

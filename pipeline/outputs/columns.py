@@ -47,6 +47,20 @@ COLUMNS: tuple[Column, ...] = (
            "topic or column), inferred (the declared setting the drum's amplitude scale "
            "says) or machine_file (the only moment declared); empty where it could not be "
            "inferred (no sweep)", "str"),
+    Column("machine_id", "", "the machine of the pass (the log's machine_id)", "str"),
+    Column("modulus_mn_per_m2", "MN/m²", "machine-independent soil modulus E of the pass "
+           "from k1 and the drum's line contact on an elastic half-space (Lundberg's formula "
+           "solved for the contact width; k1 taken as the tangent stiffness at the static "
+           "load plus the pass's dynamic contact force |k1 + i omega c1| a1; E = (1 - nu^2) "
+           "E*, nu = poisson_ratio; docs/map_method.md); empty without k1 or without "
+           "drum_width_m and drum_radius_m"),
+    Column("modulus_low_mn_per_m2", "MN/m²", "lower end of its 95 % interval: the k1 "
+           "interval, the secant reading of k1 (about 9 % higher) and the formula's 5 % "
+           "tolerance, in quadrature"),
+    Column("modulus_high_mn_per_m2", "MN/m²", "upper end of its 95 % interval"),
+    Column("poisson_ratio", "", "the soil's Poisson ratio of the modulus: that of the lot "
+           "holding most of the pass's cells (--lot FILE), default 0.3"),
+    Column("lot", "", "with --lot FILE: the lot holding most of the pass's cells", "str"),
     Column("t_start_utc", "", "start of the pass window as UTC time; empty when the log's "
            "clock is not absolute (a CSV export timed from its start)", "datetime64[us, UTC]"),
     Column("t_end_utc", "", "end of the pass window as UTC time; empty as t_start_utc",

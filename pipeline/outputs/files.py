@@ -30,8 +30,9 @@ __all__ = ["atomic_open", "atomic_path", "atomic_write_bytes", "atomic_write_tex
            "remove_stale_temps", "write_done"]
 
 DONE_DIR = ".done"
-#: 2: the report section and the track columns in files beside the record.
-DONE_VERSION = 2
+#: 2: the report section and the track columns in files beside the record;
+#: 3: the pass rows and cell passes in the site's store (``DIR/site``).
+DONE_VERSION = 3
 #: The record's keys naming its parts' files (in ``.done``).
 PART_KEYS = ("section_file", "track_file")
 #: A temporary file of :func:`atomic_path` for one of the run's outputs

@@ -1,17 +1,17 @@
-"""The map files of a run: ``cells.parquet``, ``cells.geojson``, ``cells_ic.csv``.
+"""The map files of a site: ``cells.parquet``, ``cells.geojson``, ``cells_ic.csv``.
 
-Over every finished input with position, in input order:
+Over every input of the site with position (:mod:`pipeline.site.merge`), one
+feature per cell of the site grid:
 
 - ``cells.parquet``: GeoParquet 1.1, one row per cell, its square polygon as
-  WKB in the ``geometry`` column, in the UTM zone of the first mapped input;
-  the CRS as PROJJSON in the file's ``geo`` metadata. Cells of an input in
-  another zone are reprojected (their polygons are then not exactly square).
+  WKB in the ``geometry`` column, in the site's UTM zone; the CRS as PROJJSON
+  in the file's ``geo`` metadata.
 - ``cells.geojson``: the same cells as an RFC 7946 FeatureCollection in WGS84
   (longitude, latitude; exterior rings anticlockwise), coordinates to
   :data:`GEOJSON_DECIMALS` decimals (about 1 mm, far below any cell).
-- ``cells_ic.csv``: one row per cell and pass, the intelligent-compaction
-  data style (easting, northing, pass, k1, CMV, frequency, amplitude, GNSS
-  quality), for Veta-like tools.
+- ``cells_ic.csv``: one row per cell and pass (the cell-pass history, as IC
+  servers keep it: machine, source, time, k1, modulus, CMV, frequency,
+  amplitude, GNSS quality), for Veta-like tools.
 
 A run without any input with position writes none of them, and removes those
 an earlier run left in the folder, so the folder never shows a stale map.
@@ -22,7 +22,6 @@ from __future__ import annotations
 import json
 import math
 import os
-from collections.abc import Sequence
 
 import lazy_loader as lazy
 import numpy as np
@@ -30,19 +29,16 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from .files import atomic_path, atomic_write_text
-from .map_tables import CELL_COLUMNS, IC_COLUMNS
+from .map_tables import CELL_COLUMNS
 
 # loaded by the first map written: a log without position does without them
 projection = lazy.load("pipeline.maps.projection", suppress_warning=True)
+merge = lazy.load("pipeline.site.merge", suppress_warning=True)
 shapely = lazy.load("shapely")
 
 MAP_FILES = ("cells.parquet", "cells.geojson", "cells_ic.csv")
 GEOJSON_DECIMALS = 8
 GEOPARQUET_VERSION = "1.1.0"
-
-
-def _joined(parts: Sequence[dict], names: Sequence[str]) -> dict[str, list]:
-    return {c: [v for p in parts for v in p[c]] for c in names}
 
 
 def _corners(e: np.ndarray, n: np.ndarray, half: float) -> np.ndarray:
@@ -52,26 +48,23 @@ def _corners(e: np.ndarray, n: np.ndarray, half: float) -> np.ndarray:
     return np.stack([e[:, None] + de, n[:, None] + dn], axis=-1)
 
 
-def _rings(maps: Sequence[dict], epsg_to: int | None) -> np.ndarray:
-    """Every input's cell rings, in ``epsg_to`` (None: WGS84 lon/lat)."""
-    out = []
-    for m in maps:
-        c = m["cells"]
-        ring = _corners(np.asarray(c["easting_m"], float), np.asarray(c["northing_m"], float),
-                        m["cell_m"] / 2)
-        if epsg_to != m["epsg"]:
-            lat, lon = projection.to_wgs84(m["epsg"], ring[..., 0], ring[..., 1])
-            ring = (np.stack([lon, lat], axis=-1) if epsg_to is None
-                    else np.stack(projection.to_projected(epsg_to, lat, lon), axis=-1))
-        out.append(ring)
-    return np.concatenate(out) if out else np.zeros((0, 5, 2))
+def _rings(site, wgs84: bool) -> np.ndarray:
+    """The cells' rings in the site's zone, or in WGS84 lon/lat."""
+    c = site.cells
+    ring = _corners(np.asarray(c["easting_m"], float), np.asarray(c["northing_m"], float),
+                    site.cell_m / 2)
+    if wgs84 and ring.size:
+        lat, lon = projection.to_wgs84(site.epsg, ring[..., 0], ring[..., 1])
+        ring = np.stack([lon, lat], axis=-1)
+    return ring
 
 
-def write_geoparquet(path: str, maps: Sequence[dict]) -> None:
-    epsg = int(maps[0]["epsg"])
-    rings = _rings(maps, epsg)
+def write_geoparquet(path: str, site) -> None:
+    """``cells.parquet``: GeoParquet 1.1 of the site's cells (:class:`SiteMap`)."""
+    epsg = int(site.epsg)
+    rings = _rings(site, False)
     geoms = shapely.polygons(rings)
-    cells = _joined([m["cells"] for m in maps], CELL_COLUMNS)
+    cells = site.cells
     table = pa.table({**{k: cells[k] for k in CELL_COLUMNS},
                       "geometry": pa.array(shapely.to_wkb(geoms), pa.binary())})
     bbox = [float(rings[..., 0].min()), float(rings[..., 1].min()),
@@ -93,9 +86,10 @@ def _json_value(v: object) -> object:
     return v
 
 
-def geojson_text(maps: Sequence[dict]) -> str:
-    rings = np.round(_rings(maps, None), GEOJSON_DECIMALS)
-    cells = _joined([m["cells"] for m in maps], CELL_COLUMNS)
+def geojson_text(site) -> str:
+    """``cells.geojson``: the site's cells, RFC 7946."""
+    rings = np.round(_rings(site, True), GEOJSON_DECIMALS)
+    cells = site.cells
     feats = []
     for i, ring in enumerate(rings):
         props = {k: _json_value(cells[k][i]) for k in CELL_COLUMNS}
@@ -107,28 +101,23 @@ def geojson_text(maps: Sequence[dict]) -> str:
     return json.dumps(doc, separators=(",", ":"), allow_nan=False) + "\n"
 
 
-def ic_csv_text(maps: Sequence[dict]) -> str:
-    ic = _joined([m["ic"] for m in maps], IC_COLUMNS)
-    lines = [",".join(IC_COLUMNS)]
-    cols = [ic[c] for c in IC_COLUMNS]
-    for row in zip(*cols, strict=True):
-        lines.append(",".join("" if v is None else (repr(v) if isinstance(v, float) else str(v))
-                              for v in row))
-    return "\n".join(lines) + "\n"
+def remove_map_files(out_dir: str | os.PathLike) -> None:
+    """Remove the map files an earlier run left (a site without position)."""
+    for name in MAP_FILES:
+        try:
+            os.unlink(os.path.join(os.fspath(out_dir), name))
+        except FileNotFoundError:
+            pass
 
 
-def write_map_files(out_dir: str | os.PathLike, records: Sequence[dict]) -> list[str]:
-    """Write the map files over the records with a map; returns their names."""
-    maps = [r["map"] for r in records if r.get("map")]
+def write_map_files(out_dir: str | os.PathLike, site) -> list[str]:
+    """Write the map files of the site (:class:`~pipeline.site.merge.SiteMap`, or
+    None: the files are removed); returns their names."""
     out_dir = os.fspath(out_dir)
-    if not maps:
-        for name in MAP_FILES:
-            try:
-                os.unlink(os.path.join(out_dir, name))
-            except FileNotFoundError:
-                pass
+    if site is None:
+        remove_map_files(out_dir)
         return []
-    write_geoparquet(os.path.join(out_dir, "cells.parquet"), maps)
-    atomic_write_text(os.path.join(out_dir, "cells.geojson"), geojson_text(maps))
-    atomic_write_text(os.path.join(out_dir, "cells_ic.csv"), ic_csv_text(maps))
+    write_geoparquet(os.path.join(out_dir, "cells.parquet"), site)
+    atomic_write_text(os.path.join(out_dir, "cells.geojson"), geojson_text(site))
+    merge.write_ic_csv(site, os.path.join(out_dir, "cells_ic.csv"))
     return list(MAP_FILES)

@@ -1,46 +1,43 @@
-"""The map of one log as plain columns: its cells, and its cells per pass.
+"""The map of one log as a table of cell passes, and the site's map columns.
 
-These are what an input's resume record keeps (lists of plain values, NaN as
-None) and what :mod:`.map_files` writes: ``cells.parquet`` / ``cells.geojson``
-(one row per cell) and ``cells_ic.csv`` (one row per cell and pass, in the
-intelligent-compaction data style). Column meanings: :mod:`.columns`.
+:func:`cell_pass_table` is what an input leaves in the site's store
+(:mod:`pipeline.site.store`): one row per cell and pass, the cell's id on the
+site grid. The site's map (:mod:`pipeline.site.merge`) is rebuilt from every
+input's rows: ``cells.parquet`` / ``cells.geojson`` (:data:`CELL_COLUMNS`, one
+row per cell) and ``cells_ic.csv`` (:data:`IC_COLUMNS`, one row per cell and
+pass, in the intelligent-compaction data style). Column meanings:
+:mod:`.map_columns`.
 """
 
 from __future__ import annotations
 
-import math
-
 import lazy_loader as lazy
 import numpy as np
+import pyarrow as pa
 
 from ..recording import iso_time
 
-# pyproj loads with the first map: a log without position does without it
-projection = lazy.load("pipeline.maps.projection", suppress_warning=True)
+# loaded with the first map: a log without position does without them
+modulus = lazy.load("pipeline.site.modulus", suppress_warning=True)
 
 #: GGA-style GNSS quality of a cell pass: 4 (RTK fixed) when the fixes there had
 #: a horizontal 1-sigma at or below this (m), 5 (float) above, 0 unknown.
 FIXED_STD_M = 0.10
 
 CELL_COLUMNS = (
-    "source", "cell_id", "easting_m", "northing_m", "latitude_deg", "longitude_deg",
-    "pass_count", "k1_last_n_per_m", "k1_last_low_n_per_m", "k1_last_high_n_per_m",
-    "k1_last_pass", "k1_last_source", "cmv_last", "omega_last_rad_s", "a1_last_mm",
-    "mode_last", "time_last_utc", "k1_per_pass_n_per_m",
+    "source", "machine_id", "cell_id", "easting_m", "northing_m", "latitude_deg",
+    "longitude_deg", "lot", "pass_count", "machine_count", "k1_last_n_per_m",
+    "k1_last_low_n_per_m", "k1_last_high_n_per_m", "k1_last_pass", "k1_last_source",
+    "modulus_last_mn_per_m2", "modulus_last_low_mn_per_m2", "modulus_last_high_mn_per_m2",
+    "poisson_ratio", "cmv_last", "omega_last_rad_s", "a1_last_mm", "mode_last",
+    "time_last_utc", "k1_per_pass_n_per_m",
 )
 IC_COLUMNS = (
-    "source", "cell_id", "easting_m", "northing_m", "pass", "time_utc", "k1_n_per_m",
-    "k1_low_n_per_m", "k1_high_n_per_m", "cmv", "frequency_hz", "amplitude_mm", "mode",
-    "gnss_quality", "gnss_std_m", "analysis_pass",
+    "source", "machine_id", "cell_id", "easting_m", "northing_m", "pass", "time_utc",
+    "k1_n_per_m", "k1_low_n_per_m", "k1_high_n_per_m", "modulus_mn_per_m2",
+    "modulus_low_mn_per_m2", "modulus_high_mn_per_m2", "cmv", "frequency_hz",
+    "amplitude_mm", "mode", "gnss_quality", "gnss_std_m", "analysis_pass",
 )
-
-
-def _plain(v: np.ndarray) -> list:
-    """Plain Python values; non-finite floats as None."""
-    out = v.tolist()
-    if v.dtype.kind == "f":
-        return [x if math.isfinite(x) else None for x in out]
-    return out
 
 
 def gnss_quality(std_m: np.ndarray) -> np.ndarray:
@@ -49,65 +46,68 @@ def gnss_quality(std_m: np.ndarray) -> np.ndarray:
         return np.where(np.isfinite(std_m), np.where(std_m <= FIXED_STD_M, 4, 5), 0)
 
 
-def _times(t0_ns: int, t_s: np.ndarray) -> list[str]:
-    return [iso_time(t0_ns, float(t)) for t in t_s]
+def _f(v: np.ndarray) -> pa.Array:
+    """Floats with NaN as null."""
+    v = np.asarray(v, float)
+    return pa.array(v, pa.float64(), mask=~np.isfinite(v))
 
 
-def cell_columns(lot_map, source: str, t0_ns: int) -> dict[str, list]:
-    """One entry per mapped cell (:data:`CELL_COLUMNS`)."""
-    m = lot_map
-    cp = m.passes
-    lat, lon = projection.to_wgs84(m.grid.epsg, m.easting_m, m.northing_m)
-    # k1 of every coverage of each cell, in order
-    bounds = np.r_[0, m.last + 1]
-    per_pass = [_plain(cp.k1_n_per_m[a:b]) for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
-    coverage = np.where(m.last_k1 >= 0, cp.coverage[np.maximum(m.last_k1, 0)], 0)
-    return {
-        "source": [source] * m.cell.size,
-        "cell_id": _plain(m.cell),
-        "easting_m": _plain(m.easting_m), "northing_m": _plain(m.northing_m),
-        "latitude_deg": _plain(lat), "longitude_deg": _plain(lon),
-        "pass_count": _plain(m.pass_count),
-        "k1_last_n_per_m": _plain(m.last_value("k1_n_per_m")),
-        "k1_last_low_n_per_m": _plain(m.last_value("k1_low_n_per_m")),
-        "k1_last_high_n_per_m": _plain(m.last_value("k1_high_n_per_m")),
-        "k1_last_pass": _plain(coverage),
-        "k1_last_source": [str(x) for x in m.last_value("k1_source")],
-        "cmv_last": _plain(cp.cmv[m.last]),
-        "omega_last_rad_s": _plain(cp.omega_rad_s[m.last]),
-        "a1_last_mm": _plain(cp.a1_mm[m.last]),
-        "mode_last": [str(x) for x in cp.mode[m.last]],
-        "time_last_utc": _times(t0_ns, cp.t_s[m.last]),
-        "k1_per_pass_n_per_m": per_pass,
-    }
+def _plane_modulus(cp, machine: dict | None, c1_of: dict[int, float]):
+    """The plane-strain modulus ``E / (1 - nu^2)`` (Pa) of each cell pass and its
+    95 % interval (NaN without ``k1`` or the drum's geometry)."""
+    nan = np.full(cp.cell.size, np.nan)
+    geo = modulus.machine_geometry(machine)
+    if geo is None:
+        return nan, nan, nan
+    width, radius, static = geo
+    c1 = np.array([c1_of.get(int(p), np.nan) for p in cp.pass_no]) if cp.cell.size else nan
+    force = modulus.contact_force_n(static, cp.k1_n_per_m, c1, cp.omega_rad_s, cp.a1_mm)
+    return modulus.modulus_interval(cp.k1_n_per_m, cp.k1_low_n_per_m, cp.k1_high_n_per_m,
+                                    force, width, radius, 0.0)
 
 
-def ic_columns(lot_map, source: str, t0_ns: int) -> dict[str, list]:
-    """One entry per cell and pass (:data:`IC_COLUMNS`)."""
+def cell_pass_table(lot_map, source: str, sha256: str, t0_ns: int, machine: dict | None,
+                    c1_of: dict[int, float]) -> pa.Table:
+    """One row per cell and pass of one input, for the site's store.
+
+    Parameters
+    ----------
+    lot_map : LotMap
+    source, sha256 : str
+        The input's name and digest.
+    t0_ns : int
+        Epoch time of the recording's time zero (ns).
+    machine : dict or None
+        The machine's contract keys (``machine_id``, the drum's geometry, masses).
+    c1_of : dict
+        Soil damping (N s/m) of each analysis pass, by pass number.
+    """
     m = lot_map
     cp = m.passes
     e, n = m.grid.centres(cp.cell)
-    return {
-        "source": [source] * cp.cell.size,
-        "cell_id": _plain(cp.cell),
-        "easting_m": _plain(e), "northing_m": _plain(n),
-        "pass": _plain(cp.coverage),
-        "time_utc": _times(t0_ns, cp.t_s),
-        "k1_n_per_m": _plain(cp.k1_n_per_m),
-        "k1_low_n_per_m": _plain(cp.k1_low_n_per_m),
-        "k1_high_n_per_m": _plain(cp.k1_high_n_per_m),
-        "cmv": _plain(cp.cmv),
-        "frequency_hz": _plain(cp.omega_rad_s / (2 * np.pi)),
-        "amplitude_mm": _plain(cp.a1_mm),
-        "mode": [str(x) for x in cp.mode],
-        "gnss_quality": _plain(gnss_quality(cp.std_m)),
-        "gnss_std_m": _plain(cp.std_m),
-        "analysis_pass": _plain(cp.pass_no),
-    }
-
-
-def map_record(lot_map, source: str, t0_ns: int) -> dict[str, object]:
-    """What an input's resume record keeps of its map."""
-    g = lot_map.grid
-    return {"epsg": g.epsg, "cell_m": g.cell_m, "cells": cell_columns(lot_map, source, t0_ns),
-            "ic": ic_columns(lot_map, source, t0_ns)}
+    e_mid, e_low, e_high = _plane_modulus(cp, machine, c1_of)
+    t_ns = np.asarray(t0_ns + np.round(cp.t_s * 1e9), dtype=np.int64)
+    k = cp.cell.size
+    mid = str((machine or {}).get("machine_id") or "")
+    return pa.table({
+        "cell_id": pa.array(m.grid.site_ids(cp.cell), pa.int64()),
+        "easting_m": _f(e), "northing_m": _f(n),
+        "epsg": pa.array(np.full(k, m.grid.epsg), pa.int32()),
+        "t_ns": pa.array(t_ns, pa.int64()),
+        "time_utc": pa.array([iso_time(t0_ns, float(t)) for t in cp.t_s], pa.string()),
+        "input_pass": pa.array(cp.coverage, pa.int64()),
+        "k1_n_per_m": _f(cp.k1_n_per_m), "k1_low_n_per_m": _f(cp.k1_low_n_per_m),
+        "k1_high_n_per_m": _f(cp.k1_high_n_per_m),
+        "k1_source": pa.array([str(x) for x in cp.k1_source], pa.string()),
+        "plane_modulus_mn_per_m2": _f(e_mid / 1e6),
+        "plane_modulus_low_mn_per_m2": _f(e_low / 1e6),
+        "plane_modulus_high_mn_per_m2": _f(e_high / 1e6),
+        "cmv": _f(cp.cmv), "omega_rad_s": _f(cp.omega_rad_s), "a1_mm": _f(cp.a1_mm),
+        "mode": pa.array([str(x) for x in cp.mode], pa.string()),
+        "gnss_quality": pa.array(gnss_quality(cp.std_m), pa.int64()),
+        "gnss_std_m": _f(cp.std_m),
+        "analysis_pass": pa.array(cp.pass_no, pa.int64()),
+        "source": pa.array([source] * k, pa.string()),
+        "sha256": pa.array([sha256] * k, pa.string()),
+        "machine_id": pa.array([mid] * k, pa.string()),
+    })

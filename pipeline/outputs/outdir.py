@@ -8,12 +8,16 @@ need not wait for.
 
 from __future__ import annotations
 
+import json
 import os
 from pathlib import Path
 
 from .. import __version__
 from ..errors import PipelineError
-from .files import read_done, remove_stale_temps
+from .files import DONE_VERSION, done_path, read_done, remove_stale_temps
+
+#: The site's store, beside the record (``pipeline.site.store``, not loaded here).
+SITE_DIR = "site"
 
 
 class OutputError(PipelineError):
@@ -55,7 +59,50 @@ def resumed(out_dir: str | os.PathLike, sha256: str,
             options: dict[str, object] | None = None) -> dict[str, object] | None:
     """The record of an input finished by an earlier run, if its outputs are complete
     and it was made with the same ``options``."""
-    rec = read_done(out_dir, sha256, __version__) if sha256 else None
-    if rec is None or rec.get("options", {}) != dict(options or {}):
-        return None
-    return rec
+    return resume_state(out_dir, sha256, options)[0]
+
+
+def resume_state(out_dir: str | os.PathLike, sha256: str,
+                 options: dict[str, object] | None = None
+                 ) -> tuple[dict[str, object] | None, str | None]:
+    """The record of an input finished by an earlier run, or None with the reason
+    it cannot be used (None when there is no record at all).
+
+    A record is used when this pipeline version made it, with the same
+    ``options``, and every output it names (its ``.rrd``, parts and store
+    files) is there.
+    """
+    if not sha256:
+        return None, None
+    try:
+        doc = json.loads(done_path(out_dir, sha256).read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        return None, None
+    except (OSError, ValueError):
+        return None, "its record cannot be read"
+    if not isinstance(doc, dict):
+        return None, "its record cannot be read"
+    made = doc.get("pipeline_version")
+    if doc.get("version") != DONE_VERSION or made != __version__:
+        return None, f"made by pipeline {made} (record {doc.get('version')}), this is " \
+                     f"{__version__} (record {DONE_VERSION})"
+    if doc.get("options", {}) != dict(options or {}):
+        return None, f"made with other options ({doc.get('options')}, now {dict(options or {})})"
+    rec = read_done(out_dir, sha256, __version__)
+    if rec is None:
+        return None, "its outputs are incomplete"
+    parts = rec.get("store", [])
+    if not all((Path(out_dir) / SITE_DIR / str(p)).is_file() for p in parts):
+        return None, "its files in the site's store are missing"
+    return rec, None
+
+
+def site_inputs(out_dir: str | os.PathLike) -> list[dict]:
+    """The inputs the site in ``out_dir`` holds (its manifest, ``DIR/site/site.json``:
+    ``sha256``, ``source``, ``path`` each), in order; none without one."""
+    try:
+        doc = json.loads((Path(out_dir) / SITE_DIR / "site.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return []
+    items = doc.get("inputs") if isinstance(doc, dict) else None
+    return [i for i in items if isinstance(i, dict)] if isinstance(items, list) else []

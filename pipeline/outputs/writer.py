@@ -29,14 +29,14 @@ import lazy_loader as lazy
 import numpy as np
 
 from .. import __version__
+from ..site import build as site_build
 from .file_result import FileResult
 from .files import DONE_DIR, PART_KEYS, atomic_open, atomic_path, done_part, write_done
 from .map_files import write_map_files
-from .map_tables import map_record
 from .outdir import OutputError, prepare_out_dir, resumed
 from .pass_view import file_views
 from .report import Section, file_section, write_report, write_section
-from .summary import input_entry, summary_doc, write_summary
+from .summary import _json_safe, input_entry, summary_doc, write_summary
 from .tables import pass_row, write_tables
 from .track_table import (
     load_track_columns,
@@ -176,7 +176,8 @@ def finish_input(out_dir: str | os.PathLike, fr: FileResult, stem: str,
         _write_rrd(Path(out_dir) / rrd, fr, sweeps)
     try:
         fr = dataclasses.replace(fr, views=())  # drawn: the report has their sweeps
-        rows = [_plain_row(pass_row(p.result, fr.t0_ns)) for p in fr.passes]
+        rows = [site_build.site_row(_plain_row(pass_row(p.result, fr.t0_ns)), fr.machine)
+                for p in fr.passes]
         record = {"entry": input_entry(fr, rrd), "rows": rows, "rrd": rrd,
                   **_parts(out_dir, fr, rows, sweeps), "pipeline_version": __version__,
                   "options": dict(options or {})}
@@ -193,10 +194,10 @@ def finish_input(out_dir: str | os.PathLike, fr: FileResult, stem: str,
         except OutputError:
             _drop_parts(out_dir, record)  # no record will name them
             raise
-    if fr.lot_map is not None:
-        record["map"] = map_record(fr.lot_map, fr.source, fr.t0_ns)
     if _kept(fr):
         try:
+            # the site's store first: the record names its files
+            record.update(site_build.input_parts(out_dir, fr, rows))
             write_done(out_dir, fr.sha256, record)
         except OSError as err:
             raise OutputError.from_os_error(err, Path(out_dir) / ".done") from None
@@ -262,23 +263,32 @@ def _track_of(out_dir: str | os.PathLike, rec: dict[str, object]) -> dict:
 
 def finish_run(out_dir: str | os.PathLike, records: Sequence[dict[str, object]], *,
                run_time_s: float | None = None, interrupted: bool = False,
-               not_run: Sequence[str] = ()) -> dict[str, object]:
+               not_run: Sequence[str] = (), site: dict | None = None) -> dict[str, object]:
     """Write the tables, summary and report over the finished inputs; returns the summary.
+
+    ``records`` are every input of the site (``DIR/site``), in order; the map
+    is rebuilt from the site's store (:func:`pipeline.site.build.finish_site`,
+    with ``site``: ``lot``, the targets and the run's record).
 
     Raises
     ------
     OutputError
         A file cannot be written (each file is either new and whole or as it was).
     """
-    rows = [r for rec in records for r in rec["rows"]]  # type: ignore[union-attr]
     doc = summary_doc([rec["entry"] for rec in records], run_time_s=run_time_s,  # type: ignore[misc]
                       interrupted=interrupted, not_run=not_run)
+    outcome = None
     try:
-        write_tables(out_dir, rows)
+        outcome = site_build.finish_site(out_dir, records, site)
+        doc["site"] = _json_safe(outcome.doc)
+        write_tables(out_dir, site_build.rows_in_lots(records, outcome.pass_lots))
         write_track_tables(out_dir, [_track_of(out_dir, rec) for rec in records])
         write_summary(out_dir, doc)
         write_report(out_dir, [_section_of(out_dir, rec) for rec in records])
-        write_map_files(out_dir, records)
+        write_map_files(out_dir, outcome.site)
     except OSError as err:
         raise OutputError.from_os_error(err, out_dir) from None
+    finally:
+        if outcome is not None and outcome.site is not None:
+            outcome.site.close()
     return doc

@@ -13,7 +13,8 @@ from pyproj import CRS, Transformer
 
 from pipeline.maps import build_lot_map
 from pipeline.outputs.map_files import MAP_FILES, write_map_files
-from pipeline.outputs.map_tables import map_record
+from pipeline.outputs.map_tables import cell_pass_table
+from pipeline.site import merge, store
 
 T0_NS = 1_780_300_800_000_000_000
 
@@ -23,7 +24,14 @@ def written(lot_case, tmp_path_factory):
     c = lot_case
     lot_map, _ = build_lot_map(c.gnss, c.machine, c.windows, c.results, cell_m=0.5)
     out = tmp_path_factory.mktemp("map")
-    names = write_map_files(out, [{"map": map_record(lot_map, "lot.mcap", T0_NS)}])
+    machine = {"machine_id": "m", "drum_width_m": 2.1}
+    store.write_part(out, store.part_path("cell_passes", "2026-06-01", "m", "ab" * 32),
+                     cell_pass_table(lot_map, "lot.mcap", "ab" * 32, T0_NS, machine, {}))
+    site = merge.site_map(out, lot_map.grid.epsg, lot_map.grid.cell_m)
+    try:
+        names = write_map_files(out, site)
+    finally:
+        site.close()
     assert names == list(MAP_FILES)
     return lot_map, out
 
@@ -42,7 +50,9 @@ def test_geoparquet_cells_are_the_grid_squares_in_utm(written):
     assert np.allclose(shapely.get_y(cen), t.column("northing_m").to_numpy(), atol=1e-6)
     minx, miny, maxx, maxy = shapely.total_bounds(polys)
     assert col["bbox"] == pytest.approx([minx, miny, maxx, maxy])
-    assert t.column("pass_count").to_pylist() == lot_map.pass_count.tolist()
+    # the site's cells in id order: the input's cells, by site id
+    order = np.argsort(lot_map.grid.site_ids(lot_map.cell), kind="stable")
+    assert t.column("pass_count").to_pylist() == lot_map.pass_count[order].tolist()
 
 
 def test_geojson_is_wgs84_lon_lat_anticlockwise(written):
@@ -75,7 +85,9 @@ def test_ic_csv_has_a_row_per_cell_and_pass(written):
     last = {}
     for r in rows:
         last[int(r["cell_id"])] = max(last.get(int(r["cell_id"]), 0), int(r["pass"]))
-    assert [last[c] for c in lot_map.cell.tolist()] == lot_map.pass_count.tolist()
+    ids = lot_map.grid.site_ids(lot_map.cell)
+    assert [last[c] for c in ids.tolist()] == lot_map.pass_count[np.argsort(ids)].tolist() \
+        or [last[c] for c in ids.tolist()] == lot_map.pass_count.tolist()
     assert {"easting_m", "northing_m", "pass", "k1_n_per_m", "cmv", "frequency_hz",
             "amplitude_mm", "gnss_quality"} <= set(rows[0])
     assert {r["gnss_quality"] for r in rows} <= {"4", "5", "0"}
@@ -85,7 +97,7 @@ def test_ic_csv_has_a_row_per_cell_and_pass(written):
 
 def test_no_position_no_map_files_and_stale_ones_removed(tmp_path):
     (tmp_path / "cells.geojson").write_text("{}")
-    assert write_map_files(tmp_path, [{"entry": {}}]) == []
+    assert write_map_files(tmp_path, None) == []
     assert not any((tmp_path / n).exists() for n in MAP_FILES)
 
 

@@ -6,6 +6,7 @@ import errno
 import functools
 import json
 import os
+import shutil
 
 import pytest
 
@@ -24,7 +25,7 @@ def test_finish_input_and_run(tmp_path, file_result):
                             not_run=["late.mcap"])
     names = sorted(p.name for p in tmp_path.iterdir())
     assert names == [".done", "bad.rrd", "k1_track.csv", "k1_track.parquet", "passes.csv",
-                     "passes.parquet", "report.html",
+                     "passes.parquet", "report.html", "site",
                      "summary.json", "synthetic.rrd"]
     # only the input that was read is recorded as finished: its record, and its
     # section and track points beside it
@@ -75,6 +76,7 @@ def test_a_resumed_record_gives_the_files_of_the_run_that_made_it(tmp_path, file
         (again / ".done").mkdir(exist_ok=True)
         (again / ".done" / p.name).write_bytes(p.read_bytes())
     (again / "synthetic.rrd").write_bytes((here / "synthetic.rrd").read_bytes())
+    shutil.copytree(here / "site", again / "site")  # the site's store
     resumed = writer.resumed(again, file_result.sha256, {"machine": None})
     assert resumed is not None
     writer.finish_run(again, [resumed], run_time_s=1.0)
