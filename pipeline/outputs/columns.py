@@ -55,7 +55,7 @@ COLUMNS: tuple[Column, ...] = (
            "E*, nu = poisson_ratio; docs/map_method.md); empty without k1 or without "
            "drum_width_m and drum_radius_m"),
     Column("modulus_low_mn_per_m2", "MN/m²", "lower end of its 95 % interval: the k1 "
-           "interval, the secant reading of k1 (about 9 % higher) and the formula's 5 % "
+           "interval, the secant reading of k1 (about 9 % higher) and the formula's 12 % "
            "tolerance, in quadrature"),
     Column("modulus_high_mn_per_m2", "MN/m²", "upper end of its 95 % interval"),
     Column("poisson_ratio", "", "the soil's Poisson ratio of the modulus: that of the lot "

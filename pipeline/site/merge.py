@@ -48,6 +48,8 @@ class SiteMap:
 def connect() -> duckdb.DuckDBPyConnection:
     con = duckdb.connect()
     con.execute(f"SET memory_limit = '{MEMORY_LIMIT}'")
+    # one thread: sums in one order, so a rebuild gives the same bytes every time
+    con.execute("SET threads = 1")
     return con
 
 

@@ -41,8 +41,9 @@ C_TANGENT = 1.3864
 G_M_S2 = 9.80665
 #: Default Poisson ratio of the soil (the lot file may give another).
 DEFAULT_POISSON = 0.3
-#: Relative standard uncertainty of the formula itself (log SD).
-FORMULA_TOL = 0.05
+#: Relative standard uncertainty of the formula itself (log SD): contact models
+#: differ by about 1 in the constant beside ln(L/b), about 25 % in E (docs/map_method.md).
+FORMULA_TOL = 0.12
 Z95 = 1.959963984540054
 _ITERATIONS = 30
 
