@@ -84,6 +84,9 @@ report-example: analyze ## Regenerate docs/report_example.png from OUT/report.ht
 bench: $(STAMP) ## Throughput and memory benchmarks into benchmarks/RESULTS.md
 	$(PY) -m benchmarks.run
 
+bench-season: $(STAMP) ## A season's site store (1000 hours, ~2.5 GB, cached) queried for a lot's statistics
+	$(PY) -m benchmarks.season
+
 FUZZ_SECONDS ?= 600
 FUZZ_TARGETS := mcap csv machine_toml speed_values accel_values
 
@@ -97,5 +100,5 @@ fuzz: $(STAMP) ## Fuzz each reader with atheris for FUZZ_SECONDS s each (default
 clean: ## Remove results and caches (not the venv)
 	rm -rf $(OUT) .pytest_cache .ruff_cache
 
-.PHONY: help install test lint notebooks samples docs analyze view view-web report-example bench \
+.PHONY: help install test lint notebooks samples docs analyze view view-web report-example bench bench-season \
 	fuzz clean

@@ -144,6 +144,10 @@ def render(r: dict) -> str:
                          f"`{side['commands'][kind]}` |")
         lines.append(f"\nLoad average after the rounds: {side.get('load')}.")
     lines += _map_cost(r)
+    if r.get("season"):
+        from .season import render as season_render
+
+        lines += season_render(r["season"])
     lines += ["", "## Inputs", "",
               "| log | size | duration | what |", "|---|---|---|---|"]
     for inp in r["inputs"].values():

@@ -307,6 +307,9 @@ def main(argv: list[str] | None = None) -> int:
     results["bench_wall_s"] = time.perf_counter() - t_bench
     results["finished_utc"] = dt.datetime.now(dt.UTC).strftime("%Y-%m-%d %H:%M UTC")
     dest = Path(args.smoke or args.out or HERE)
+    season = HERE / "season.json"  # `make bench-season`'s last figures, carried
+    if season.exists():
+        results["season"] = json.loads(season.read_text(encoding="utf-8"))
     report.write(results, dest)
     _log(f"wrote {_rel(dest / 'RESULTS.md')} in {results['bench_wall_s']:.0f} s")
     return 0

@@ -199,3 +199,27 @@ def test_lot_statistics_and_roll_again(site):
           f"{lot['area_at_target_modulus_pct']:.1f} % at 45 MN/m2, "
           f"{lot['roll_again_areas']} areas to roll again, the largest "
           f"{areas[0]['area_m2']:.1f} m2")
+
+
+def test_the_sql_of_docs_site_md_runs_on_the_store(site):
+    import os
+    import re
+
+    import duckdb
+
+    from .conftest import REPO
+
+    out, _, _ = site
+    blocks = re.findall(r"```sql\n(.*?)```", (REPO / "docs" / "site.md").read_text(), re.S)
+    assert len(blocks) == 3
+    cwd = os.getcwd()
+    os.chdir(out)  # the walk-through runs from the output folder
+    try:
+        results = [duckdb.sql(sql).fetchall() for sql in blocks]
+    finally:
+        os.chdir(cwd)
+    per_cell, below, by_day = results
+    cells = pq.read_table(out / "cells.parquet").to_pydict()
+    assert sorted(r[3] for r in per_cell) == sorted(cells["pass_count"])
+    assert 0 < len(below) < len(per_cell)
+    assert [str(r[0]) for r in by_day] == ["2026-06-01", "2026-06-02"]
