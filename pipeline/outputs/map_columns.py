@@ -101,6 +101,9 @@ def map_markdown() -> list[str]:
         "- `cells.geojson`: the same cells, RFC 7946 (WGS84 longitude, latitude; 8 decimals).",
         "- `cells_ic.csv`: one row per cell and pass over the site (the cell-pass history, "
         "as IC servers keep it), in cell then time order.",
+        "- `roll_again.geojson` (with `--lot FILE`): the areas to roll again, one "
+        "(Multi)Polygon feature each (the union of its cells, WGS84), with its `lot`, "
+        "`cells`, `area_m2`, centre and what it `lacks` (as in `summary.json`).",
         "- `site/`: the site's store, a Parquet dataset partitioned by `day` (UTC date of "
         "the input's start) and `machine`: `passes/` (the rows of passes.csv with `sha256`) "
         "and `cell_passes/` (each input's cell passes, its plane-strain modulus "

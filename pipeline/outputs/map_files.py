@@ -19,6 +19,7 @@ an earlier run left in the folder, so the folder never shows a stale map.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
@@ -37,6 +38,9 @@ merge = lazy.load("pipeline.site.merge", suppress_warning=True)
 shapely = lazy.load("shapely")
 
 MAP_FILES = ("cells.parquet", "cells.geojson", "cells_ic.csv")
+#: With ``--lot FILE``: the areas to roll again, as a map layer.
+ROLL_AGAIN_FILE = "roll_again.geojson"
+SITE_ROW = 10**8  # as pipeline.maps.footprint.SITE_ROW (not imported: it loads scipy)
 GEOJSON_DECIMALS = 8
 GEOPARQUET_VERSION = "1.1.0"
 
@@ -110,14 +114,47 @@ def remove_map_files(out_dir: str | os.PathLike) -> None:
             pass
 
 
-def write_map_files(out_dir: str | os.PathLike, site) -> list[str]:
+def write_map_files(out_dir: str | os.PathLike, site, roll_again=()) -> list[str]:
     """Write the map files of the site (:class:`~pipeline.site.merge.SiteMap`, or
-    None: the files are removed); returns their names."""
+    None: the files are removed), and ``roll_again.geojson`` with ``--lot``
+    (``roll_again``: ``(lot, cell ids, area)`` of each area); returns their names."""
     out_dir = os.fspath(out_dir)
+    layer = os.path.join(out_dir, ROLL_AGAIN_FILE)
+    if site is None or not roll_again:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(layer)
     if site is None:
         remove_map_files(out_dir)
         return []
     write_geoparquet(os.path.join(out_dir, "cells.parquet"), site)
     atomic_write_text(os.path.join(out_dir, "cells.geojson"), geojson_text(site))
     merge.write_ic_csv(site, os.path.join(out_dir, "cells_ic.csv"))
-    return list(MAP_FILES)
+    if not roll_again:
+        return list(MAP_FILES)
+    atomic_write_text(layer, roll_again_text(site, roll_again))
+    return [*MAP_FILES, ROLL_AGAIN_FILE]
+
+
+def roll_again_text(site, roll_again) -> str:
+    """``roll_again.geojson``: each area to roll again as one (Multi)Polygon, the
+    union of its cells' squares, in WGS84 (RFC 7946), with its lot, size and
+    what it lacks."""
+    feats = []
+    half = site.cell_m / 2
+    for lot, ids, area in roll_again:
+        ids = np.asarray(ids, np.int64)
+        e = (ids % SITE_ROW + 0.5) * site.cell_m
+        n = (ids // SITE_ROW + 0.5) * site.cell_m
+        shape = shapely.union_all(shapely.box(e - half, n - half, e + half, n + half))
+
+        def wgs84(xy):
+            lat, lon = projection.to_wgs84(site.epsg, xy[:, 0], xy[:, 1])
+            return np.round(np.column_stack([lon, lat]), GEOJSON_DECIMALS)
+
+        geom = shapely.geometry.mapping(shapely.orient_polygons(shapely.transform(shape, wgs84)))
+        feats.append({"type": "Feature", "geometry": geom,
+                      "properties": {"lot": lot, **{k: _json_value(v) for k, v in area.items()
+                                                    if k != "lacks"},
+                                     "lacks": area["lacks"]}})
+    doc = {"type": "FeatureCollection", "features": feats}
+    return json.dumps(doc, separators=(",", ":"), allow_nan=False) + "\n"

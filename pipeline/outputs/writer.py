@@ -285,7 +285,7 @@ def finish_run(out_dir: str | os.PathLike, records: Sequence[dict[str, object]],
         write_track_tables(out_dir, [_track_of(out_dir, rec) for rec in records])
         write_summary(out_dir, doc)
         write_report(out_dir, [_section_of(out_dir, rec) for rec in records])
-        write_map_files(out_dir, outcome.site)
+        write_map_files(out_dir, outcome.site, outcome.roll_again)
     except OSError as err:
         raise OutputError.from_os_error(err, out_dir) from None
     finally:

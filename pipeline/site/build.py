@@ -73,12 +73,14 @@ def _num(v) -> float:
 
 @dataclass
 class SiteOutcome:
-    """The site's map (None without position), its ``summary.json`` section and
-    the lot of each analysis pass (``(sha256, pass) -> (nu, lot)``)."""
+    """The site's map (None without position), its ``summary.json`` section,
+    the lot of each analysis pass (``(sha256, pass) -> (nu, lot)``) and the
+    areas to roll again (``(lot, cell ids, area)``, for ``roll_again.geojson``)."""
 
     site: object | None
     doc: dict
     pass_lots: dict = field(default_factory=dict)
+    roll_again: list = field(default_factory=list)
 
 
 def _manifest_inputs(records) -> list[dict]:
@@ -118,14 +120,16 @@ def finish_site(out_dir, records, options: dict | None = None) -> SiteOutcome:
                              options)
     doc["map"]["crs"] = f"EPSG:{epsg}"
     doc["lots"] = []
+    layer: list = []
     for lot, poly, ids in zip(lots, polys, lot_ids, strict=True):
         st = lot_stats.lot_statistics(lot, ids, site.cells, epsg, cell_m,
                                       curves.get(lot.name, []),
                                       options.get("target_passes"),
                                       options.get("target_k1_n_per_m"))
         st["polygon_area_m2"] = float(poly.area)
+        layer += [(lot.name, a.pop("_cells"), a) for a in st["roll_again"]]
         doc["lots"].append(st)
-    return SiteOutcome(site, doc, merge.pass_poisson(site) if lots else {})
+    return SiteOutcome(site, doc, merge.pass_poisson(site) if lots else {}, layer)
 
 
 def _site_stats(site, curves: dict, options: dict) -> dict:

@@ -131,5 +131,5 @@ def roll_again(ids, short, lacks: dict, count, k1, mod, epsg: int, cell_m: float
         areas.append({"cells": int(sel.sum()), "area_m2": float(sel.sum() * cell_m ** 2),
                       "centre_easting_m": e, "centre_northing_m": nn,
                       "centre_latitude_deg": float(lat[0]), "centre_longitude_deg": float(lon[0]),
-                      "lacks": what})
+                      "lacks": what, "_cells": ids[sel]})  # for the map layer, not the summary
     return areas, int(n)

@@ -155,14 +155,15 @@ def test_log_without_position_has_no_map(tmp_path):
 
 
 def test_log_without_position_does_not_load_the_map_stage(tmp_path):
-    """Start-up and run time of logs without position: no pyproj, shapely or map
+    """Start-up and run time of logs without position: no pyproj, shapely, duckdb or map
     module (a ``lazy_loader`` proxy named for one, not yet run, is not an import;
     nor is the ``pipeline.maps`` package, whose names load on first use)."""
     code = ("import sys; from pipeline.cli import main; "
             f"rc = main(['analyze', {str(REPO / 'data_samples' / 'low_speed.mcap')!r}, "
             f"'--out', {str(tmp_path)!r}, '--quiet']); "
-            "print(sorted(m for m in sys.modules if (m in ('pyproj', 'shapely') "
-            "or m.startswith('pipeline.maps.')) "
+            "print(sorted(m for m in sys.modules if (m in ('pyproj', 'shapely', 'duckdb') "
+            "or m.startswith(('pipeline.maps.', 'pipeline.site.merge', "
+            "'pipeline.site.lots'))) "
             "and type(sys.modules[m]).__name__ != '_LazyModule')); "
             "sys.exit(rc)")
     proc = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True,

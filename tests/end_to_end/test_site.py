@@ -195,6 +195,10 @@ def test_lot_statistics_and_roll_again(site):
     areas = lot["roll_again"]
     assert lot["roll_again_areas"] >= len(areas) > 0
     assert all(a["lacks"] for a in areas) and areas[0]["area_m2"] >= areas[-1]["area_m2"]
+    layer = json.loads((out / "roll_again.geojson").read_text())
+    assert len(layer["features"]) == len(areas)
+    shape = shapely.geometry.shape(layer["features"][0]["geometry"])
+    assert shape.is_valid and shape.geom_type in ("Polygon", "MultiPolygon")
     print(f"\nsite lot: {lot['area_at_target_passes_pct']:.1f} % at 4 passes, "
           f"{lot['area_at_target_modulus_pct']:.1f} % at 45 MN/m2, "
           f"{lot['roll_again_areas']} areas to roll again, the largest "
