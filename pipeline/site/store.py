@@ -87,7 +87,8 @@ def has_table(out_dir: str | os.PathLike, table: str) -> bool:
 
 
 def prune(out_dir: str | os.PathLike, keep: set[str]) -> list[Path]:
-    """Remove the files (and emptied folders) whose sha256 is not in ``keep``."""
+    """Remove the files (and emptied folders) whose sha256 is not in ``keep``,
+    and the temporary files of a killed run."""
     removed = []
     for table in TABLES:
         root = site_dir(out_dir) / table
@@ -97,6 +98,9 @@ def prune(out_dir: str | os.PathLike, keep: set[str]) -> list[Path]:
             if p.stem not in keep:
                 p.unlink(missing_ok=True)
                 removed.append(p)
+        for p in sorted(root.rglob(".*.tmp")):  # what a killed run left (one run at a time)
+            p.unlink(missing_ok=True)
+            removed.append(p)
         for d in sorted((d for d in root.rglob("*") if d.is_dir()), reverse=True):
             try:
                 d.rmdir()  # only when empty

@@ -83,6 +83,13 @@ def _check_only_whole_files(out: Path) -> list[Path]:
     for p in sorted(out.iterdir()):
         if p.name in (".done", LOCK_NAME):  # the run's lock stays (removing it would race)
             continue
+        if p.name == "site" and p.is_dir():  # the site's store: whole Parquet files
+            for q in sorted(p.rglob("*")):
+                if q.is_file() and _TEMP_NAME.fullmatch(q.name):
+                    temps.append(q)
+                elif q.suffix == ".parquet":
+                    pq.read_table(q)
+            continue
         if _TEMP_NAME.fullmatch(p.name):
             temps.append(p)
             continue
