@@ -22,7 +22,7 @@ from pathlib import Path
 
 import lazy_loader as lazy
 
-from . import discovery, pass_pool
+from . import batch_site, discovery, pass_pool
 from .batch_file import (  # noqa: F401 (the per-file task, re-exported)
     ANALYSIS_FAILED,
     _failed,
@@ -257,7 +257,7 @@ def _run_analyze(args, found: discovery.Inputs, quiet: bool) -> int:
     except outdir.OutputError as err:
         return _write_failed(err, 0, len(inputs), quiet)
     shas = [_sha_or_empty(p) for p in inputs]
-    inputs, shas, duplicates = _site_inputs(args, out_dir, inputs, shas)
+    inputs, shas, duplicates = batch_site.site_inputs(args, out_dir, inputs, shas)
     stems = files.output_stems(inputs, shas)
     machine = getattr(args, "machine", None)
     input_file = getattr(args, "input", None)
@@ -267,7 +267,7 @@ def _run_analyze(args, found: discovery.Inputs, quiet: bool) -> int:
     for path, why in [*duplicates, *stale]:
         if not quiet:
             sys.stderr.write(f"warning: {Path(path).name}: {why}\n")
-    site = _site_options(args, map_options, inputs, records, todo, stale, duplicates)
+    site = batch_site.site_options(args, map_options, inputs, records, todo, stale, duplicates)
     n_resumed = len(records)
     workers = int(getattr(args, "workers", 1) or 1)
     scheduler = getattr(args, "scheduler", None)
@@ -316,52 +316,6 @@ def _resumed(args, out_dir, inputs: list[str], shas: list[str], options: dict):
             if why is not None:
                 stale.append((path, f"analysed again: its earlier result was {why}"))
     return records, todo, stale
-
-
-def _site_inputs(args, out_dir, inputs: list[str], shas: list[str]):
-    """The site's inputs: with ``--resume``, those ``DIR`` holds first (in their
-    order), then the new ones; an input given twice (the same sha256) once.
-
-    Returns the paths, their sha256 and the (path, why) of those left out.
-    """
-    old = outdir.site_inputs(out_dir) if getattr(args, "resume", False) else []
-    given = {}
-    duplicates = []
-    for path, sha in zip(inputs, shas, strict=True):
-        if sha and sha in given:
-            duplicates.append((path, f"the same content as {Path(given[sha]).name} "
-                                     "(sha256): counted once"))
-        elif sha:
-            given[sha] = path
-    paths, digests = [], []
-    for item in old:  # a file given again keeps its place, under its new path
-        sha = str(item.get("sha256") or "")
-        if sha and sha not in digests:
-            paths.append(given.pop(sha, str(item.get("path") or item.get("source") or sha)))
-            digests.append(sha)
-    for path, sha in zip(inputs, shas, strict=True):
-        if not sha:
-            paths.append(path)
-            digests.append(sha)
-        elif given.get(sha) == path:
-            paths.append(given.pop(sha))
-            digests.append(sha)
-    return paths, digests, duplicates
-
-
-def _site_options(args, map_options: dict, inputs, records, todo, stale, duplicates) -> dict:
-    """What the end of the run needs for the site: the lot file, the targets and
-    the run's record (what was analysed, resumed, analysed again, left out)."""
-    out = {k: map_options[k] for k in ("target_k1_n_per_m", "target_passes")
-           if k in map_options}
-    if getattr(args, "lot", None):
-        out["lot"] = os.path.abspath(args.lot)
-    out["run"] = {"resume": bool(getattr(args, "resume", False)),
-                  "analysed": [Path(p).name for _, p in todo],
-                  "resumed": [Path(inputs[i]).name for i in sorted(records)],
-                  "analysed_again": [{"source": Path(p).name, "reason": w} for p, w in stale],
-                  "left_out": [{"path": Path(p).name, "reason": w} for p, w in duplicates]}
-    return out
 
 
 def _results(todo, machine, input_file, map_options: dict, workers: int, scheduler):
