@@ -23,7 +23,7 @@ from pathlib import Path
 
 import lazy_loader as lazy
 
-from . import discovery, pass_pool, rotation
+from . import batch_site, discovery, pass_pool, rotation
 from .batch_file import (  # noqa: F401 (the per-file task, re-exported)
     ANALYSIS_FAILED,
     _failed,
@@ -46,6 +46,7 @@ summary = lazy.load("pipeline.outputs.summary", suppress_warning=True)
 terminal = lazy.load("pipeline.outputs.terminal", suppress_warning=True)
 writer = lazy.load("pipeline.outputs.writer", suppress_warning=True)
 distributed = lazy.load("distributed")
+lots = lazy.load("pipeline.site.lots", suppress_warning=True)
 
 
 def find_inputs(paths: list[str]) -> list[str]:
@@ -220,6 +221,8 @@ def run_analyze(args) -> int:
     """
     found = discovery.find_inputs(list(args.paths))
     quiet = bool(args.quiet)
+    if getattr(args, "lot", None):  # a bad lot file stops the run before any analysis
+        lots.read_lots(args.lot)
     try:
         with out_dir_lock(args.out):
             return _run_analyze(args, found, quiet)
@@ -259,12 +262,18 @@ def _run_analyze(args, found: discovery.Inputs, quiet: bool) -> int:
     machine = getattr(args, "machine", None)
     # the unit of work is a recording: a file, or a logger's rotated files
     units = rotation.group_inputs(found.files, [_sha_or_empty(p) for p in found.files], machine)
+    units, duplicates = batch_site.site_units(args, out_dir, units)
     inputs = [u.path for u in units]  # each recording by its first file
     stems = files.output_stems(inputs, [u.sha256 for u in units])
     input_file = getattr(args, "input", None)
     map_options = _map_options(args)
     options = _run_options(machine, input_file, map_options)
-    records, todo = _resumed(args, out_dir, units, options)
+    records, todo, stale = _resumed(args, out_dir, units, options)
+    for path, why in [*duplicates, *stale]:
+        if not quiet:
+            sys.stderr.write(f"warning: {Path(path).name}: {why}\n")
+    site = batch_site.site_options(args, map_options, inputs, records,
+                                   [(i, u.path) for i, u in todo], stale, duplicates)
     n_resumed = len(records)
     workers = int(getattr(args, "workers", 1) or 1)
     scheduler = getattr(args, "scheduler", None)
@@ -281,8 +290,8 @@ def _run_analyze(args, found: discovery.Inputs, quiet: bool) -> int:
             # the end-of-run files are left as they were: each is whole, and
             # --resume finishes the batch once the output folder takes files again
             return _write_failed(write_error, n_done, len(inputs), quiet)
-        return _finish_run(out_dir, records, inputs, found.skipped, t_start, interrupted, say,
-                           n_resumed, n_done, quiet, ctrl_c)
+        return _finish_run(out_dir, records, found, inputs, t_start, interrupted, say,
+                           n_resumed, n_done, quiet, ctrl_c, site)
 
 
 def _run_options(machine, input_file, map_options: dict) -> dict:
@@ -295,21 +304,25 @@ def _run_options(machine, input_file, map_options: dict) -> dict:
     return options
 
 
-def _resumed(args, out_dir, units: list[rotation.Unit],
-             options: dict) -> tuple[dict[int, dict], list[tuple[int, rotation.Unit]]]:
+def _resumed(args, out_dir, units: list[rotation.Unit], options: dict):
     """The records kept from an earlier run (``--resume``), by recording index,
-    and the (index, unit) of the recordings still to analyse (a recording that
-    a new file continues has another digest: it is analysed again)."""
+    the (index, unit) of the recordings still to analyse (a recording that a
+    new file continues has another digest: it is analysed again), and the
+    (path, why) of those analysed again although a record was there (another
+    pipeline version, other options, outputs missing)."""
     records: dict[int, dict] = {}
     todo = []
+    stale = []
     for i, unit in enumerate(units):
-        rec = (outdir.resumed(out_dir, unit.sha256, options)
-               if getattr(args, "resume", False) else None)
+        rec, why = (outdir.resume_state(out_dir, unit.sha256, options)
+                    if getattr(args, "resume", False) else (None, None))
         if rec is not None:
             records[i] = rec
         else:
             todo.append((i, unit))
-    return records, todo
+            if why is not None:
+                stale.append((unit.path, f"analysed again: its earlier result was {why}"))
+    return records, todo, stale
 
 
 def _results(todo, machine, input_file, map_options: dict, workers: int, scheduler):
@@ -366,17 +379,17 @@ def _finish_inputs(results, records: dict[int, dict], say, out_dir, stems: list[
     return interrupted, write_error
 
 
-def _finish_run(out_dir, records: dict[int, dict], inputs: list[str],
-                skipped: list[tuple[str, str]], t_start: float, interrupted: bool, say,
-                n_resumed: int, n_done: int, quiet: bool, ctrl_c: _CtrlC) -> int:
+def _finish_run(out_dir, records: dict[int, dict], found: discovery.Inputs, inputs: list[str],
+                t_start: float, interrupted: bool, say, n_resumed: int, n_done: int,
+                quiet: bool, ctrl_c: _CtrlC, site: dict) -> int:
     """Write the end-of-run tables, summary and report; the exit code."""
     ordered = [records[i] for i in sorted(records)] + [_skipped_record(p, why)
-                                                       for p, why in skipped]
+                                                       for p, why in found.skipped]
     not_run = [Path(p).name for i, p in enumerate(inputs) if i not in records]
     try:
         with ctrl_c.held():
             doc = writer.finish_run(out_dir, ordered, run_time_s=time.monotonic() - t_start,
-                                    interrupted=interrupted, not_run=not_run)
+                                    interrupted=interrupted, not_run=not_run, site=site)
     except outdir.OutputError as err:
         return _write_failed(err, n_done, len(inputs), quiet)
     except KeyboardInterrupt:  # the deferred Ctrl-C, delivered once the files are whole
