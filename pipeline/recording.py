@@ -50,8 +50,9 @@ def rpm_to_rad_s(rpm: np.ndarray | float) -> np.ndarray | float:
     return np.asarray(rpm, dtype=float) * (2.0 * np.pi / 60.0)
 
 
-#: A log's first sample before this (1990-01-01, ns since the epoch) has no
-#: clock time: its times count from its start.
+#: A log's first sample from the epoch to this (1990-01-01, ns since the
+#: epoch) has no clock time: its times count from its start or from the
+#: logger's boot. Before the epoch is a clock's claim, however odd, and is shown.
 CLOCK_AFTER_NS = 631_152_000 * 10**9
 
 
@@ -289,17 +290,22 @@ class Recording:
             ends.append(float(self.speed.t_s[-1]))
         return max(ends) if ends else 0.0
 
+    @property
+    def has_clock(self) -> bool:
+        """The log's times are clock times (:data:`CLOCK_AFTER_NS`)."""
+        return not 0 <= self.t0_ns < CLOCK_AFTER_NS
+
     def iso(self, t_s: float) -> str:
         """The clock time of ``t_s`` (s from the first sample) in ISO 8601 UTC, or
         ``no clock time`` for a log whose times are relative (a CSV's
         ``time_s`` from 0: it would read as 1970-01-01)."""
-        if self.t0_ns < CLOCK_AFTER_NS:
+        if not self.has_clock:
             return "no clock time"
         return iso_time(self.t0_ns, t_s)
 
     def warn(self, message: str, channel: str | None = None, t_s: float | None = None) -> None:
         """Record a warning naming this file, the channel and the time."""
-        clock = t_s is not None and self.t0_ns >= CLOCK_AFTER_NS
+        clock = t_s is not None and self.has_clock
         self.warnings.append(DataIssue(self.source, message, channel, t_s,
                                        self.iso(t_s) if clock else None))
 

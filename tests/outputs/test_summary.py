@@ -32,8 +32,9 @@ def test_summary_entries_and_totals(tmp_path, file_result):
     assert first["parameters"]["pickup_lag_s"] == pytest.approx(0.03)
     assert first["warnings"] == ["synthetic.mcap: pass 2: no k1"]
     assert second["status"] == "failed" and "not an MCAP" in second["reason"]
-    assert doc["totals"] == {"inputs": 2, "read": 1, "failed": 1, "passes": 2,
-                             "pass_status": {"not_identifiable": 1, "ok": 1}}
+    # one file each: none left out of a recording that was read
+    assert doc["totals"] == {"inputs": 2, "read": 1, "failed": 1, "files": 2, "files_failed": 0,
+                             "passes": 2, "pass_status": {"not_identifiable": 1, "ok": 1}}
     # every warning, and the unreadable input, also at the top level
     assert "synthetic.mcap: pass 2: no k1" in doc["warnings"]
     assert any("bad.mcap" in w and "not an MCAP" in w for w in doc["warnings"])

@@ -124,13 +124,14 @@ def test_period_of_a_high_rate_with_microsecond_times(bounded, tmp_path):
     # few hundred rows misplaced rows and gave 4571 Hz.
     rate = 4576.0
     t = np.arange(2000) / rate
-    rows = [HEADER] + [f"{x:.6f},{i % 7},{i % 5},{i % 3}," for i, x in enumerate(t)]
+    # values whose peaks do not repeat exactly (a sawtooth's would read as a rail)
+    rows = [HEADER] + [f"{x:.6f},{np.sin(0.7 * i):.6f},{i % 5},{i % 3}," for i, x in enumerate(t)]
     path = csv_file(tmp_path, "\n".join(rows) + "\n")
     rec = read_ok(bounded(pio.read, path), path)
     drum = rec.channels["drum_accel"]
     assert drum.rate_hz == pytest.approx(rate, rel=1e-6)
     assert len(drum) == 2000 and not drum.flags.any()
-    assert np.array_equal(drum.values, np.arange(2000) % 7)
+    assert np.allclose(drum.values, np.round(np.sin(0.7 * np.arange(2000)), 6), atol=1e-6)
 
 
 def _log(blocks, rate=200.0, t0=1_750_000_000_000_012_345):
