@@ -270,7 +270,9 @@ def test_full_disk_partway(two_logs, previous, tmp_path, monkeypatch, capsys, nt
     assert "No space left on device" in lines[0]
     # the message names the output the user knows, never a hidden temporary file
     named = lines[0].removeprefix("error: cannot write ").split(": ")[0]
-    assert Path(named).parent in (out, out / ".done") and not Path(named).name.startswith(".")
+    # (an output of the folder, the site's store below it included)
+    assert (Path(named).parent in (out, out / ".done") or out / "site" in Path(named).parents) \
+        and not Path(named).name.startswith(".")
     assert _check_only_whole_files(out) == []
     after = _snapshot(out)
     assert set(after) == set(before)
