@@ -1,7 +1,8 @@
-"""Command line: ``python -m pipeline {modes,frf,analyze} ...``.
+"""Command line: ``python -m pipeline {modes,frf,analyze,live} ...``.
 
 ``modes`` and ``frf`` are the design engineer's tools, usable before any log
-exists; ``analyze`` runs the field-log pipeline (:mod:`pipeline.batch`).
+exists; ``analyze`` runs the field-log pipeline (:mod:`pipeline.batch`);
+``live`` runs it on a log while the logger writes it (:mod:`pipeline.live`).
 Every error prints one line on stderr and exits with status 2. Each command
 loads only what it runs, when it runs it, so ``--help`` answers at once.
 """
@@ -209,6 +210,35 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     return int(batch.run_analyze(args))
 
 
+def cmd_live(args: argparse.Namespace) -> int:
+    # lazy: the stages and writers load only for this command
+    runner = importlib.import_module("pipeline.live.runner")
+    return int(runner.run_live(args))
+
+
+def _add_live(sub, machine_help: str) -> None:
+    lv = sub.add_parser("live", help="analyze a log while it is written (a growing file, "
+                        "or a folder a logger rotates its files into)")
+    lv.add_argument("source", metavar="SOURCE", help="a log file being written, or a folder")
+    lv.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    lv.add_argument("--idle-exit", type=_positive_float("--idle-exit"), default=None,
+                    metavar="S", help="end (exit 0) once SOURCE has not grown for S seconds")
+    lv.add_argument("--serve", action="store_true",
+                    help="stream to a Rerun viewer over gRPC (rerun --connect URL)")
+    lv.add_argument("--bind", default="127.0.0.1", metavar="ADDR",
+                    help="address the stream listens on (default 127.0.0.1, this machine only)")
+    lv.add_argument("--port", type=_positive_int, default=9876, metavar="N",
+                    help="port of the stream (default 9876)")
+    lv.add_argument("--machine", default=None, help=machine_help + "; wins over all others")
+    lv.add_argument("--input", default=None, metavar="FILE",
+                    help="input mapping (TOML, [input] table) for logs not written to the "
+                         "contract")
+    lv.add_argument("--cell", type=_positive_float("--cell"), default=None, metavar="M",
+                    help="map cell size in metres, for logs with GNSS position (default 0.5)")
+    lv.add_argument("--quiet", action="store_true", help="no progress output")
+    lv.set_defaults(func=cmd_live)
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="python -m pipeline",
                 description="Vibratory roller field-test pipeline and the corrected 3-DOF model.")
@@ -257,6 +287,7 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument("--resume", action="store_true",
                    help="skip inputs whose results in DIR are up to date")
     a.set_defaults(func=cmd_analyze)
+    _add_live(sub, machine_help)
     return p
 
 

@@ -1,0 +1,191 @@
+"""The incremental analysis of one growing log file.
+
+Each time the file has grown, :class:`LiveFile` is handed the recording read
+so far (:func:`pipeline.io.read` keeps every complete message before the end
+of a file still being written). It finds the passes with the same stage as
+``analyze`` (:func:`pipeline.segment.split_passes`), takes those that have
+closed, and runs each new one through the same per-pass work unit
+(:func:`pipeline.batch_pass.pass_job`), with the file-level steps on the
+passes seen so far: the pickup lag from their readings, the stiffness tracks
+on the file's basis (:func:`pipeline.fit.complete_tracks`) and the
+compaction curve. What it hands the outputs is a
+:class:`~pipeline.outputs.file_result.FileResult`, as ``analyze`` makes.
+
+These rows are provisional: when ``live`` ends, the offline analysis of the
+final files replaces them (:mod:`pipeline.live.runner`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import lazy_loader as lazy
+
+from .. import fit, segment, tracking
+from ..batch_pass import pass_job, readings_and_spectrograms
+from ..numeric import numeric_warnings
+
+batch_map = lazy.load("pipeline.batch_map", suppress_warning=True)
+file_result = lazy.load("pipeline.outputs.file_result", suppress_warning=True)
+pass_view = lazy.load("pipeline.outputs.pass_view", suppress_warning=True)
+
+#: Data needed past a pass's window before it counts as closed (s): the
+#: window's end (an end marker, or the vibration's stop plus the segmenter's
+#: margin) then no longer moves as more data come.
+CLOSE_MARGIN_S = 0.5
+#: Warnings about reading a file that is still being written, which are not
+#: problems of the data while the logger is still writing (the final
+#: analysis, on the closed file, says them if they still hold).
+GROWING_FILE_WARNINGS = ("data end early, at byte", "the file grew by")
+
+
+def live_end_s(rec) -> float:
+    """Where every channel of a growing recording has data (s from its time zero).
+
+    The end of the shortest channel: the others' last block is already in the
+    file, its own is still in the logger's buffer.
+    """
+    ends = [c.t_end_s for c in rec.channels.values()]
+    if rec.speed is not None and rec.speed.t_s.size:
+        ends.append(float(rec.speed.t_s[-1]))
+    end = min(ends) if ends else 0.0
+    return min(end, segment.file_end_s(rec))
+
+
+def closed(windows, end_s: float) -> list:
+    """The windows that end ``CLOSE_MARGIN_S`` or more before ``end_s``."""
+    return [w for w in windows if w.t_end_s <= end_s - CLOSE_MARGIN_S]
+
+
+def _machine_mapping(machine) -> dict | None:
+    if machine is None:
+        return None
+    try:
+        return dataclasses.asdict(machine)
+    except TypeError:
+        return {"repr": repr(machine)}
+
+
+def _finite(v) -> float | None:
+    if v is None:
+        return None
+    v = float(v)
+    return v if math.isfinite(v) else None
+
+
+class LiveFile:
+    """One log file's passes, analysed as they close.
+
+    Parameters
+    ----------
+    path : str
+        The log file (as given: the tables name it by its file name).
+    map_options : dict or None
+        As for :func:`pipeline.batch_file.analyze_file`.
+    done : set of int
+        Pass indices already reported by an earlier run on the same output
+        folder (resume): analysed again for the file-level steps, but not
+        announced again.
+    """
+
+    def __init__(self, path: str, map_options: dict | None = None,
+                 done: set[int] | None = None) -> None:
+        self.path = path
+        self.map_options = map_options
+        self.reported: set[int] = set(done or ())
+        self.readings: dict[int, object] = {}
+        self.passes: dict[int, object] = {}  # index -> PassAnalysis, its track not completed
+        self.notes: list[str] = []
+        self.fr = None  # the latest FileResult
+        self.open_window = None  # the pass still running, if any
+        self.end_s = 0.0
+
+    def update(self, rec, final: bool = False) -> list[int]:
+        """Analyse the passes of ``rec`` that closed since the last call.
+
+        ``final``: the logger has closed the file, so every pass found is
+        taken, as ``analyze`` takes them (one cut by the file's end is
+        ``incomplete``). Returns the indices of the passes newly analysed (in
+        order); the file's :attr:`fr` is remade when there is any.
+        """
+        self.end_s = segment.file_end_s(rec) if final else live_end_s(rec)
+        with numeric_warnings(self.notes.append, f"{rec.source}: pass finding"):
+            windows = segment.split_passes(rec)
+        done = list(windows) if final else closed(windows, self.end_s)
+        self.open_window = next((w for w in windows if w not in done), None)
+        new = [w for w in done if w.index not in self.passes]
+        if not new and self.fr is not None:
+            return []
+        for w, r in zip(new, _readings(rec, new), strict=True):
+            self.readings[w.index] = r
+        shared = (tracking.file_lag([self.readings[k] for k in sorted(self.readings)])
+                  if self.readings else None)
+        machine = _machine_mapping(rec.machine)
+        drawing = {"columns": (), "machine": machine, "samples": None,
+                   "rate_hz": pass_view.ANIMATION_RATE_HZ}
+        for w in new:
+            pa, _view, notes = pass_job(rec, w, self.readings[w.index], shared, False, drawing)
+            self.notes.extend(notes)
+            self.passes[w.index] = pa
+        self.fr = self._file_result(rec, shared, machine)
+        return [w.index for w in new]
+
+    def _file_result(self, rec, shared, machine):
+        """The FileResult of the passes analysed so far, the file-level steps run."""
+        raw = [self.passes[k] for k in sorted(self.passes)]
+        told: list[str] = []
+        passes = _tracks_completed(raw, rec, told)
+        compaction = None
+        if passes:
+            try:
+                with numeric_warnings(told.append, f"{rec.source}: compaction curve"):
+                    compaction = fit.compaction_curve([p.result for p in passes])
+            except Exception as err:  # noqa: BLE001 - a figure beside the passes
+                told.append(f"{rec.source}: compaction curve failed: {err}")
+        lot_map = None
+        if rec.gnss is not None and passes:
+            lot_map = batch_map.lot_map(rec, passes, self.map_options,
+                                        lambda _t: told.append)
+        warnings = [str(w) for w in rec.warnings
+                    if not w.message.startswith(GROWING_FILE_WARNINGS)]
+        warnings += self.notes + [w for p in passes for w in p.result.warnings] + told
+        return file_result.FileResult(
+            source=rec.source, path=self.path, sha256=rec.sha256,
+            status=file_result.STATUS_READ, format=rec.format, t0_ns=int(rec.t0_ns),
+            duration_s=float(self.end_s), machine=machine, machine_source=rec.machine_source,
+            pickup_lag_s=None if shared is None else _finite(shared.lag_s),
+            pickup_lag_std_s=None if shared is None else _finite(shared.lag_std_s),
+            passes=tuple(passes), warnings=tuple(warnings), compaction=compaction,
+            processing=tuple(rec.processing), lot_map=lot_map)
+
+    def unreported(self) -> list[int]:
+        """Indices analysed but not yet announced; marks them announced."""
+        out = [k for k in sorted(self.passes) if k not in self.reported]
+        self.reported.update(out)
+        return out
+
+
+def _readings(rec, windows) -> list:
+    """The excitation tracker's readings of ``windows`` (no spectrograms)."""
+    if not windows:
+        return []
+    readings, _ = readings_and_spectrograms(rec, windows, [], 1)
+    return readings
+
+
+def _tracks_completed(raw, rec, told: list[str]) -> list:
+    """The passes with their stiffness tracks on the file's basis
+    (:func:`pipeline.fit.complete_tracks`), from their uncompleted results."""
+    if not raw:
+        return []
+    try:
+        with numeric_warnings(told.append, f"{rec.source}: stiffness tracks"):
+            done, notes = fit.complete_tracks(
+                [p.result for p in raw], rec.machine,
+                [p.window.run_up is None and p.window.run_down is None for p in raw])
+    except Exception as err:  # noqa: BLE001 - the tracks are not worth the pass table
+        told.append(f"{rec.source}: stiffness tracks failed: {type(err).__name__}: {err}")
+        return list(raw)
+    told.extend(notes)
+    return [dataclasses.replace(p, result=r) for p, r in zip(raw, done, strict=True)]
