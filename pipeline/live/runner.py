@@ -24,6 +24,7 @@ Ctrl-C stops at once (exit 130) and leaves the resume state.
 from __future__ import annotations
 
 import argparse
+import importlib
 import os
 import signal
 import threading
@@ -32,7 +33,7 @@ from pathlib import Path
 
 import lazy_loader as lazy
 
-from .. import io
+from .. import fit, io, segment, spectral, tracking
 from ..errors import PipelineError
 from ..model import MachineError
 from ..outlock import LockedError, out_dir_lock
@@ -51,6 +52,20 @@ READ_DUTY = 0.2
 #: Longest wait between two looks at the loop's deadlines (s).
 MAX_WAIT_S = 1.0
 SNAPSHOT_DIR = "snap"
+
+
+def preload() -> None:
+    """Load the stages before the first pass closes, not when it does (a few
+    seconds of imports would add to its latency)."""
+    for module, names in ((io, ("read",)), (segment, ("split_passes", "pass_quality")),
+                          (tracking, ("file_lag", "track_pass", "order_amplitudes")),
+                          (spectral, ("response_curves", "indicators")),
+                          (fit, ("fit_pass", "complete_tracks", "compaction_curve"))):
+        for name in names:
+            getattr(module, name)
+    for name in ("pipeline.io.mcap_reader", "pipeline.outputs.pass_view",
+                 "pipeline.outputs.file_result"):
+        importlib.import_module(name)
 
 
 class _Stop:
@@ -251,6 +266,7 @@ def run_live(args) -> int:
             with out_dir_lock(args.out):
                 out_dir = outdir.prepare_out_dir(args.out)
                 proxy, view = _serve(args, say)
+                preload()
                 run = LiveRun(args, out_dir, say, view)
                 say.line(f"following {args.source} into {out_dir} (Ctrl-C ends it)")
                 run.loop(stop.event, args.idle_exit)
