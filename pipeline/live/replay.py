@@ -15,6 +15,8 @@ reads how long a pass's end took to reach the tables.
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import json
 import os
 import threading
 import time
@@ -46,6 +48,10 @@ class Replay:
         The writer's chunk size (bytes).
     name : str or None
         The single file's name (``rotate_s`` None); default the source's.
+    repeat : int
+        Times the log is played, each after the last (its times shifted by
+        the log's span and a second): a long log from a short one. JSON
+        messages only (their payload times are shifted too).
     """
 
     source: str | os.PathLike
@@ -54,6 +60,7 @@ class Replay:
     rotate_s: float | None = None
     chunk_bytes: int = CHUNK_BYTES
     name: str | None = None
+    repeat: int = 1
     flushes: list[tuple[float, str, int]] = field(default_factory=list)
     files: list[str] = field(default_factory=list)
     stop: threading.Event = field(default_factory=threading.Event)
@@ -95,7 +102,7 @@ class Replay:
             k, t_first, file_t0 = 0, None, None
             fh, w, chans = self._open(k, schemas, channels, metadata)
             written, wall0 = fh.tell(), time.monotonic()
-            for _schema, channel, msg in reader.iter_messages(log_time_order=True):
+            for channel, msg in _played(reader, self.repeat):
                 if self.stop.is_set():
                     break
                 t_first = msg.log_time if t_first is None else t_first
@@ -124,6 +131,32 @@ class Replay:
         return th
 
 
+def _shifted(data: bytes, shift_ns: int) -> bytes:
+    """A JSON payload with its times (``t0_ns``, ``t_ns``) moved by ``shift_ns``."""
+    obj = json.loads(data)
+    for key in ("t0_ns", "t_ns"):
+        if key in obj:
+            obj[key] = int(obj[key]) + shift_ns
+    return json.dumps(obj, separators=(",", ":")).encode()
+
+
+def _played(reader, repeat: int):
+    """``(channel, message)`` of the log, ``repeat`` times one after the other."""
+    stats = reader.get_summary().statistics if repeat > 1 else None
+    span_ns = 0 if stats is None else stats.message_end_time - stats.message_start_time + 10**9
+    for k in range(repeat):
+        for _schema, channel, msg in reader.iter_messages(log_time_order=True):
+            if k == 0:
+                yield channel, msg
+                continue
+            if channel.message_encoding != "json":
+                raise ValueError("repeat needs a log of JSON messages")
+            shift = k * span_ns
+            yield channel, dataclasses.replace(msg, log_time=msg.log_time + shift,
+                                               publish_time=msg.publish_time + shift,
+                                               data=_shifted(msg.data, shift))
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="python -m pipeline.live.replay",
                                 description="replay an MCAP log as a logger writes it")
@@ -131,9 +164,10 @@ def main(argv=None) -> int:
     p.add_argument("folder", help="where to write the files")
     p.add_argument("--speed", type=float, default=1.0, help="log seconds per second (1)")
     p.add_argument("--rotate-s", type=float, default=None, help="log seconds per file")
+    p.add_argument("--repeat", type=int, default=1, help="play the log N times (JSON logs)")
     p.add_argument("--chunk-bytes", type=int, default=CHUNK_BYTES, help="chunk size (bytes)")
     a = p.parse_args(argv)
-    Replay(a.source, a.folder, a.speed, a.rotate_s, a.chunk_bytes).run()
+    Replay(a.source, a.folder, a.speed, a.rotate_s, a.chunk_bytes, repeat=a.repeat).run()
     return 0
 
 

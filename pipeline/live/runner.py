@@ -212,7 +212,11 @@ class LiveRun:
                 elif time.monotonic() >= self.due.get(path, 0.0) and not stop.is_set():
                     pending.discard(path)
                     self.step(path)
-            if idle_exit_s is not None and not pending and self.src.idle_s() >= idle_exit_s:
+            if idle_exit_s is None:
+                continue
+            # a fresh look: the steps above may have taken longer than the idle time
+            pending.update(self.src.look())
+            if not pending and self.src.idle_s() >= idle_exit_s:
                 return
 
 
