@@ -6,8 +6,9 @@ file of the source so far, each atomically (temporary file, then rename:
 ``passes.csv`` and ``.parquet`` (:func:`~pipeline.outputs.tables.write_tables`),
 ``k1_track.*`` (:func:`~pipeline.outputs.track_table.write_track_tables`),
 ``summary.json`` (:func:`~pipeline.outputs.summary.write_summary`, with a
-``live`` section saying the tables are provisional) and, for logs with
-position, the map (:func:`~pipeline.outputs.map_files.write_map_files`).
+``live`` section saying the tables are provisional). The map of a log with
+position is the site's, rebuilt from its store by the final analysis when
+``live`` ends.
 
 The resume state is ``DIR/.live/state.json``: per file, the passes already
 announced, and for a file the logger has closed its record (summary entry,
@@ -28,8 +29,6 @@ import numpy as np
 
 from .. import __version__
 from ..io.atomic import atomic_write_text
-from ..outputs.map_files import write_map_files
-from ..outputs.map_tables import map_record
 from ..outputs.summary import input_entry, summary_doc, write_summary
 from ..outputs.tables import pass_row, write_tables
 from ..outputs.track_table import (
@@ -53,8 +52,6 @@ def record_of(fr, rrd_name: str) -> dict:
     rec = {"entry": input_entry(fr, rrd_name),
            "rows": [_plain(pass_row(p.result, fr.t0_ns)) for p in fr.passes],
            "track": track_columns(fr)}
-    if fr.lot_map is not None:
-        rec["map"] = map_record(fr.lot_map, fr.source, fr.t0_ns)
     return rec
 
 
@@ -133,7 +130,8 @@ class LiveStore:
         write_tables(self.out_dir, rows)
         write_track_tables(self.out_dir, [rec["track"] for rec in records])
         write_summary(self.out_dir, doc)
-        write_map_files(self.out_dir, records)
+        # the map is the site's (pipeline.site): built from its store by the
+        # final analysis when live ends, not provisionally per pass
         return doc
 
     def clear(self) -> None:

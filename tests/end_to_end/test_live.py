@@ -108,7 +108,10 @@ def latencies(watch: _Watcher, replay: Replay, src: Path) -> dict[tuple[str, int
     out = {}
     for key, row in watch.rows.items():
         path, t_end = str(src / key[0]), _ns(row["t_end_utc"])
-        flushed = next(t for t, f, last in replay.flushes if f == path and last >= t_end)
+        flushed = next((t for t, f, last in replay.flushes if f == path and last >= t_end),
+                       None)
+        if flushed is None:  # a row of the final analysis: the rotated files joined
+            continue
         out[key] = watch.first[key] - flushed
     return out
 
@@ -144,8 +147,9 @@ def rotated_run(tmp_path_factory, samples_dir):
 def test_live_ends_cleanly_on_idle(rotated_run):
     assert rotated_run["proc"].returncode == 0, rotated_run["log"]
     assert not (rotated_run["out"] / ".live").exists()
-    for f in rotated_run["replay"].files:
-        assert (rotated_run["out"] / (Path(f).stem + ".rrd")).is_file()
+    # the logger's rotated files are one recording: one .rrd, named after the first
+    first = sorted(rotated_run["replay"].files)[0]
+    assert (rotated_run["out"] / (Path(first).stem + ".rrd")).is_file()
 
 
 def test_live_rows_arrive_within_seconds(rotated_run):
