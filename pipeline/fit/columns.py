@@ -35,12 +35,12 @@ EXTRA_COLUMNS = tuple(sorted((
     "operating_ratio", "pickup_lag_s", "post_resonance_ok", "recommended_rpm", "rmv",
     "sensors", "zeta1", "drum_scale", "drum_scale_rel_std", "fit_gof_ratio", "fit_gof_limit",
     "noise_rms_mps2", "warnings", "k1_evidence", "m0r_kgm", "m0r_evidence", *BUDGET_COLUMNS,
-    *ENDS_COLUMNS, "damping_law", "damping_law_n", "damping_law_n_std",
+    *ENDS_COLUMNS,
     *TRACK_COLUMNS,
 )))
 _TEXT = ("source", "status", "message", "interval_method", "advice", "operating_mode",
          "warnings", "k1_evidence", "k1_budget_top", "sensors", "k1_track_basis",
-         "m0r_evidence", "damping_law")
+         "m0r_evidence")
 
 
 def empty_row(source: str, window) -> dict[str, object]:

@@ -19,7 +19,6 @@ from .advice import operating_advice
 from .amplitude import PassSetting, setting_track_points
 from .columns import EXTRA_COLUMNS, empty_row, fill_budget, fill_ends
 from .contact import contact_message, judge_contact
-from .law_pass import law_widened, with_law_points
 from .pass_contact import contact_k1
 from .pass_setting import settle_setting, sweep_fit
 from .readings import (
@@ -208,7 +207,7 @@ def fit_pass(recording, window, quality, excitation, orders, chassis, indicators
     pts = track_points(orders, excitation, window.steady, indicators)
     result = _fit_pass(r, recording, window, quality, excitation, chassis, indicators, curves,
                        pts)
-    return with_law_points(_tracked(result, r, pts), orders, excitation, window, indicators)
+    return _tracked(result, r, pts)
 
 
 def _tracked(result: PassResult, r: _Row, pts) -> PassResult:
@@ -354,9 +353,6 @@ def _status_after_fit(r: _Row, machine, fit, t, omega, segments, drum_only, op, 
         k, lo, hi = verdict.interval
         # the mass that vibrates with the drum only adds to m1 (model.priors)
         hi = widened_high(k, hi, machine)
-        # without a measured law the interval reaches the loss factor's k1
-        lo, hi, r.fit = law_widened(r.fit, k, lo, hi)
-        r.row.update(damping_law="viscous" if r.fit.law_alt else "")
         r.row.update(k1_n_per_m=k, k1_low_n_per_m=lo, k1_high_n_per_m=hi,
                      k1_evidence="sweep" if verdict.status == "ok" else "")
     if verdict.status not in ("ok", "model_misfit") or verdict.interval is None:

@@ -14,11 +14,8 @@ recording is the delay the pulse evidence of every pass then takes off.
 What this measures is the pulse's delay together with whatever else turns the
 drum's phase against the model: the drum sensor's phase response (a low-pass
 below its cut-off acts as a delay) and a soil damping that is not viscous (its
-``c1`` at the operating speed differs from the sweep's). Where the pulse
-times the sweeps too, the damping law is fitted first across their
-frequencies (:mod:`.damping_law`) and the points' model phase is the law's;
-the sensor's phase response stays in the delay. The recording gets one
-warning that says what is not separated.
+``c1`` at the operating speed differs from the sweep's). The data cannot tell
+these apart; the recording gets one warning that says so.
 """
 
 from __future__ import annotations
@@ -31,7 +28,6 @@ import numpy as np
 from pipeline.model import drum_dynamic_stiffness
 
 from .adequacy import MODEL_FLOOR
-from .damping_law import c1_at
 
 #: Least usable points of a pass for its delay.
 MIN_POINTS = 10
@@ -57,8 +53,6 @@ def _point_delays(machine, pts, basis, c1: float, scale: float) -> np.ndarray:
     d = drum_dynamic_stiffness(machine, w)
     f0 = machine.m0r_kgm * w**2
     branch = np.where(basis.k1_ref_n_per_m + d.real < 0.0, -1.0, 1.0)
-    # c1 at each point's frequency under the basis's damping law (.damping_law)
-    c1 = c1_at(c1, w, basis.omega_ref_rad_s, basis.law_n)
     with np.errstate(divide="ignore", invalid="ignore"):
         r = scale * f0 / np.abs(x1)
         q = w * c1 + d.imag

@@ -27,7 +27,6 @@ from pipeline.model import Machine, omega_n3
 from pipeline.model.tolerances import scale_tolerance
 
 from .adequacy import ends_agreement, envelope_noise_var, segment_fit
-from .damping_law import LAW_ALTERNATIVE_N
 from .drum_model import simulate_drum_accel
 from .envelope import SIGMA_S, variance_inflation
 from .phase import corrected_drive, phase_correction
@@ -180,26 +179,7 @@ def fit_k1(
     fit = summarize_fit(prob, sol, inflation, omega_std, noise_var, phase_from_drum, t_s)
     if fit is not None and len(segs) == 2 and not phase_from_drum:
         fit = _with_ends(prob, sol, bounds, fit)
-    if fit is not None and fit.converged:
-        fit = replace(fit, law_alt=_law_alternative(prob, sol, bounds))
     return fit
-
-
-def _law_alternative(prob: EnvelopeProblem, sol, bounds) -> dict:
-    """The same data under a frequency-independent loss factor
-    (:mod:`.damping_law`): ``k1``, ``c1`` at ``omega_n3``, the scale, and
-    ``omega_n3`` of each law, refitted from the viscous optimum."""
-    prob.law_n = LAW_ALTERNATIVE_N
-    try:
-        alt = _solve(prob, sol.x, bounds, XTOL)
-    finally:
-        prob.law_n = 0.0
-    if not alt.success:
-        return {}
-    k1 = float(np.exp(alt.x[0]))
-    return {"n": LAW_ALTERNATIVE_N, "k1": k1, "c1": float(np.exp(alt.x[1])),
-            "scale": prob.scale(alt.x), "omega_ref": omega_n3(prob.machine, k1),
-            "omega_ref_viscous": omega_n3(prob.machine, float(np.exp(sol.x[0])))}
 
 
 def _scale_only(prob: EnvelopeProblem, scale: float, omega) -> K1Fit:

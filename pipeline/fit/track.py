@@ -31,16 +31,11 @@ noise floor in one order's band), a model floor of
 frequency error, the sweep fit's uncertainty of ``c1`` and the scale (their
 covariance), and every machine-file tolerance, to first order with the shifts
 of ``c1`` and the scale the same tolerance causes in the sweep fit; with the
-pulse, its timing, ``phase_ref_rad`` and ``phase_pulse_delay_s`` too. Without
-the pulse, the soil's damping law (:mod:`.damping_law`): ``k1`` is read with
-the sweep's law (viscous unless measured) and ``c1`` fixed along the lane,
-and the interval reaches the ``k1`` of a frequency-independent loss factor
-and of ``c1 ~ k1^0.5`` (a damping ratio that stays), each as a shared
-1-sigma of ``|shift| / 1.96``. A point whose 95 % interval reaches more than
-:data:`WEAK_HALF_WIDTH` of its ``k1`` to either side is ``weak``: too wide to
-tell one pass from the next (:func:`weak_flags`). The amplitude's leverage on
-``k1`` (above resonance about ``r^2 - 1``) is one cause among several; the
-interval holds them all.
+pulse, its timing, ``phase_ref_rad`` and ``phase_pulse_delay_s`` too. A
+point whose 95 % interval reaches more than :data:`WEAK_HALF_WIDTH` of its
+``k1`` to either side is ``weak``: too wide to tell one pass from the next
+(:func:`weak_flags`). The amplitude's leverage on ``k1`` (above resonance about
+``r^2 - 1``) is one cause among several; the interval holds them all.
 """
 
 from __future__ import annotations
@@ -49,13 +44,12 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from pipeline.model import drum_dynamic_stiffness, omega_n3
+from pipeline.model import drum_dynamic_stiffness
 from pipeline.model.priors import pulse_delay_prior, widened_high
 from pipeline.model.tolerances import LOG, perturbed_value, tolerance_kind
 
 from .adequacy import MODEL_FLOOR
 from .budget import PROPAGATED_KEYS
-from .damping_law import LANE_EXPONENT_MAX, LAW_ALTERNATIVE_N, c1_at
 from .types import StiffnessTrack
 
 #: Spacing of the track's points (s); see the module notes on resolution.
@@ -116,13 +110,6 @@ class TrackBasis:
     k1_shift: dict = field(default_factory=dict)
     pulse_delay_s: float = float("nan")
     pulse_delay_std_s: float = float("nan")
-    #: the damping law (:mod:`.damping_law`): ``c1`` is at ``omega_ref_rad_s``
-    #: and goes as ``omega^-law_n``; ``law_measured`` where the pulse gave it
-    law_n: float = 0.0
-    omega_ref_rad_s: float = float("nan")
-    law_measured: bool = False
-    #: the sweep fit under a frequency-independent loss factor (``K1Fit.law_alt``)
-    law_alt: dict = field(default_factory=dict)
 
     def delay(self, machine) -> tuple[float, float]:
         """The pulse delay to take off (s) and its 1-sigma (s)."""
@@ -137,32 +124,9 @@ def basis_from_fit(fit) -> TrackBasis | None:
     if fit is None or not fit.converged or fit.c1_scale_cov is None \
             or not np.isfinite(fit.k1_n_per_m):
         return None
-    alt = dict(fit.law_alt)
-    k1_shift = dict(fit.k1_machine_shift)
-    if alt:
-        # the sweep's own k1 under the loss factor (the tracks' ends compare shifts)
-        k1_shift["damping_law"] = float(np.log(alt["k1"] / fit.k1_n_per_m)) / Z95
     return TrackBasis(fit.c1_ns_per_m, fit.scale, np.asarray(fit.c1_scale_cov, float),
-                      fit.k1_n_per_m, "sweep", dict(fit.machine_shift), k1_shift,
-                      omega_ref_rad_s=float(alt.get("omega_ref_viscous", float("nan"))),
-                      law_alt=alt)
-
-
-def law_alternative(machine, basis: TrackBasis) -> TrackBasis | None:
-    """``basis`` under a frequency-independent loss factor: the sweep fit's
-    refit under it, else its ``c1`` taken as found at the resonance
-    ``omega_n3`` of ``k1_ref`` (a ``zeta`` carried from other passes' sweeps);
-    None where the law was measured or nothing says where the resonance is."""
-    alt = basis.law_alt
-    if basis.law_measured:
-        return None
-    if alt:
-        return replace(basis, c1_ns_per_m=alt["c1"], scale=alt["scale"],
-                       omega_ref_rad_s=alt["omega_ref"], law_n=alt["n"])
-    if not basis.k1_ref_n_per_m > 0:
-        return None
-    return replace(basis, omega_ref_rad_s=omega_n3(machine, basis.k1_ref_n_per_m),
-                   law_n=LAW_ALTERNATIVE_N)
+                      fit.k1_n_per_m, "sweep", dict(fit.machine_shift),
+                      dict(fit.k1_machine_shift))
 
 
 def _solve(machine, omega, x1, scale, c1, branch, pulse: bool):
@@ -186,11 +150,9 @@ def _log_k1(machine, pts, x1, basis, branch, pulse, omega=None, scale=None, c1=N
         # a pulse stamped late by d puts the tracked phase omega d behind the
         # shaft's: the measured phasor leads the true one by exp(i omega d)
         x1 = x1 * np.exp(-1j * omega * basis.delay(machine)[0])
-    c1 = basis.c1_ns_per_m if c1 is None else c1
-    if basis.law_n and not pulse:
-        c1 = c1_at(c1, omega, basis.omega_ref_rad_s, basis.law_n)
-    k, c = _solve(machine, omega, x1, basis.scale if scale is None else scale, c1, branch,
-                  pulse)
+    k, c = _solve(machine, omega, x1,
+                  basis.scale if scale is None else scale,
+                  basis.c1_ns_per_m if c1 is None else c1, branch, pulse)
     with np.errstate(invalid="ignore", divide="ignore"):
         return np.log(k), c
 
@@ -266,28 +228,6 @@ def weak_flags(flag: np.ndarray, sd: np.ndarray) -> np.ndarray:
     return out
 
 
-def _brackets(machine, pts, basis, branch, base) -> dict:
-    """``d log k1`` per point as a 1-sigma from the damping's brackets without
-    the pulse: ``damping_law`` (a frequency-independent loss factor against the
-    sweep's law) and ``c1_lane`` (``c1 ~ k1^p`` along the lane, ``p`` to
-    :data:`~.damping_law.LANE_EXPONENT_MAX`); each the shift over ``Z95``, so
-    the interval reaches the bracket's other end. Carried like a machine
-    tolerance: the sweep moves with the law too (``k1_shift``)."""
-    out = {}
-    alt = law_alternative(machine, basis)
-    if alt is not None:
-        k_alt = _log_k1(machine, pts, pts.x1_m, alt, branch, False)[0]
-        out["damping_law"] = np.nan_to_num((k_alt - base) / Z95)
-    if basis.k1_ref_n_per_m > 0:
-        lk = base
-        for _ in range(2):  # c1 follows the point's own k1
-            c1 = basis.c1_ns_per_m * np.exp(LANE_EXPONENT_MAX
-                                            * (lk - np.log(basis.k1_ref_n_per_m)))
-            lk = _log_k1(machine, pts, pts.x1_m, basis, branch, False, c1=np.nan_to_num(c1))[0]
-        out["c1_lane"] = np.nan_to_num((lk - base) / Z95)
-    return out
-
-
 def track_k1(machine, pts: TrackPoints, basis: TrackBasis) -> np.ndarray:
     """``k1`` at each point (N/m, NaN where none), without its interval."""
     pulse = bool(pts.phase_absolute)
@@ -320,8 +260,7 @@ def stiffness_track(machine, pts: TrackPoints, basis: TrackBasis) -> StiffnessTr
     base, c1 = _log_k1(machine, pts, pts.x1_m, basis, branch, pulse)
     var, _, g_x1, shifts = _variances(machine, pts, basis, branch, pulse, base)
     sd_pass = np.sqrt(var["noise"] + var["tracking"])
-    shifts.update({} if pulse else _brackets(machine, pts, basis, branch, base))
-    sd_shared = np.sqrt(var["fit"] + sum((v**2 for v in shifts.values()), np.zeros_like(base)))
+    sd_shared = np.sqrt(var["fit"] + var["machine"])
     sd = np.hypot(sd_pass, sd_shared)
     ok = pts.usable & ~pts.lifted & np.isfinite(base) & np.isfinite(sd)
     flag = np.full(base.shape, "good", dtype="<U7")

@@ -19,8 +19,6 @@ import numpy as np
 
 from pipeline.model.tolerances import scale_tolerance
 
-from .damping_law import pass_law, recording_law
-from .law_pass import apply_law, law_name
 from .pulse_delay import pass_delay, recording_delay
 from .track import TrackBasis, track_k1
 from .track_pass import attach_track
@@ -111,37 +109,12 @@ def _file_delay(results, machine):
     return recording_delay(per_pass)
 
 
-def _sound_pulse(r) -> bool:
-    pts, own = r.track_points, r.track_basis
-    return (r.status == "ok" and pts is not None and pts.phase_absolute and own is not None
-            and own.source == "sweep")
-
-
-def _file_law(results, machine):
-    """The damping law and the pulse delay the file's sound sweep passes give
-    together across their frequencies (:func:`.damping_law.pass_law`), or None."""
-    fits = []
-    for r in (r for r in results if _sound_pulse(r) and r.law_points):
-        m, own = r.machine or machine, r.track_basis
-        fits.append(pass_law(m, [r.track_points, *r.law_points], own.k1_ref_n_per_m,
-                             own.scale, own.delay(m)))
-    return recording_law(fits)
-
-
-def _delay_warning(delay, source: str, law=None) -> str:
-    head = (f"{source}: the phase pulse lags the model's force phase by "
+def _delay_warning(delay, source: str) -> str:
+    return (f"{source}: the phase pulse lags the model's force phase by "
             f"{1e3 * delay.delay_s:.3f} +- {1e3 * delay.std_s:.3f} ms (from the steady parts of "
-            f"{delay.n_passes} sweep pass(es)); taken off the pulse evidence of every pass. ")
-    if law is None:
-        return head + ("A pulse delay, the drum sensor's phase response and a soil damping "
-                       "other than viscous are confounded in these data: the figure holds "
-                       "them together")
-    name, _ = law_name(law)
-    return head + (f"The soil's damping goes as c1 ~ omega^-n, n = {law.n:.2f} +- "
-                   f"{law.n_std:.2f} (taken: {name}), fitted with the delay across the "
-                   f"sweeps' frequencies of {law.n_passes} pass(es); a pulse delay and the drum "
-                   "sensor's phase response (a low-pass below its cut-off) are confounded in "
-                   "these data: the delay holds both")
+            f"{delay.n_passes} sweep pass(es)); taken off the pulse evidence of every pass. A "
+            "pulse delay, the drum sensor's phase response and a soil damping other than "
+            "viscous are confounded in these data: the figure holds them together")
 
 
 def complete_tracks(results, machine, no_sweep) -> tuple[list, list[str]]:
@@ -165,14 +138,8 @@ def complete_tracks(results, machine, no_sweep) -> tuple[list, list[str]]:
     if not todo or machine is None:
         return list(results), []
     fb = file_basis(results, machine)
-    law = _file_law(results, machine)
-    if law is not None:
-        # the sound sweep passes at the law the sweeps' frequencies measure; the
-        # delay then from their steady parts under it (.pulse_delay)
-        results = [apply_law(r, law, float(r.row.get("omega_op_rad_s", math.nan)))
-                   if _sound_pulse(r) else r for r in results]
     delay = _file_delay(results, machine)
-    told = [] if delay is None else [_delay_warning(delay, results[0].source, law)]
+    told = [] if delay is None else [_delay_warning(delay, results[0].source)]
     out = list(results)
     # sound sweep passes first (held back for the file's pulse delay): their
     # tracks' disagreement with their sweeps is the sensors' (.track_ends)

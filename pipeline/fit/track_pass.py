@@ -105,7 +105,7 @@ def attach_track(result: PassResult, machine, pts, basis: TrackBasis,
     row["status"], row["message"] = status, message
     row["warnings"] = "; ".join(w.split(": ", 2)[-1] for w in warnings)
     return replace(result, status=status, message=message, row=row, warnings=tuple(warnings),
-                   track=track, track_basis=basis, track_points=None, law_points=())
+                   track=track, track_basis=basis, track_points=None)
 
 
 def _findings(row, track) -> list[str]:

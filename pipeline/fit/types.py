@@ -71,8 +71,6 @@ class StiffnessTrack:
         ``key -> ndarray (n,)``: ``d log k1`` of each point under one standard
         deviation of the machine-file key (with the sweep fit's shifts of
         ``c1`` and the scale); the squares sum to the machine's variance.
-        Without the pulse also ``damping_law`` and ``c1_lane``, the damping's
-        brackets (:mod:`pipeline.fit.damping_law`) as 1-sigma shifts.
     """
 
     t_s: np.ndarray
@@ -116,9 +114,6 @@ class PassResult:
     #: The machine the pass was analysed with: the machine file with the
     #: pass's amplitude setting and the vibrating mass (``pipeline.fit.amplitude``).
     machine: object | None = None
-    #: With the phase pulse, the sweeps' frames (``TrackPoints``) for the
-    #: soil's damping law (:mod:`pipeline.fit.damping_law`); () once used.
-    law_points: tuple = ()
 
 
 @dataclass(frozen=True)
@@ -177,11 +172,6 @@ class K1Fit:
         machine-file key: how the fit's ``c1`` and scale move with it.
     k1_machine_shift : dict
         ``key -> d log k1`` under one standard deviation of the key.
-    law_alt : dict
-        The same data under a frequency-independent loss factor
-        (:mod:`pipeline.fit.damping_law`): ``n``, ``k1``, ``c1`` (at its
-        ``omega_n3``), ``scale``, ``omega_ref`` (that ``omega_n3``) and
-        ``omega_ref_viscous`` (the viscous fit's); empty when not refitted.
     """
 
     k1_n_per_m: float
@@ -208,7 +198,6 @@ class K1Fit:
     c1_scale_cov: np.ndarray | None = None
     machine_shift: dict = field(default_factory=dict)
     k1_machine_shift: dict = field(default_factory=dict)
-    law_alt: dict = field(default_factory=dict)
 
 
 @dataclass(frozen=True)

@@ -29,9 +29,7 @@ COLUMNS: tuple[Column, ...] = (
     Column("k1_n_per_m", "N/m", "fitted soil stiffness; empty unless the data determine it"),
     Column("k1_low_n_per_m", "N/m", "lower end of the 95 % interval of k1"),
     Column("k1_high_n_per_m", "N/m", "upper end of the 95 % interval of k1"),
-    Column("c1_ns_per_m", "N s/m", "soil damping at omega_op under the pass's damping law "
-           "(damping_law): viscous, the fitted c1; a frequency-independent loss factor eta, "
-           "c1 = eta k1 / omega_op; an exponent n, c1(omega_n3) (omega_op / omega_n3)^-n"),
+    Column("c1_ns_per_m", "N s/m", "fitted viscous soil damping"),
     Column("omega_n1_rad_s", "rad/s", "first undamped natural frequency of the model at k1"),
     Column("omega_n2_rad_s", "rad/s", "second undamped natural frequency of the model at k1"),
     Column("omega_n3_rad_s", "rad/s", "third undamped natural frequency (drum on soil) at k1"),
@@ -145,16 +143,7 @@ COLUMNS: tuple[Column, ...] = (
     Column("rmv", "", "resonance meter value of the steady part (half harmonic over the "
            "fundamental, scaled)"),
     Column("sensors", "", "full, reduced (a frame sensor missing) or drum_only", "str"),
-    Column("zeta1", "", "damping ratio of the drum-on-soil spring, c1 / (2 sqrt(k1 m1)), with "
-           "the sweep fit's c1 at the resonance omega_n3"),
-    Column("damping_law", "", "the soil's damping law k1 and c1 stand on: viscous where no "
-           "phase pulse measures it (the k1 interval then reaches the k1 of a "
-           "frequency-independent loss factor); with the pulse the measured one: viscous, "
-           "loss_factor or exponent (see damping_law_n)", "str"),
-    Column("damping_law_n", "", "measured exponent n of c1 ~ omega^-n (0 viscous, 1 a "
-           "frequency-independent loss factor), from the phase pulse across the sweeps' "
-           "frequencies; empty when not measured"),
-    Column("damping_law_n_std", "", "1-sigma of damping_law_n"),
+    Column("zeta1", "", "damping ratio of the drum-on-soil spring, c1 / (2 sqrt(k1 m1))"),
     Column("k1_track_median_n_per_m", "N/m", "median of the pass's stiffness track "
            "(k1_track.*)"),
     Column("k1_track_min_n_per_m", "N/m", "least k1 along the pass's track"),
@@ -187,9 +176,8 @@ TRACK_TABLE: tuple[Column, ...] = (
            "value (flag invalid or lifted)"),
     Column("k1_low_n_per_m", "N/m", "lower end of the point's 95 % interval"),
     Column("k1_high_n_per_m", "N/m", "upper end of the point's 95 % interval"),
-    Column("c1_ns_per_m", "N s/m", "soil damping at the point and its frequency: the sweep "
-           "fit's under the pass's damping law, fixed along the lane (amplitude), or measured "
-           "(pulse)"),
+    Column("c1_ns_per_m", "N s/m", "soil damping at the point: the sweep fit's (amplitude) or "
+           "measured (pulse)"),
     Column("omega_rad_s", "rad/s", "excitation frequency at the point"),
     Column("evidence", "", "amplitude (the drum's order-1 amplitude, c1 and scale from the "
            "sweeps) or pulse (the drum's response relative to the force's phase)", "str"),
@@ -200,9 +188,8 @@ TRACK_TABLE: tuple[Column, ...] = (
     Column("k1_rel_std_pass", "", "1-sigma of log k1 that differs from point to point (noise, "
            "tracking)"),
     Column("k1_rel_std_shared", "", "1-sigma of log k1 the pass's points share (sweep fit's c1 "
-           "and scale, machine file, pulse reference, the sweep's disagreement with the "
-           "track's ends: k1_track_systematic; without the pulse the damping's brackets, the "
-           "law and c1 ~ k1^p along the lane, p 0 to 0.5)"),
+           "and scale, machine file, pulse reference, and the sweep's disagreement with the "
+           "track's ends: k1_track_systematic)"),
 )
 
 BY_NAME = {c.name: c for c in COLUMNS}

@@ -25,10 +25,7 @@ def _points(machine, k1, c1, n=5, pulse=False, scale=1.0):
 
 
 def _basis(c1, scale=1.0, cov=None, k1_ref=2e7):
-    # the soil's viscous law taken as measured: these tests isolate the scale
-    # and the machine file (the damping law's bracket: test_damping_law.py)
-    return TrackBasis(c1, scale, np.zeros((2, 2)) if cov is None else cov, k1_ref, "sweep",
-                      law_measured=True)
+    return TrackBasis(c1, scale, np.zeros((2, 2)) if cov is None else cov, k1_ref, "sweep")
 
 
 @pytest.mark.parametrize("k1", [1e7, 2e7, 4e7, 8e7])
