@@ -99,7 +99,8 @@ def _sha_or_empty(path: str) -> str:
         return ""
 
 
-def _machine_mapping(machine) -> dict[str, object] | None:
+def machine_mapping(machine) -> dict[str, object] | None:
+    """The machine's parameters as a plain mapping (summary, viewer), or None."""
     if machine is None:
         return None
     try:
@@ -186,7 +187,7 @@ def _file_wide_failure(path: str, rec, err: Exception, notes: list[str]) -> File
     return dataclasses.replace(
         _failed(path, rec.sha256, f"{ANALYSIS_FAILED}: {type(err).__name__}: {err}"),
         source=rec.source, format=rec.format, machine_source=rec.machine_source,
-        machine=_machine_mapping(rec.machine),
+        machine=machine_mapping(rec.machine),
         warnings=tuple(str(w) for w in rec.warnings) + tuple(notes))
 
 
@@ -356,7 +357,7 @@ def _file_analysed(path: str, rec: Recording, traces, windows, readings, spectra
         told.noted(None)(w)
     if not windows:
         told.noted(None)(_no_pass_note(rec))
-    machine = _machine_mapping(rec.machine)
+    machine = machine_mapping(rec.machine)
     drawing = {"columns": pass_view.overlay_columns([s for s, _, _ in spectra if s is not None]),
                "machine": machine, "samples": response_envelopes.drum_samples(
                    next((t for t in traces if t.name == "drum_accel"), None))}

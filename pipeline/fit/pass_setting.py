@@ -61,9 +61,11 @@ def force_factors(setting: PassSetting, segments, names) -> dict[str, float] | N
 
 
 def _at(r, setting: PassSetting, args: tuple, kwargs: dict):
-    """The sweep fit with the pass's machine at ``setting``."""
+    """The sweep fit with the pass's machine at ``setting``; ``args`` are
+    :func:`.timefit.fit_k1`'s after the machine, up to ``k1_init``."""
+    *_, segments, _k1_init = args
     return fit_k1(pass_machine(r.file_machine, setting), *args, **kwargs,
-                  force_factors=force_factors(setting, args[6], kwargs["segment_names"]))
+                  force_factors=force_factors(setting, segments, kwargs["segment_names"]))
 
 
 def _explains(fit, scale_std: float) -> bool:

@@ -28,6 +28,7 @@ import numpy as np
 from pipeline.model import drum_dynamic_stiffness
 
 from .adequacy import MODEL_FLOOR
+from .track import branch_of, solve_points
 
 #: Least usable points of a pass for its delay.
 MIN_POINTS = 10
@@ -48,16 +49,13 @@ class PulseDelay:
 
 def _point_delays(machine, pts, basis, c1: float, scale: float) -> np.ndarray:
     """The delay each point says (s): the measured phase against the model's at
-    the ``k1`` the point's amplitude gives."""
+    the ``k1`` the point's amplitude gives (the track's amplitude evidence,
+    :func:`.track.solve_points`)."""
     w, x1 = pts.omega_rad_s, pts.x1_m
     d = drum_dynamic_stiffness(machine, w)
-    f0 = machine.m0r_kgm * w**2
-    branch = np.where(basis.k1_ref_n_per_m + d.real < 0.0, -1.0, 1.0)
+    k1, _ = solve_points(machine, w, x1, scale, c1, branch_of(machine, pts, basis), False)
     with np.errstate(divide="ignore", invalid="ignore"):
-        r = scale * f0 / np.abs(x1)
-        q = w * c1 + d.imag
-        k1 = -d.real + branch * np.sqrt(r * r - q * q)
-        model = scale * f0 / (k1 + 1j * w * c1 + d)
+        model = scale * machine.m0r_kgm * w**2 / (k1 + 1j * w * c1 + d)
         return np.angle(x1 / model) / w
 
 

@@ -129,7 +129,7 @@ def basis_from_fit(fit) -> TrackBasis | None:
                       dict(fit.k1_machine_shift))
 
 
-def _solve(machine, omega, x1, scale, c1, branch, pulse: bool):
+def solve_points(machine, omega, x1, scale, c1, branch, pulse: bool):
     """``(k1, c1)`` at each point (N/m, N s/m), NaN where the amplitude
     admits no stiffness (above the model's resonance peak for this ``c1``)."""
     d = drum_dynamic_stiffness(machine, omega)
@@ -150,7 +150,7 @@ def _log_k1(machine, pts, x1, basis, branch, pulse, omega=None, scale=None, c1=N
         # a pulse stamped late by d puts the tracked phase omega d behind the
         # shaft's: the measured phasor leads the true one by exp(i omega d)
         x1 = x1 * np.exp(-1j * omega * basis.delay(machine)[0])
-    k, c = _solve(machine, omega, x1,
+    k, c = solve_points(machine, omega, x1,
                   basis.scale if scale is None else scale,
                   basis.c1_ns_per_m if c1 is None else c1, branch, pulse)
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -172,7 +172,7 @@ def _machine_shifts(machine, pts, basis, branch, pulse, base, g_c1, g_s) -> dict
     return out
 
 
-def _branch(machine, pts, basis) -> np.ndarray:
+def branch_of(machine, pts, basis) -> np.ndarray:
     """-1 where the reference soil puts the operating speed above the drum-soil
     resonance (``k1 + Re D < 0``), +1 below."""
     d = drum_dynamic_stiffness(machine, pts.omega_rad_s)
@@ -231,7 +231,7 @@ def weak_flags(flag: np.ndarray, sd: np.ndarray) -> np.ndarray:
 def track_k1(machine, pts: TrackPoints, basis: TrackBasis) -> np.ndarray:
     """``k1`` at each point (N/m, NaN where none), without its interval."""
     pulse = bool(pts.phase_absolute)
-    lk, _ = _log_k1(machine, pts, pts.x1_m, basis, _branch(machine, pts, basis), pulse)
+    lk, _ = _log_k1(machine, pts, pts.x1_m, basis, branch_of(machine, pts, basis), pulse)
     k = np.exp(lk)
     return np.where(pts.usable & ~pts.lifted & (k > 0), k, np.nan)
 
@@ -256,7 +256,7 @@ def stiffness_track(machine, pts: TrackPoints, basis: TrackBasis) -> StiffnessTr
         (``pts.phase_absolute``), else ``amplitude``.
     """
     pulse = bool(pts.phase_absolute)
-    branch = _branch(machine, pts, basis)
+    branch = branch_of(machine, pts, basis)
     base, c1 = _log_k1(machine, pts, pts.x1_m, basis, branch, pulse)
     var, _, g_x1, shifts = _variances(machine, pts, basis, branch, pulse, base)
     sd_pass = np.sqrt(var["noise"] + var["tracking"])

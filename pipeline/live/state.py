@@ -23,6 +23,7 @@ import math
 import lazy_loader as lazy
 
 from .. import fit, segment, tracking
+from ..batch_file import machine_mapping
 from ..batch_pass import pass_job, readings_and_spectrograms
 from ..numeric import numeric_warnings
 
@@ -56,15 +57,6 @@ def live_end_s(rec) -> float:
 def closed(windows, end_s: float) -> list:
     """The windows that end ``CLOSE_MARGIN_S`` or more before ``end_s``."""
     return [w for w in windows if w.t_end_s <= end_s - CLOSE_MARGIN_S]
-
-
-def _machine_mapping(machine) -> dict | None:
-    if machine is None:
-        return None
-    try:
-        return dataclasses.asdict(machine)
-    except TypeError:
-        return {"repr": repr(machine)}
 
 
 def _finite(v) -> float | None:
@@ -121,7 +113,7 @@ class LiveFile:
             self.readings[w.index] = r
         shared = (tracking.file_lag([self.readings[k] for k in sorted(self.readings)])
                   if self.readings else None)
-        machine = _machine_mapping(rec.machine)
+        machine = machine_mapping(rec.machine)
         drawing = {"columns": (), "machine": machine, "samples": None,
                    "rate_hz": pass_view.ANIMATION_RATE_HZ}
         for w in new:
