@@ -18,7 +18,11 @@ all up positive, measured from the static equilibrium):
   pulls the drum up and the chassis point I2 down;
 - tyre compression ``d3 = x + b phi``, force ``f3 = k3 d3 + c3 d3'`` pushes
   the chassis point I3 down;
-- soil: bilateral ``fs = -k1 x1 - c1 x1'``; unilateral, the total contact
+- soil: bilateral ``fs = -k1 x1 - c1 x1'``, ``c1`` fixed by the mean
+  stiffness (a viscous dashpot) unless the soil's damping law says otherwise
+  (:func:`soil_damping`: a frequency-independent loss factor, ``c1 = eta
+  k1(t) / omega(t)``, or a damping ratio held as ``k1`` varies, ``c1 = 2 zeta
+  sqrt(k1(t) m1)``); unilateral, the total contact
   force ``W + fs`` cannot pull, so ``fs = max(-k1 x1 - c1 x1', -W)`` with ``W``
   the static drum load;
 - soil with a force-dependent stiffness (a drum whose contact width grows
@@ -195,6 +199,14 @@ class Soil:
     #: force-dependent stiffness ``k(F) = k1 (F / W)^p`` of a line contact
     #: (module notes, :func:`line_contact_force`); 0: the linear soil
     contact_exponent: float = 0.0
+    #: frequency-independent (hysteretic) damping: ``c1 = loss_factor k1(t) /
+    #: omega(t)``, the excitation's frequency, floored at ``loss_omega_floor``
+    #: of the operating speed (the drum hardly moves below it); 0: viscous
+    loss_factor: float = 0.0
+    loss_omega_floor: float = 0.2
+    #: the damping ratio held as the stiffness varies along the lane:
+    #: ``c1 = 2 zeta sqrt(k1(t) m1)``; False: ``c1`` of the mean stiffness
+    zeta_follows_k1: bool = False
 
     def k1_at(self, t: np.ndarray, drive: PassDrive) -> np.ndarray:
         t = np.asarray(t, float)
@@ -219,6 +231,35 @@ class Soil:
     def c1(self, m1: float) -> float:
         # damping fixed by the mean stiffness: a viscous dashpot of the soil
         return 2.0 * self.zeta * math.sqrt(self.k1 * m1)
+
+    @property
+    def damping_varies(self) -> bool:
+        """Whether ``c1`` changes in time (:func:`soil_damping`)."""
+        return bool(self.loss_factor) or self.zeta_follows_k1
+
+
+def soil_damping(soil: Soil, m1: float, k1_t: np.ndarray, omega_t: np.ndarray,
+                 omega_op: float) -> np.ndarray:
+    """``c1`` (N s/m) at the times of ``k1_t`` (N/m) and ``omega_t`` (rad/s)
+    under the soil's damping law: a loss factor (``eta k1 / omega``), a damping
+    ratio held as ``k1`` varies (``2 zeta sqrt(k1 m1)``), else the viscous
+    ``c1`` of the mean stiffness."""
+    if soil.loss_factor:
+        w = np.maximum(omega_t, soil.loss_omega_floor * omega_op)
+        return soil.loss_factor * k1_t / w
+    if soil.zeta_follows_k1:
+        return 2.0 * soil.zeta * np.sqrt(k1_t * m1)
+    return np.full(np.shape(k1_t), soil.c1(m1))
+
+
+def _damping_all(rollers, soils, drives, k_all, tt):
+    """``c1`` of every pass at the block's half steps (B, n), or None when every
+    soil is viscous (the constant ``c1`` then stands, bit for bit)."""
+    if not any(s.damping_varies for s in soils):
+        return None
+    w_all = drive_arrays(drives, tt)[0]
+    return np.stack([soil_damping(s, r.m1, k, w, d.omega_op) for s, r, k, w, d
+                     in zip(soils, rollers, k_all, w_all, drives, strict=True)])
 
 
 @dataclass
@@ -303,9 +344,12 @@ def simulate_batch(rollers: list[TrueRoller], soils: list[Soil], drives: list[Pa
         tt = (j0 * substeps + np.arange(0, 2 * (j1 - j0) * substeps + 1) * 0.5) * h
         f_all = eccentric_force(p["m0r"], drives, tt)
         k_all = np.stack([soils[i].k1_at(tt, drives[i]) for i in range(B)])
+        c_all = _damping_all(rollers, soils, drives, k_all, tt)
+        cc = (lambda i: c1) if c_all is None else (lambda i, c=c_all: c[:, i])  # noqa: E731
         for j in range(j1 - j0):
             # the output sample at the start of the step
-            dz, fs = _rhs(z, f_all[:, 2 * j * substeps], k_all[:, 2 * j * substeps], c1, p)
+            dz, fs = _rhs(z, f_all[:, 2 * j * substeps], k_all[:, 2 * j * substeps],
+                          cc(2 * j * substeps), p)
             out[:, j0 + j, 0] = dz[:, 3]
             out[:, j0 + j, 1] = dz[:, 4] - p["a"] * dz[:, 5]
             out[:, j0 + j, 2] = dz[:, 4] + p["b"] * dz[:, 5]
@@ -315,10 +359,11 @@ def simulate_batch(rollers: list[TrueRoller], soils: list[Soil], drives: list[Pa
                 i = 2 * (j * substeps + s)
                 k1a, k1b, k1c = k_all[:, i], k_all[:, i + 1], k_all[:, i + 2]
                 fa, fb, fc = f_all[:, i], f_all[:, i + 1], f_all[:, i + 2]
-                s1, _ = _rhs(z, fa, k1a, c1, p)
-                s2, _ = _rhs(z + 0.5 * h * s1, fb, k1b, c1, p)
-                s3, _ = _rhs(z + 0.5 * h * s2, fb, k1b, c1, p)
-                s4, _ = _rhs(z + h * s3, fc, k1c, c1, p)
+                ca, cb, cc2 = cc(i), cc(i + 1), cc(i + 2)
+                s1, _ = _rhs(z, fa, k1a, ca, p)
+                s2, _ = _rhs(z + 0.5 * h * s1, fb, k1b, cb, p)
+                s3, _ = _rhs(z + 0.5 * h * s2, fb, k1b, cb, p)
+                s4, _ = _rhs(z + h * s3, fc, k1c, cc2, p)
                 z = z + (h / 6.0) * (s1 + 2.0 * s2 + 2.0 * s3 + s4)
     t = np.arange(n_out) / rate_hz
     steady = np.stack([(t >= d.edges[1]) & (t < d.edges[2]) for d in drives])
