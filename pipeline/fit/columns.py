@@ -27,8 +27,8 @@ ENDS_COLUMNS = ("k1_up_n_per_m", "k1_up_low_n_per_m", "k1_up_high_n_per_m", "k1_
 #: Extra columns after the contract's, in name order (a stable order however a
 #: row is stored and read back); ``warnings`` and ``k1_evidence`` are contract v2's.
 EXTRA_COLUMNS = tuple(sorted((
-    "advice", "ccv", "cmv", "contact_force_amplitude_n", "fit_residual_rms_mps2", "interval_method", "isolation_ok",
-    "k1_kb_n_per_m", "k1_contact_n_per_m", "k1_contact_low_n_per_m", "k1_contact_high_n_per_m",
+    "advice", "ccv", "cmv", "damping_law", "contact_force_amplitude_n", "fit_residual_rms_mps2", "interval_method", "isolation_ok",
+    "k1_kb_n_per_m", "k1_loss_factor_n_per_m", "k1_contact_n_per_m", "k1_contact_low_n_per_m", "k1_contact_high_n_per_m",
     "k1_linear_n_per_m", "k1_rel_std", "k1_stiffer_than_n_per_m", "k1_sdof_n_per_m", "k1_budget_top",
     "lag_correction_s", "liftoff_fraction", "liftoff_fraction_sweep", "low_modes_in_band",
     "n_effective", "n_frames_used", "omega_max_rad_s", "omega_peak_rad_s", "operating_mode",
@@ -39,6 +39,7 @@ EXTRA_COLUMNS = tuple(sorted((
     *TRACK_COLUMNS,
 )))
 _TEXT = ("source", "status", "message", "interval_method", "advice", "operating_mode",
+         "damping_law",
          "warnings", "k1_evidence", "k1_budget_top", "sensors", "k1_track_basis",
          "m0r_evidence")
 

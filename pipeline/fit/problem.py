@@ -34,7 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pipeline.model import Machine
+from pipeline.model import Machine, drum_dynamic_stiffness, omega_n3
 from pipeline.model.drum_filter import DriveForce, drum_poles
 from pipeline.model.sensor_response import drum_sample_filter
 
@@ -133,6 +133,9 @@ class EnvelopeProblem:
         self._pole_cache: dict[tuple, object] = {}
         self._force: dict[tuple[int, float], DriveForce] = {}
         self._env_cache: dict[tuple, np.ndarray] = {}
+        #: the damping law's exponent (:mod:`.damping_law`); 0: viscous
+        self.law_n = 0.0
+        self._dyn: dict[tuple, tuple] = {}
 
     # -- parameters ------------------------------------------------------------
     @property
@@ -186,7 +189,7 @@ class EnvelopeProblem:
         k1, c1 = float(np.exp(p[0])), float(np.exp(p[1]))
         tau = self.lag(p)
         plain = machine is None and bump is None
-        key = (j, k1, c1, tau)
+        key = (j, k1, c1, tau, self.law_n)
         if plain and key in self._env_cache:
             return self._env_cache[key]
         m = self.machine if machine is None else machine
@@ -213,11 +216,26 @@ class EnvelopeProblem:
         z = self.env[j].magnitude(self.as_measured(acc))
         if self.force_factors[j] != 1.0:
             z = z * self.force_factors[j]
+        if self.law_n:
+            z = z * self._law_ratio(m, j, k1, c1)
         if plain:
             if len(self._env_cache) > 32:
                 self._env_cache.clear()
             self._env_cache[key] = z
         return z
+
+    def _law_ratio(self, machine: Machine, j: int, k1: float, c1: float) -> np.ndarray:
+        """The law's steady drum receptance over the viscous one at segment
+        ``j``'s frames (``c1`` the viscous damping at ``omega_n3``)."""
+        key = (machine, j)
+        if key not in self._dyn:
+            if len(self._dyn) > 32:
+                self._dyn.clear()
+            w = np.maximum(self.omega[self.segs[j].i0 + self.segs[j].idx], 1.0)
+            self._dyn[key] = (w, drum_dynamic_stiffness(machine, w))
+        w, d = self._dyn[key]
+        c_law = c1 * (w / omega_n3(machine, k1)) ** -self.law_n
+        return np.abs(k1 + 1j * w * c1 + d) / np.abs(k1 + 1j * w * c_law + d)
 
     def as_measured(self, accel_mps2: np.ndarray) -> np.ndarray:
         """The model's drum acceleration as the declared sensor chain reads it."""

@@ -15,7 +15,11 @@ What this measures is the pulse's delay together with whatever else turns the
 drum's phase against the model: the drum sensor's phase response (a low-pass
 below its cut-off acts as a delay) and a soil damping that is not viscous (its
 ``c1`` at the operating speed differs from the sweep's). The data cannot tell
-these apart; the recording gets one warning that says so.
+these apart from the amplitudes alone; the steady points' delay is therefore
+read twice, under the viscous law and under a frequency-independent loss
+(:mod:`.damping_law`), and the latency's floor (a pulse is never stamped
+early) picks what the two readings allow (:func:`.damping_law.delay_posterior`).
+The recording gets one warning that says so.
 """
 
 from __future__ import annotations
@@ -28,6 +32,7 @@ import numpy as np
 from pipeline.model import drum_dynamic_stiffness
 
 from .adequacy import MODEL_FLOOR
+from .damping_law import delay_posterior
 from .track import branch_of, solve_points
 
 #: Least usable points of a pass for its delay.
@@ -40,14 +45,20 @@ __all__ = ["PulseDelay", "pass_delay", "recording_delay"]
 
 @dataclass(frozen=True)
 class PulseDelay:
-    """A delay estimate (s), its 1-sigma (s) and the passes behind it."""
+    """A delay estimate (s), its 1-sigma (s) and the passes behind it;
+    ``hysteretic_s`` the same points' delay under a frequency-independent
+    loss, and ``viscous_excluded`` whether the latency's floor rules the
+    dashpot out (:func:`.damping_law.delay_posterior`)."""
 
     delay_s: float
     std_s: float
     n_passes: int
+    hysteretic_s: float = float("nan")  # the other law's reading (the loss factor's)
+    viscous_s: float = float("nan")
+    viscous_excluded: bool = False
 
 
-def _point_delays(machine, pts, basis, c1: float, scale: float) -> np.ndarray:
+def _point_delays(machine, pts, basis, c1, scale: float) -> np.ndarray:
     """The delay each point says (s): the measured phase against the model's at
     the ``k1`` the point's amplitude gives (the track's amplitude evidence,
     :func:`.track.solve_points`)."""
@@ -66,10 +77,12 @@ def pass_delay(machine, pts, basis) -> PulseDelay | None:
     ok = pts.usable & ~pts.lifted & np.isfinite(pts.x1_m)
     if np.count_nonzero(ok) < MIN_POINTS:
         return None
-    c1, s = float(basis.c1_ns_per_m), float(basis.scale)
-    d = _point_delays(machine, pts, basis, c1, s)[ok]
-    d = d[np.isfinite(d)]
-    if d.size < MIN_POINTS:
+    c1, s, w = float(basis.c1_ns_per_m), float(basis.scale), pts.omega_rad_s
+    d = _point_delays(machine, pts, basis, basis.c1_at(w), s)[ok]
+    other = basis.other_law(machine, w)  # None: the sweeps decided the law
+    d_h = d if other is None else _point_delays(machine, pts, basis, *other)[ok]
+    d, d_h = d[np.isfinite(d)], d_h[np.isfinite(d_h)]
+    if d.size < MIN_POINTS or d_h.size < MIN_POINTS:
         return None
     mid = float(np.median(d))
     mad = 1.4826 * float(np.median(np.abs(d - mid)))
@@ -77,7 +90,7 @@ def pass_delay(machine, pts, basis) -> PulseDelay | None:
     n_eff = max(1.0, d.size * step / max(pts.resolution_s, step))
     g = []
     for c, sc in ((c1 * (1 + FD), s), (c1, s * (1 + FD))):
-        dd = _point_delays(machine, pts, basis, c, sc)[ok]
+        dd = _point_delays(machine, pts, basis, basis.c1_at(w, c), sc)[ok]
         g.append((float(np.nanmedian(dd)) - mid) / FD)
     g = np.array(g)
     w_op = float(np.median(pts.omega_rad_s[ok]))
@@ -86,13 +99,17 @@ def pass_delay(machine, pts, basis) -> PulseDelay | None:
     var = mad**2 / n_eff + float(g @ np.asarray(basis.cov, float) @ g) + (MODEL_FLOOR / w_op) ** 2
     if np.isfinite(pts.phase_std_rad):
         var += (float(pts.phase_std_rad) / w_op) ** 2 / n_eff
-    return PulseDelay(mid, math.sqrt(var), 1)
+    return PulseDelay(mid, math.sqrt(var), 1, hysteretic_s=float(np.median(d_h)), viscous_s=mid)
 
 
-def recording_delay(estimates: list[PulseDelay]) -> PulseDelay | None:
+def recording_delay(estimates: list[PulseDelay], floor_s: float | None = None) \
+        -> PulseDelay | None:
     """The passes' delays pooled: their inverse-variance mean, with the larger
     of its own 1-sigma and the passes' spread over ``sqrt(n)`` (the delay is
-    the recording's, so passes that disagree say the model leaves something out)."""
+    the recording's, so passes that disagree say the model leaves something out).
+    With ``floor_s`` (the least latency, s), the delay is the one the two
+    damping laws' readings and that floor allow together
+    (:func:`.damping_law.delay_posterior`); without, the viscous reading."""
     est = [e for e in estimates if e is not None and np.isfinite(e.delay_s)
            and e.std_s > 0]
     if not est:
@@ -103,4 +120,9 @@ def recording_delay(estimates: list[PulseDelay]) -> PulseDelay | None:
     sd = math.sqrt(1.0 / float(np.sum(w)))
     if d.size > 1:
         sd = max(sd, float(np.std(d, ddof=1)) / math.sqrt(d.size))
-    return PulseDelay(mean, sd, len(est))
+    d_h = np.array([e.hysteretic_s for e in est])
+    hyst = float(np.sum(w * d_h) / np.sum(w)) if np.all(np.isfinite(d_h)) else math.nan
+    if floor_s is None or not math.isfinite(hyst):
+        return PulseDelay(mean, sd, len(est), hyst, mean)
+    m, s, excluded = delay_posterior(mean, hyst, sd, floor_s)
+    return PulseDelay(m, s, len(est), hyst, mean, excluded)

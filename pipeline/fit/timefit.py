@@ -179,7 +179,26 @@ def fit_k1(
     fit = summarize_fit(prob, sol, inflation, omega_std, noise_var, phase_from_drum, t_s)
     if fit is not None and len(segs) == 2 and not phase_from_drum:
         fit = _with_ends(prob, sol, bounds, fit)
+    if fit is not None and fit.converged:
+        fit = replace(fit, law_alt=_law_alternative(prob, sol, bounds))
     return fit
+
+
+def _law_alternative(prob: EnvelopeProblem, sol, bounds) -> dict:
+    """The same data under a frequency-independent loss factor
+    (:mod:`.damping_law`): ``k1``, ``c1`` at ``omega_n3``, the scale and the
+    misfit, refitted from the viscous optimum; {} where it does not converge."""
+    prob.law_n = 1.0
+    try:
+        alt = _solve(prob, sol.x, bounds, XTOL)
+    finally:
+        prob.law_n = 0.0
+    if not alt.success:
+        return {}
+    k1 = float(np.exp(alt.x[0]))
+    return {"k1": k1, "c1": float(np.exp(alt.x[1])), "scale": prob.scale(alt.x),
+            "omega_ref": omega_n3(prob.machine, k1), "cost": float(alt.cost),
+            "cost_viscous": float(sol.cost), "n": prob.n_data()}
 
 
 def _scale_only(prob: EnvelopeProblem, scale: float, omega) -> K1Fit:

@@ -50,6 +50,7 @@ from pipeline.model.tolerances import LOG, perturbed_value, tolerance_kind
 
 from .adequacy import MODEL_FLOOR
 from .budget import PROPAGATED_KEYS
+from .damping_law import bracketed, hysteretic_c1, lane_c1, law_c1, law_verdict
 from .types import StiffnessTrack
 
 #: Spacing of the track's points (s); see the module notes on resolution.
@@ -110,6 +111,34 @@ class TrackBasis:
     k1_shift: dict = field(default_factory=dict)
     pulse_delay_s: float = float("nan")
     pulse_delay_std_s: float = float("nan")
+    #: the soil's damping law (:func:`.damping_law.law_verdict`): ``viscous`` or
+    #: ``loss_factor`` decided by the sweeps, ``either`` (the other law's
+    #: reading in ``law_alt``: ``(c1, scale, omega_ref, n)``), "" unknown
+    law: str = ""
+    law_n: float = 0.0
+    omega_ref_rad_s: float = float("nan")
+    law_alt: tuple | None = None
+
+    def c1_at(self, omega_rad_s, c1_ns_per_m=None):
+        """``c1`` at each frequency under the basis's law (N s/m)."""
+        c1 = self.c1_ns_per_m if c1_ns_per_m is None else c1_ns_per_m
+        return law_c1(c1, omega_rad_s, self.omega_ref_rad_s, self.law_n)
+
+    def other_law(self, machine, omega_rad_s) -> tuple | None:
+        """``(c1 per point, scale)`` of the law the sweeps did not exclude
+        beside the basis's own, or None where they decided it: the loss
+        factor's refit, or without one the loss factor with the basis's own
+        damping at resonance (:func:`.damping_law.hysteretic_c1`)."""
+        if self.law in ("viscous", "loss_factor"):
+            return None
+        if self.law_alt is not None:
+            c1, scale, w_ref, n = self.law_alt
+            return law_c1(c1, omega_rad_s, w_ref, n), scale
+        if not (np.isfinite(self.k1_ref_n_per_m) and self.k1_ref_n_per_m > 0
+                and self.c1_ns_per_m > 0):
+            return None
+        return hysteretic_c1(machine, self.c1_ns_per_m, omega_rad_s,
+                             self.k1_ref_n_per_m), self.scale
 
     def delay(self, machine) -> tuple[float, float]:
         """The pulse delay to take off (s) and its 1-sigma (s)."""
@@ -124,9 +153,15 @@ def basis_from_fit(fit) -> TrackBasis | None:
     if fit is None or not fit.converged or fit.c1_scale_cov is None \
             or not np.isfinite(fit.k1_n_per_m):
         return None
-    return TrackBasis(fit.c1_ns_per_m, fit.scale, np.asarray(fit.c1_scale_cov, float),
-                      fit.k1_n_per_m, "sweep", dict(fit.machine_shift),
-                      dict(fit.k1_machine_shift))
+    basis = TrackBasis(fit.c1_ns_per_m, fit.scale, np.asarray(fit.c1_scale_cov, float),
+                       fit.k1_n_per_m, "sweep", dict(fit.machine_shift),
+                       dict(fit.k1_machine_shift))
+    alt, law = fit.law_alt, law_verdict(fit.law_alt)
+    if law == "loss_factor":  # the sweeps decided: the track reads the loss factor
+        return replace(basis, c1_ns_per_m=alt["c1"], scale=alt["scale"], k1_ref_n_per_m=alt["k1"],
+                       law=law, law_n=1.0, omega_ref_rad_s=alt["omega_ref"])
+    return replace(basis, law=law, law_alt=(alt["c1"], alt["scale"], alt["omega_ref"], 1.0)
+                   if law == "either" else None)
 
 
 def solve_points(machine, omega, x1, scale, c1, branch, pulse: bool):
@@ -150,9 +185,8 @@ def _log_k1(machine, pts, x1, basis, branch, pulse, omega=None, scale=None, c1=N
         # a pulse stamped late by d puts the tracked phase omega d behind the
         # shaft's: the measured phasor leads the true one by exp(i omega d)
         x1 = x1 * np.exp(-1j * omega * basis.delay(machine)[0])
-    k, c = solve_points(machine, omega, x1,
-                  basis.scale if scale is None else scale,
-                  basis.c1_ns_per_m if c1 is None else c1, branch, pulse)
+    k, c = solve_points(machine, omega, x1, basis.scale if scale is None else scale,
+                        basis.c1_at(omega, c1), branch, pulse)
     with np.errstate(invalid="ignore", divide="ignore"):
         return np.log(k), c
 
@@ -217,6 +251,26 @@ def _variances(machine, pts, basis, branch, pulse, base):
     }, g_amp, g_x1, shifts
 
 
+def _law_readings(machine, pts, basis, branch, k1) -> np.ndarray:
+    """``k1`` at each point (2, n) under the two readings amplitudes cannot
+    exclude (:mod:`.damping_law`): the damping law the sweeps left open
+    (:meth:`TrackBasis.other_law`), and ``c1`` following the stiffness along
+    the lane as ``k1^0.5`` (iterated twice: above resonance ``k1`` hardly
+    moves with ``c1``)."""
+    w, x1, ref = pts.omega_rad_s, pts.x1_m, basis.k1_ref_n_per_m
+    if not (np.isfinite(ref) and ref > 0 and basis.c1_ns_per_m > 0):
+        return np.stack([k1, k1])
+    other = basis.other_law(machine, w)
+    law = k1 if other is None else solve_points(machine, w, x1, other[1], other[0], branch,
+                                                False)[0]
+    c1 = basis.c1_at(w)
+    lane = k1
+    for _ in range(2):
+        lane, _ = solve_points(machine, w, x1, basis.scale,
+                               np.nan_to_num(lane_c1(c1, lane, ref), nan=c1), branch, False)
+    return np.stack([law, lane])
+
+
 def weak_flags(flag: np.ndarray, sd: np.ndarray) -> np.ndarray:
     """``flag`` with its ``good`` and ``weak`` points set anew from the 1-sigma
     ``sd`` of ``log k1`` (``lifted`` and ``invalid`` kept): ``weak`` where the
@@ -269,10 +323,16 @@ def stiffness_track(machine, pts: TrackPoints, basis: TrackBasis) -> StiffnessTr
     flag = weak_flags(flag, sd)
     nan = np.full(base.shape, np.nan)
     k1 = np.where(ok, np.exp(base), nan)
+    low, high = np.exp(base - Z95 * sd), widened_high(k1, np.exp(base + Z95 * sd), machine)
+    b_low = b_high = None
+    if not pulse:  # with the pulse c1 is measured at the point, whatever the law
+        b_low, b_high = bracketed(1.0, np.ones_like(base), np.ones_like(base),
+                                  *_law_readings(machine, pts, basis, branch, k1) / k1)
+        low, high = low * b_low, high * b_high
     return StiffnessTrack(
         t_s=pts.t_s, k1_n_per_m=k1,
-        k1_low_n_per_m=np.where(ok, np.exp(base - Z95 * sd), nan),
-        k1_high_n_per_m=np.where(ok, widened_high(k1, np.exp(base + Z95 * sd), machine), nan),
+        k1_low_n_per_m=np.where(ok, low, nan), k1_high_n_per_m=np.where(ok, high, nan),
+        k1_bracket_low=b_low, k1_bracket_high=b_high,
         c1_ns_per_m=np.where(ok, c1, nan), omega_rad_s=pts.omega_rad_s,
         evidence="pulse" if pulse else "amplitude", flag=flag,
         resolution_s=pts.resolution_s, k1_rel_std_pass=np.where(ok, sd_pass, nan),

@@ -21,7 +21,10 @@ the two; the file's tolerances move both, mostly alike) is read as a relative
 error ``delta = d / g`` of the drum's response, ``g`` the track's sensitivity
 ``|d log k1 / d log X1|`` at that end; every point then carries
 ``g_i |delta|`` (its own sensitivity) as a shared term of its interval, never
-divided by the number of points. The larger end's ``delta`` is taken.
+divided by the number of points. The larger end's ``delta`` is taken. A
+pulse track is compared with the whole span the sweep's damping law leaves
+its ``k1`` (``k1_loss_factor_n_per_m`` to ``k1_n_per_m``,
+:mod:`.damping_law`): the pulse measures the damping the sweep assumes.
 """
 
 from __future__ import annotations
@@ -81,6 +84,17 @@ def _sweep_end(row: dict, which: str):
     return math.log(k), own
 
 
+def _law_span(track: StiffnessTrack, row: dict) -> float:
+    """``log(k1_loss_factor / k1)`` of the pass's sweep where the track is the
+    pulse's (which does not share the sweep's damping law), else 0."""
+    k = float(row.get("k1_n_per_m", math.nan))
+    k_loss = float(row.get("k1_loss_factor_n_per_m", math.nan))
+    if track.evidence != "pulse" or not (k > 0 and k_loss > 0) \
+            or row.get("damping_law") in ("viscous", "loss_factor"):
+        return 0.0
+    return math.log(k_loss / k)
+
+
 def ends_disagreement(track: StiffnessTrack, row: dict, k1_shift: dict) -> dict[str, float]:
     """The largest disagreement of the track's ends with the sweep's.
 
@@ -102,11 +116,16 @@ def ends_disagreement(track: StiffnessTrack, row: dict, k1_shift: dict) -> dict[
         log disagreement; ``end``: ``up`` or ``down``.
     """
     out = {"z": math.nan, "delta": 0.0, "d": math.nan, "end": ""}
+    law = _law_span(track, row)
     for which in ("up", "down"):
         t, s = _end(track, which, k1_shift), _sweep_end(row, which)
         if t is None or s is None:
             continue
         d = t[0] - s[0]
+        # a pulse track measures the soil's damping where a sweep's end
+        # carries a dashpot: the sweep stands anywhere on its law's span
+        lo, hi = min(law, 0.0), max(law, 0.0)
+        d = d - lo if d < lo else d - hi if d > hi else 0.0
         z = abs(d) / max(math.hypot(t[1], s[1]), 1e-12)
         if not z <= out["z"]:  # the first, or a larger one (NaN compares False)
             out.update(z=z, d=d, end=which,
@@ -117,14 +136,18 @@ def ends_disagreement(track: StiffnessTrack, row: dict, k1_shift: dict) -> dict[
 def with_systematic(track: StiffnessTrack, delta: float, machine) -> StiffnessTrack:
     """``track`` with ``g_i delta`` added to each point's shared 1-sigma and
     its interval widened to match (the upper bound with the vibrating mass's
-    excess, :func:`pipeline.model.priors.widened_high`, as before)."""
+    excess, :func:`pipeline.model.priors.widened_high`, and the damping law's
+    brackets, as before)."""
     if not delta > 0 or track.k1_sensitivity is None:
         return track
     shared = np.hypot(track.k1_rel_std_shared, track.k1_sensitivity * delta)
     sd = np.hypot(track.k1_rel_std_pass, shared)
     logk = np.log(track.k1_n_per_m)
     high = widened_high(track.k1_n_per_m, np.exp(logk + Z95 * sd), machine)
-    return replace(track, k1_rel_std_shared=shared, k1_low_n_per_m=np.exp(logk - Z95 * sd),
+    low = np.exp(logk - Z95 * sd)
+    if track.k1_bracket_low is not None:  # the damping law's brackets, as before
+        low, high = low * track.k1_bracket_low, high * track.k1_bracket_high
+    return replace(track, k1_rel_std_shared=shared, k1_low_n_per_m=low,
                    k1_high_n_per_m=high, flag=weak_flags(track.flag, sd))
 
 

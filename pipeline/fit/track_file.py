@@ -17,6 +17,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from pipeline.model.priors import pulse_latency_floor
 from pipeline.model.tolerances import scale_tolerance
 
 from .pulse_delay import pass_delay, recording_delay
@@ -106,15 +107,24 @@ def _file_delay(results, machine):
         if r.status == "ok" and pts is not None and pts.phase_absolute and own is not None \
                 and own.source == "sweep":
             per_pass.append(pass_delay(r.machine or machine, pts, own))
-    return recording_delay(per_pass)
+    return recording_delay(per_pass, floor_s=pulse_latency_floor(machine))
 
 
 def _delay_warning(delay, source: str) -> str:
-    return (f"{source}: the phase pulse lags the model's force phase by "
+    head = (f"{source}: the phase pulse lags the model's force phase by "
             f"{1e3 * delay.delay_s:.3f} +- {1e3 * delay.std_s:.3f} ms (from the steady parts of "
-            f"{delay.n_passes} sweep pass(es)); taken off the pulse evidence of every pass. A "
-            "pulse delay, the drum sensor's phase response and a soil damping other than "
-            "viscous are confounded in these data: the figure holds them together")
+            f"{delay.n_passes} sweep pass(es)); taken off the pulse evidence of every pass. ")
+    if delay.viscous_excluded:
+        return head + (
+            f"Read against a viscous soil the phase would say {1e3 * delay.viscous_s:.3f} ms, "
+            "a pulse stamped early, which no pickup does: the soil damps less at the operating "
+            "speed than a dashpot fitted to the sweeps (a frequency-independent loss); the "
+            "pulse evidence measures its k1 directly, the sweeps' k1 reads high (its interval "
+            "reaches the loss factor's k1)")
+    return head + ("A pulse delay, the drum sensor's phase response and a soil damping other "
+                   "than viscous are confounded in these data: the figure holds them "
+                   "together, between the readings of a viscous soil and a "
+                   "frequency-independent loss")
 
 
 def complete_tracks(results, machine, no_sweep) -> tuple[list, list[str]]:

@@ -71,6 +71,10 @@ class StiffnessTrack:
         ``key -> ndarray (n,)``: ``d log k1`` of each point under one standard
         deviation of the machine-file key (with the sweep fit's shifts of
         ``c1`` and the scale); the squares sum to the machine's variance.
+    k1_bracket_low, k1_bracket_high : ndarray (n,) or None
+        Factors (<= 1, >= 1) the interval's ends carry beyond its 1-sigma:
+        the soil's damping law and ``c1`` along the lane, which amplitudes
+        cannot tell (:mod:`pipeline.fit.damping_law`); None: none.
     """
 
     t_s: np.ndarray
@@ -87,6 +91,8 @@ class StiffnessTrack:
     basis: str = "sweep"
     k1_sensitivity: np.ndarray | None = None
     machine_shift: dict = field(default_factory=dict)
+    k1_bracket_low: np.ndarray | None = None
+    k1_bracket_high: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -172,6 +178,11 @@ class K1Fit:
         machine-file key: how the fit's ``c1`` and scale move with it.
     k1_machine_shift : dict
         ``key -> d log k1`` under one standard deviation of the key.
+    law_alt : dict
+        The same sweeps refitted under a frequency-independent loss factor
+        (:mod:`pipeline.fit.damping_law`): ``k1``, ``c1`` (at ``omega_n3``),
+        ``scale``, and the two fits' ``cost`` and ``cost_viscous`` (half sums
+        of squared weighted residuals) over ``n`` frames; {} when not refitted.
     """
 
     k1_n_per_m: float
@@ -198,6 +209,7 @@ class K1Fit:
     c1_scale_cov: np.ndarray | None = None
     machine_shift: dict = field(default_factory=dict)
     k1_machine_shift: dict = field(default_factory=dict)
+    law_alt: dict = field(default_factory=dict)
 
 
 @dataclass(frozen=True)

@@ -40,7 +40,7 @@ PULSE_DELAY_MAX_S = 1.0e-3
 Z95 = 1.959963984540054
 
 __all__ = ["PULSE_DELAY_MAX_S", "VIBRATING_MASS_EXCESS_MAX", "Z95", "pulse_delay_prior",
-           "vibrating_mass_excess", "widened_high"]
+           "pulse_latency_floor", "vibrating_mass_excess", "widened_high"]
 
 
 def _uniform(upper: float) -> tuple[float, float]:
@@ -113,3 +113,19 @@ def pulse_delay_prior(machine) -> tuple[float, float]:
     if machine.phase_pulse_delay_s != 0.0 or _declared(machine, "phase_pulse_delay_s_tol"):
         return float(machine.phase_pulse_delay_s), float(machine.tolerance("phase_pulse_delay_s"))
     return _uniform(PULSE_DELAY_MAX_S)
+
+
+def pulse_latency_floor(machine) -> float:
+    """The least delay (s) still to take off the pulse beyond the file's
+    ``phase_pulse_delay_s``: 0 where none is declared (a pickup stamps late,
+    never early), minus the declared tolerance's 95 % reach where one is.
+
+    Examples
+    --------
+    >>> from pipeline.model import Machine
+    >>> pulse_latency_floor(Machine.paper())
+    0.0
+    """
+    if machine.phase_pulse_delay_s != 0.0 or _declared(machine, "phase_pulse_delay_s_tol"):
+        return -Z95 * float(machine.tolerance("phase_pulse_delay_s"))
+    return 0.0

@@ -29,7 +29,9 @@ COLUMNS: tuple[Column, ...] = (
     Column("k1_n_per_m", "N/m", "fitted soil stiffness; empty unless the data determine it"),
     Column("k1_low_n_per_m", "N/m", "lower end of the 95 % interval of k1"),
     Column("k1_high_n_per_m", "N/m", "upper end of the 95 % interval of k1"),
-    Column("c1_ns_per_m", "N s/m", "fitted viscous soil damping"),
+    Column("c1_ns_per_m", "N s/m", "soil damping as a viscous dashpot (the law k1 is "
+           "defined under); a frequency-independent loss factor at the operating speed is "
+           "eta = omega_op c1 / k1, and at the drum-soil resonance omega_n3 c1 / k1"),
     Column("omega_n1_rad_s", "rad/s", "first undamped natural frequency of the model at k1"),
     Column("omega_n2_rad_s", "rad/s", "second undamped natural frequency of the model at k1"),
     Column("omega_n3_rad_s", "rad/s", "third undamped natural frequency (drum on soil) at k1"),
@@ -83,6 +85,14 @@ COLUMNS: tuple[Column, ...] = (
            "boolean"),
     Column("k1_kb_n_per_m", "N/m", "contact-force stiffness of the drum alone "
            "(Anderegg and Kaufmann's k_B style), beside the 3-DOF k1"),
+    Column("k1_loss_factor_n_per_m", "N/m", "k1 of the sweeps refitted under a "
+           "frequency-independent loss factor instead of a dashpot (c1 = eta k1 / omega): "
+           "the other end of the damping law; the interval reaches it where damping_law is "
+           "either"),
+    Column("damping_law", "", "the soil's damping law as the sweeps' amplitudes tell it: "
+           "viscous or loss_factor where the other law's refit misfits by a likelihood "
+           "ratio over 25 (k1 is then that law's), either where they cannot tell (k1 is "
+           "the viscous fit's, its interval reaching k1_loss_factor_n_per_m)", "str"),
     Column("k1_contact_n_per_m", "N/m", "k1 of the unilateral-contact model fitted through "
            "the contact loss (loss_of_contact passes); empty, with the reason in warnings, "
            "where that model does not determine it (double jump, chaotic motion)"),
