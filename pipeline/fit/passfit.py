@@ -19,7 +19,7 @@ from .advice import operating_advice
 from .amplitude import PassSetting, setting_track_points
 from .columns import EXTRA_COLUMNS, empty_row, fill_budget, fill_ends
 from .contact import contact_message, judge_contact
-from .damping_law import bracketed, law_k1, law_verdict
+from .law_pass import c1_at_op, under_law
 from .pass_contact import contact_k1
 from .pass_setting import settle_setting, sweep_fit
 from .readings import (
@@ -354,13 +354,13 @@ def _status_after_fit(r: _Row, machine, fit, t, omega, segments, drum_only, op, 
         k, lo, hi = verdict.interval
         # the mass that vibrates with the drum only adds to m1 (model.priors)
         hi = widened_high(k, hi, machine)
-        k, lo, hi = _under_law(r.row, machine, fit, (k, lo, hi), _op_omega(op, fit))
+        k, lo, hi = under_law(r.row, machine, fit, (k, lo, hi), _op_omega(op, fit))
         r.row.update(k1_n_per_m=k, k1_low_n_per_m=lo, k1_high_n_per_m=hi,
                      k1_evidence="sweep" if verdict.status == "ok" else "")
     if verdict.status not in ("ok", "model_misfit") or verdict.interval is None:
         return r.done(verdict.status, verdict.message)
-    r.row.update(c1_ns_per_m=c1, omega_n1_rad_s=wn[0], omega_n2_rad_s=wn[1],
-                 omega_n3_rad_s=wn[2])
+    r.row.update(c1_ns_per_m=c1_at_op(fit, r.row, _op_omega(op, fit)), omega_n1_rad_s=wn[0],
+                 omega_n2_rad_s=wn[1], omega_n3_rad_s=wn[2])
     if op is not None:
         r.row["contact_force_amplitude_n"] = contact_force_amplitude_n(
             machine, k1, c1, op.omega_op_rad_s, op.a1_op_m)
@@ -373,27 +373,6 @@ def _status_after_fit(r: _Row, machine, fit, t, omega, segments, drum_only, op, 
             r.warn(w)
         r.row.update(operating_advice(machine, k1, c1, op, lifting=bool(w)))
     return r.done(verdict.status, verdict.message, curve)
-
-
-def _under_law(row: dict, machine, fit, interval, omega_op: float):
-    """The pass's ``(k1, low, high)`` under the soil's damping law as far as
-    the sweeps tell it (:func:`.damping_law.law_verdict`): the loss factor's
-    refit where they reject the dashpot, the viscous fit where they reject the
-    loss factor, else the viscous fit reaching the loss factor's ``k1``; the
-    row gets ``damping_law`` and ``k1_loss_factor_n_per_m``."""
-    k, lo, hi = interval
-    law = law_verdict(fit.law_alt)
-    k_loss = fit.law_alt["k1"] if fit.law_alt else law_k1(machine, k, fit.c1_ns_per_m, omega_op)
-    row.update(damping_law=law or "either", k1_loss_factor_n_per_m=k_loss)
-    if law == "loss_factor":
-        f = k_loss / k
-        for end in ("up", "down"):  # the ends were fitted viscous: moved alike
-            for col in (f"k1_{end}_n_per_m", f"k1_{end}_low_n_per_m", f"k1_{end}_high_n_per_m"):
-                row[col] = float(row.get(col, math.nan)) * f
-        return k_loss, lo * f, hi * f
-    if law == "viscous":
-        return k, lo, hi
-    return (k, *bracketed(k, lo, hi, k_loss))
 
 
 def _op_omega(op, fit) -> float:

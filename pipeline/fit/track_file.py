@@ -20,6 +20,7 @@ import numpy as np
 from pipeline.model.priors import pulse_latency_floor
 from pipeline.model.tolerances import scale_tolerance
 
+from .law_pass import with_pulse_law
 from .pulse_delay import pass_delay, recording_delay
 from .track import TrackBasis, track_k1
 from .track_pass import attach_track
@@ -118,9 +119,9 @@ def _delay_warning(delay, source: str) -> str:
         return head + (
             f"Read against a viscous soil the phase would say {1e3 * delay.viscous_s:.3f} ms, "
             "a pulse stamped early, which no pickup does: the soil damps less at the operating "
-            "speed than a dashpot fitted to the sweeps (a frequency-independent loss); the "
-            "pulse evidence measures its k1 directly, the sweeps' k1 reads high (its interval "
-            "reaches the loss factor's k1)")
+            "speed than a dashpot fitted to the sweeps: a frequency-independent loss. The "
+            "passes whose sweeps could not tell the law are read under it (damping_law "
+            "loss_factor)")
     return head + ("A pulse delay, the drum sensor's phase response and a soil damping other "
                    "than viscous are confounded in these data: the figure holds them "
                    "together, between the readings of a viscous soil and a "
@@ -147,9 +148,14 @@ def complete_tracks(results, machine, no_sweep) -> tuple[list, list[str]]:
     todo = [i for i, r in enumerate(results) if r.track_points is not None]
     if not todo or machine is None:
         return list(results), []
-    fb = file_basis(results, machine)
     delay = _file_delay(results, machine)
     told = [] if delay is None else [_delay_warning(delay, results[0].source)]
+    if delay is not None and delay.viscous_excluded:
+        # the pulse decided the law the sweeps left open: read their passes
+        # (and the file's basis) under the loss factor
+        results = [with_pulse_law(r) if r.status == "ok" else r for r in results]
+        delay = _file_delay(results, machine)
+    fb = file_basis(results, machine)
     out = list(results)
     # sound sweep passes first (held back for the file's pulse delay): their
     # tracks' disagreement with their sweeps is the sensors' (.track_ends)

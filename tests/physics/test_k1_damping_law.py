@@ -6,7 +6,9 @@ fit), read back through the whole chain from MCAP:
   0.4), with the eccentric's phase pulse (10 us jitter) and without it;
 - a damping ratio held as the stiffness varies along the lane (``c1 = 2 zeta
   sqrt(k1(t) m1)``) through soil twice as stiff, and half as stiff, as the
-  sweeps' soil.
+  sweeps' soil;
+- held out, drawn after the law's threshold was set on the logs above: three
+  machines, loss factors and viscous soils, pulses late by 0-1 ms.
 
 Figures printed (``pytest -s``): per pass its status, ``k1`` error and
 coverage, the damping law found, and its track's median error and coverage
@@ -15,10 +17,13 @@ point by point.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
-from .honesty_batch import LogPlan, PassPlan, analyzed_passes, cache_folder, covered
+from . import independent as ind
+from .honesty_batch import LogPlan, PassPlan, analyzed_passes, cache_folder, covered, machine_file
 
 pytestmark = pytest.mark.slow
 
@@ -48,9 +53,39 @@ PLANS = [
 ]
 
 
+def held_out_plans(seed: int = 5203) -> list[LogPlan]:
+    """Drawn after the law's threshold was set on :data:`PLANS`: the paper's,
+    a heavy and a light roller; soils with a loss factor 0.15-0.45 or viscous
+    (zeta 0.08-0.3); half the logs with the pulse, late by 0-1 ms, undeclared."""
+    rng = np.random.default_rng(seed)
+    plans = []
+    for i, kind in enumerate(("paper_low", "heavy", "light", "paper_low", "heavy", "light")):
+        roller = ind.TrueRoller.of(machine_file(kind))
+        lossy, pulse = i < 3, bool(i % 2 == 0)
+        passes = []
+        for j in range(3):
+            k = float(np.exp(rng.uniform(np.log(1.2e7), np.log(5e7))))
+            w_op = min(float(rng.uniform(1.6, 2.2)) * roller.omega_n3(k), 330.0)
+            extra = (("loss_factor", float(rng.uniform(0.15, 0.45))),) if lossy else ()
+            passes.append(PassPlan(k, float(rng.uniform(0.08, 0.3)), w_op,
+                                   float(rng.uniform(3.0, 6.0)), float(rng.uniform(3.0, 6.0)),
+                                   t_steady=8.0, unilateral=False, soil_extra=extra,
+                                   steady_only=pulse and j == 1))
+        plans.append(LogPlan(f"law{i:02d}-{kind}-{'eta' if lossy else 'viscous'}", kind, {},
+                             1.0, 1.0, tuple(passes), drum_noise=float(rng.uniform(0.05, 0.4)),
+                             seed=600 + i, pulse_jitter_s=10e-6 if pulse else math.nan,
+                             pulse_delay_s=float(rng.uniform(0.0, 1e-3)) if pulse else 0.0))
+    return plans
+
+
 @pytest.fixture(scope="module")
 def logs(request):
     return analyzed_passes(cache_folder(request, "k1-damping-law"), PLANS)
+
+
+@pytest.fixture(scope="module")
+def held_out(request):
+    return analyzed_passes(cache_folder(request, "k1-damping-law-held-out"), held_out_plans())
 
 
 def _track(result, truth):
@@ -138,4 +173,28 @@ def test_track_through_soil_twice_as_stiff_at_constant_zeta(logs):
         _, _, err, cover = _track(result, truth)
         n, hit = n + cover.size, hit + int(cover.sum())
     print(f"\nzeta-x2: {hit}/{n} points covered")
+    assert hit >= 0.9 * n
+
+
+def test_held_out_laws_and_delays(held_out):
+    """On the held-out logs every ``ok`` pass covers its truth, no viscous
+    soil is read as a loss factor (nor the reverse), and the tracks' points
+    are covered in >= 90 %."""
+    missed, wrong, n, hit = [], [], 0, 0
+    for log, passes in held_out.items():
+        for result, truth in passes:
+            ok, e = covered(result.row, truth)
+            law = result.row.get("damping_law", "")
+            print(f"\n{log} pass {result.pass_no} ({result.status}, "
+                  f"{result.row.get('k1_evidence')}, law {law or '-'}): k1 {100 * e:+.2f} % "
+                  f"covered {ok}")
+            if result.status == "ok" and not ok:
+                missed.append((log, result.pass_no))
+            if law == ("viscous" if "eta" in log else "loss_factor"):
+                wrong.append((log, result.pass_no, law))
+            if result.track is not None:
+                _, _, _, cover = _track(result, truth)
+                n, hit = n + cover.size, hit + int(cover.sum())
+    print(f"\nheld out: {hit}/{n} track points covered")
+    assert not missed and not wrong
     assert hit >= 0.9 * n
