@@ -23,14 +23,13 @@ from .report_units import STATUS_COLORS, STATUS_WORDS, plural, status_counts_tex
 # the progress bar loads only on a terminal
 tqdm = lazy.load("tqdm")
 
-#: Longest warning shown on an input's line (characters); the rest is in the report.
-MAX_WARNING_CHARS = 160
 #: A warning line naming its passes (:mod:`.warning_lines`).
 _PASS = re.compile(r"(?:pass \d+|\d+ passes \([^)]*\)): ")
 #: Words of the warnings a reader should see first among a pass's.
 _FINDINGS = ("soft zone", "disagree beyond")
-#: Where a long warning may end: after a whole clause, never inside one.
-_CLAUSE_ENDS = (": ", "; ", ". ")
+#: Where a sentence ends: a full stop, question or exclamation mark before a
+#: space (a decimal point or a time's colon is no end).
+_SENTENCE_ENDS = (". ", "? ", "! ")
 
 
 def worst_warning(entry: Mapping[str, object]) -> str:
@@ -47,23 +46,24 @@ def worst_warning(entry: Mapping[str, object]) -> str:
     # a located finding or a disagreement before a pass's other warnings
     on_pass.sort(key=lambda w: not any(f in w for f in _FINDINGS))
     best = (on_pass or warnings or [""])[0]
-    return shortened(best)
+    return first_sentence(best)
 
 
-def shortened(text: str, limit: int = MAX_WARNING_CHARS) -> str:
-    """``text``, or its first whole clauses within ``limit`` characters and a
-    pointer to the rest (a warning is never cut inside a clause)."""
-    if len(text) <= limit:
-        return text
-    depth, cut = 0, 0
-    for i, ch in enumerate(text[:limit]):
+def first_sentence(text: str) -> str:
+    """The first whole sentence of ``text``, and a pointer to the rest when there is more.
+
+    A sentence ends at a full stop (or a question or exclamation mark) before a
+    space, outside any parenthesis; clauses after a colon or a semicolon belong
+    to it. A warning is never cut inside its first sentence, whatever its length:
+    ``at 13:00:34 (t=34.400 s): data end early, ...`` is shown whole.
+    """
+    depth = 0
+    for i, ch in enumerate(text):
         depth += (ch == "(") - (ch == ")")
-        # a clause ends outside any parenthesis
-        if depth == 0 and any(text.startswith(sep, i) for sep in _CLAUSE_ENDS):
-            cut = i
-    if cut <= 0:  # one long clause: whole, rather than cut
-        return text
-    return text[:cut] + " (the rest in the report)"
+        if depth == 0 and any(text.startswith(sep, i) for sep in _SENTENCE_ENDS):
+            rest = text[i + 2:].strip()
+            return text[:i + 1] + (" (the rest in the report)" if rest else "")
+    return text
 
 
 def input_line(i: int, n: int, entry: Mapping[str, object]) -> str:

@@ -31,11 +31,33 @@ def test_a_warning_on_a_pass_outranks_a_data_warning():
                           "a.mcap: pass 1: the drum would lift off"]}
     assert terminal.worst_warning(entry) == "pass 1: the drum would lift off"
     long = {**entry, "warnings": ["a.mcap: pass 1: the model's force (62.2 kN) exceeds the "
-                                  "static load (45.8 kN): " + "the drum would lift off, " * 20]}
+                                  "static load (45.8 kN): " + "the drum would lift off, " * 20
+                                  + "so lower the amplitude. Seen in 3 cycles."]}
     shown = terminal.worst_warning(long)
-    # cut after a whole clause, never inside a word or a sentence's middle clause
-    assert shown == ("pass 1: the model's force (62.2 kN) exceeds the static load (45.8 kN)"
+    # the whole first sentence, however long, never cut inside it
+    assert shown == ("pass 1: the model's force (62.2 kN) exceeds the static load (45.8 kN): "
+                     + "the drum would lift off, " * 20 + "so lower the amplitude."
                      " (the rest in the report)")
+
+
+#: power_loss.mcap's one warning, as the reader words it.
+POWER_LOSS = ("power_loss.mcap: at 2026-06-01T13:00:34.400000Z (t=34.400 s): data end early, "
+              "at byte 565467 of 579482 (record at byte 565467 declares 28021 bytes, only "
+              "14006 left; file cut short?): every complete message before kept; data "
+              "complete until t=34.400 s")
+
+
+def test_the_worst_warning_is_its_whole_first_sentence():
+    entry = {"source": "power_loss.mcap", "status": "read", "pass_count": 2,
+             "pass_status": {"ok": 1, "incomplete": 1}, "warnings": [POWER_LOSS]}
+    line = terminal.input_line(7, 9, entry)
+    # not cut to the time only: what happened and until when
+    assert line.endswith("worst: " + POWER_LOSS.removeprefix("power_loss.mcap: "))
+    assert "(the rest in the report)" not in line
+    assert terminal.first_sentence("k1 is 9.5 MN/m. Roll again.") == (
+        "k1 is 9.5 MN/m. (the rest in the report)")
+    assert terminal.first_sentence("t=34.400 s: cut (file cut short?): kept") == (
+        "t=34.400 s: cut (file cut short?): kept")
 
 
 def test_run_lines_give_the_status_table_warnings_and_report_path(file_result, tmp_path):
