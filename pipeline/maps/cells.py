@@ -1,7 +1,7 @@
 """What the drum measured over each cell: ``k1``, CMV, frequency, amplitude, mode.
 
-Each time the footprint covered a cell (:class:`~.footprint.Hits`) takes the
-values of the pass whose window holds that instant:
+Each time the footprint covered a cell (:class:`~.footprint.Hits`) while a
+pass's vibrator ran (:func:`vibrating`) takes the values of that pass:
 
 - ``k1`` and its 95 % interval from the pass's stiffness track
   (:class:`~pipeline.fit.types.StiffnessTrack`), interpolated in time between
@@ -13,8 +13,13 @@ values of the pass whose window holds that instant:
   named in a warning: the map is then the pass's mean, not the soil under
   each cell.
 - CMV, frequency (track, else the pass's ``omega_op``) and drum amplitude
-  (``a1_op_mm``) per pass; the mode is ``vibratory`` inside a pass window and
-  ``static`` outside (a drive with the vibration off).
+  (``a1_op_mm``) per pass.
+
+Only coverages while a pass's vibrator ran are cell passes: a drive with the
+vibration off (a lane change, the approach before the vibrator starts, a
+transfer) compacts nothing and is not counted, so the strips at the lane
+ends, which every drive crosses, read the passes of their lane, not every
+drive of the log. The mode of every cell pass is thus ``vibratory``.
 """
 
 from __future__ import annotations
@@ -51,7 +56,7 @@ class CellPasses:
     cmv, omega_rad_s, a1_mm : ndarray
         CMV, excitation frequency (rad/s), drum amplitude (mm) of the pass.
     mode : ndarray of str
-        ``vibratory`` or ``static``.
+        ``vibratory`` (static drives are no cell passes).
     std_m : ndarray
         GNSS horizontal 1-sigma there (m).
     """
@@ -96,6 +101,15 @@ def _row(result, key: str) -> float:
         return float("nan")
 
 
+def vibrating(window) -> tuple[float, float]:
+    """When the vibrator ran in a pass: from its run-up's start to its run-down's
+    end (s); the pass window where a sub-window is missing. A pass window found
+    from markers holds idle time on either side, with the vibration off."""
+    start = window.run_up[0] if window.run_up is not None else window.t_start_s
+    end = window.run_down[1] if window.run_down is not None else window.t_end_s
+    return max(float(start), float(window.t_start_s)), min(float(end), float(window.t_end_s))
+
+
 def attribute(hits: Hits, windows: Sequence, results: Sequence
               ) -> tuple[CellPasses, list[tuple[str, float | None]]]:
     """The values of each coverage, from the pass holding its instant.
@@ -114,7 +128,8 @@ def attribute(hits: Hits, windows: Sequence, results: Sequence
     notes: list[tuple[str, float | None]] = []
     fallback = []
     for w, r in zip(windows, results, strict=True):
-        inside = (hits.t_s >= w.t_start_s) & (hits.t_s < w.t_end_s)
+        a, b = vibrating(w)
+        inside = (hits.t_s >= a) & (hits.t_s < b)
         if not inside.any():
             continue
         pass_no[inside] = w.index
@@ -138,12 +153,14 @@ def attribute(hits: Hits, windows: Sequence, results: Sequence
         notes.append((f"no stiffness track for pass(es) {', '.join(map(str, fallback))}: "
                       "their cells carry the pass's single k1 over its steady part, not the "
                       "soil under each cell", None))
-    order = np.lexsort((hits.t_s, hits.cell))
+    # a drive with the vibration off is no pass over the cell
+    rolled = np.flatnonzero(pass_no > 0)
+    order = rolled[np.lexsort((hits.t_s[rolled], hits.cell[rolled]))]
     cell = hits.cell[order]
     first = np.r_[True, cell[1:] != cell[:-1]]
-    start = np.maximum.accumulate(np.where(first, np.arange(n), 0))
-    mode = np.where(pass_no > 0, "vibratory", "static").astype(object)
-    cp = CellPasses(cell, np.arange(n) - start + 1, hits.drive[order], pass_no[order],
+    start = np.maximum.accumulate(np.where(first, np.arange(cell.size), 0))
+    mode = np.full(n, "vibratory", dtype=object)
+    cp = CellPasses(cell, np.arange(cell.size) - start + 1, hits.drive[order], pass_no[order],
                     hits.t_s[order], out["k1"][order], out["low"][order], out["high"][order],
                     source[order], out["cmv"][order], out["omega"][order], out["a1"][order],
                     mode[order], hits.std_m[order])

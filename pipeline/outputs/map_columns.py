@@ -22,8 +22,9 @@ CELL_DOCS: tuple[Column, ...] = (
     Column("longitude_deg", "deg", "WGS84 longitude of the cell's centre"),
     Column("lot", "", "the lot (--lot FILE) holding the cell's centre; empty outside every "
            "lot", "str"),
-    Column("pass_count", "", "times a drum's footprint covered the cell, over every input, "
-           "day and machine of the site (every drive, vibrating or not)", "int64"),
+    Column("pass_count", "", "times a drum's footprint covered the cell with the vibrator "
+           "running, over every input, day and machine of the site (a drive with the "
+           "vibration off, as in a lane change, is no pass)", "int64"),
     Column("machine_count", "", "machines that rolled the cell", "int64"),
     Column("k1_last_n_per_m", "N/m", "k1 measured in the cell's latest pass in time with a "
            "k1: the drum's value as it passed the cell (a cell narrower than the drum carries "
@@ -43,7 +44,8 @@ CELL_DOCS: tuple[Column, ...] = (
     Column("cmv_last", "", "CMV of the cell's latest pass"),
     Column("omega_last_rad_s", "rad/s", "excitation frequency in the cell's latest pass"),
     Column("a1_last_mm", "mm", "drum displacement amplitude of the cell's latest pass"),
-    Column("mode_last", "", "vibratory (inside a pass window) or static", "str"),
+    Column("mode_last", "", "vibratory: the vibrator ran (static drives are no passes)",
+           "str"),
     Column("time_last_utc", "", "when the drum centre passed the cell the last time (ISO "
            "8601 UTC)", "str"),
     Column("k1_per_pass_n_per_m", "N/m", "k1 of every pass over the cell, in time order (a "
@@ -70,7 +72,7 @@ IC_DOCS: tuple[Column, ...] = (
     Column("cmv", "", "CMV of the pass"),
     Column("frequency_hz", "Hz", "excitation frequency"),
     Column("amplitude_mm", "mm", "drum displacement amplitude of the pass"),
-    Column("mode", "", "vibratory or static", "str"),
+    Column("mode", "", "vibratory (static drives are no cell passes)", "str"),
     Column("gnss_quality", "", "GGA-style code of the fixes there: 4 RTK fixed (horizontal "
            "1-sigma <= 0.10 m), 5 float, 0 unknown", "int64"),
     Column("gnss_std_m", "m", "horizontal 1-sigma of the fixes there"),
