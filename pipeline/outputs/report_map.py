@@ -7,8 +7,11 @@ import html
 
 import lazy_loader as lazy
 import numpy as np
+from matplotlib.collections import PatchCollection
 from matplotlib.colors import BoundaryNorm, ListedColormap
+from matplotlib.patches import Patch, Rectangle
 
+from .map_cells import NO_K1_HATCH, MapCells, from_lot_map, legend_entries, raster
 from .report_canvas import new_figure, png
 from .report_units import fmt
 
@@ -17,44 +20,69 @@ spots = lazy.load("pipeline.maps.spots", suppress_warning=True)
 
 #: Width of the map figure (inches); its height follows the lot's shape.
 MAP_WIDTH_IN = 10.0
+#: Face and hatch colours of a rolled cell without k1 (:data:`.map_cells.NO_K1_RGB`).
+NO_K1_FACE, NO_K1_EDGE = "#c8c8c8", "#7a7a7a"
 
 
-def _raster(lot_map, values: np.ndarray) -> tuple[np.ndarray, list[float]]:
-    """Cell values on the grid (NaN where not mapped), extent in metres from
-    the grid's south-west corner."""
-    g = lot_map.grid
-    cols, rows = lot_map.cell % g.nx, lot_map.cell // g.nx
-    c0, c1, r0, r1 = cols.min(), cols.max() + 1, rows.min(), rows.max() + 1
-    img = np.full((r1 - r0, c1 - c0), np.nan)
-    img[rows - r0, cols - c0] = values
-    extent = [c0 * g.cell_m, c1 * g.cell_m, r0 * g.cell_m, r1 * g.cell_m]
-    return img, extent
+def _no_k1_patches(ax, cells: MapCells, extent: list[float]) -> None:
+    """The rolled cells without a k1: light grey squares, hatched, over the k1 panel."""
+    none = ~cells.has_k1
+    m = cells.cell_m
+    x0, y0 = extent[0] - cells.col.min() * m, extent[2] - cells.row.min() * m
+    squares = [Rectangle((x0 + c * m, y0 + r * m), m, m)
+               for c, r in zip(cells.col[none], cells.row[none], strict=True)]
+    if squares:
+        ax.add_collection(PatchCollection(squares, facecolor=NO_K1_FACE, hatch=NO_K1_HATCH,
+                                          edgecolor=NO_K1_EDGE, linewidth=0.0))
 
 
-def map_figure(lot_map) -> str:
-    """Two panels side by side: last k1 (MN/m) and pass count, north up."""
-    k1, extent = _raster(lot_map, lot_map.last_value("k1_n_per_m") / 1e6)
-    passes, _ = _raster(lot_map, lot_map.pass_count.astype(float))
+def _legend(fig, cells: MapCells) -> None:
+    """The key under both panels: the kinds of ground, and what the values stand on."""
+    entries = legend_entries(cells)
+    handles = [Patch(facecolor="#3b528b", label=entries[0]),
+               Patch(facecolor=NO_K1_FACE, hatch=NO_K1_HATCH, edgecolor=NO_K1_EDGE,
+                     label=entries[1]),
+               Patch(facecolor="white", edgecolor="0.3", label=entries[2])]
+    note = "; ".join(entries[3:])
+    fig.legend(handles=handles, loc="outside lower center", ncols=1, fontsize="small",
+               frameon=False, title=note, title_fontsize="small")
+
+
+def map_figure(cells: MapCells, title: str = "") -> str:
+    """:func:`map_plot` as a PNG data URL."""
+    return png(map_plot(cells, title))
+
+
+def map_plot(cells: MapCells, title: str = ""):
+    """Two panels side by side, north up: last k1 (MN/m) and passes per cell,
+    with the key (:func:`.map_cells.legend_entries`) under them (a matplotlib
+    Figure, not yet drawn)."""
+    k1, extent = raster(cells, cells.k1_last_n_per_m / 1e6)
+    passes, _ = raster(cells, cells.pass_count.astype(float))
     w, h = extent[1] - extent[0], extent[3] - extent[2]
     fig = new_figure((MAP_WIDTH_IN, max(3.0, min(9.0, 0.4 * MAP_WIDTH_IN * h / max(w, 1e-9)
-                                                  + 1.0))))
+                                                  + 1.0)) + 0.7))
     fig.set_layout_engine("constrained")
+    if title:
+        fig.suptitle(title)
     ax1, ax2 = fig.subplots(1, 2)
     im = ax1.imshow(k1, origin="lower", extent=extent, cmap="viridis", interpolation="nearest")
+    _no_k1_patches(ax1, cells, extent)
     fig.colorbar(im, ax=ax1, label="last k1 (MN/m)", shrink=0.8)
-    n_max = int(lot_map.pass_count.max())
+    n_max = max(int(cells.pass_count.max(initial=0)), 1)
     cmap = ListedColormap([f"C{i % 10}" for i in range(n_max)])
     norm = BoundaryNorm(np.arange(0.5, n_max + 1.5), n_max)
     im2 = ax2.imshow(passes, origin="lower", extent=extent, cmap=cmap, norm=norm,
                      interpolation="nearest")
-    fig.colorbar(im2, ax=ax2, label="pass count", ticks=np.arange(1, n_max + 1), shrink=0.8)
-    epsg = lot_map.grid.epsg
-    for ax, title in ((ax1, "last k1 per cell"), (ax2, "passes per cell")):
-        ax.set_title(title)
-        ax.set_xlabel(f"easting (m, from {lot_map.grid.e0_m:.0f} m, EPSG:{epsg})")
+    fig.colorbar(im2, ax=ax2, label="passes (vibrating)", ticks=np.arange(1, n_max + 1),
+                 shrink=0.8)
+    for ax, name in ((ax1, "last k1 per cell"), (ax2, "passes per cell")):
+        ax.set_title(name)
+        ax.set_xlabel(f"easting (m, from {cells.e0_m:.0f} m, EPSG:{cells.epsg})")
         ax.set_aspect("equal")
-        ax.set_ylabel(f"northing (m, from {lot_map.grid.n0_m:.0f} m)")
-    return png(fig)
+        ax.set_ylabel(f"northing (m, from {cells.n0_m:.0f} m)")
+    _legend(fig, cells)
+    return fig
 
 
 def _stats_rows(stats: dict) -> list[tuple[str, str]]:
@@ -119,13 +147,20 @@ def _spot_lines(reg: dict) -> list[str]:
     return out
 
 
+def _key_caption(cells: MapCells) -> str:
+    """The figure's key as text a reader can search."""
+    return ('<p class="caption">' + html.escape(". ".join(
+        e[0].upper() + e[1:] for e in legend_entries(cells))) + ".</p>")
+
+
 def map_section(fr) -> list[str]:
     """HTML of the map: figure, statistics, the lot's compaction curve."""
     m = fr.lot_map
     if m is None:
         return []
-    out = ["<h3>Map of the lot</h3>", f'<img alt="map of the lot" src="{map_figure(m)}">',
-           "<table><tbody>"]
+    cells = from_lot_map(m)
+    out = ["<h3>Map of the lot</h3>", f'<img alt="map of the lot" src="{map_figure(cells)}">',
+           _key_caption(cells), "<table><tbody>"]
     out += [f"<tr><th>{html.escape(a)}</th><td>{html.escape(b)}</td></tr>"
             for a, b in _stats_rows(m.stats)]
     out.append("</tbody></table>")

@@ -1,16 +1,20 @@
 """The map of a lot in the recording (logs with position).
 
-- ``/map/geo/last``: a GeoPoint per cell at its centre (WGS84), coloured by its
-  last ``k1`` (grey without); ``/map/geo/pass``: at the end of each drive, the
-  cells it covered, coloured by the ``k1`` it measured there, so the timeline
-  steps through the passes.
+- ``/map/geo/last``: a GeoPoint per rolled cell at its centre (WGS84),
+  coloured by its last ``k1``, light grey when rolled without a ``k1``
+  (:data:`.map_cells.NO_K1_RGB`); ground not rolled has no point.
+  ``/map/geo/pass``: at the end of each drive, the cells it covered, coloured
+  by the ``k1`` it measured there, so the timeline steps through the passes.
 - ``/map/top``: a top view in metres from the grid's south-west corner (north
-  up): the cells as discs coloured by last ``k1``, and ``/map/top/drum`` the
-  drum's footprint (its contact line, ``drum_width_m`` across the facing) and
-  centre moving along the track.
+  up): the cells as discs coloured the same way, ``/map/top/legend`` their key
+  beside the lot (labelled swatches), and ``/map/top/drum`` the drum's
+  footprint (its contact line, ``drum_width_m`` across the facing) and centre
+  moving along the track.
 
 The colour scale runs over the 2nd to 98th percentile of the lot's ``k1``;
-``/map/caption`` states it.
+``/map/caption`` states it, and what the values stand on
+(:func:`.map_cells.legend_entries`). :func:`log_cells` draws any map's cells:
+the site's recording (``site.rrd``) uses it for the site's map.
 """
 
 from __future__ import annotations
@@ -20,6 +24,8 @@ import numpy as np
 import rerun as rr
 from matplotlib import colormaps
 
+from .map_cells import NO_K1_RGB, MapCells, from_lot_map, legend_entries
+
 # pyproj loads with the first map logged: a log without position does without it
 projection = lazy.load("pipeline.maps.projection", suppress_warning=True)
 
@@ -27,11 +33,12 @@ projection = lazy.load("pipeline.maps.projection", suppress_warning=True)
 FLIP_Y = np.array([1.0, -1.0])
 #: Frames per second of the moving footprint.
 FOOTPRINT_RATE_HZ = 5.0
-GREY = (150, 150, 150, 255)
+GREY = (*NO_K1_RGB, 255)
 
 
 def k1_colors(k1: np.ndarray, lo: float, hi: float) -> np.ndarray:
-    """RGBA (uint8) of ``k1`` on viridis between ``lo`` and ``hi``; grey where NaN."""
+    """RGBA (uint8) of ``k1`` on viridis between ``lo`` and ``hi``; light grey
+    (a rolled cell without k1) where NaN."""
     span = hi - lo if hi > lo else 1.0
     rgba = colormaps["viridis"](np.clip((np.nan_to_num(k1, nan=lo) - lo) / span, 0, 1),
                                 bytes=True)
@@ -39,38 +46,62 @@ def k1_colors(k1: np.ndarray, lo: float, hi: float) -> np.ndarray:
     return rgba
 
 
-def _scale(lot_map) -> tuple[float, float]:
-    k1 = lot_map.passes.k1_n_per_m
+def _scale(k1: np.ndarray) -> tuple[float, float]:
     k1 = k1[np.isfinite(k1)]
     if not k1.size:
         return 0.0, 1.0
     return float(np.percentile(k1, 2)), float(np.percentile(k1, 98))
 
 
-def _top(lot_map, e: np.ndarray, n: np.ndarray) -> np.ndarray:
-    g = lot_map.grid
-    return np.column_stack([e - g.e0_m, n - g.n0_m]) * FLIP_Y
+def _top(cells: MapCells, e: np.ndarray, n: np.ndarray) -> np.ndarray:
+    return np.column_stack([e - cells.e0_m, n - cells.n0_m]) * FLIP_Y
+
+
+def _legend(rec: rr.RecordingStream, cells: MapCells, lo: float, hi: float) -> None:
+    """Labelled swatches to the right of the lot, top down: low, middle and high
+    k1, and a rolled cell without k1 (ground not rolled has no disc)."""
+    top = _top(cells, cells.easting_m, cells.northing_m)
+    x = float(top[:, 0].max(initial=0.0)) + 3 * cells.cell_m
+    y0 = float(top[:, 1].min(initial=0.0))
+    step = max(4 * cells.cell_m, 1.0)
+    k1 = np.array([lo, 0.5 * (lo + hi), hi, np.nan])
+    labels = [f"k1 {v / 1e6:.1f} MN/m" for v in k1[:3]] + ["rolled, no k1"]
+    rec.log("/map/top/legend", rr.Points2D(
+        np.column_stack([np.full(4, x), y0 + step * np.arange(4)]), radii=1.5 * cells.cell_m,
+        colors=k1_colors(k1, lo, hi), labels=labels, show_labels=True, draw_order=5.0),
+        static=True)
+
+
+def log_cells(rec: rr.RecordingStream, cells: MapCells, about: str = "") -> tuple[float, float]:
+    """Log the static entities of a map's cells: geographic points, top view,
+    legend and caption (``about``: what the map covers, first). Returns the
+    colour scale's ends (N/m)."""
+    lo, hi = _scale(cells.k1_last_n_per_m)
+    lat, lon = projection.to_wgs84(cells.epsg, cells.easting_m, cells.northing_m)
+    colors = k1_colors(cells.k1_last_n_per_m, lo, hi)
+    rec.log("/map/geo/last", rr.GeoPoints(lat_lon=np.column_stack([lat, lon]),
+                                          radii=cells.cell_m / 2, colors=colors), static=True)
+    rec.log("/map/top/cells", rr.Points2D(_top(cells, cells.easting_m, cells.northing_m),
+                                          radii=0.55 * cells.cell_m, colors=colors,
+                                          draw_order=0.0), static=True)
+    _legend(rec, cells, lo, hi)
+    key = "\n".join(f"- {e}" for e in legend_entries(cells, hatched=False))
+    rec.log("/map/caption", rr.TextDocument(
+        (f"{about}\n\n" if about else "") +
+        f"Last k1 per cell ({cells.cell_m:g} m cells, EPSG:{cells.epsg}); colours viridis "
+        f"from {lo / 1e6:.1f} MN/m (dark) to {hi / 1e6:.1f} MN/m (yellow).\n\n{key}",
+        media_type=rr.MediaType.MARKDOWN), static=True)
+    return lo, hi
 
 
 def log_map(rec: rr.RecordingStream, lot_map, timeline: str) -> None:
     """Log the map entities of one lot."""
-    lo, hi = _scale(lot_map)
-    g = lot_map.grid
-    lat, lon = projection.to_wgs84(g.epsg, lot_map.easting_m, lot_map.northing_m)
-    last = lot_map.last_value("k1_n_per_m")
-    rec.log("/map/geo/last", rr.GeoPoints(lat_lon=np.column_stack([lat, lon]),
-                                          radii=g.cell_m / 2,
-                                          colors=k1_colors(last, lo, hi)), static=True)
-    rec.log("/map/top/cells", rr.Points2D(_top(lot_map, lot_map.easting_m, lot_map.northing_m),
-                                          radii=0.55 * g.cell_m, colors=k1_colors(last, lo, hi),
-                                          draw_order=0.0), static=True)
-    rec.log("/map/caption", rr.TextDocument(
-        f"Last k1 per cell ({g.cell_m:g} m cells, EPSG:{g.epsg}); colours viridis from "
-        f"{lo / 1e6:.1f} MN/m (dark) to {hi / 1e6:.1f} MN/m (yellow), grey without k1. "
-        "Scrub the timeline: the map view shows each pass's cells as the drive ends, the "
-        "top view (metres, north up) the drum's footprint moving."), static=True)
+    cells = from_lot_map(lot_map)
+    lo, hi = log_cells(rec, cells, "Scrub the timeline: the map view shows each pass's "
+                       "cells as the drive ends, the top view (metres, north up) the drum's "
+                       "footprint moving.")
     _log_passes(rec, lot_map, timeline, lo, hi)
-    _log_footprint(rec, lot_map, timeline)
+    _log_footprint(rec, lot_map, cells, timeline)
 
 
 def _log_passes(rec: rr.RecordingStream, lot_map, timeline: str, lo: float,
@@ -87,15 +118,15 @@ def _log_passes(rec: rr.RecordingStream, lot_map, timeline: str, lo: float,
                                               colors=k1_colors(cp.k1_n_per_m[at], lo, hi)))
 
 
-def _log_footprint(rec: rr.RecordingStream, lot_map, timeline: str) -> None:
+def _log_footprint(rec: rr.RecordingStream, lot_map, cells: MapCells, timeline: str) -> None:
     tr = lot_map.track
     step = max(1, int(round(1.0 / (FOOTPRINT_RATE_HZ * np.median(np.diff(tr.t_s))))))
     i = np.arange(0, tr.t_s.size, step)
     half = lot_map.drum_width_m / 2
     le, ln = -tr.facing_n[i], tr.facing_e[i]  # left of the facing
     e, n = tr.drum_e_m[i], tr.drum_n_m[i]
-    a = _top(lot_map, e + half * le, n + half * ln)
-    b = _top(lot_map, e - half * le, n - half * ln)
+    a = _top(cells, e + half * le, n + half * ln)
+    b = _top(cells, e - half * le, n - half * ln)
     strips = np.stack([a, b], axis=1)
     times = [rr.TimeColumn(timeline, duration=tr.t_s[i])]
     # the style alone is static: static strips or positions would hide the moving ones
@@ -104,6 +135,6 @@ def _log_footprint(rec: rr.RecordingStream, lot_map, timeline: str) -> None:
     rec.send_columns("/map/top/drum", indexes=times,
                      columns=rr.LineStrips2D.columns(strips=list(strips)))
     rec.send_columns("/map/top/drum_centre", indexes=times,
-                     columns=rr.Points2D.columns(positions=_top(lot_map, e, n)))
+                     columns=rr.Points2D.columns(positions=_top(cells, e, n)))
     rec.log("/map/top/drum_centre", rr.Points2D.from_fields(colors=[(30, 30, 30)], radii=[0.2],
                                                             draw_order=11.0), static=True)

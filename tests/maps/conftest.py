@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -59,3 +60,12 @@ def lot_case() -> LotCase:
     gnss, _ = gnss_fixes(spec, lot.drives, lot.drives[-1].t1_s + 2.0, rng)
     windows, results = windows_and_results(lot, rng)
     return LotCase(lot, gnss, lot_machine(paper_damped(), spec), windows, results)
+
+
+@pytest.fixture(scope="session")
+def small_lot_result():
+    """``data_samples/small_lot.mcap`` analysed (three lanes rolled three times each)."""
+    from pipeline import batch
+
+    path = Path(__file__).resolve().parents[2] / "data_samples" / "small_lot.mcap"
+    return batch.analyze_file(str(path))

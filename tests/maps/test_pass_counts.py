@@ -14,7 +14,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pipeline import batch
 from pipeline.io.truth import read_truth
 
 LOT = Path(__file__).resolve().parents[2] / "data_samples" / "small_lot.mcap"
@@ -24,8 +23,8 @@ SIDE_M = 0.3
 
 
 @pytest.fixture(scope="module")
-def lot():
-    fr = batch.analyze_file(str(LOT))
+def lot(small_lot_result):
+    fr = small_lot_result
     spec = read_truth(LOT.with_name("small_lot.truth.json"))["map"]["lot"]
     m = fr.lot_map
     b = np.deg2rad(spec["bearing_deg"])
