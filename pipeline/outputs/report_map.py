@@ -12,7 +12,9 @@ from matplotlib.colors import BoundaryNorm, ListedColormap
 from matplotlib.patches import Patch, Rectangle
 
 from .map_cells import NO_K1_HATCH, MapCells, from_lot_map, legend_entries, raster
+from .lanes import pass_lanes
 from .report_canvas import new_figure, png
+from .report_map_curve import curve_html, lane_curves
 from .report_units import fmt
 
 # the map stage (pyproj, shapely) loads only for a log with spot tests
@@ -164,17 +166,13 @@ def map_section(fr) -> list[str]:
     out += [f"<tr><th>{html.escape(a)}</th><td>{html.escape(b)}</td></tr>"
             for a, b in _stats_rows(m.stats)]
     out.append("</tbody></table>")
-    curve = m.stats.get("compaction_curve", [])
-    if curve:
-        out.append("<p>The lot's compaction curve (mean k1 over the cells at their n-th "
-                   "pass):</p><table><thead><tr><th>pass</th><th>cells</th>"
-                   "<th>mean k1 (MN/m)</th><th>gain</th></tr></thead><tbody>")
-        for c in curve:
-            k1 = "" if c["k1_mean_n_per_m"] is None else fmt(c["k1_mean_n_per_m"] / 1e6)
-            gain = "" if c["gain_pct"] is None else f"{c['gain_pct']:+.1f} %"
-            out.append(f"<tr><td>{c['coverage']}</td><td>{c['cells']}</td><td>{k1}</td>"
-                       f"<td>{gain}</td></tr>")
-        out.append("</tbody></table>")
+    lanes = pass_lanes(fr)
+    text = ("per lane, each of its passes counted over the lane: the mean k1 of the cells "
+            "that pass measured" if lanes is not None else
+            "by each cell's own pass number: the mean k1 of the cells at their n-th pass")
+    out.append(f"<p>The lot's compaction curve, {text} (a lane change is never read as "
+               "the soil softening):</p>")
+    out += curve_html(lane_curves(m, lanes, [p.result.pass_no for p in fr.passes]))
     if m.stats.get("cells_with_k1_pct") is not None and any(
             str(s) == "pass" for s in m.passes.k1_source):
         out.append('<p class="warn">Cells carry their pass\'s single k1 where the pass has '
