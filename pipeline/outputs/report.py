@@ -61,7 +61,8 @@ figure.pass figcaption{font-size:0.85em;max-width:38em;margin-bottom:0.2em}
 div.pair{display:flex;flex-wrap:wrap;align-items:flex-start}
 p.notrack{font-size:0.85em;color:#555;max-width:30em;margin:2.5em 1em}
 dl.glossary dt{font-weight:bold;float:left;clear:left;width:9em}
-dl.glossary dd{margin-left:10em;margin-bottom:0.3em;font-size:0.9em}"""
+dl.glossary dd{margin-left:10em;margin-bottom:0.3em;font-size:0.9em}
+ul.verdict li.ok b{color:#287d28}ul.verdict li.fail b{color:#b03030}"""
 #: Marks a section's summary data (base64 JSON) inside an HTML comment.
 DATA_MARK = "report-data:"
 _DATA = re.compile(r"<!-- " + DATA_MARK + r"([A-Za-z0-9+/=]*) -->")
@@ -291,9 +292,10 @@ def _recorded_order(sections: Sequence[Section]) -> list[tuple[Section, dict | N
     return sorted(items, key=key)
 
 
-def _write_page(fh: TextIO, sections: Sequence[Section]) -> None:
-    """The report page into ``fh``: the head and run summary, then each section
-    (a file's copied piece by piece), one newline between pieces."""
+def _write_page(fh: TextIO, sections: Sequence[Section], first: str = "") -> None:
+    """The report page into ``fh``: the head, ``first`` (the site's lots and map,
+    :mod:`.report_site`), the run summary, then each section (a file's copied
+    piece by piece), one newline between pieces."""
     ordered = _recorded_order(sections)
     parts = ["<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
              "<title>Roller field test report</title>", f"<style>{CSS}</style>",
@@ -301,7 +303,7 @@ def _write_page(fh: TextIO, sections: Sequence[Section]) -> None:
              f'<p class="caption">pipeline {html.escape(__version__)}. Soil stiffness k1 in '
              "MN/m with its 95 % interval; vibrator frequency in Hz and vpm (vibrations per "
              "minute) beside rad/s. passes.csv holds every column in SI units.</p>",
-             run_summary([d for _, d in ordered if d is not None]), glossary()]
+             *([first] if first else []), run_summary([d for _, d in ordered if d is not None]), glossary()]
     fh.write("\n".join(parts))
     for section, _ in ordered:
         fh.write("\n")
@@ -313,16 +315,18 @@ def _write_page(fh: TextIO, sections: Sequence[Section]) -> None:
     fh.write("\n</body></html>\n")
 
 
-def report_html(sections: Sequence[Section]) -> str:
+def report_html(sections: Sequence[Section], first: str = "") -> str:
     """The HTML text of the report from the inputs' sections (texts or files)."""
     buf = io.StringIO()
-    _write_page(buf, sections)
+    _write_page(buf, sections, first)
     return buf.getvalue()
 
 
-def write_report(out_dir: str | os.PathLike, sections: Sequence[Section]) -> None:
+def write_report(out_dir: str | os.PathLike, sections: Sequence[Section],
+                 first: str = "") -> None:
     """Write ``DIR/report.html`` atomically, streamed: the sections (texts, or
-    files from :func:`write_section`) are never held together."""
+    files from :func:`write_section`) are never held together; ``first``
+    opens the page (the site's lots and map)."""
     path = os.path.join(os.fspath(out_dir), "report.html")
     with atomic_open(path, "w", encoding="utf-8", newline="") as fh:
-        _write_page(fh, sections)
+        _write_page(fh, sections, first)

@@ -38,6 +38,20 @@ def _no_k1_patches(ax, cells: MapCells, extent: list[float]) -> None:
                                           edgecolor=NO_K1_EDGE, linewidth=0.0))
 
 
+def _roll_again(ax1, ax2, cells: MapCells, extent: list[float]) -> None:
+    """Red outlines of the cells in a lot's roll-again areas, on both panels."""
+    if not cells.roll_again.size:
+        return
+    m = cells.cell_m
+    x0, y0 = extent[0] - cells.col.min() * m, extent[2] - cells.row.min() * m
+    i = cells.roll_again
+    for ax in (ax1, ax2):
+        ax.add_collection(PatchCollection(
+            [Rectangle((x0 + c * m, y0 + r * m), m, m)
+             for c, r in zip(cells.col[i], cells.row[i], strict=True)],
+            facecolor="none", edgecolor="#d62728", linewidth=0.6))
+
+
 def _legend(fig, cells: MapCells) -> None:
     """The key under both panels: the kinds of ground, and what the values stand on."""
     entries = legend_entries(cells)
@@ -45,6 +59,9 @@ def _legend(fig, cells: MapCells) -> None:
                Patch(facecolor=NO_K1_FACE, hatch=NO_K1_HATCH, edgecolor=NO_K1_EDGE,
                      label=entries[1]),
                Patch(facecolor="white", edgecolor="0.3", label=entries[2])]
+    if cells.roll_again.size:
+        handles.append(Patch(facecolor="none", edgecolor="#d62728",
+                             label=f"red outline: roll again ({cells.roll_again.size} cells)"))
     note = "; ".join(entries[3:])
     fig.legend(handles=handles, loc="outside lower center", ncols=1, fontsize="small",
                frameon=False, title=note, title_fontsize="small")
@@ -83,6 +100,7 @@ def map_plot(cells: MapCells, title: str = ""):
         ax.set_xlabel(f"easting (m, from {cells.e0_m:.0f} m, EPSG:{cells.epsg})")
         ax.set_aspect("equal")
         ax.set_ylabel(f"northing (m, from {cells.n0_m:.0f} m)")
+    _roll_again(ax1, ax2, cells, extent)
     _legend(fig, cells)
     return fig
 
@@ -149,7 +167,7 @@ def _spot_lines(reg: dict) -> list[str]:
     return out
 
 
-def _key_caption(cells: MapCells) -> str:
+def key_caption(cells: MapCells) -> str:
     """The figure's key as text a reader can search."""
     return ('<p class="caption">' + html.escape(". ".join(
         e[0].upper() + e[1:] for e in legend_entries(cells))) + ".</p>")
@@ -162,7 +180,7 @@ def map_section(fr) -> list[str]:
         return []
     cells = from_lot_map(m)
     out = ["<h3>Map of the lot</h3>", f'<img alt="map of the lot" src="{map_figure(cells)}">',
-           _key_caption(cells), "<table><tbody>"]
+           key_caption(cells), "<table><tbody>"]
     out += [f"<tr><th>{html.escape(a)}</th><td>{html.escape(b)}</td></tr>"
             for a, b in _stats_rows(m.stats)]
     out.append("</tbody></table>")

@@ -35,6 +35,7 @@ from .files import DONE_DIR, PART_KEYS, atomic_open, atomic_path, done_part, wri
 from .map_files import write_map_files
 from .outdir import OutputError, prepare_out_dir, resumed
 from .pass_view import file_views
+from . import report_site
 from .report import Section, file_section, write_report, write_section
 from .summary import _json_safe, input_entry, summary_doc, write_summary
 from .tables import pass_row, write_tables
@@ -284,7 +285,8 @@ def finish_run(out_dir: str | os.PathLike, records: Sequence[dict[str, object]],
         write_tables(out_dir, site_build.rows_in_lots(records, outcome.pass_lots))
         write_track_tables(out_dir, [_track_of(out_dir, rec) for rec in records])
         write_summary(out_dir, doc)
-        write_report(out_dir, [_section_of(out_dir, rec) for rec in records])
+        first = report_site.site_outputs(out_dir, records, outcome)
+        write_report(out_dir, [_section_of(out_dir, rec) for rec in records], first)
         write_map_files(out_dir, outcome.site, outcome.roll_again)
     except OSError as err:
         raise OutputError.from_os_error(err, out_dir) from None
