@@ -11,8 +11,8 @@ from matplotlib.collections import PatchCollection
 from matplotlib.colors import BoundaryNorm, ListedColormap
 from matplotlib.patches import Patch, Rectangle
 
-from .map_cells import NO_K1_HATCH, MapCells, from_lot_map, legend_entries, raster
 from .lanes import pass_lanes
+from .map_cells import NO_K1_HATCH, MapCells, from_lot_map, legend_entries, raster
 from .report_canvas import new_figure, png
 from .report_map_curve import curve_html, lane_curves
 from .report_units import fmt

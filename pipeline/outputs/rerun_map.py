@@ -66,10 +66,14 @@ def _legend(rec: rr.RecordingStream, cells: MapCells, lo: float, hi: float) -> N
     step = max(4 * cells.cell_m, 1.0)
     k1 = np.array([lo, 0.5 * (lo + hi), hi, np.nan])
     labels = [f"k1 {v / 1e6:.1f} MN/m" for v in k1[:3]] + ["rolled, no k1"]
-    rec.log("/map/top/legend", rr.Points2D(
-        np.column_stack([np.full(4, x), y0 + step * np.arange(4)]), radii=1.5 * cells.cell_m,
-        colors=k1_colors(k1, lo, hi), labels=labels, show_labels=True, draw_order=5.0),
-        static=True)
+    at = np.column_stack([np.full(4, x), y0 + step * np.arange(4)])
+    rec.log("/map/top/legend", rr.Points2D(at, radii=1.5 * cells.cell_m,
+                                           colors=k1_colors(k1, lo, hi), labels=labels,
+                                           show_labels=False, draw_order=5.0), static=True)
+    # the viewer draws a label in its point's colour: dark labels on their own points
+    rec.log("/map/top/legend_text", rr.Points2D(
+        at + np.array([2.5 * cells.cell_m, 0.0]), radii=0.05 * cells.cell_m,
+        colors=[(40, 40, 40)], labels=labels, show_labels=True, draw_order=5.0), static=True)
 
 
 def log_cells(rec: rr.RecordingStream, cells: MapCells, about: str = "") -> tuple[float, float]:

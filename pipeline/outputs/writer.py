@@ -30,12 +30,12 @@ import numpy as np
 
 from .. import __version__
 from ..site import build as site_build
+from . import report_site
 from .file_result import FileResult
 from .files import DONE_DIR, PART_KEYS, atomic_open, atomic_path, done_part, write_done
 from .map_files import write_map_files
 from .outdir import OutputError, prepare_out_dir, resumed
 from .pass_view import file_views
-from . import report_site
 from .report import Section, file_section, write_report, write_section
 from .summary import _json_safe, input_entry, summary_doc, write_summary
 from .tables import pass_row, write_tables
