@@ -30,6 +30,7 @@ import numpy as np
 
 from .. import __version__
 from ..site import build as site_build
+from . import report_site
 from .file_result import FileResult
 from .files import DONE_DIR, PART_KEYS, atomic_open, atomic_path, done_part, write_done
 from .map_files import write_map_files
@@ -284,7 +285,8 @@ def finish_run(out_dir: str | os.PathLike, records: Sequence[dict[str, object]],
         write_tables(out_dir, site_build.rows_in_lots(records, outcome.pass_lots))
         write_track_tables(out_dir, [_track_of(out_dir, rec) for rec in records])
         write_summary(out_dir, doc)
-        write_report(out_dir, [_section_of(out_dir, rec) for rec in records])
+        first = report_site.site_outputs(out_dir, records, outcome)
+        write_report(out_dir, [_section_of(out_dir, rec) for rec in records], first)
         write_map_files(out_dir, outcome.site, outcome.roll_again)
     except OSError as err:
         raise OutputError.from_os_error(err, out_dir) from None
