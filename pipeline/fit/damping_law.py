@@ -178,6 +178,12 @@ def delay_posterior(viscous_s: float, hysteretic_s: float, sd_s: float,
     >>> round(m * 1e3, 2), no_dashpot
     (0.05, True)
 
+    One law: the measurement as it is, cut at the floor.
+
+    >>> m, sd, _ = delay_posterior(5e-4, 5e-4, 0.7e-4, 0.0)
+    >>> round(m * 1e3, 2), round(sd * 1e3, 2)
+    (0.5, 0.07)
+
     A late pulse on either reading: the delay spans both.
 
     >>> m, sd, no_dashpot = delay_posterior(5e-4, 8e-4, 0.7e-4, 0.0)
@@ -187,7 +193,10 @@ def delay_posterior(viscous_s: float, hysteretic_s: float, sd_s: float,
     lo, hi = sorted((float(viscous_s), float(hysteretic_s)))
     sd = max(float(sd_s), 1e-7)
     grid = np.linspace(min(lo, floor_s) - 5 * sd, max(hi, floor_s) + 5 * sd, 801)
-    w = norm.cdf((hi - grid) / sd) - norm.cdf((lo - grid) / sd)
+    if hi - lo > 1e-3 * sd:
+        w = norm.cdf((hi - grid) / sd) - norm.cdf((lo - grid) / sd)
+    else:  # one reading (the law decided): the measurement's own normal
+        w = norm.pdf((grid - lo) / sd)
     feasible = grid >= floor_s
     share = float(w[feasible].sum() / w.sum())
     if share >= MIN_FEASIBLE_SHARE:
