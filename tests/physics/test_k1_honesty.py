@@ -104,7 +104,7 @@ def outcomes(request):
                             mode=row["operating_mode"],
                             air=(tr["lifted_sweep"], tr["lifted_steady"]),
                             gof_limit=row["fit_gof_limit"], z=row["k1_ends_z"],
-                            track=track_coverage(row, tr)))
+                            track=track_coverage(row, tr), law=row.get("damping_law", "")))
     _print(out)
     return out
 
@@ -165,6 +165,8 @@ def _print(out: list[dict]) -> None:
                   f"sigma), envelope noise {o['noise']:.3f} m/s^2: {o['message'][:80]}")
     far = [o for o in ok if abs(o["err"]) > 2.0 * o["half"]]
     print(f"  ok passes beyond twice their half-width: {len(far)}")
+    laws = {law: sum(o["law"] == law for o in ok) for law in ("viscous", "either", "loss_factor")}
+    print(f"  damping law of the ok passes (viscous soils): {laws}")
     cc = [o["contact"] for o in out if o["contact"] is not None]
     print(f"  k1 through the contact loss (unilateral model): {len(cc)} passes, "
           f"{100 * np.mean(cc) if cc else math.nan:.1f} % covered")
@@ -198,6 +200,15 @@ def test_most_passes_get_a_number(outcomes):
     assert np.mean([_numbered(o) for o in outcomes]) >= 0.80
     contact = [o["contact"] for o in outcomes if o["contact"] is not None]
     assert np.mean(contact) >= 0.90
+
+
+@pytest.mark.slow
+def test_no_viscous_soil_is_read_as_a_loss_factor(outcomes):
+    """The batch's soils are viscous, and it was not used to set the law's
+    threshold (:data:`pipeline.fit.damping_law.LAW_DECIDED_CHI2`): none of its
+    ``ok`` passes may be read under a loss factor."""
+    ok = [o for o in outcomes if o["status"] == "ok"]
+    assert [o for o in ok if o["law"] == "loss_factor"] == []
 
 
 @pytest.mark.slow
