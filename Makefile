@@ -87,6 +87,9 @@ bench: $(STAMP) ## Throughput and memory benchmarks into benchmarks/RESULTS.md
 bench-season: $(STAMP) ## A season's site store (1000 hours, ~2.5 GB, cached) queried for a lot's statistics
 	$(PY) -m benchmarks.season
 
+bench-thresholds: $(STAMP) ## The fit's thresholds in and out of sample into benchmarks/thresholds.md (logs cached)
+	$(PY) -m benchmarks.thresholds
+
 FUZZ_SECONDS ?= 600
 FUZZ_TARGETS := mcap csv machine_toml speed_values accel_values
 
@@ -100,5 +103,5 @@ fuzz: $(STAMP) ## Fuzz each reader with atheris for FUZZ_SECONDS s each (default
 clean: ## Remove results and caches (not the venv)
 	rm -rf $(OUT) .pytest_cache .ruff_cache
 
-.PHONY: help install test lint notebooks samples docs analyze view view-web report-example bench bench-season \
+.PHONY: help install test lint notebooks samples docs analyze view view-web report-example bench bench-season bench-thresholds \
 	fuzz clean
