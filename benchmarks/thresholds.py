@@ -282,8 +282,14 @@ def distortion(rob, hold, cont) -> dict:
                and np.isfinite(_num(r["liftoff_fraction"]))]
         return sum(_num(r["liftoff_fraction"]) == 0 for r in sel), len(sel)
 
+    def pass_miss(b):
+        # the pass's verdict: in the air for LIFTED_STEADY of steady, yet not loss_of_contact
+        sel = [r for r in b if r["truth"]["lifted_steady"] >= LIFTED_STEADY]
+        return sum(r["status"] != "loss_of_contact" for r in sel), len(sel)
+
     return dict(fa_in=fa(rob), miss_in=miss(rob), fa_out=fa(hold + cont),
-                miss_out=miss(hold + cont))
+                miss_out=miss(hold + cont), pass_in=pass_miss(rob),
+                pass_out=pass_miss(hold + cont))
 
 
 def _zeta_file(batch) -> dict:
@@ -403,9 +409,12 @@ def table(res: dict, seconds: float) -> str:
         "contact force's non-unit orders exceed it (and the drum's downward peak exceeds "
         "W/m1), for 0.2 s | robustness (the lift-off threshold came with the contact fit) | "
         f"{_rate(*d['fa_in'])} passes on the soil with lifted frames | {_rate(*d['miss_in'])} "
-        f"passes >= {100 * LIFTED_STEADY:.0f} % in the air in steady with none found | "
+        f"passes >= {100 * LIFTED_STEADY:.0f} % in the air in steady with no steady frame "
+        f"found (as passes, not loss_of_contact: {_rate(*d['pass_in'])}) | "
         f"{_rate(*d['fa_out'])} (held-out + contact) | {_rate(*d['miss_out'])} (held-out + "
-        "contact) | " + _verdict(d) + " |")
+        f"contact; as passes: {_rate(*d['pass_out'])}) | " + _verdict(d)
+        + ("; the steady-frame indicator misses in sample too, the passes' verdict does not"
+           if d["miss_in"][0] and not d["pass_in"][0] and not d["pass_out"][0] else "") + " |")
     lines.append(
         f"| zeta floor of a carried basis (`pipeline/fit/track_file.py` ZETA_LOG_SD_MIN) | "
         f"{ZETA_LOG_SD_MIN:g} (log sd) | the uncertainty of c1 on a pass without a sweep "
@@ -413,9 +422,13 @@ def table(res: dict, seconds: float) -> str:
         f"n/a | {_rate(*z['carried_in'])} passes with their zeta outside the floor's 95 % "
         f"band | n/a | {_rate(*z['carried_out'])} passes outside the band; steady-only "
         f"passes' track points not covered {_rate(*z['track_pts'])} ({z['steady_only']} "
-        f"passes); the spread needs a log sd of {z['spread95']:.2f} for 95 % | "
-        + ("holds out of sample" if z["carried_out"][1] and z["carried_out"][0]
-           / z["carried_out"][1] <= 0.05 else "FAILS out of sample") + " |")
+        f"passes, every one on a log with an undeclared late pulse); the spread needs a log sd "
+        f"of {z['spread95']:.2f} for 95 % | "
+        + ("the band holds out of sample" if z["carried_out"][1] and z["carried_out"][0]
+           / z["carried_out"][1] <= 0.05 else "FAILS out of sample")
+        + ("; the steady-only tracks' intervals do NOT hold (cause not isolated; the true zeta "
+           "values lie inside the band)" if z["track_pts"][1] and z["track_pts"][0] / z["track_pts"][1]
+           > 0.05 else "") + " |")
     lines.append(
         f"| zeta floor of a pass's own unsound sweep (`track_file.py` OWN_C1_LOG_SD_MIN) | "
         f"{OWN_C1_LOG_SD_MIN:g} (log sd) | the uncertainty of c1 from a model_misfit pass's "
@@ -432,8 +445,9 @@ def table(res: dict, seconds: float) -> str:
         "(an argument on peak scatter, module notes); first met by the beyond-priors rails | "
         f"{_rate(*k['fa_in'])} unclipped logs with a rail found (robustness + beyond) | "
         f"{_rate(*k['miss_in'])} railed logs with none found (beyond) | {_rate(*k['fa_out'])} "
-        f"unclipped held-out logs | {_rate(*k['miss_out'])} railed held-out logs (passes: "
-        f"{_rate(*k['pass_miss_out'])}) | " + _verdict(k) + " |")
+        f"unclipped held-out logs | {_rate(*k['miss_out'])} railed held-out logs (passes "
+        f"without a rail warning: {_rate(*k['pass_miss_out'])}; the rail sits at 99.5 % of the "
+        "log's largest steady peak, which passes of a smaller steady amplitude never reach) | " + _verdict(k) + " |")
     lines += ["", "Details (measured):", ""]
     for log, what, err, half, ratio, lim in g["missed"]:
         lines.append(f"- gof miss: {log} ({what}) ok with error {100 * err:+.1f} %, half-width "
