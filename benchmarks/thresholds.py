@@ -44,6 +44,8 @@ from tests.physics import test_k1_honesty as honesty
 from tests.physics.honesty_analysis import _rows, covered, track_coverage
 from tests.physics.sensor_chain import write_chain_logs
 
+from .thresholds_law import law_batches, law_row
+
 ROOT = Path(__file__).resolve().parents[1]
 CACHE = ROOT / ".pytest_cache" / "d"
 #: The departures batch: seeds no batch in tests/physics uses.
@@ -56,7 +58,7 @@ LIFTED_STEADY = 0.05
 FIELDS = ("status", "message", "warnings", "k1_n_per_m", "k1_low_n_per_m", "k1_high_n_per_m",
           "k1_contact_n_per_m", "k1_contact_low_n_per_m", "k1_contact_high_n_per_m",
           "fit_gof_ratio", "fit_gof_limit", "liftoff_fraction", "liftoff_fraction_sweep",
-          "zeta1", "operating_mode")
+          "zeta1", "operating_mode", "damping_law")
 
 
 def _pipeline_hash() -> str:
@@ -352,7 +354,7 @@ def clipping(rob, bey, hold) -> dict:
 
 # -- the table ---------------------------------------------------------------------------
 
-def table(res: dict, seconds: float) -> str:
+def table(res: dict, seconds: float, extra_rows: tuple[str, ...] = ()) -> str:
     g, c, d, z, k = (res[n] for n in ("gof", "contact", "distortion", "zeta", "clip"))
     lines = [
         "# Thresholds in and out of sample",
@@ -448,6 +450,7 @@ def table(res: dict, seconds: float) -> str:
         f"unclipped held-out logs | {_rate(*k['miss_out'])} railed held-out logs (passes "
         f"without a rail warning: {_rate(*k['pass_miss_out'])}; the rail sits at 99.5 % of the "
         "log's largest steady peak, which passes of a smaller steady amplitude never reach) | " + _verdict(k) + " |")
+    lines += list(extra_rows)
     lines += ["", "Details (measured):", ""]
     for log, what, err, half, ratio, lim in g["missed"]:
         lines.append(f"- gof miss: {log} ({what}) ok with error {100 * err:+.1f} %, half-width "
@@ -490,7 +493,9 @@ def main(argv=None) -> None:
     res = dict(gof=gof(rob, hold, dep), contact=contact_term(rob, cont),
                distortion=distortion(rob, hold, cont), zeta=zeta_floors(rob, hold),
                clip=clipping(rob, bey, hold))
-    text = table(res, time.perf_counter() - t0)
+    law_in, law_out = law_batches(_analyzed, CACHE)
+    extra = (law_row(law_in, law_out, rob, _rate, _k1_outcome),)
+    text = table(res, time.perf_counter() - t0, extra)
     args.out.write_text(text)
     print(text)
 

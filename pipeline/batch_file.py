@@ -225,8 +225,10 @@ def _complete_tracks(passes, machine, told: _Warnings, source: str):
     file's other passes (:func:`pipeline.fit.complete_tracks`); the warnings
     it adds to a pass told.
 
-    It changes the ``k1`` only of passes without a sweep, whose views
-    (made before) have no sweep envelopes to redraw.
+    It changes the ``k1`` of passes without a sweep, whose views (made
+    before) have no sweep envelopes to redraw, and of sweep passes whose law
+    the phase pulse decided (:func:`pipeline.fit.law_pass.with_pulse_law`):
+    their views keep the viscous fit's envelope, the fit the sweeps made.
     """
     try:
         with numeric_warnings(told.noted(None), f"{source}: stiffness tracks"):
