@@ -262,18 +262,18 @@ def _run_analyze(args, found: discovery.Inputs, quiet: bool) -> int:
     machine = getattr(args, "machine", None)
     # the unit of work is a recording: a file, or a logger's rotated files
     units = rotation.group_inputs(found.files, [_sha_or_empty(p) for p in found.files], machine)
-    units, duplicates = batch_site.site_units(args, out_dir, units)
+    units, duplicates, joined = batch_site.site_units(args, out_dir, units, machine)
     inputs = [u.path for u in units]  # each recording by its first file
     stems = files.output_stems(inputs, [u.sha256 for u in units])
     input_file = getattr(args, "input", None)
     map_options = _map_options(args)
     options = _run_options(machine, input_file, map_options)
     records, todo, stale = _resumed(args, out_dir, units, options)
-    for path, why in [*duplicates, *stale]:
+    for path, why in [*duplicates, *stale, *joined.warnings]:
         if not quiet:
             sys.stderr.write(f"warning: {Path(path).name}: {why}\n")
     site = batch_site.site_options(args, map_options, inputs, records,
-                                   [(i, u.path) for i, u in todo], stale, duplicates)
+                                   [(i, u.path) for i, u in todo], stale, duplicates, joined)
     n_resumed = len(records)
     workers = int(getattr(args, "workers", 1) or 1)
     scheduler = getattr(args, "scheduler", None)
@@ -286,6 +286,7 @@ def _run_analyze(args, found: discovery.Inputs, quiet: bool) -> int:
         interrupted, write_error = _finish_inputs(results, records, say, out_dir, stems,
                                                   options, inputs, spare_core, ctrl_c)
         n_done = sum(1 for r in records.values() if r["entry"].get("status") == "read")
+        batch_site.keep_replaced(out_dir, records, joined.replaced, options)
         if write_error is not None:
             # the end-of-run files are left as they were: each is whole, and
             # --resume finishes the batch once the output folder takes files again

@@ -119,7 +119,7 @@ def _machine_difference(a: Header, b: Header) -> str:
     return "none"  # pragma: no cover - called only when they differ
 
 
-def _why_apart(prev: Header, nxt: Header, prev_sha: str, next_sha: str) -> str | None:
+def why_apart(prev: Header, nxt: Header, prev_sha: str, next_sha: str) -> str | None:
     """Why ``nxt`` does not continue ``prev``'s recording, or None when it does."""
     name = Path(prev.path).name
     if prev_sha and prev_sha == next_sha:
@@ -142,7 +142,7 @@ def _chains(order: list[int], headers: dict[int, Header], shas: Sequence[str],
     the file after it."""
     chains: list[list[int]] = []
     for i in order:
-        why = None if not chains else _why_apart(headers[chains[-1][-1]], headers[i],
+        why = None if not chains else why_apart(headers[chains[-1][-1]], headers[i],
                                                  shas[chains[-1][-1]], shas[i])
         if chains and why is None:
             chains[-1].append(i)

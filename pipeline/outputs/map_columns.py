@@ -109,13 +109,17 @@ def map_markdown() -> list[str]:
         "- `site/`: the site's store, a Parquet dataset partitioned by `day` (UTC date of "
         "the input's start) and `machine`: `passes/` (the rows of passes.csv with `sha256`) "
         "and `cell_passes/` (each input's cell passes, its plane-strain modulus "
-        "`plane_modulus_*_mn_per_m2` = E / (1 - nu^2)); `site.json` lists its inputs.",
+        "`plane_modulus_*_mn_per_m2` = E / (1 - nu^2)); `site.json` lists its inputs "
+        "(each recording's files, path and sha256, and its header: machine, first and last "
+        "log time).",
         "- `summary.json`, per input `map`: that input's own statistics (`cells`, "
         "`area_m2`, `k1_mean_n_per_m`, `k1_sd_n_per_m`, `k1_cv_pct`, `cells_with_k1_pct`, "
         "`area_pct_by_min_passes`, `area_at_target_passes_pct`, `area_at_target_k1_pct`, "
         "`compaction_curve`, `crs`; with `--spot-tests FILE`, `spot_tests`).",
         "- `summary.json` `site`: `grid` (`epsg`, `cell_m`), `run` (inputs `analysed`, "
-        "`resumed`, `analysed_again` with the reason, `left_out` duplicates), `map` (over "
+        "`resumed`, `analysed_again` with the reason, `continued`: new files joined to the "
+        "stored recording they continue, `not_continued` with the reason, `left_out` "
+        "duplicates), `map` (over "
         "every mapped cell: `cells`, `area_m2`, `machines`, `k1` and `modulus` mean, SD, "
         "CV, `area_pct_by_min_passes`, targets, `compaction_curve` by site pass number) and "
         "`lots` (with `--lot FILE`, per lot over its area, unrolled cells included: "

@@ -83,21 +83,29 @@ class SiteOutcome:
     roll_again: list = field(default_factory=list)
 
 
-def _manifest_inputs(records) -> list[dict]:
+def _manifest_inputs(records, headers: dict) -> list[dict]:
+    """The manifest's inputs: per recording read, its digest, source, path, its
+    files (path and sha256 each, in order) and its header (``headers``, by
+    digest: :func:`pipeline.continuation.recording_header`, or None)."""
     out = []
     for rec in records:
         e = rec.get("entry", {})
         if e.get("status") == "read" and e.get("sha256"):
-            out.append({"sha256": e["sha256"], "source": e.get("source"), "path": e.get("path")})
+            files = [{"path": f.get("path"), "sha256": f.get("sha256")}
+                     for f in e.get("files") or () if isinstance(f, dict)]
+            out.append({"sha256": e["sha256"], "source": e.get("source"), "path": e.get("path"),
+                        "files": files or [{"path": e.get("path"), "sha256": e["sha256"]}],
+                        "header": headers.get(e["sha256"])})
     return out
 
 
 def finish_site(out_dir, records, options: dict | None = None) -> SiteOutcome:
     """The site's manifest written, its store pruned to its inputs, and its map
     rebuilt from the store (with ``options``: ``lot``, ``target_k1_n_per_m``,
-    ``target_passes``, ``run``)."""
+    ``target_passes``, ``run``, ``headers``: the recordings' headers by digest,
+    kept in the manifest)."""
     options = dict(options or {})
-    inputs = _manifest_inputs(records)
+    inputs = _manifest_inputs(records, options.get("headers") or {})
     store.prune(out_dir, {i["sha256"] for i in inputs})
     mapped = [r for r in records if r.get("map") and r.get("entry", {}).get("status") == "read"]
     grid = None

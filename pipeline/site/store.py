@@ -4,6 +4,7 @@ Layout under ``DIR/site/`` (hive partitions, which ``duckdb`` and pyarrow read
 in place)::
 
     site.json                                       the manifest: grid, inputs in order
+                                                    (each one's files and header)
     passes/day=YYYY-MM-DD/machine=SLUG/SHA256.parquet       one row per pass
     cell_passes/day=YYYY-MM-DD/machine=SLUG/SHA256.parquet  one row per cell and pass
 
