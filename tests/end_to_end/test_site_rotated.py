@@ -19,6 +19,7 @@ from __future__ import annotations
 import csv
 import dataclasses
 import json
+import shutil
 import time
 
 import numpy as np
@@ -69,10 +70,11 @@ def _timed(*args) -> float:
 
 @pytest.fixture(scope="module")
 def site(tmp_path_factory):
-    """``(out, one, whole, truths, cuts, seconds, kept)``: the two runs' folder,
-    one run over every file, the logs unrotated, the truth per recording, the
-    rotations' times (recording, s), the runs' wall times and the store files
-    of run 1 that run 2 left untouched."""
+    """``(out, one, whole, truths, cuts, seconds, kept, moved)``: the two runs'
+    folder, one run over every file, the logs unrotated, the truth per
+    recording, the rotations' times (recording, s), the runs' wall times, the
+    store files of run 1 that run 2 left untouched, and the site of run 1
+    given roller B's evening file after run 1's files moved."""
     logs = tmp_path_factory.mktemp("rotated_site_logs")
     recs, truths, _ = simulate_site(_runs(), SOIL, SensorSpec(accel_rate_hz=500.0), seed=2727)
     cuts = []
@@ -89,12 +91,31 @@ def site(tmp_path_factory):
     _lot_file(lot, SPEC)
     out, one, whole = (tmp_path_factory.mktemp(n) for n in ("two_runs", "one_run", "whole"))
     seconds = {"run1": _timed(logs / "run1", "--out", out, "--lot", lot)}
+    moved = tmp_path_factory.mktemp("files_moved") / "out"
+    shutil.copytree(out, moved)  # the site after run 1, for run 2 once run 1's files moved
     before = {p: p.stat().st_mtime_ns for p in (out / "site").rglob("*.parquet")}
     seconds["run2"] = _timed(logs / "run2", "--out", out, "--resume", "--lot", lot)
     seconds["one"] = _timed(logs / "run1", logs / "run2", "--out", one, "--lot", lot)
     _timed(logs / "whole", "--out", whole, "--lot", lot)
     kept = {p for p, t in before.items() if p.exists() and p.stat().st_mtime_ns == t}
-    return out, one, whole, truths, cuts, seconds, kept
+    (logs / "run1").rename(logs / "run1_moved")
+    alone = analyze(logs / "run2" / "roller_b_day1_1.mcap", "--out", moved, "--resume",
+                    "--quiet")
+    assert alone.returncode == 0, alone.stderr
+    return out, one, whole, truths, cuts, seconds, kept, moved
+
+
+def test_a_continuation_whose_stored_files_moved_is_analysed_alone(site):
+    moved = site[-1]
+    doc = json.loads((moved / "summary.json").read_text())
+    run = doc["site"]["run"]
+    (why,) = run["not_continued"]
+    print(f"\nstored files moved: {why}")
+    assert why["source"] == "roller_b_day1_1.mcap" and why["recording"] == "roller_b_day1_0.mcap"
+    assert "roller_b_day1_0.mcap at its stored path" in why["reason"]
+    assert why["reason"].endswith("it is not there: analysed alone")
+    assert run["continued"] == [] and run["analysed"] == ["roller_b_day1_1.mcap"]
+    assert run["resumed"] == ["roller_a_day1_0.mcap", "roller_b_day1_0.mcap"]
 
 
 def _rows(out) -> list[dict]:
@@ -103,7 +124,7 @@ def _rows(out) -> list[dict]:
 
 
 def test_the_second_run_joins_the_continued_recording_and_keeps_the_rest(site):
-    out, _, _, _, _, seconds, kept = site
+    out, _, _, _, _, seconds, kept, _ = site
     doc = json.loads((out / "summary.json").read_text())
     run = doc["site"]["run"]
     print(f"\nrun 1 {seconds['run1']:.1f} s, run 2 {seconds['run2']:.1f} s, one run over "
@@ -127,7 +148,7 @@ def test_the_second_run_joins_the_continued_recording_and_keeps_the_rest(site):
 
 
 def test_two_runs_equal_one_run_over_every_file(site):
-    out, one, _, _, _, _, _ = site
+    out, one, *_ = site
     for name in ("passes.csv", "cells_ic.csv", "cells.geojson"):
         assert (out / name).read_bytes() == (one / name).read_bytes(), name
     a = json.loads((out / "summary.json").read_text())["site"]
@@ -136,7 +157,7 @@ def test_two_runs_equal_one_run_over_every_file(site):
 
 
 def test_passes_cut_by_a_rotation_are_the_passes_unrotated(site):
-    out, _, whole, _, cuts, _, _ = site
+    out, _, whole, _, cuts, *_ = site
     joined, alone = _rows(out), _rows(whole)
     assert [(r["source"], r["pass"], r["status"]) for r in joined] == \
         [(r["source"], r["pass"], r["status"]) for r in alone]
@@ -156,7 +177,7 @@ def test_passes_cut_by_a_rotation_are_the_passes_unrotated(site):
 
 
 def test_pass_count_and_last_k1_against_the_truth(site):
-    out, _, _, truths, _, _, _ = site
+    out, _, _, truths, *_ = site
     c = pq.read_table(out / "cells.parquet").to_pydict()
     e, n = np.array(c["easting_m"]), np.array(c["northing_m"])
     per_run = [t.truth_cells(e, n) for t in truths]
@@ -183,7 +204,7 @@ def test_pass_count_and_last_k1_against_the_truth(site):
 
 
 def test_the_two_machines_agree_on_the_modulus(site):
-    out, _, _, _, _, _, _ = site
+    out, *_ = site
     last: dict[tuple[int, str], tuple[float, ...]] = {}
     settled = set()  # cells whose roller A value is from their 3rd pass or later
     for (cid, p), r in sorted(_ic(out).items()):
