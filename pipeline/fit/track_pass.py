@@ -13,16 +13,13 @@ from pipeline.model import natural_modes
 from pipeline.model.priors import widened_high
 
 from .columns import TRACK_COLUMNS
+from .heterogeneity import Heterogeneity, heterogeneity_test
 from .track import TRACK_STEP_S, Z95, TrackBasis, stiffness_track
 from .track_ends import ends_disagreement, ends_warning, with_systematic
 from .track_zones import pass_level, soft_zones, track_disagreement, zone_warning
 from .types import PassResult, StiffnessTrack
 from .verdict import MAX_K1_REL_STD
 
-#: RMS of the track's deviations from its median, in its point-to-point
-#: standard deviations, beyond which the soil varies along the pass (a
-#: homogeneous track gives about 1).
-HETEROGENEITY_RATIO = 2.5
 #: Points a track needs for its statistics and for a pulse ``k1``.
 MIN_POINTS = 10
 #: Bases a ``pulse`` k1 may stand on: the contract's "scale known from the
@@ -33,21 +30,35 @@ PULSE_BASES = ("sweep", "file", "declared")
 
 def track_stats(track: StiffnessTrack) -> dict[str, object]:
     """Median, minimum, maximum, coefficient of variation, point count, share
-    of weak points and the heterogeneity ratio over the points with a value."""
+    of weak points and the heterogeneity ratio (:mod:`.heterogeneity`) over
+    the points with a value."""
     have = np.isfinite(track.k1_n_per_m)
     k = track.k1_n_per_m[have]
     out: dict[str, object] = dict.fromkeys(TRACK_COLUMNS, math.nan)
     out.update(k1_track_points=int(k.size), k1_track_basis=track.basis)
     if k.size < MIN_POINTS:
         return out
-    logk = np.log(k)
-    sd = track.k1_rel_std_pass[have]
     out.update(k1_track_median_n_per_m=float(np.median(k)), k1_track_min_n_per_m=float(k.min()),
                k1_track_max_n_per_m=float(k.max()), k1_track_cv=float(np.std(k) / np.mean(k)),
                k1_track_weak_fraction=float(np.mean(track.flag[have] == "weak")),
-               k1_track_heterogeneity=float(np.sqrt(np.mean(((logk - np.median(logk))
-                                                             / sd) ** 2))))
+               k1_track_heterogeneity=track_heterogeneity(track).ratio)
     return out
+
+
+def track_heterogeneity(track: StiffnessTrack) -> Heterogeneity:
+    """The heterogeneity test of the track (:func:`.heterogeneity.heterogeneity_test`)."""
+    return heterogeneity_test(track.t_s, track.k1_n_per_m, track.resolution_s)
+
+
+def heterogeneity_warning(track: StiffnessTrack, stats: dict) -> str | None:
+    """The warning that the soil varies along the lane, or None (no ``;``)."""
+    het = track_heterogeneity(track)
+    if not het.varies:
+        return None
+    return (f"k1 along the pass varies from {stats['k1_track_min_n_per_m'] / 1e6:.1f} to "
+            f"{stats['k1_track_max_n_per_m'] / 1e6:.1f} MN/m, {het.ratio:.1f} x its track's "
+            f"short-lag noise ({100 * het.noise_rel_std:.2f} %) where even soil stays below "
+            f"{het.threshold:.2f}: the soil varies along the lane (see k1_track)")
 
 
 def pulse_k1(track: StiffnessTrack) -> tuple[float, float, float, float] | None:
@@ -88,12 +99,10 @@ def attach_track(result: PassResult, machine, pts, basis: TrackBasis,
         track = with_systematic(track, file_systematic, machine)
         row["k1_track_systematic"] = file_systematic
         warnings.append(head + ends_warning({"file": True, "delta": file_systematic}))
-    if stats["k1_track_heterogeneity"] > HETEROGENEITY_RATIO:
-        warnings.append(head + (
-            f"k1 along the pass varies from {stats['k1_track_min_n_per_m']:.3g} to "
-            f"{stats['k1_track_max_n_per_m']:.3g} N/m, {stats['k1_track_heterogeneity']:.1f} x "
-            "what its points' own uncertainty allows: the soil varies along the lane "
-            "(see k1_track)"))
+    varies = heterogeneity_warning(track, stats) if stats["k1_track_points"] >= MIN_POINTS \
+        else None
+    if varies:
+        warnings.append(head + varies)
     if basis.source == "prior":
         warnings.append(head + "the stiffness track's c1 and amplitude scale are priors (no "
                                "sweep in the file): its intervals are wide")

@@ -151,9 +151,11 @@ COLUMNS: tuple[Column, ...] = (
     Column("k1_track_cv", "", "coefficient of variation of the track's k1 (SD over mean)"),
     Column("k1_track_points", "", "track points with a value", "Int64"),
     Column("k1_track_weak_fraction", "", "share of those points flagged weak"),
-    Column("k1_track_heterogeneity", "", "RMS of the track's deviations from its median in "
-           "its points' own (point-to-point) standard deviations; above 2.5 the pass gets a "
-           "warning that the soil varies along the lane"),
+    Column("k1_track_heterogeneity", "", "RMS of the track's log k1 about its median over "
+           "the RMS of its short-lag noise (half the mean squared difference of points 0.5 s "
+           "apart): about 1 on even soil; above a threshold that falls with the track's "
+           "length (1 % false alarms on even soil) the pass gets a warning that the soil "
+           "varies along the lane; empty for a track of fewer than 30 pairs of points"),
     Column("k1_track_basis", "", "where the track's c1 and amplitude scale came from: sweep, "
            "file, declared or prior", "str"),
     Column("k1_track_sweep_z", "", "largest disagreement of the track's first or last second "

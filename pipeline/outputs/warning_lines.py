@@ -33,7 +33,7 @@ _ZONE = re.compile(r"^soft zone from t=(\S+) to (\S+) s .*?k1 down to (\S+) MN/m
 #: A track disagreeing with its pass (:mod:`pipeline.fit.track_zones`).
 _DISAGREE = re.compile(r"^the stiffness track \(median (\S+) MN/m.*?the pass's k1 \((\S+) MN/m")
 #: The warning of a track that varies along the lane (:mod:`pipeline.fit.track_pass`).
-_VARIES = re.compile(r"^k1 along the pass varies from (\S+) to (\S+) N/m, (\S+) x ")
+_VARIES = re.compile(r"^k1 along the pass varies from (\S+) to (\S+) MN/m, (\S+) x ")
 
 
 @dataclass
@@ -118,8 +118,8 @@ def _varies_line(g: _Group) -> str:
     for n, t in zip(g.passes, g.texts, strict=True):
         m = _VARIES.match(t)
         if m:
-            parts.append(f"{n}: {float(m.group(1)) / 1e6:.1f}–{float(m.group(2)) / 1e6:.1f}")
-    return ("k1 varies along the lane beyond what its points' own uncertainty allows: the "
+            parts.append(f"{n}: {m.group(1)}–{m.group(2)}")
+    return ("k1 varies along the lane beyond its track's short-lag noise: the "
             "soil is not uniform under the drum (range per pass, MN/m: " + "; ".join(parts)
             + "; see each pass's stiffness track)")
 

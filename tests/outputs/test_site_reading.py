@@ -31,8 +31,9 @@ def _noisy(fr):
     """``fr`` with near-identical warnings on each pass, as a lot on varying soil
     gives (they differ only in their numbers), and a file-level one."""
     varies = [f"{fr.source}: pass {p.result.pass_no}: k1 along the pass varies from "
-              f"{8e6 + p.result.pass_no:.3g} to 1.2e+07 N/m, 2.{p.result.pass_no} x what its "
-              "points' own uncertainty allows: the soil varies along the lane (see k1_track)"
+              f"{8 + 0.1 * p.result.pass_no:.1f} to 12.0 MN/m, 2.{p.result.pass_no} x its track's "
+              "short-lag noise (0.31 %) where even soil stays below 1.15: the soil varies "
+              "along the lane (see k1_track)"
               for p in fr.passes]
     return dataclasses.replace(fr, warnings=(*fr.warnings, *varies,
                                              f"{fr.source}: drum_accel: 2 samples masked"))
