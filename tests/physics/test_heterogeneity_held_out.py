@@ -5,7 +5,8 @@ log-RMS correlated over 3-10 m at 2-6 km/h (1.8-18 s), over lanes of 20-40 m
 (:mod:`.heterogeneity_batch`), a seed drawn after the threshold was fixed
 (neither the calibration's nor the benchmark's held-out batch). Read back through
 the whole chain (``analyze_file``): a pass is called varying when its row
-carries the warning that the soil varies along the lane.
+carries the heterogeneity test's warning that the soil varies along the
+lane.
 
 Printed (``pytest -s``): per machine, the false-alarm rate on even soil and
 the power at 5 % and 10 % RMS; the even-soil ratios' median.
@@ -25,7 +26,9 @@ from .honesty_batch import analyzed_passes, cache_folder
 
 pytestmark = pytest.mark.slow
 
-VARIES = "the soil varies along the lane"
+#: the heterogeneity warning's own words (the sweep's ends disagreeing, in
+#: :mod:`pipeline.fit.verdict`, also says the soil varies along the lane)
+VARIES = "short-lag noise"
 
 
 @pytest.fixture(scope="module")
