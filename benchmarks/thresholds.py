@@ -451,7 +451,10 @@ def table(res: dict, seconds: float, extra_rows: tuple[str, ...] = ()) -> str:
         f"without a rail warning: {_rate(*k['pass_miss_out'])}; the rail sits at 99.5 % of the "
         "log's largest steady peak, which passes of a smaller steady amplitude never reach) | " + _verdict(k) + " |")
     lines += list(extra_rows)
-    lines += ["", "Details (measured):", ""]
+    lines += ["", "The heterogeneity test's threshold (`pipeline/fit/heterogeneity.py`) is set "
+              "from a stated false-alarm rate on its own calibration batches and judged on "
+              "held-out ones: `benchmarks/heterogeneity_calibration.md`.",
+              "", "Details (measured):", ""]
     for log, what, err, half, ratio, lim in g["missed"]:
         lines.append(f"- gof miss: {log} ({what}) ok with error {100 * err:+.1f} %, half-width "
                      f"{100 * half:.1f} %, ratio {ratio:.2f} against the limit {lim:.2f}")
