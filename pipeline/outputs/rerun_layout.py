@@ -255,4 +255,4 @@ def blueprint(fr: FileResult, active_tab: int = 0) -> rrb.Blueprint:
     return rrb.Blueprint(
         rrb.Tabs(*tabs, active_tab=active_tab),
         rrb.BlueprintPanel(state="collapsed"), rrb.SelectionPanel(state="collapsed"),
-        rrb.TimePanel(state="collapsed"))
+        rrb.TimePanel(state="collapsed", timeline=TIMELINE))

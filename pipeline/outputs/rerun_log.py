@@ -321,6 +321,10 @@ def stream_rrd(fh: BinaryIO, fr: FileResult, sweeps=None) -> None:
         Rerun could not open its sink.
     """
     rec = rr.RecordingStream("roller_pipeline", recording_id=f"{fr.sha256 or fr.source}")
+    # the one timeline of the file: a wall-clock ``log_time`` beside it (added to
+    # every ``log`` at a time, such as the map's passes) could be the one the
+    # viewer opens on, where each plot spans centuries and looks empty
+    rec.set_log_time_enabled(False)
     fd_dir = _fd_dir()
     if fd_dir is None:  # the pipe has no name: the recording in memory, written at the end
         mem = rec.memory_recording()
