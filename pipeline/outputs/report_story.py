@@ -85,14 +85,34 @@ def _gain(curve, n: int) -> str:
             f"(95 %: {curve.gain_low_pct[i]:+.0f} to {curve.gain_high_pct[i]:+.0f} %)")
 
 
+#: The lift-off action of :mod:`pipeline.fit.advice`, one action with a ``;`` inside.
+_LIFT_ACTION = ("the drum lifts off: do not raise the speed; lower the amplitude "
+                "(eccentric moment) instead")
+#: The one lift-off recommendation of a pass that rolls on (or is the lane's last).
+LIFT_WORDS = "the drum lifts off: lower the amplitude (eccentric moment), do not raise the speed"
+
+
 def _actions(row: Row) -> list[str]:
     """The speed and contact actions of the row's advice (:mod:`pipeline.fit.advice`;
     its ``running at ...`` part only describes the operating point)."""
     text = row.get("advice")
     if not isinstance(text, str) or not text:
         return []
+    text = text.replace(_LIFT_ACTION, LIFT_WORDS)
     return [a for a in text.split("; ")
             if not a.startswith("running at ") and a != "post-resonant as advised"]
+
+
+def _last_call(curve, lifting: bool) -> str:
+    """The compaction call of a lane's last pass, joined with its lift-off."""
+    call = str(getattr(curve, "message", ""))
+    if not lifting:
+        return call
+    gain, sep, _ = call.partition(" %): ")  # "pass 4 added ... (95 %: a to b %): verdict"
+    if sep and not curve.plateau:
+        return (f"{gain} %): another pass is worthwhile, at a lower amplitude: the drum lifts "
+                "off at this one (do not raise the speed)")
+    return f"{call}; {LIFT_WORDS}" + (" if rolling on" if curve.plateau else "")
 
 
 def pass_recommendation(p: PassAnalysis, curve, last: bool, after: int | None = None) -> str:
@@ -116,18 +136,12 @@ def pass_recommendation(p: PassAnalysis, curve, last: bool, after: int | None = 
                 "gain" + (f"; {'; '.join(actions)}" if actions else ""))
     gain = _gain(curve, r.pass_no)
     if last:
-        call = str(getattr(curve, "message", ""))
-        if lifting and not curve.plateau:
-            call = (call.split(": ")[0] + ": another pass is worthwhile, at a lower amplitude: "
-                    "the drum lifts off at this one (do not raise the speed)")
-        elif lifting:
-            call += "; the drum lifts off: lower the amplitude if rolling on"
         rest = [a for a in actions if "lifts off" not in a]
-        return call + (f"; {'; '.join(rest)}" if rest else "")
+        return _last_call(curve, lifting) + (f"; {'; '.join(rest)}" if rest else "")
     then = f"rolled again in pass {after}" if after is not None else "a later pass followed"
     head = f"{gain}; {then}" if gain else then
     if lifting:
-        head += "; the drum lifts off: lower the amplitude"
+        head += f"; {LIFT_WORDS}"
     rest = [a for a in actions if "lifts off" not in a]
     return head + (f"; {'; '.join(rest)}" if rest else "")
 

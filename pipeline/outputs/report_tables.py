@@ -84,7 +84,7 @@ def row_id(anchor: str, pass_no: object) -> str:
 
 def _notes_cell(r: Row, warnings: Sequence[str]) -> str:
     msg = str(r.get("message") or "")
-    parts = [html.escape(msg)] if msg else []
+    parts = [html.escape(in_mn_per_m(msg))] if msg else []
     parts += [f'<span class="warn">⚠ {html.escape(in_mn_per_m(w))}</span>' for w in warnings]
     return "<br>".join(parts)
 

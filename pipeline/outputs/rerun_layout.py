@@ -26,6 +26,12 @@ ACCEL_ENTITIES = {
 TIMELINE = "time_since_first_sample"
 #: Height of a static plot relative to its x span (plot units).
 PLOT_ASPECT = 0.6
+#: The columns the viewer's passes table shows, in order (the report's units,
+#: MN/m and Hz); the SI columns of ``passes.csv`` stay queryable beside them.
+SHOWN_PASS_COLUMNS = ("pass", "status", "k1_mn_per_m", "k1_low_mn_per_m", "k1_high_mn_per_m",
+                      "f_op_hz", "f_n3_hz", "operating_mode", "message", "warnings")
+
+
 
 
 def ticks(lo: float, hi: float, n: int = 5) -> np.ndarray:
@@ -40,9 +46,15 @@ def ticks(lo: float, hi: float, n: int = 5) -> np.ndarray:
 def plot_axes(x_lo: float, x_hi: float, y_hi: float, s: float, x_unit: str, y_unit: str,
           x_ticks: np.ndarray | None = None, x_labels: list[str] | None = None
           ) -> list[tuple[str, object]]:
-    """Axis lines and labelled ticks of a static plot (y scaled by ``s`` and flipped)."""
+    """Axis lines and labelled ticks of a static plot (y scaled by ``s`` and flipped).
+
+    The x unit stands on the last tick only: a label keeps its width in pixels
+    however small the view, and ``100 rad/s`` beside ``200 rad/s`` overlap in
+    a plot of a grid.
+    """
     xt = ticks(x_lo, x_hi) if x_ticks is None else x_ticks
-    xl = [f"{v:g} {x_unit}" for v in xt] if x_labels is None else x_labels
+    xl = ([f"{v:g}" for v in xt[:-1]] + [f"{v:g} {x_unit}".strip() for v in xt[-1:]]
+          if x_labels is None else x_labels)
     yt = ticks(0.0, y_hi)
     yt = yt[yt > 0]  # the origin carries the x label
     return [
@@ -114,11 +126,25 @@ def compaction_plot(fr: FileResult) -> list[tuple[str, object]]:
             if np.isfinite(a) and np.isfinite(b)]
     if bars:
         out.append(("interval", rr.LineStrips2D(bars, colors=[(60, 60, 60)], radii=0.2)))
+    # the ticks carry the pass numbers only ("L2 pass 4" side by side ran into
+    # each other); the lanes are named once under their groups
     out += plot_axes(x_lo, x_hi, top, s, "", "MN/m", x_ticks=x,
-                 x_labels=[f"pass {int(i)}" if lanes is None or lane is None
-                           else f"L{lane} pass {int(i)}"
-                           for i, lane in zip(n, lanes or [None] * n.size, strict=True)])
+                     x_labels=[f"{int(i)}" for i in n])
+    out.append(_lane_names(x, n, lanes, top * s))
     return out
+
+
+def _lane_names(x: np.ndarray, n: np.ndarray, lanes: list | None, height: float
+                ) -> tuple[str, object]:
+    """``lane 2`` under each lane's passes, or ``pass (file order)`` under the axis."""
+    if lanes is None or all(lane is None for lane in lanes):
+        at, names = [(float(np.mean(x)), 0.12 * height)], ["pass (in file order)"]
+    else:
+        groups = sorted({lane for lane in lanes if lane is not None})
+        at = [(float(np.mean([xi for xi, ln in zip(x, lanes, strict=True) if ln == g])),
+               0.12 * height) for g in groups]
+        names = [f"lane {g}" for g in groups]
+    return ("lanes", rr.Points2D(at, labels=names, radii=0.3, colors=[(60, 60, 60)]))
 
 
 def track_range_mn_per_m(fr: FileResult) -> tuple[float, float] | None:
@@ -229,7 +255,7 @@ def blueprint(fr: FileResult, active_tab: int = 0) -> rrb.Blueprint:
     ) if views else rrb.Vertical(rrb.TextLogView(origin="/log", name="No spectrogram"),
                                  name="Spectrograms")
     plots = [rrb.Spatial2DView(origin=f"/response_plot/pass_{p.window.index}",
-                               name=f"Pass {p.window.index}: a1 vs ω, envelopes")
+                               name=f"Pass {p.window.index}: a1 (mm) vs f (Hz)")
              for p in fr.passes if p.curves]
     response = rrb.Horizontal(
         rrb.Grid(*plots) if plots else rrb.TextLogView(origin="/log", name="No response curves"),
@@ -244,7 +270,11 @@ def blueprint(fr: FileResult, active_tab: int = 0) -> rrb.Blueprint:
         rrb.Spatial2DView(origin="/compaction_plot",
                           name="Compaction curve: k1 per pass, 95 % interval, status"),
         rrb.DataframeView(origin="/passes", contents="/passes",
-                          name="Passes: status, k1 and interval (N/m, as in passes.csv)"),
+                          name="Passes: status, k1 and its 95 % interval (MN/m), f_op and "
+                               "f_n3 (Hz)",
+                          query=rrb.archetypes.DataframeQuery(
+                              timeline=TIMELINE,
+                              select=[TIMELINE] + [f"/passes:{c}" for c in SHOWN_PASS_COLUMNS])),
         _warnings_row(fr),
         row_shares=[3, 2, 2],
         name="Compaction",

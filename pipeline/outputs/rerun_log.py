@@ -51,7 +51,7 @@ from .viewer_data import (
     roller_drawing,
     thin_minmax,
 )
-from .warning_lines import warning_lines
+from .warning_lines import in_mn_per_m, warning_lines
 
 #: Rows per ``send_columns`` call of a scalar series.
 SEND_ROWS = 1 << 16
@@ -259,7 +259,7 @@ def _log_text(rec: rr.RecordingStream, fr: FileResult) -> None:
         return
     items.sort(key=lambda x: x[0])
     rec.send_columns("/log", indexes=_times(np.array([x[0] for x in items])),
-                     columns=rr.TextLog.columns(text=[x[2] for x in items],
+                     columns=rr.TextLog.columns(text=[in_mn_per_m(x[2]) for x in items],
                                                 level=[LEVEL.get(x[1], "INFO") for x in items]))
 
 

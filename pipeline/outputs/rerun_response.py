@@ -19,8 +19,9 @@ import rerun as rr
 
 from .file_result import PassAnalysis
 from .report_units import TWO_PI, number
-from .rerun_layout import plot_axes
+from .rerun_layout import plot_axes, ticks
 from .response_envelopes import SweepEnvelopes
+from .warning_lines import in_mn_per_m
 
 #: Height of a response plot relative to its omega span (plot units).
 PLOT_ASPECT = 0.6
@@ -93,7 +94,11 @@ def response_plot_strips(p: PassAnalysis, sweeps: Sequence[SweepEnvelopes] = ()
                                                     colors=[STEADY_RGB], radii=0.6 * r)))
     out += _natural(p, w_lo, w_hi, a_hi, s, r)
     out.append(_legend(p, bool(model), fc is not None, w_lo, w_hi, a_hi, s))
-    out += plot_axes(w_lo, w_hi, a_hi, s, "rad/s", "mm")
+    # ticks in Hz, as the tables give the vibrator's frequency
+    f_ticks = ticks(w_lo / TWO_PI, w_hi / TWO_PI, n=4)
+    out += plot_axes(w_lo, w_hi, a_hi, s, "Hz", "mm", x_ticks=TWO_PI * f_ticks,
+                     x_labels=[f"{f:g}" for f in f_ticks[:-1]] + [f"{f:g} Hz"
+                                                                  for f in f_ticks[-1:]])
     return out
 
 
@@ -109,7 +114,7 @@ def _natural(p: PassAnalysis, w_lo, w_hi, a_hi, s, r) -> list[tuple[str, object]
             top = -a_hi * s * (1.1 + 0.16 * j)
             marks.append([(wn, 0.0), (wn, top)])
             points.append((wn, top))
-            labels.append(f"ω_n{j} = {wn:.1f} rad/s = {wn / TWO_PI:.1f} Hz")
+            labels.append(f"f_n{j} = {wn / TWO_PI:.1f} Hz ({wn:.1f} rad/s)")
     if not marks:
         return []
     return [("natural_frequencies", rr.LineStrips2D(marks, colors=[NATURAL_RGB], radii=0.5 * r)),
@@ -153,17 +158,28 @@ def response_series(p: PassAnalysis, sweeps: Sequence[SweepEnvelopes]):
     return out
 
 
+def _shown(row, key: str, scale: float, digits: int) -> float:
+    v = number(row.get(key))
+    return round(v * scale, digits) if math.isfinite(v) else math.nan
+
+
 def pass_columns(passes: Sequence[PassAnalysis]):
     """The passes' table values as queryable columns, one row per pass, in the
-    table's units (N/m, s, rad/s): for ``send_columns`` at each pass's start."""
+    table's units (N/m, s, rad/s) and in the report's (MN/m, Hz, rounded as
+    it shows them): for ``send_columns`` at each pass's start."""
     cols: dict[str, list] = {"pass": [int(p.result.pass_no) for p in passes],
                              "status": [str(p.result.status) for p in passes]}
+    for key in ("k1", "k1_low", "k1_high"):
+        cols[f"{key}_mn_per_m"] = [_shown(p.result.row, f"{key}_n_per_m", 1e-6, 2)
+                                   for p in passes]
+    cols["f_op_hz"] = [_shown(p.result.row, "omega_op_rad_s", 1 / TWO_PI, 1) for p in passes]
+    cols["f_n3_hz"] = [_shown(p.result.row, "omega_n3_rad_s", 1 / TWO_PI, 1) for p in passes]
     for key in ("k1_n_per_m", "k1_low_n_per_m", "k1_high_n_per_m", "k1_rel_std_pass",
                 "k1_rel_std_shared", "k1_contact_n_per_m", "liftoff_fraction",
                 "liftoff_fraction_sweep", "t_start_s", "t_end_s", "omega_op_rad_s",
                 "omega_n3_rad_s"):
         cols[key] = [float(number(p.result.row.get(key))) for p in passes]
     cols["operating_mode"] = [str(p.result.row.get("operating_mode") or "") for p in passes]
-    cols["message"] = [str(p.result.message or "") for p in passes]
-    cols["warnings"] = [str(p.result.row.get("warnings") or "") for p in passes]
+    cols["message"] = [in_mn_per_m(str(p.result.message or "")) for p in passes]
+    cols["warnings"] = [in_mn_per_m(str(p.result.row.get("warnings") or "")) for p in passes]
     return rr.AnyValues.columns(**cols)

@@ -4,6 +4,7 @@ how to read its colours (part of the Rerun output, with :mod:`.rerun_log`)."""
 
 from __future__ import annotations
 
+import matplotlib
 import numpy as np
 import rerun as rr
 
@@ -20,20 +21,51 @@ SPECTROGRAM_CAPTION = (
     "Time runs to the right (s from the log's first sample, labels under the image), "
     "frequency upwards (Hz, labels at the left). Colour: power spectral density in dB, "
     "viridis over the top 80 dB of the channel: yellow the strongest, green 20 to 40 dB "
-    "below it, dark blue 80 dB or more below. White lines: the tracked orders 0.5, 1, 2, 3 "
+    "below it, dark blue 80 dB or more below (the scale right of each image). White lines: the tracked orders 0.5, 1, 2, 3 "
     "of the vibrator; red: each pass's start.")
+
+
+#: Dark labels: a label is drawn in its point's colour, and a light one on the
+#: viewer's light label box is unreadable.
+LABEL_RGB = (40, 40, 40)
+PASS_LABEL_RGB = (170, 20, 20)
+#: Decibels the spectrogram's colours span below the channel's strongest
+#: (:func:`.viewer_data.spectrogram_image`).
+DYNAMIC_RANGE_DB = 80.0
 
 
 def _log_spectrogram_axes(rec: rr.RecordingStream, base: str, t_s: np.ndarray,
                           f_rows: np.ndarray, n_cols: int, radius: float) -> None:
-    """Time and frequency labels along the image's edges (pixel coordinates)."""
+    """Time and frequency labels beside the image's edges (pixel coordinates):
+    frequencies left of it, times under it, clear of the picture."""
+    n_rows = f_rows.size
     f_ticks = ticks(float(f_rows[0]), float(f_rows[-1]))
     t_ticks = ticks(float(t_s[0]), float(t_s[-1]))
     left = to_pixels(np.full(f_ticks.size, t_s[0]), f_ticks, t_s, f_rows, n_cols)
+    left[:, 0] -= 0.03 * n_cols
     bottom = to_pixels(t_ticks, np.full(t_ticks.size, f_rows[0]), t_s, f_rows, n_cols)
+    bottom[:, 1] += 0.12 * n_rows
     rec.log(f"{base}/axes", rr.Points2D(
-        np.concatenate([left, bottom]), radii=radius, colors=[(255, 255, 255)],
+        np.concatenate([left, bottom]), radii=radius, colors=[LABEL_RGB],
         labels=[f"{f:g} Hz" for f in f_ticks] + [f"{t:g} s" for t in t_ticks]), static=True)
+
+
+def _log_colour_bar(rec: rr.RecordingStream, base: str, n_rows: int, n_cols: int,
+                    radius: float) -> None:
+    """The colour scale right of the image: viridis from the channel's
+    strongest (top) to :data:`DYNAMIC_RANGE_DB` below it, labelled in dB."""
+    width = max(4, n_cols // 40)
+    lut = (matplotlib.colormaps["viridis"](np.linspace(1, 0, n_rows))[:, :3] * 255)
+    bar = np.repeat(lut.astype(np.uint8)[:, None, :], width, axis=1)
+    rec.log(f"{base}/colour_scale", rr.Transform3D(translation=[n_cols + 0.04 * n_cols, 0, 0]),
+            static=True)
+    rec.log(f"{base}/colour_scale/image", rr.Image(np.ascontiguousarray(bar)), static=True)
+    steps = np.arange(0.0, DYNAMIC_RANGE_DB + 1e-9, 20.0)
+    at = np.column_stack([np.full(steps.size, width + 0.05 * n_cols),
+                          0.5 + steps / DYNAMIC_RANGE_DB * (n_rows - 1)])
+    labels = [f"-{d:g} dB" if d else "0 dB = strongest" for d in steps]
+    rec.log(f"{base}/colour_scale/labels", rr.Points2D(at, radii=radius, colors=[LABEL_RGB],
+                                                       labels=labels), static=True)
 
 
 def log_spectrograms(rec: rr.RecordingStream, fr: FileResult, views: list) -> None:
@@ -45,11 +77,12 @@ def log_spectrograms(rec: rr.RecordingStream, fr: FileResult, views: list) -> No
     for sp in fr.spectrograms:
         if sp.t_s.size < 2 or sp.f_hz.size < 2:
             continue
-        img, f_rows = spectrogram_image(sp.psd_db, sp.f_hz, f_max)
+        img, f_rows = spectrogram_image(sp.psd_db, sp.f_hz, f_max, DYNAMIC_RANGE_DB)
         base = f"/spectrogram/{sp.channel}"
         rec.log(f"{base}/image", rr.Image(img), static=True)
         n_cols, radius = img.shape[1], max(0.5, img.shape[0] / 250)
         _log_spectrogram_axes(rec, base, sp.t_s, f_rows, n_cols, radius)
+        _log_colour_bar(rec, base, f_rows.size, n_cols, radius)
         col_s = column_s(sp.t_s, n_cols)
         strips, labels = [], []
         for _, w in ex:
@@ -69,6 +102,10 @@ def log_spectrograms(rec: rr.RecordingStream, fr: FileResult, views: list) -> No
         marks = [to_pixels([w.t_start_s] * 2, [f_rows[0], f_rows[-1]], sp.t_s, f_rows, n_cols)
                  for w, _ in ex]
         if marks:
-            rec.log(f"{base}/passes", rr.LineStrips2D(
-                marks, labels=[f"pass {w.index}" for w, _ in ex], colors=[(255, 80, 80)],
-                radii=radius), static=True)
+            rec.log(f"{base}/passes", rr.LineStrips2D(marks, colors=[(255, 80, 80)],
+                                                      radii=radius), static=True)
+            # named above the image, in a dark red the label box shows
+            rec.log(f"{base}/pass_names", rr.Points2D(
+                [(m[0][0], -0.06 * f_rows.size) for m in marks], radii=radius,
+                colors=[PASS_LABEL_RGB], labels=[f"pass {w.index}" for w, _ in ex]),
+                static=True)

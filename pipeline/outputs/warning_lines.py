@@ -23,8 +23,9 @@ from .report_units import without_source
 _PASS = re.compile(r"^pass (\d+)(?: \([^)]*\))?: ")
 #: A number in a warning's text (signs, decimals, exponents), or an ISO time.
 _NUMBER = re.compile(r"\d{4}-\d\d-\d\dT[\d:.]+Z|[-+]?\d+(?:\.\d+)?(?:e[-+]?\d+)?")
-#: A stiffness in N/m, to be shown in MN/m.
-_N_PER_M = re.compile(r"([-+]?\d+(?:\.\d+)?(?:e[-+]?\d+)?) N/m\b")
+#: A stiffness in N/m, or a range of them (``8.3e+06 to 1.2e+07 N/m``), to be shown in MN/m.
+_N_PER_M = re.compile(r"(?:([-+]?\d+(?:\.\d+)?(?:e[-+]?\d+)?) to )?"
+                      r"([-+]?\d+(?:\.\d+)?(?:e[-+]?\d+)?) N/m\b(?!/)")
 #: Wordings of one cause that differ beyond their numbers (joined when grouped).
 _SAME_CAUSE = ((re.compile(r"just (?:before the run-down|after the run-up)"),
                 "at an end of the sweep"),)
@@ -48,9 +49,11 @@ class _Group:
 
 
 def in_mn_per_m(text: str) -> str:
-    """``text`` with each ``<number> N/m`` written in MN/m (3 significant digits)."""
+    """``text`` with each ``<number> N/m`` and ``<number> to <number> N/m``
+    written in MN/m (3 significant digits)."""
     def sub(m: re.Match) -> str:
-        return f"{float(m.group(1)) / 1e6:.3g} MN/m"
+        head = f"{float(m.group(1)) / 1e6:.3g} to " if m.group(1) else ""
+        return f"{head}{float(m.group(2)) / 1e6:.3g} MN/m"
     return _N_PER_M.sub(sub, text)
 
 
