@@ -18,7 +18,7 @@ import lazy_loader as lazy
 
 from .map_cells import MapCells, from_site
 from .report_map import key_caption, map_figure
-from .report_units import fmt
+from .report_units import fmt, plural
 
 # rerun loads only for a site with a map
 rerun_site = lazy.load("pipeline.outputs.rerun_site", suppress_warning=True)
@@ -78,8 +78,8 @@ def site_block(doc: Mapping, cells: MapCells | None) -> str:
     """The HTML of the site's first screen (``doc``: ``summary.json`` ``site``)."""
     st = doc.get("map") or {}
     machines = list(st.get("machines") or [])
-    head = (f"The site: {doc.get('inputs', 0)} logs, {len(machines)} machine"
-            f"{'s' if len(machines) != 1 else ''}, {st.get('cells', 0)} cells rolled "
+    head = (f"The site: {plural(int(doc.get('inputs', 0)), 'log')}, "
+            f"{plural(len(machines), 'machine')}, {st.get('cells', 0)} cells rolled "
             f"({fmt(st.get('area_m2') or 0.0)} m²)")
     out = [f'<section id="site"><h2>{html.escape(head)}</h2>']
     lots = list(doc.get("lots") or [])

@@ -48,3 +48,23 @@ def test_the_recording_map_has_the_same_key(small_lot_result, tmp_path):
     ((doc,),) = read_entity(path, "/map/caption", static=True)["TextDocument:text"]
     assert "- grey: rolled, no k1" in doc and "- no disc: not rolled" in doc
     assert "stiffness track" in doc
+
+
+def test_a_recording_with_a_map_opens_on_its_one_timeline(small_lot_result, tmp_path):
+    """The map's passes are logged at their times: without care Rerun adds its
+    wall-clock ``log_time`` to them, and the viewer opened small_lot on it (every
+    plot of the Overview empty, its axis spanning centuries)."""
+    rr.set_strict_mode(True)
+    path = tmp_path / "small_lot.rrd"
+    rerun_log.write_rrd(path, small_lot_result)
+    reader = rr.chunk.RrdReader(str(path))
+    columns = set()
+    for c in reader.stream().to_chunks():
+        columns.update(c.to_record_batch().schema.names)
+    assert rerun_log.TIMELINE in columns
+    assert not {"log_time", "log_tick"} & columns
+    chosen = [v for store in reader.blueprints()
+              for c in reader.stream(store=store).to_chunks()
+              for k, v in c.to_record_batch().to_pydict().items()
+              if k == "TimePanelBlueprint:timeline"]
+    assert chosen == [[[rerun_log.TIMELINE]]], chosen

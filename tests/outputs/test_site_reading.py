@@ -145,3 +145,33 @@ def test_the_soft_spot_is_located_within_its_true_span():
     assert not any("soft zone" in w for w in fr.passes[1].result.warnings)  # the gradient
     lines = warning_lines(fr.warnings, fr.source)
     assert any("pass 1: soft zone" in w for w in lines)
+
+
+LIFT = ("running at 42.0 Hz (2521 vpm), 1.84 x the drum-soil resonance (22.8 Hz (1367 vpm)); "
+        "the drum lifts off: do not raise the speed; lower the amplitude (eccentric moment) "
+        "instead")
+
+
+def test_a_drum_that_lifts_off_gets_one_recommendation_with_its_gain_whole(file_result):
+    fr = _lot(file_result, [12e6, 19e6, 22e6, 12.5e6, 19.5e6, 30e6])
+    passes = tuple(dataclasses.replace(p, result=dataclasses.replace(
+        p.result, row={**p.result.row, "advice": LIFT})) if p.result.pass_no in (2, 6) else p
+        for p in fr.passes)
+    advice = advice_lines(dataclasses.replace(fr, passes=passes), pass_lanes(fr))
+    for line in (advice[1], advice[5]):
+        assert line.count("amplitude") == 1, line
+        assert "instead" not in line, line
+    # the lane's last pass: its gain keeps its interval, then the call
+    assert re.match(r"pass 6 \(lane 2\): pass 6 added \+53\.8 % to k1 over pass 5 "
+                    r"\(95 %: \+\d+\.\d to \+\d+\.\d %\): another pass is worthwhile, at a "
+                    r"lower amplitude", advice[5]), advice[5]
+
+
+def test_stiffness_ranges_in_warnings_read_in_mn_per_m():
+    from pipeline.outputs.warning_lines import in_mn_per_m
+
+    text = in_mn_per_m("k1 along the pass varies from 8.29e+06 to 1.24e+07 N/m, 2.6 x; "
+                       "k1 = 2.5e7 N/m; a rate of 3 N/m/s")
+    assert "from 8.29 to 12.4 MN/m, 2.6 x" in text
+    assert "k1 = 25 MN/m" in text and "3 N/m/s" in text  # a rate is not a stiffness
+    assert "e+0" not in text
