@@ -171,8 +171,8 @@ def amplitude_top_mm(fr: FileResult) -> float | None:
     return 1.1 * max(tops) if tops and max(tops) > 0 else None
 
 
-def _series(origin: str, name: str, y_range: tuple[float, float] | None = None
-            ) -> rrb.TimeSeriesView:
+def _series(origin: str, name: str, y_range: tuple[float, float] | None = None,
+            legend: bool = True) -> rrb.TimeSeriesView:
     """A time-series view that opens on its own recording's whole time range.
 
     Every recording of the pipeline shares one application id, so a viewer
@@ -182,13 +182,15 @@ def _series(origin: str, name: str, y_range: tuple[float, float] | None = None
     shown (an axis linked to the global one ignores its own ``view_range``, and
     the web viewer then opens on the minute around the time cursor). The time
     cursor is still shared by every view. ``y_range``: the value axis it opens
-    on (the viewer's own fit otherwise).
+    on (the viewer's own fit otherwise). ``legend``: False where the view's
+    name says what its lines are and a legend would cover the first pass.
     """
     whole = rre.TimeRange(start=rrb.TimeRangeBoundary.infinite(),
                           end=rrb.TimeRangeBoundary.infinite())
     axis_y = rrb.ScalarAxis(range=y_range, zoom_lock=False) if y_range else None
     return rrb.TimeSeriesView(origin=origin, name=name, axis_y=axis_y,
-                              axis_x=rrb.TimeAxis(link="Independent", view_range=whole))
+                              axis_x=rrb.TimeAxis(link="Independent", view_range=whole),
+                              plot_legend=None if legend else rrb.PlotLegend(visible=False))
 
 
 def roller_bounds(fr: FileResult) -> rrb.VisualBounds2D:
@@ -225,6 +227,23 @@ def _warnings_row(fr: FileResult) -> rrb.Horizontal:
         column_shares=[1, 1])
 
 
+def _compaction_tab(fr: FileResult) -> rrb.Vertical:
+    """The compaction curve, the passes table in the report's units and the warnings."""
+    return rrb.Vertical(
+        rrb.Spatial2DView(origin="/compaction_plot",
+                          name="Compaction curve: k1 per pass, 95 % interval, status"),
+        rrb.DataframeView(origin="/passes", contents="/passes",
+                          name="Passes: status, k1 and its 95 % interval (MN/m), f_op and "
+                               "f_n3 (Hz)",
+                          query=rrb.archetypes.DataframeQuery(
+                              timeline=TIMELINE,
+                              select=[TIMELINE] + [f"/passes:{c}" for c in SHOWN_PASS_COLUMNS])),
+        _warnings_row(fr),
+        row_shares=[3, 2, 2],
+        name="Compaction",
+    )
+
+
 def blueprint(fr: FileResult, active_tab: int = 0) -> rrb.Blueprint:
     """The layout the recording opens with: overview, spectrograms, response, compaction."""
     overview = rrb.Vertical(
@@ -240,8 +259,8 @@ def blueprint(fr: FileResult, active_tab: int = 0) -> rrb.Blueprint:
         _series(origin="/amplitude", name="Order-1 displacement amplitudes (mm, mrad)",
                 y_range=(0.0, amp) if (amp := amplitude_top_mm(fr)) else None),
         _series(origin="/indicators", name="CMV / RMV / CCV and lift-off"),
-        _series(origin="/k1_track", name="Stiffness along the lane: k1 and its 95 % band (MN/m)",
-                y_range=track_range_mn_per_m(fr)),
+        _series(origin="/k1_track", name="Stiffness along the lane: k1 (dark) and its 95 % "
+                "band (light), MN/m", y_range=track_range_mn_per_m(fr), legend=False),
         _warnings_row(fr),
         row_shares=[3, 2, 2, 2, 2.5, 2],
         name="Overview",
@@ -266,19 +285,7 @@ def blueprint(fr: FileResult, active_tab: int = 0) -> rrb.Blueprint:
         column_shares=[3, 2],
         name="Response curves",
     )
-    compaction = rrb.Vertical(
-        rrb.Spatial2DView(origin="/compaction_plot",
-                          name="Compaction curve: k1 per pass, 95 % interval, status"),
-        rrb.DataframeView(origin="/passes", contents="/passes",
-                          name="Passes: status, k1 and its 95 % interval (MN/m), f_op and "
-                               "f_n3 (Hz)",
-                          query=rrb.archetypes.DataframeQuery(
-                              timeline=TIMELINE,
-                              select=[TIMELINE] + [f"/passes:{c}" for c in SHOWN_PASS_COLUMNS])),
-        _warnings_row(fr),
-        row_shares=[3, 2, 2],
-        name="Compaction",
-    )
+    compaction = _compaction_tab(fr)
     tabs = [overview, spectro, response, compaction]
     if fr.lot_map is not None:
         tabs.append(map_tab())
