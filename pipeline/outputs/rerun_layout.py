@@ -171,6 +171,13 @@ def amplitude_top_mm(fr: FileResult) -> float | None:
     return 1.1 * max(tops) if tops and max(tops) > 0 else None
 
 
+def speed_top_rad_s(fr: FileResult) -> float | None:
+    """Top of the vibrator-speed view (rad/s): the fastest tracked speed with
+    headroom, so the operating speed is not drawn on the view's edge; None unknown."""
+    top = max((float(w.omega_max_rad_s) for w in fr.views), default=0.0)
+    return 1.15 * top if np.isfinite(top) and top > 0 else None
+
+
 def _series(origin: str, name: str, y_range: tuple[float, float] | None = None,
             legend: bool = True) -> rrb.TimeSeriesView:
     """A time-series view that opens on its own recording's whole time range.
@@ -255,7 +262,8 @@ def blueprint(fr: FileResult, active_tab: int = 0) -> rrb.Blueprint:
                 rrb.TextDocumentView(origin="/roller/caption", name="About the animation"),
                 row_shares=[4, 1]),
             column_shares=[3, 2]),
-        _series(origin="/speed", name="Vibrator speed: pickup and tracked ω ± 2σ (rad/s)"),
+        _series(origin="/speed", name="Vibrator speed: pickup and tracked ω ± 2σ (rad/s)",
+                y_range=(0.0, top) if (top := speed_top_rad_s(fr)) else None),
         _series(origin="/amplitude", name="Order-1 displacement amplitudes (mm, mrad)",
                 y_range=(0.0, amp) if (amp := amplitude_top_mm(fr)) else None),
         _series(origin="/indicators", name="CMV / RMV / CCV and lift-off"),

@@ -64,3 +64,14 @@ def test_the_passes_table_shows_the_reports_units(rrd, file_result):
     assert shown["time_columns"] == [rerun_log.TIMELINE]
     assert [c["component"] for c in shown["component_columns"]] == list(SHOWN_PASS_COLUMNS)
     assert "sha256" not in SHOWN_PASS_COLUMNS  # not repeated on every row
+
+
+def test_the_speed_view_opens_above_the_operating_speed(file_result):
+    from pipeline.outputs.pass_view import file_views
+    from pipeline.outputs.rerun_layout import speed_top_rad_s
+
+    fr = file_result if file_result.views else type(file_result)(
+        **{**file_result.__dict__, "views": tuple(file_views(file_result))})
+    fastest = max(w.omega_max_rad_s for w in fr.views)
+    assert fastest > 0
+    assert speed_top_rad_s(fr) > 1.05 * fastest  # the operating speed clear of the edge
