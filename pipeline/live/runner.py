@@ -13,6 +13,9 @@ A read costs time in proportion to the file (it is read whole each time, the
 reader of a cut file being the one that knows the format): the next read of a
 file waits for four times the last one's cost, so reading takes at most a
 fifth of a core and a logger that rotates its files keeps the cost bounded.
+After a read, the pass still open is tracked on the data so far
+(:mod:`pipeline.live.open_pass`, into ``k1_track_open.*``), held to the same
+share of its own.
 
 Ctrl-C (or SIGTERM), or ``--idle-exit S`` seconds without growth, ends the
 loop; then the offline analysis of the final files
@@ -41,7 +44,7 @@ from ..outputs import outdir
 from .say import Terminal, current_line, pass_line
 from .source import LogSource, copy_beside, csv_snapshot
 from .state import LiveFile
-from .store import LIVE_DIR, LiveStore, record_of
+from .store import LIVE_DIR, LiveStore, open_columns, record_of, write_open_track
 
 batch = lazy.load("pipeline.batch", suppress_warning=True)
 stream = lazy.load("pipeline.live.stream", suppress_warning=True)
@@ -64,7 +67,9 @@ def preload() -> None:
         for name in names:
             getattr(module, name)
     for name in ("pipeline.io.mcap_reader", "pipeline.outputs.pass_view",
-                 "pipeline.outputs.file_result"):
+                 "pipeline.outputs.file_result", "pipeline.fit.track_file",
+                 "pipeline.fit.track_points", "pipeline.fit.amplitude",
+                 "pipeline.spectral.indicators"):
         importlib.import_module(name)
 
 
@@ -112,7 +117,10 @@ class LiveRun:
         self.records: dict[str, dict] = {}  # path -> record, in the order first seen
         self.closed: set[str] = set()
         self.due: dict[str, float] = {}  # path -> monotonic time its next read may start
+        self.open_due: dict[str, float] = {}  # path -> when its open pass may be tracked again
         self.errors: dict[str, str] = {}
+        self.open: dict[str, dict] = {}  # path -> track columns of its open pass
+        self.earlier: list = []  # pass results of the file closed last (open passes' basis)
         self.t_start = time.monotonic()
 
     def _read(self, path: str):
@@ -140,11 +148,11 @@ class LiveRun:
 
     def step(self, path: str, final: bool = False) -> None:
         """Read ``path``, analyse its passes that closed (all of them when
-        ``final``: the logger closed the file), write and tell them."""
+        ``final``: the logger closed the file), write and tell them, then
+        track the pass still open (:meth:`_open_pass`)."""
         t0 = time.monotonic()
         rec = self._read(path)
-        cost = time.monotonic() - t0
-        self.due[path] = time.monotonic() + cost * (1.0 / READ_DUTY - 1.0)
+        self._due(self.due, path, t0)
         if rec is None:
             return
         lf = self._file(path)
@@ -163,6 +171,39 @@ class LiveRun:
                 self.view.passes(lf.fr, new)
                 self.view.table([r for rec_ in self.records.values() for r in rec_["rows"]])
             self.view.current(rec, text)
+        if time.monotonic() >= self.open_due.get(path, 0.0) or new:
+            t1 = time.monotonic()
+            self._open_pass(path, rec, lf)
+            self._due(self.open_due, path, t1)
+
+    @staticmethod
+    def _due(due: dict, path: str, t0: float) -> None:
+        """When the next read (or open-pass track) of ``path`` may start: the
+        last one's cost, since ``t0``, held to :data:`READ_DUTY`."""
+        cost = time.monotonic() - t0
+        due[path] = time.monotonic() + cost * (1.0 / READ_DUTY - 1.0)
+
+    def _open_pass(self, path: str, rec, lf: LiveFile) -> None:
+        """The provisional track of the pass still open in ``path``, into
+        ``k1_track_open.*`` and the live view (the table rewritten only when
+        it changes)."""
+        try:
+            ot = lf.open_track(rec, self.earlier)
+        except Exception as err:  # noqa: BLE001 - the closed pass is analysed anyway
+            ot = None
+            if self.errors.get(f"open:{path}") != str(err):
+                self.errors[f"open:{path}"] = str(err)
+                self.say.line(f"{rec.source}: open pass not tracked: "
+                              f"{type(err).__name__}: {err}")
+        if ot is None and path not in self.open:
+            return
+        if ot is None:
+            self.open.pop(path)
+        else:
+            self.open[path] = open_columns(rec.source, rec.t0_ns, ot)
+        write_open_track(self.store.out_dir, list(self.open.values()))
+        if self.view is not None and ot is not None:
+            self.view.open_track(rec.source, rec.t0_ns, ot)
 
     def _announce(self, path: str, lf: LiveFile) -> None:
         rows = {r["pass"]: r for r in self.records[path]["rows"]}
@@ -191,7 +232,11 @@ class LiveRun:
             if lf is not None and path in self.records:
                 self.store.note(name, lf.reported, self.records[path], st.st_size,
                                 st.st_mtime_ns)
-        self.files.pop(path, None)  # its analysis let go: only its record is kept
+        lf = self.files.pop(path, None)  # its analysis let go: only its record is kept
+        if lf is not None and lf.fr is not None and lf.fr.passes:
+            self.earlier = [p.result for p in lf.fr.passes]
+        if self.open.pop(path, None) is not None:
+            write_open_track(self.store.out_dir, list(self.open.values()))
         self.closed.add(path)
 
     def loop(self, stop: threading.Event, idle_exit_s: float | None) -> None:

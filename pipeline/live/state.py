@@ -26,6 +26,7 @@ from .. import fit, segment, tracking
 from ..batch_file import machine_mapping
 from ..batch_pass import pass_job, readings_and_spectrograms
 from ..numeric import numeric_warnings
+from . import open_pass
 
 batch_map = lazy.load("pipeline.batch_map", suppress_warning=True)
 file_result = lazy.load("pipeline.outputs.file_result", suppress_warning=True)
@@ -91,6 +92,7 @@ class LiveFile:
         self.notes: list[str] = []
         self.fr = None  # the latest FileResult
         self.open_window = None  # the pass still running, if any
+        self.shared = None  # the pickup lag of the passes analysed
         self.end_s = 0.0
 
     def update(self, rec, final: bool = False) -> list[int]:
@@ -113,6 +115,7 @@ class LiveFile:
             self.readings[w.index] = r
         shared = (tracking.file_lag([self.readings[k] for k in sorted(self.readings)])
                   if self.readings else None)
+        self.shared = shared
         machine = machine_mapping(rec.machine)
         drawing = {"columns": (), "machine": machine, "samples": None,
                    "rate_hz": pass_view.ANIMATION_RATE_HZ}
@@ -150,6 +153,20 @@ class LiveFile:
             pickup_lag_std_s=None if shared is None else _finite(shared.lag_std_s),
             passes=tuple(passes), warnings=tuple(warnings), compaction=compaction,
             processing=tuple(rec.processing), lot_map=lot_map)
+
+    def open_track(self, rec, earlier: list | None = None):
+        """The provisional track of the pass still being driven
+        (:func:`pipeline.live.open_pass.open_track`), on the basis of this
+        file's finished passes, or of ``earlier`` (the results of the file
+        before it) while it has none; None without an open steady part."""
+        w = self.open_window
+        if w is None or w.steady is None:
+            return None
+        finished = [p.result for p in self.fr.passes] if self.fr is not None else []
+        seen = [self.readings[k] for k in sorted(self.readings)]
+        return open_pass.open_track(rec, w, seen, self.shared,
+                                    open_pass.basis_results(finished, earlier or []),
+                                    [])  # provisional: its warnings are the closed pass's
 
     def unreported(self) -> list[int]:
         """Indices analysed but not yet announced; marks them announced."""

@@ -6,7 +6,9 @@ file of the source so far, each atomically (temporary file, then rename:
 ``passes.csv`` and ``.parquet`` (:func:`~pipeline.outputs.tables.write_tables`),
 ``k1_track.*`` (:func:`~pipeline.outputs.track_table.write_track_tables`),
 ``summary.json`` (:func:`~pipeline.outputs.summary.write_summary`, with a
-``live`` section saying the tables are provisional). The map of a log with
+``live`` section saying the tables are provisional). Between passes, the
+provisional track of the pass being driven goes to ``k1_track_open.csv`` and
+``.parquet`` (:func:`write_open_track`), removed when ``live`` ends. The map of a log with
 position is the site's, rebuilt from its store by the final analysis when
 ``live`` ends.
 
@@ -24,27 +26,50 @@ import json
 import os
 import shutil
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
+import pyarrow.parquet as pq
 
 from .. import __version__
-from ..io.atomic import atomic_write_text
+from ..io.atomic import atomic_open, atomic_path, atomic_write_text
 from ..outputs.summary import input_entry, summary_doc, write_summary
 from ..outputs.tables import pass_row, write_tables
 from ..outputs.track_table import (
     load_track_columns,
     save_track_columns,
     track_columns,
+    track_table,
+    write_track_csv,
     write_track_tables,
 )
 
 LIVE_DIR = ".live"
+#: The provisional track of the passes still being driven (``k1_track``'s
+#: columns), ``.csv`` and ``.parquet``.
+OPEN_TRACK = "k1_track_open"
 STATE_NAME = "state.json"
 STATE_VERSION = 1
 
 
 def _plain(row: dict) -> dict:
     return {k: (v.item() if isinstance(v, np.generic) else v) for k, v in row.items()}
+
+
+def open_columns(source: str, t0_ns: int, ot) -> dict:
+    """The track columns of one open pass (:class:`~pipeline.live.open_pass.OpenTrack`)."""
+    p = SimpleNamespace(result=SimpleNamespace(pass_no=ot.pass_no, track=ot.track))
+    return track_columns(SimpleNamespace(source=source, t0_ns=int(t0_ns), passes=[p]))
+
+
+def write_open_track(out_dir: Path, parts: list[dict]) -> None:
+    """``k1_track_open.csv`` and ``.parquet``: the open passes' provisional
+    points (header only when no pass is open), each written atomically."""
+    table = track_table(parts)
+    with atomic_open(out_dir / f"{OPEN_TRACK}.csv", "wb") as fh:
+        write_track_csv(fh, table)
+    with atomic_path(out_dir / f"{OPEN_TRACK}.parquet") as tmp:
+        pq.write_table(table, tmp, compression="zstd")
 
 
 def record_of(fr, rrd_name: str) -> dict:
@@ -135,5 +160,8 @@ class LiveStore:
         return doc
 
     def clear(self) -> None:
-        """Remove the resume state (the run ended and the final analysis is in)."""
+        """Remove the resume state (the run ended and the final analysis is in),
+        and the provisional track of the open passes (none is open any more)."""
         shutil.rmtree(self.live_dir, ignore_errors=True)
+        for ext in (".csv", ".parquet"):
+            (self.out_dir / f"{OPEN_TRACK}{ext}").unlink(missing_ok=True)

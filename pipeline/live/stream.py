@@ -111,6 +111,7 @@ class LiveView:
         self.stream = rr.RecordingStream("roller_compaction_live", recording_id=name)
         self.stream.connect_grpc(url)
         self.speed_sent_s: dict[str, float] = {}
+        self.open_sent: dict[str, tuple[int, float]] = {}  # source -> (pass, last t sent)
 
     def passes(self, fr, indices: list[int]) -> None:
         """The stiffness of the newly finished passes ``indices`` of ``fr``."""
@@ -130,6 +131,20 @@ class LiveView:
                 value = _num(row.get(key))
                 if math.isfinite(value):
                     self.stream.log(f"stiffness/pass/{key}", rr.Scalars(value))
+
+    def open_track(self, source: str, t0_ns: int, ot) -> None:
+        """The provisional track points of the open pass ``ot`` not yet sent."""
+        tr = ot.track
+        last_pass, last_t = self.open_sent.get(source, (ot.pass_no, -math.inf))
+        after = last_t if last_pass == ot.pass_no else -math.inf
+        keep = (np.asarray(tr.t_s, float) > after) & np.isfinite(tr.k1_n_per_m)
+        if not keep.any():
+            return
+        t = int(t0_ns) / 1e9 + np.asarray(tr.t_s, float)[keep]
+        self.stream.send_columns(
+            f"stiffness/open/{source}", indexes=[rr.TimeColumn(TIMELINE, timestamp=t)],
+            columns=rr.Scalars.columns(scalars=np.asarray(tr.k1_n_per_m, float)[keep]))
+        self.open_sent[source] = (ot.pass_no, float(np.asarray(tr.t_s, float)[keep][-1]))
 
     def table(self, rows: list[dict]) -> None:
         """The pass table, as markdown."""

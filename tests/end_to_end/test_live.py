@@ -1,13 +1,16 @@
 """``live`` beside a logger: a sample log replayed as a logger writes it.
 
-The replay (:mod:`pipeline.live.replay`) writes 64 KiB zstd chunks at ten or
+The replay (:mod:`pipeline.live.replay`) writes 64 KiB zstd chunks at five or
 more times the log's pace, rotating its files; ``python -m pipeline live``
-follows the folder in a subprocess while this test reads ``passes.csv`` every
-50 ms. Checked: each pass's row appears within seconds of the chunk holding
-the pass's end reaching the file, the tables are whole at every read and
-never hold a pass twice, ``live`` ends with exit code 0 on ``--idle-exit``,
-its final tables equal ``analyze`` of the same files, and a run killed and
-restarted on the same folder announces no pass twice.
+follows the folder in a subprocess while this test reads ``passes.csv`` and
+``k1_track_open.csv`` every 50 ms. Checked: each pass's row appears within
+seconds of the chunk holding the pass's end reaching the file, and the open
+pass's track points within seconds of the chunk holding their drum samples,
+with the flags and, within its interval, the ``k1`` of the final track; the
+tables are whole at every read and never hold a pass twice, ``live`` ends
+with exit code 0 on ``--idle-exit``, its final tables equal ``analyze`` of
+the same files, and a run killed and restarted on the same folder announces
+no pass twice.
 """
 
 from __future__ import annotations
@@ -29,6 +32,7 @@ import pyarrow.parquet as pq
 import pytest
 
 from pipeline.live.replay import Replay
+from pipeline.live.watch import OpenTrackWatcher, open_against_final, track_latencies
 
 from .conftest import REPO, analyze
 
@@ -129,19 +133,21 @@ def _finish(proc: subprocess.Popen, timeout: float = 120) -> str:
 
 @pytest.fixture(scope="module")
 def rotated_run(tmp_path_factory, samples_dir):
-    """The paper's compaction run replayed at 15x into a folder, a new file
-    every 45 s of log, followed by ``live`` until it idles."""
+    """The paper's compaction run replayed at 5x into a folder, a new file
+    every 45 s of log, followed by ``live`` until it idles (at 5x a pass's
+    steady part lasts about 2.5 s: time for a few provisional tracks)."""
     tmp = tmp_path_factory.mktemp("live_rotated")
     src, out = tmp / "logger", tmp / "out"
     src.mkdir()
     proc = _start_live(src, out, tmp / "live.log")
-    watch = _Watcher(out)
-    replay = Replay(samples_dir / "paper_compaction_run.mcap", src, speed=15.0, rotate_s=45.0)
+    watch, track = _Watcher(out), OpenTrackWatcher(out)
+    replay = Replay(samples_dir / "paper_compaction_run.mcap", src, speed=5.0, rotate_s=45.0)
     replay.run()
     text = _finish(proc)
     watch.close()
+    track.close()
     return {"src": src, "out": out, "proc": proc, "log": text, "watch": watch,
-            "replay": replay}
+            "track": track, "replay": replay}
 
 
 def test_live_ends_cleanly_on_idle(rotated_run):
@@ -164,6 +170,34 @@ def test_live_rows_arrive_within_seconds(rotated_run):
     # one line per finished pass, each once
     lines = [ln for ln in rotated_run["log"].splitlines() if " pass " in ln and ": ok" in ln]
     assert len(lines) == 4, rotated_run["log"]
+
+
+def test_live_open_pass_tracked_before_it_ends(rotated_run):
+    """The open passes' provisional track: within seconds of the drum samples,
+    and, against the final tables, the same flags and ``k1`` within the final
+    interval; the final passes' statuses as the provisional rows'."""
+    track, out = rotated_run["track"], rotated_run["out"]
+    lat = track_latencies(track, rotated_run["replay"].flushes)
+    assert len(lat) >= 100, rotated_run["log"]
+    median = statistics.median(lat)
+    print(f"track point latency (s): median {median:.2f}, max {max(lat):.2f} "
+          f"over {len(lat)} points (goal {LATENCY_GOAL_S})")
+    assert median <= LATENCY_LIMIT_S
+    assert track.torn == 0
+    n = open_against_final(track, out / "k1_track.csv")
+    print(f"provisional against final: {n}")
+    assert n["matched"] >= 0.9 * n["points"]
+    assert n["inside"] == n["matched"]
+    # on the finished passes' basis a point keeps its flag; on the prior (no
+    # pass finished yet) its wider interval may call weak what the pass's own
+    # sweep then finds good
+    assert set(n["flag_changes"]) <= {"weak->good (prior)"}, n
+    assert n["same_flag"] >= n["matched"] // 2
+    final = {(r["t_start_utc"], r["status"])
+             for r in csv.DictReader(io.StringIO((out / "passes.csv").read_text()))}
+    live = {(r["t_start_utc"], r["status"]) for r in rotated_run["watch"].rows.values()}
+    assert live <= final
+    assert not (out / "k1_track_open.csv").exists()
 
 
 def _summary(path: Path) -> dict:
