@@ -1,4 +1,4 @@
-"""``live`` over a long replay: its memory and its CPU (not a test).
+"""``live`` over a long replay: its memory, its CPU and its provisional track (not a test).
 
 A sample log is played many times over (:class:`pipeline.live.replay.Replay`,
 ``repeat``) into a folder, a new file every ``--rotate-s`` seconds of log,
@@ -12,7 +12,12 @@ benchmarks).
     python -m benchmarks.live --hours 0.1 --speed 1     # CPU at real time
 
 Prints one JSON line: log hours, wall seconds, passes seen live, peak and
-last RSS (MB) during the live phase, and the CPU share of one core.
+last RSS (MB) during the live phase, the CPU share of one core, the load
+average, and the open passes' provisional track (``k1_track_open.csv``, read
+every 50 ms): the median and 90th percentile of the seconds from the chunk
+holding a point's drum sample reaching the file to the point, and the points
+against the final ``k1_track.csv`` (same flag, ``k1`` inside the final 95 %
+interval). ``--record`` appends the line to ``benchmarks/live.json``.
 """
 
 from __future__ import annotations
@@ -20,18 +25,22 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import statistics
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
 
+from pipeline.io.atomic import atomic_write_text
 from pipeline.live.replay import Replay
+from pipeline.live.watch import OpenTrackWatcher, open_against_final, track_latencies
 
 REPO = Path(__file__).resolve().parents[1]
 SAMPLE = REPO / "data_samples" / "paper_compaction_run.mcap"
 SAMPLE_SPAN_S = 91.0  # the sample's messages and the second between plays
 TICKS = os.sysconf("SC_CLK_TCK")
+RESULTS = REPO / "benchmarks" / "live.json"
 
 
 def _rss_mb(pid: int) -> float:
@@ -58,6 +67,7 @@ def measure(hours: float, speed: float, rotate_s: float) -> dict:
                 env={**os.environ, "OPENBLAS_NUM_THREADS": "1"})
             while "following" not in log.read_text():
                 time.sleep(0.1)
+            watch = OpenTrackWatcher(out)
             repeat = max(1, round(hours * 3600 / SAMPLE_SPAN_S))
             replay = Replay(SAMPLE, src, speed=speed, rotate_s=rotate_s, repeat=repeat)
             thread = replay.start()
@@ -68,13 +78,22 @@ def measure(hours: float, speed: float, rotate_s: float) -> dict:
                 peak = max(peak, last)
                 cpu1, t1 = _cpu_s(proc.pid), time.monotonic()
                 time.sleep(0.5)
+            load = os.getloadavg()
+            watch.close()
             thread.join()
             proc.wait(timeout=3600)
         passes = sum(1 for ln in log.read_text().splitlines() if " pass " in ln)
+        lat = sorted(track_latencies(watch, replay.flushes))
+        agree = open_against_final(watch, out / "k1_track.csv") if (
+            out / "k1_track.csv").is_file() else None
     return {"log_h": round(repeat * SAMPLE_SPAN_S / 3600, 3), "speed": speed,
             "rotate_s": rotate_s, "wall_s": round(t1 - t0, 1), "passes_live": passes,
             "rss_peak_mb": round(peak, 1), "rss_last_mb": round(last, 1),
-            "cpu_share": round((cpu1 - cpu0) / (t1 - t0), 3), "exit": proc.returncode}
+            "cpu_share": round((cpu1 - cpu0) / (t1 - t0), 3),
+            "load_avg_1m": round(load[0], 2), "track_points": len(lat),
+            "track_latency_median_s": round(statistics.median(lat), 2) if lat else None,
+            "track_latency_p90_s": round(lat[int(0.9 * (len(lat) - 1))], 2) if lat else None,
+            "open_vs_final": agree, "exit": proc.returncode}
 
 
 def main(argv=None) -> int:
@@ -82,8 +101,15 @@ def main(argv=None) -> int:
     p.add_argument("--hours", type=float, default=1.0, help="hours of log to replay")
     p.add_argument("--speed", type=float, default=60.0, help="log seconds per second")
     p.add_argument("--rotate-s", type=float, default=600.0, help="log seconds per file")
+    p.add_argument("--record", action="store_true",
+                   help="append the result to benchmarks/live.json")
     a = p.parse_args(argv)
-    print(json.dumps(measure(a.hours, a.speed, a.rotate_s)))
+    result = measure(a.hours, a.speed, a.rotate_s)
+    print(json.dumps(result))
+    if a.record:
+        runs = json.loads(RESULTS.read_text()) if RESULTS.is_file() else []
+        result["utc"] = time.strftime("%Y-%m-%d %H:%M", time.gmtime())
+        atomic_write_text(RESULTS, json.dumps(runs + [result], indent=1) + "\n")
     return 0
 
 

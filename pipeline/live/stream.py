@@ -8,10 +8,12 @@ The proxy buffers what it forwards (up to ``--server-memory-limit``), so a
 viewer that connects late, ``rerun --connect rerun+http://ADDR:N/proxy``,
 gets the history.
 
-What is streamed: the stiffness of each finished pass (its track along the
-pass, and its ``k1`` with the 95 % interval at the pass's end) on the
-``time`` timeline (UTC), the pass table as a markdown document, and the
-current pass (the vibrator speed as it arrives, and a line of text).
+What is streamed, with a layout (:func:`blueprint`): the stiffness of each
+finished pass (its track along the pass, and its ``k1`` with the 95 %
+interval at the pass's end) and the provisional track of the open pass
+(``stiffness/open/<file>``, :mod:`pipeline.live.open_pass`) on the ``time``
+timeline (UTC), the pass table as a markdown document, and the current pass
+(the vibrator speed as it arrives, and a line of text).
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ from pathlib import Path
 
 import numpy as np
 import rerun as rr
+import rerun.blueprint as rrb
 
 #: What the proxy may hold for late viewers.
 SERVER_MEMORY_LIMIT = "512MiB"
@@ -96,6 +99,24 @@ class Proxy:
                 self.proc.wait()
 
 
+def blueprint() -> rrb.Blueprint:
+    """The live view's layout: the stiffness (finished passes' tracks, the open
+    pass's provisional points, each pass's ``k1`` and interval) above, the
+    pass table, the vibrator speed and the current pass's line below."""
+    return rrb.Blueprint(
+        rrb.Vertical(
+            rrb.TimeSeriesView(origin="/stiffness", name="stiffness k1 (N/m)"),
+            rrb.Horizontal(
+                rrb.TextDocumentView(origin="/passes/table", name="passes"),
+                rrb.Vertical(
+                    rrb.TimeSeriesView(origin="/current", name="vibrator speed (rpm)"),
+                    rrb.TextDocumentView(origin="/current/status", name="current pass"),
+                    row_shares=[3, 1]),
+                column_shares=[3, 2]),
+            row_shares=[3, 2]),
+        collapse_panels=True)
+
+
 def _num(v) -> float:
     try:
         v = float(v)
@@ -110,6 +131,7 @@ class LiveView:
     def __init__(self, url: str, name: str = "live") -> None:
         self.stream = rr.RecordingStream("roller_compaction_live", recording_id=name)
         self.stream.connect_grpc(url)
+        self.stream.send_blueprint(blueprint())
         self.speed_sent_s: dict[str, float] = {}
         self.open_sent: dict[str, tuple[int, float]] = {}  # source -> (pass, last t sent)
 
@@ -156,8 +178,10 @@ class LiveView:
             lines.append(f"| {r.get('source')} | {r.get('pass')} | {r.get('status')} | "
                          f"{_g(k1)} | {_g(lo)} .. {_g(hi)} | "
                          f"{_num(r.get('t_start_s')):.1f} .. {_num(r.get('t_end_s')):.1f} |")
+        # static: the newest table whatever time the viewer's cursor is at
         self.stream.log("passes/table", rr.TextDocument("\n".join(lines),
-                                                          media_type="text/markdown"))
+                                                          media_type="text/markdown"),
+                        static=True)
 
     def current(self, rec, text: str) -> None:
         """The current pass: the speed samples not yet sent, and ``text``."""
@@ -172,7 +196,7 @@ class LiveView:
                     indexes=[rr.TimeColumn(TIMELINE, timestamp=t0 + sp.t_s[i:])],
                     columns=rr.Scalars.columns(scalars=np.asarray(sp.rpm[i:], float)))
                 self.speed_sent_s[rec.source] = float(sp.t_s[-1])
-        self.stream.log("current/status", rr.TextDocument(text))
+        self.stream.log("current/status", rr.TextDocument(text), static=True)
 
     def close(self) -> None:
         self.stream.flush()
