@@ -255,6 +255,11 @@ def markdown() -> str:
         "0.28 s of response (method in `docs/method.md`). Units and descriptions are in the "
         "Parquet field metadata as for the pass tables.",
         "",
+        "While `live` runs, `k1_track_open.csv` and `k1_track_open.parquet` hold, with the "
+        "same columns, the provisional points of the pass still being driven; they are "
+        "replaced by the pass's rows in `k1_track.*` when it closes and removed when `live` "
+        "ends (`docs/live.md`).",
+        "",
         "| column | unit | pandas dtype | description |",
         "|---|---|---|---|",
     ]
