@@ -128,6 +128,18 @@ def _delay_warning(delay, source: str) -> str:
                    "frequency-independent loss")
 
 
+def open_pass_basis(results, machine, pass_machine, pts) -> TrackBasis:
+    """The basis a pass still being driven tracks on: the finished passes'
+    (``results``, read under the loss factor where the pulse ruled the
+    dashpot out, as :func:`complete_tracks` does) with their pulse delay, or
+    the prior before any; ``pass_machine`` is the pass's own (its setting)."""
+    delay = _file_delay(results, machine)
+    if delay is not None and delay.viscous_excluded:
+        results = [with_pulse_law(r) if r.status == "ok" else r for r in results]
+        delay = _file_delay(results, machine)
+    return _basis_for(pass_machine, pts, file_basis(results, machine), delay)
+
+
 def complete_tracks(results, machine, no_sweep) -> tuple[list, list[str]]:
     """Every pass result with a track: those still holding ``track_points``
     get one on the file's basis (:func:`file_basis`); with the phase pulse, on

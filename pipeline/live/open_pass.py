@@ -7,8 +7,8 @@ and its own), its order amplitudes and lift-off frames, the track's points
 (:func:`pipeline.fit.track_points.track_points`), and ``k1`` at each point
 (:func:`pipeline.fit.track.stiffness_track`) on the basis of the passes of
 the recording already finished: ``c1``, the amplitude scale and the pulse
-delay their sweeps measured (:func:`pipeline.fit.track_file.file_basis`,
-:func:`~pipeline.fit.track_file._basis_for`), or the prior before any.
+delay their sweeps measured (:func:`pipeline.fit.track_file.open_pass_basis`),
+or the prior before any.
 
 The points are provisional twice over: the pass's own sweep (its run-down,
 still to come) may give it a basis of its own, and the excitation's smoother
@@ -117,7 +117,6 @@ def open_track(rec, window, readings_seen: list, shared, results: list,
         if pts is None or not pts.usable.any():
             return None
         m, pts = _setting(rec, window, pts, machine)
-        delay = track_file._file_delay(results, machine)
-        basis = track_file._basis_for(m, pts, track_file.file_basis(results, machine), delay)
+        basis = track_file.open_pass_basis(results, machine, m, pts)
         tr = track.stiffness_track(m, pts, basis)
     return OpenTrack(int(window.index), tr)
