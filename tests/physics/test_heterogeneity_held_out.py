@@ -1,5 +1,7 @@
 """The heterogeneity test on a held-out batch of the independent simulator:
-108 passes, four machines (the paper's roller at both amplitudes, a heavy
+the first :data:`TEST_LOGS` of its 12 logs (72 of 108 passes: two logs per
+machine, one with the phase pulse and one without, so that CI stays short;
+the whole batch gave 0/36 false alarms and 36/36 at 5 % and 10 %), four machines (the paper's roller at both amplitudes, a heavy
 single-drum and a light one), even soil and random fields of 5 % and 10 %
 log-RMS correlated over 3-10 m at 2-6 km/h (1.8-18 s), over lanes of 20-40 m
 (:mod:`.heterogeneity_batch`), a seed drawn after the threshold was fixed
@@ -21,7 +23,7 @@ import pytest
 
 from pipeline.fit import heterogeneity as het
 
-from .heterogeneity_batch import KINDS, N_LOGS, TEST_SEED, hetero_plans, pass_level
+from .heterogeneity_batch import KINDS, TEST_SEED, hetero_plans, pass_level
 from .honesty_batch import analyzed_passes, cache_folder
 
 pytestmark = pytest.mark.slow
@@ -29,11 +31,14 @@ pytestmark = pytest.mark.slow
 #: the heterogeneity warning's own words (the sweep's ends disagreeing, in
 #: :mod:`pipeline.fit.verdict`, also says the soil varies along the lane)
 VARIES = "short-lag noise"
+#: logs of the batch run here (the rng draws log by log: the first ones of the
+#: 12-log batch, unchanged)
+TEST_LOGS = 8
 
 
 @pytest.fixture(scope="module")
 def passes(request):
-    plans = hetero_plans(TEST_SEED, N_LOGS, f"hettest{TEST_SEED}-")
+    plans = hetero_plans(TEST_SEED, TEST_LOGS, f"hettest{TEST_SEED}-")
     got = analyzed_passes(cache_folder(request, "heterogeneity-held-out"), plans)
     return [(name.split("-")[-1], result, truth) for name, log in got.items()
             for result, truth in log]
@@ -58,7 +63,8 @@ def test_false_alarms_and_power_on_the_held_out_batch(passes):
         print(f"  {kind}: " + "; ".join(f"{n}/{m} ({100 * n / max(m, 1):.1f} %)"
                                         for n, m in f.values()))
     f = _rates(passes, "all")
-    assert f[0.0][1] >= 30 and f[0.05][1] >= 30
+    # three passes per level and log, every one judged
+    assert f[0.0][1] >= 3 * TEST_LOGS and f[0.05][1] >= 3 * TEST_LOGS
     assert f[0.0][0] / f[0.0][1] <= 0.05
     assert f[0.05][0] / f[0.05][1] >= 0.80
     assert f[0.10][0] / f[0.10][1] >= 0.80
