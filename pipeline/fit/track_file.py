@@ -128,15 +128,24 @@ def _delay_warning(delay, source: str) -> str:
                    "frequency-independent loss")
 
 
+def _under_pulse_law(results, machine):
+    """``(results, delay, measured)``: the file's passes, read under the loss
+    factor where the pulse ruled the dashpot out (the law their sweeps left
+    open, :func:`.law_pass.with_pulse_law`), the pulse delay then taken off,
+    and the delay as first measured (its warning's); delays None without one."""
+    measured = _file_delay(results, machine)
+    if measured is None or not measured.viscous_excluded:
+        return results, measured, measured
+    results = [with_pulse_law(r) if r.status == "ok" else r for r in results]
+    return results, _file_delay(results, machine), measured
+
+
 def open_pass_basis(results, machine, pass_machine, pts) -> TrackBasis:
     """The basis a pass still being driven tracks on: the finished passes'
     (``results``, read under the loss factor where the pulse ruled the
     dashpot out, as :func:`complete_tracks` does) with their pulse delay, or
     the prior before any; ``pass_machine`` is the pass's own (its setting)."""
-    delay = _file_delay(results, machine)
-    if delay is not None and delay.viscous_excluded:
-        results = [with_pulse_law(r) if r.status == "ok" else r for r in results]
-        delay = _file_delay(results, machine)
+    results, delay, _ = _under_pulse_law(results, machine)
     return _basis_for(pass_machine, pts, file_basis(results, machine), delay)
 
 
@@ -160,13 +169,8 @@ def complete_tracks(results, machine, no_sweep) -> tuple[list, list[str]]:
     todo = [i for i, r in enumerate(results) if r.track_points is not None]
     if not todo or machine is None:
         return list(results), []
-    delay = _file_delay(results, machine)
-    told = [] if delay is None else [_delay_warning(delay, results[0].source)]
-    if delay is not None and delay.viscous_excluded:
-        # the pulse decided the law the sweeps left open: read their passes
-        # (and the file's basis) under the loss factor
-        results = [with_pulse_law(r) if r.status == "ok" else r for r in results]
-        delay = _file_delay(results, machine)
+    results, delay, measured = _under_pulse_law(results, machine)
+    told = [] if measured is None else [_delay_warning(measured, results[0].source)]
     fb = file_basis(results, machine)
     out = list(results)
     # sound sweep passes first (held back for the file's pulse delay): their

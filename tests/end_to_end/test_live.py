@@ -16,7 +16,6 @@ no pass twice.
 from __future__ import annotations
 
 import csv
-import datetime as dt
 import io
 import json
 import os
@@ -32,7 +31,7 @@ import pyarrow.parquet as pq
 import pytest
 
 from pipeline.live.replay import Replay
-from pipeline.live.watch import OpenTrackWatcher, open_against_final, track_latencies
+from pipeline.live.watch import OpenTrackWatcher, open_against_final, track_latencies, utc_ns
 
 from .conftest import REPO, analyze
 
@@ -101,17 +100,12 @@ class _Watcher:
         self.read()
 
 
-def _ns(utc: str) -> int:
-    t = dt.datetime.strptime(utc, "%Y-%m-%dT%H:%M:%S.%fZ").replace(tzinfo=dt.UTC)
-    return round(t.timestamp() * 1e6) * 1000
-
-
 def latencies(watch: _Watcher, replay: Replay, src: Path) -> dict[tuple[str, int], float]:
     """Per pass seen live: seconds from the chunk holding its end reaching the
     file to its row in ``passes.csv``."""
     out = {}
     for key, row in watch.rows.items():
-        path, t_end = str(src / key[0]), _ns(row["t_end_utc"])
+        path, t_end = str(src / key[0]), utc_ns(row["t_end_utc"])
         flushed = next((t for t, f, last in replay.flushes if f == path and last >= t_end),
                        None)
         if flushed is None:  # a row of the final analysis: the rotated files joined
