@@ -5,7 +5,7 @@ and runs every pass through the per-pass stages, in this process or shared
 among local processes (:mod:`pipeline.pass_pool`), then the file-level
 stages (the stiffness tracks on the file's basis, the spectrograms, the
 compaction curve, the map). It returns a picklable
-:class:`~pipeline.outputs.file_result.FileResult`, never raises for a bad
+:class:`~pipeline.results.file.FileResult`, never raises for a bad
 input (status ``failed`` with the reason), and a stage failing on one pass
 never sinks the file. The per-pass work units are in :mod:`pipeline.batch_pass`.
 
@@ -43,7 +43,7 @@ if TYPE_CHECKING:
 
 batch_map = lazy.load("pipeline.batch_map", suppress_warning=True)
 ctypes = lazy.load("ctypes")
-file_result = lazy.load("pipeline.outputs.file_result", suppress_warning=True)
+file_result = lazy.load("pipeline.results.file", suppress_warning=True)
 pass_view = lazy.load("pipeline.outputs.pass_view", suppress_warning=True)
 response_envelopes = lazy.load("pipeline.outputs.response_envelopes", suppress_warning=True)
 scipy = lazy.load("scipy")

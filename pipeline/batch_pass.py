@@ -19,7 +19,7 @@ import lazy_loader as lazy
 from . import fit, pass_pool, segment, spectral, tracking
 from .numeric import numeric_warnings
 
-file_result = lazy.load("pipeline.outputs.file_result", suppress_warning=True)
+file_result = lazy.load("pipeline.results.file", suppress_warning=True)
 pass_view = lazy.load("pipeline.outputs.pass_view", suppress_warning=True)
 viewer_data = lazy.load("pipeline.outputs.viewer_data", suppress_warning=True)
 

@@ -13,7 +13,5 @@ __getattr__, __dir__, __all__ = lazy.attach(
         "soil_amplitude": ["amplitude_dependence"],
         "timefit": ["fit_k1"],
         "track_file": ["complete_tracks"],
-        "types": ["CONTRACT_COLUMNS", "STATUSES", "CompactionCurve", "FittedCurve", "K1Fit",
-                  "PassResult"],
     },
 )

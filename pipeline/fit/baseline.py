@@ -10,9 +10,9 @@ import scipy.optimize
 
 from pipeline.model import Machine, omega_n3, steady_response
 
+from ..results.fit import K1Fit
 from .envelope import SIGMA_S, edge_s, envelope
 from .timefit import MIN_OMEGA_FRACTION, MIN_OMEGA_RAD_S
-from .types import K1Fit
 
 
 def fit_k1_quasi_static(

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from .types import CONTRACT_COLUMNS, K1Fit
+from ..results.fit import CONTRACT_COLUMNS, K1Fit
 
 #: The stiffness track's statistics in a pass's row (:mod:`.track_pass`).
 TRACK_COLUMNS = ("k1_track_median_n_per_m", "k1_track_min_n_per_m", "k1_track_max_n_per_m",

@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 
-from .types import CompactionCurve, PassResult
+from ..results.fit import CompactionCurve, PassResult
 
 #: A pass adding less than this (with its 95 % upper bound) means compaction has
 #: levelled off (%).

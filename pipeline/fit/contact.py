@@ -131,7 +131,7 @@ def judge_contact(indicators, steady, sweeps, omega_rad_s=None,
 
     Parameters
     ----------
-    indicators : pipeline.spectral.types.Indicators or None
+    indicators : pipeline.results.spectral.Indicators or None
         Per-frame lift-off and RMV.
     steady : (float, float) or None
         The steady sub-window (s).

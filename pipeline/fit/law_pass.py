@@ -16,8 +16,8 @@ from __future__ import annotations
 import math
 from dataclasses import replace
 
+from ..results.fit import PassResult
 from .damping_law import bracketed, law_c1, law_k1, law_verdict
-from .types import PassResult
 
 __all__ = ["c1_at_op", "under_law", "with_pulse_law"]
 

@@ -15,6 +15,7 @@ from pipeline.model.tolerances import scale_tolerance
 from pipeline.spectral import find_peaks
 from pipeline.spectral.indicators import judged_indicators
 
+from ..results.fit import PassResult
 from .advice import operating_advice
 from .amplitude import PassSetting, setting_track_points
 from .columns import EXTRA_COLUMNS, empty_row, fill_budget, fill_ends
@@ -32,7 +33,6 @@ from .readings import (
 from .track import basis_from_fit
 from .track_pass import attach_track
 from .track_points import track_points
-from .types import PassResult
 from .verdict import judge_fit
 
 __all__ = ["EXTRA_COLUMNS", "fit_pass", "peak_omega_rad_s"]
@@ -179,17 +179,17 @@ def fit_pass(recording, window, quality, excitation, orders, chassis, indicators
     recording : pipeline.recording.Recording
         Source of the drum samples and the machine (with its tolerances).
     window : pipeline.recording.PassWindow
-    quality : pipeline.segment.PassQuality
+    quality : pipeline.results.segment.PassQuality
         Its ``bad_data`` and ``reason`` decide ``bad_data``.
-    excitation : pipeline.tracking.types.Excitation
-    orders : pipeline.tracking.types.OrderAmplitudes
+    excitation : pipeline.results.tracking.Excitation
+    orders : pipeline.results.tracking.OrderAmplitudes
         The drum's order 1 in steady operation: the stiffness track (the
         sweep fit demodulates the samples itself).
-    chassis : pipeline.tracking.types.ChassisMotion or None
+    chassis : pipeline.results.tracking.ChassisMotion or None
         Operating amplitudes.
-    indicators : pipeline.spectral.types.Indicators or None
+    indicators : pipeline.results.spectral.Indicators or None
         CMV, RMV, CCV and the lift-off frames.
-    curves : list of pipeline.spectral.types.ResponseCurve
+    curves : list of pipeline.results.spectral.ResponseCurve
         Measured response curves: the resonance peak (first guess, 1-DOF reading).
 
     Returns

@@ -10,7 +10,7 @@ import numpy as np
 
 from pipeline.model import Machine, steady_response
 
-from .types import FittedCurve
+from ..results.fit import FittedCurve
 
 
 @dataclass(frozen=True)
@@ -49,8 +49,8 @@ def operating_point(excitation, chassis, steady: tuple[float, float] | None) -> 
 
     Parameters
     ----------
-    excitation : pipeline.tracking.types.Excitation
-    chassis : pipeline.tracking.types.ChassisMotion or None
+    excitation : pipeline.results.tracking.Excitation
+    chassis : pipeline.results.tracking.ChassisMotion or None
     steady : (float, float) or None
         The steady sub-window (s); without one every value is NaN.
     """

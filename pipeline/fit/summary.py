@@ -18,10 +18,10 @@ from scipy.ndimage import gaussian_filter1d
 
 from pipeline.model import omega_n3
 
+from ..results.fit import K1Fit
 from .adequacy import goodness_of_fit
 from .budget import machine_sensitivity, row_contributions
 from .problem import EnvelopeProblem
-from .types import K1Fit
 
 Z95 = 1.959963984540054
 #: Correlation time assumed for the tracker's frequency error (s): a crossing

@@ -26,6 +26,7 @@ import scipy.optimize
 from pipeline.model import Machine, omega_n3
 from pipeline.model.tolerances import scale_tolerance
 
+from ..results.fit import K1Fit
 from .adequacy import ends_agreement, envelope_noise_var, segment_fit
 from .drum_model import simulate_drum_accel
 from .envelope import SIGMA_S, variance_inflation
@@ -33,7 +34,6 @@ from .phase import corrected_drive, phase_correction
 from .problem import FRAME_S, EnvelopeProblem, sweep_segments
 from .search import grid_argmin, parabola_vertex, reweighted_start
 from .summary import NEAR_BAND, TRACK_CORRELATION_S, summarize_fit  # noqa: F401 (re-export)
-from .types import K1Fit
 from .verdict import UNIT_FACTOR
 
 #: Lowest frequency fitted, as a fraction of the initial ``omega_n3``: below it

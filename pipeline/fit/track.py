@@ -48,10 +48,10 @@ from pipeline.model import drum_dynamic_stiffness
 from pipeline.model.priors import pulse_delay_prior, widened_high
 from pipeline.model.tolerances import LOG, perturbed_value, tolerance_kind
 
+from ..results.fit import StiffnessTrack
 from .adequacy import MODEL_FLOOR
 from .budget import PROPAGATED_KEYS
 from .damping_law import bracketed, hysteretic_c1, lane_c1, law_c1, law_verdict
-from .types import StiffnessTrack
 
 #: Spacing of the track's points (s); see the module notes on resolution.
 TRACK_STEP_S = 0.1
@@ -149,7 +149,7 @@ class TrackBasis:
 
 
 def basis_from_fit(fit) -> TrackBasis | None:
-    """The basis of a converged :class:`~pipeline.fit.types.K1Fit`, else None."""
+    """The basis of a converged :class:`~pipeline.results.fit.K1Fit`, else None."""
     if fit is None or not fit.converged or fit.c1_scale_cov is None \
             or not np.isfinite(fit.k1_n_per_m):
         return None

@@ -36,8 +36,8 @@ import numpy as np
 
 from pipeline.model.priors import widened_high
 
+from ..results.fit import StiffnessTrack
 from .track import Z95, weak_flags
-from .types import StiffnessTrack
 
 #: Points of the track's end compared with the sweep's end (0.1 s apart: the
 #: first and last second of the track, about three independent points).

@@ -12,12 +12,12 @@ import numpy as np
 from pipeline.model import natural_modes
 from pipeline.model.priors import widened_high
 
+from ..results.fit import PassResult, StiffnessTrack
 from .columns import TRACK_COLUMNS
 from .heterogeneity import Heterogeneity, heterogeneity_test
 from .track import TRACK_STEP_S, Z95, TrackBasis, stiffness_track
 from .track_ends import ends_disagreement, ends_warning, with_systematic
 from .track_zones import pass_level, soft_zones, track_disagreement, zone_warning
-from .types import PassResult, StiffnessTrack
 from .verdict import MAX_K1_REL_STD
 
 #: Points a track needs for its statistics and for a pulse ``k1``.

@@ -22,12 +22,12 @@ def track_points(orders, excitation, steady, indicators=None,
 
     Parameters
     ----------
-    orders : pipeline.tracking.types.OrderAmplitudes
+    orders : pipeline.results.tracking.OrderAmplitudes
         On the excitation's frames.
-    excitation : pipeline.tracking.types.Excitation
+    excitation : pipeline.results.tracking.Excitation
     steady : (float, float) or None
         The pass's steady window (s).
-    indicators : pipeline.spectral.types.Indicators, optional
+    indicators : pipeline.results.spectral.Indicators, optional
         Its ``liftoff`` frames mark points without contact.
     step_s : float
         Spacing of the points (s).

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .types import StiffnessTrack
+from ..results.fit import StiffnessTrack
 
 #: Shortest zone (s): about two of the track's resolutions (0.3 s each), so a
 #: single low point, within the track's own correlation, is not a finding.

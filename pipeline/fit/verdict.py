@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .types import K1Fit
+from ..results.fit import K1Fit
 
 #: A scale beyond this factor either way is a unit or a machine-file mistake.
 UNIT_FACTOR = 1.6

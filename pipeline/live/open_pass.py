@@ -44,7 +44,7 @@ class OpenTrack:
     ----------
     pass_no : int
         The pass's index in its file.
-    track : pipeline.fit.types.StiffnessTrack
+    track : pipeline.results.fit.StiffnessTrack
         Its points so far, ``basis`` naming where ``c1`` and the scale came
         from (``file``: the finished passes; ``prior`` or ``declared``).
     """

@@ -67,7 +67,7 @@ def preload() -> None:
         for name in names:
             getattr(module, name)
     for name in ("pipeline.io.mcap_reader", "pipeline.outputs.pass_view",
-                 "pipeline.outputs.file_result", "pipeline.fit.track_file",
+                 "pipeline.results.file", "pipeline.fit.track_file",
                  "pipeline.fit.track_points", "pipeline.fit.amplitude",
                  "pipeline.spectral.indicators"):
         importlib.import_module(name)

@@ -9,7 +9,7 @@ closed, and runs each new one through the same per-pass work unit
 passes seen so far: the pickup lag from their readings, the stiffness tracks
 on the file's basis (:func:`pipeline.fit.complete_tracks`) and the
 compaction curve. What it hands the outputs is a
-:class:`~pipeline.outputs.file_result.FileResult`, as ``analyze`` makes.
+:class:`~pipeline.results.file.FileResult`, as ``analyze`` makes.
 
 These rows are provisional: when ``live`` ends, the offline analysis of the
 final files replaces them (:mod:`pipeline.live.runner`).
@@ -29,7 +29,7 @@ from ..numeric import numeric_warnings
 from . import open_pass
 
 batch_map = lazy.load("pipeline.batch_map", suppress_warning=True)
-file_result = lazy.load("pipeline.outputs.file_result", suppress_warning=True)
+file_result = lazy.load("pipeline.results.file", suppress_warning=True)
 pass_view = lazy.load("pipeline.outputs.pass_view", suppress_warning=True)
 
 #: Data needed past a pass's window before it counts as closed (s): the

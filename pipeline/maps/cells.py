@@ -4,7 +4,7 @@ Each time the footprint covered a cell (:class:`~.footprint.Hits`) while a
 pass's vibrator ran (:func:`vibrating`) takes the values of that pass:
 
 - ``k1`` and its 95 % interval from the pass's stiffness track
-  (:class:`~pipeline.fit.types.StiffnessTrack`), interpolated in time between
+  (:class:`~pipeline.results.fit.StiffnessTrack`), interpolated in time between
   its points with a value (flags ``good``, ``weak``); a cell narrower than the
   drum thus carries the drum's value across its width. No value further than
   one track resolution from a point with one.

@@ -12,10 +12,11 @@ only, like :mod:`.viewer_data`.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import replace
 
 import numpy as np
 
+from ..results.view import PassView
 from .response_envelopes import drum_samples, pass_sweeps
 from .viewer_data import column_s, image_widths, order1_motion, overlay_step, thin_minmax
 
@@ -26,66 +27,10 @@ MAX_ANIMATION_FRAMES = 40_000
 #: The chassis amplitudes drawn: (key, attribute of the chassis motion, scale).
 AMPLITUDES = (("drum_x1_mm", "x1_m", 1e3), ("chassis_x_mm", "x_m", 1e3),
               ("chassis_phi_mrad", "phi_rad", 1e3))
-#: The indicators drawn: keys of :class:`~pipeline.spectral.types.Indicators`.
+#: The indicators drawn: keys of :class:`~pipeline.results.spectral.Indicators`.
 INDICATORS = ("cmv", "rmv", "ccv", "liftoff")
 #: The tracked speed drawn: (key, multiple of its 1-sigma added to omega).
 SPEED_SERIES = (("omega", 0), ("omega_high", 2), ("omega_low", -2))
-
-
-@dataclass(frozen=True)
-class PassView:
-    """What the recording and the report draw of one analysed pass.
-
-    Attributes
-    ----------
-    pass_no : int
-        The pass's window index.
-    amplitudes, indicators : dict of str -> (t_s, values)
-        Each series thinned (:func:`~.viewer_data.thin_minmax`); keys from
-        ``AMPLITUDES`` (those the chassis motion has) and ``INDICATORS``
-        (none without indicators).
-    animated : bool
-        The pass has chassis motion and excitation: it counts in the
-        animation's duration and exaggeration.
-    peak_x1_m : float
-        Largest order-1 drum amplitude of the pass (m; NaN frames ignored; 0
-        without chassis motion).
-    motion : tuple of ndarray or None
-        ``(t_s, x1_m, x_m, phi_rad, theta_rad)`` at the animation's frames
-        (``rate_hz``); None when not animated or too short a span.
-    rate_hz : float
-        The animation's frame rate the motion was sampled at (Hz).
-    excited : bool
-        The pass has a tracked excitation (the fields below are empty without).
-    speed : dict of str -> (t_s, omega_rad_s)
-        The tracked speed and its 2-sigma band (keys from ``SPEED_SERIES``),
-        NaN where the vibration is off, thinned.
-    omega_max_rad_s : float
-        Highest tracked speed of the pass (rad/s; 0 without).
-    frame_s : float or None
-        The excitation's frame step (s); None for a single frame.
-    overlay : dict of int -> (t_s, omega_rad_s, vibrating)
-        The excitation's frames every ``step`` frames (and its last), for
-        each step an order line over a spectrogram image may take
-        (:func:`~.viewer_data.overlay_step`, for every image width the
-        file's spectrograms may have).
-    sweeps : tuple of SweepEnvelopes
-        The fit's comparison (:func:`.response_envelopes.pass_sweeps`).
-    """
-
-    pass_no: int
-    amplitudes: dict
-    indicators: dict
-    animated: bool
-    peak_x1_m: float
-    motion: tuple | None
-    rate_hz: float
-    excited: bool = False
-    speed: dict | None = None
-    omega_max_rad_s: float = 0.0
-    frame_s: float | None = None
-    overlay: dict | None = None
-    sweeps: tuple = ()
 
 
 def animation_rate(total_s: float) -> float:

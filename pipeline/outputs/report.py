@@ -28,7 +28,7 @@ from datetime import UTC, datetime
 from typing import TextIO
 
 from .. import __version__
-from .file_result import FileResult, PassAnalysis
+from ..results.file import FileResult, PassAnalysis
 from .files import atomic_open
 from .lanes import distance_along, pass_lanes
 from .pass_view import file_sweeps

@@ -15,7 +15,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .file_result import PassAnalysis
+from ..results.file import PassAnalysis
 from .report_canvas import Stamp, encode, new_figure
 from .report_units import TWO_PI, mn_per_m, number
 from .response_envelopes import SweepEnvelopes

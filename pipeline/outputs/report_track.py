@@ -18,7 +18,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from ..fit.track_zones import SoftZone, pass_level, soft_zones, track_disagreement
-from .file_result import PassAnalysis
+from ..results.file import PassAnalysis
 from .report_canvas import encode, new_figure
 from .report_story import no_k1_words
 from .report_units import number

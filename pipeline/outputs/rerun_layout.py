@@ -11,7 +11,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 import rerun.encodings as rre
 
-from .file_result import FileResult, PassAnalysis
+from ..results.file import FileResult, PassAnalysis
 from .lanes import pass_lanes
 from .report_units import interval_pct
 from .viewer_data import CHASSIS_HEIGHT_M

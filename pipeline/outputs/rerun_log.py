@@ -28,7 +28,7 @@ import numpy as np
 import rerun as rr
 
 from ..io.atomic import atomic_open
-from .file_result import FileResult
+from ..results.file import FileResult
 from .pass_view import (
     AMPLITUDES,
     ANIMATION_RATE_HZ,  # noqa: F401 - re-exported: where the recording's constants were

@@ -17,7 +17,7 @@ from collections.abc import Sequence
 import numpy as np
 import rerun as rr
 
-from .file_result import PassAnalysis
+from ..results.file import PassAnalysis
 from .report_units import TWO_PI, number
 from .rerun_layout import plot_axes, ticks
 from .response_envelopes import SweepEnvelopes

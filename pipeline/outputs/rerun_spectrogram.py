@@ -8,7 +8,7 @@ import matplotlib
 import numpy as np
 import rerun as rr
 
-from .file_result import FileResult
+from ..results.file import FileResult
 from .rerun_layout import ticks
 from .viewer_data import column_s, overlay_step, spectrogram_image, to_pixels
 

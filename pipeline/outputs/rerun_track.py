@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import rerun as rr
 
-from .file_result import FileResult
+from ..results.file import FileResult
 from .rerun_layout import TIMELINE
 
 #: k1, and the band's edges in a lighter tone.

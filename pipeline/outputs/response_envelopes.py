@@ -26,7 +26,7 @@ from ..fit.drum_model import simulate_drum_accel
 from ..fit.envelope import FrameEnvelope
 from ..model import Machine
 from ..model.sensor_response import drum_sample_filter
-from .file_result import FileResult, PassAnalysis, Trace
+from ..results.file import FileResult, PassAnalysis, Trace
 
 #: Simulation lead before a sweep (s), from the steady state, as the fit does.
 LEAD_S = 1.5

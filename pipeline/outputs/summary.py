@@ -15,7 +15,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from .. import __version__
-from .file_result import FileResult
+from ..results.file import FileResult
 from .files import atomic_write_text
 from .warning_lines import warning_lines
 
@@ -58,7 +58,6 @@ def input_entry(fr: FileResult, rrd_name: str) -> dict[str, object]:
             "machine_source": fr.machine_source,
             "pickup_lag_s": fr.pickup_lag_s,
             "pickup_lag_std_s": fr.pickup_lag_std_s,
-            **fr.extra,
         },
         "processing": list(fr.processing),
         "rrd": rrd_name,

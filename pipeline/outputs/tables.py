@@ -28,7 +28,7 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from ..fit.types import CONTRACT_COLUMNS, PassResult
+from ..results.fit import CONTRACT_COLUMNS, PassResult
 from .columns import BY_NAME, UTC_COLUMNS, describe
 from .files import atomic_path, atomic_write_text
 

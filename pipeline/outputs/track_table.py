@@ -21,13 +21,13 @@ import pyarrow.parquet as pq
 
 from pipeline.io.atomic import atomic_open, atomic_path
 
+from ..results.file import FileResult
 from .columns import TRACK_TABLE
-from .file_result import FileResult
 from .tables import ABSOLUTE_AFTER_NS
 
 #: Text columns, kept as ``NAME.codes`` (int32 per point) into ``NAME.values``.
 TEXT_COLUMNS = tuple(c.name for c in TRACK_TABLE if c.pandas == "str")
-#: Number columns taken from each pass's :class:`~pipeline.fit.types.StiffnessTrack`.
+#: Number columns taken from each pass's :class:`~pipeline.results.fit.StiffnessTrack`.
 FLOAT_COLUMNS = tuple(c.name for c in TRACK_TABLE
                       if c.pandas not in ("str", "int64") and c.name != "t_utc")
 #: Rows per piece of ``k1_track.csv``: its time text is made a piece at a time.

@@ -14,7 +14,7 @@ import lazy_loader as lazy
 import numpy as np
 
 from ..recording import Channel, SpeedSeries
-from .file_result import Trace
+from ..results.file import Trace
 
 # the colour map loads with the first spectrogram image: the pass jobs, which
 # import this module, draw none

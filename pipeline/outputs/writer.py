@@ -29,9 +29,9 @@ import lazy_loader as lazy
 import numpy as np
 
 from .. import __version__
+from ..results.file import FileResult
 from ..site import build as site_build
 from . import report_site
-from .file_result import FileResult
 from .files import DONE_DIR, PART_KEYS, atomic_open, atomic_path, done_part, write_done
 from .map_files import write_map_files
 from .outdir import OutputError, prepare_out_dir, resumed

@@ -9,6 +9,6 @@ __getattr__, __dir__, __all__ = lazy.attach(
     submod_attrs={
         "passes": ["ENERGY_SETTINGS", "SPEED_SETTINGS", "file_end_s", "split_passes"],
         "profile": ["ProfileSettings"],
-        "quality": ["ChannelQuality", "PassQuality", "pass_quality"],
+        "quality": ["pass_quality"],
     },
 )

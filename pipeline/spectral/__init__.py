@@ -11,6 +11,5 @@ __getattr__, __dir__, __all__ = lazy.attach(
         "indicators": ["contact_distortion", "indicators", "peak_downward_accel"],
         "peaks": ["find_peaks"],
         "spectrogram": ["spectrogram"],
-        "types": ["Indicators", "ResonancePeak", "ResponseCurve", "Spectrogram"],
     },
 )

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..recording import PassWindow
-from ..tracking.types import ChassisMotion, Excitation
-from .types import ResponseCurve
+from ..results.spectral import ResponseCurve
+from ..results.tracking import ChassisMotion, Excitation
 
 
 def _abs_or_none(x: np.ndarray | None, sel: np.ndarray) -> np.ndarray | None:

@@ -53,6 +53,8 @@ import numpy as np
 from scipy.ndimage import binary_opening, gaussian_filter1d
 
 from ..recording import FLAG_CLIPPED, Channel, PassWindow
+from ..results.spectral import Indicators
+from ..results.tracking import Excitation, OrderAmplitudes
 from ..tracking.orders import (
     FOLD_HARMONICS,
     NOISE_ORDERS,
@@ -61,8 +63,6 @@ from ..tracking.orders import (
     folded_onto,
     order_sigma_s,
 )
-from ..tracking.types import Excitation, OrderAmplitudes
-from .types import Indicators
 
 CMV_C = 300.0
 RMV_C = 300.0

@@ -21,7 +21,7 @@ from scipy.ndimage import median_filter
 from scipy.signal import find_peaks as _scipy_find_peaks
 from scipy.signal import savgol_filter
 
-from .types import ResonancePeak, ResponseCurve
+from ..results.spectral import ResonancePeak, ResponseCurve
 
 #: Prominence needed, in units of the curve's noise.
 MIN_PROMINENCE_SNR = 6.0

@@ -20,7 +20,7 @@ import numpy as np
 from scipy.signal import spectrogram as _scipy_spectrogram
 
 from ..recording import Channel
-from .types import Spectrogram
+from ..results.spectral import Spectrogram
 
 WINDOW_S = 1.0
 HOP_S = 0.5

@@ -10,6 +10,5 @@ __getattr__, __dir__, __all__ = lazy.attach(
         "chassis": ["chassis_motion", "displacement_orders"],
         "excitation": ["FileLag", "PassReadings", "file_lag", "pass_readings", "track_excitation", "track_pass"],
         "orders": ["order_amplitudes", "sensor_corrected"],
-        "types": ["ORDERS", "ChassisMotion", "Excitation", "OrderAmplitudes"],
     },
 )

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .types import ChassisMotion, Excitation, OrderAmplitudes
+from ..results.tracking import ChassisMotion, Excitation, OrderAmplitudes
 
 
 def _omega_at(orders: OrderAmplitudes, excitation: Excitation) -> np.ndarray:

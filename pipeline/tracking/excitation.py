@@ -41,11 +41,11 @@ from scipy.ndimage import (
 )
 
 from ..recording import PassWindow, Recording
+from ..results.tracking import Excitation
 from .drum_frequency import DrumFrequency, PickupSamples, drum_frequency, drum_reference
 from .kalman import Q_JERK, PhaseMeasurements, filter_steps, smooth_speed
 from .lag import estimate_lag, pickup_noise_var
 from .pulse_phase import PulsePhase, pulse_phase
-from .types import Excitation
 
 #: Frame rate of the tracker (Hz).
 FRAME_RATE_HZ = 100.0

@@ -43,13 +43,13 @@ from ..model.sensor_response import (
     lowpass_declared,
 )
 from ..recording import Channel, PassWindow, Recording
+from ..results.tracking import ORDERS, Excitation, OrderAmplitudes
 from .demod import (
     OrderMixer,
     demodulate_decimated,
     gaussian_bandwidth_hz,
     gaussian_sigma_for_rejection,
 )
-from .types import ORDERS, Excitation, OrderAmplitudes
 
 #: Lowest speed the bandwidth is designed for (rad/s; 10 Hz).
 OMEGA_MIN_RAD_S = 2.0 * np.pi * 10.0

@@ -17,7 +17,7 @@ import pytest
 import rerun as rr
 
 from pipeline import __version__
-from pipeline.fit.types import CONTRACT_COLUMNS, STATUSES
+from pipeline.results.fit import CONTRACT_COLUMNS, STATUSES
 from tests.end_to_end.conftest import analyze, log_files
 
 RERUN = Path(sys.executable).with_name("rerun")

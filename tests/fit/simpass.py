@@ -9,7 +9,7 @@ import numpy as np
 from scipy.ndimage import uniform_filter1d
 
 from pipeline.model import Machine, linear_response, modal_state_space, omega_n3
-from pipeline.tracking.types import Excitation
+from pipeline.results.tracking import Excitation
 
 
 def paper_damped_machine() -> Machine:

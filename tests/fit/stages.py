@@ -8,9 +8,9 @@ from types import SimpleNamespace
 import numpy as np
 
 from pipeline.recording import Channel, PassWindow, Recording
-from pipeline.spectral.types import Indicators, ResponseCurve
+from pipeline.results.spectral import Indicators, ResponseCurve
+from pipeline.results.tracking import ChassisMotion
 from pipeline.tracking import chassis_motion, order_amplitudes
-from pipeline.tracking.types import ChassisMotion
 
 from .simpass import SimPass
 

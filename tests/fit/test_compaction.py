@@ -7,7 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from pipeline.fit import PassResult, compaction_curve
+from pipeline.fit import compaction_curve
+from pipeline.results.fit import PassResult
 
 Z95 = 1.959963984540054
 

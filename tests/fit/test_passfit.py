@@ -7,8 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from pipeline.fit import CONTRACT_COLUMNS, STATUSES, fit_pass
+from pipeline.fit import fit_pass
 from pipeline.model import natural_modes, steady_response
+from pipeline.results.fit import CONTRACT_COLUMNS, STATUSES
 
 from .simpass import simulate_pass
 from .stages import quality, stage_results

@@ -14,8 +14,8 @@ from pipeline.fit.readings import (
     operating_point,
 )
 from pipeline.model import Machine, steady_response
-from pipeline.spectral.types import ResponseCurve
-from pipeline.tracking.types import ChassisMotion, Excitation
+from pipeline.results.spectral import ResponseCurve
+from pipeline.results.tracking import ChassisMotion, Excitation
 
 from .simpass import paper_damped_machine
 

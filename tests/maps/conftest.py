@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pipeline.fit.types import PassResult, StiffnessTrack
 from pipeline.recording import PassWindow
+from pipeline.results.fit import PassResult, StiffnessTrack
 from pipeline.simulate.lot import LotSpec, gnss_fixes
 from pipeline.simulate.lot_run import RAMP_MAX_S, build_lot, lot_machine
 from pipeline.simulate.lot_soil import SoilSpec

@@ -13,14 +13,14 @@ import dataclasses
 import numpy as np
 import scipy.signal
 
-from pipeline.fit.types import CONTRACT_COLUMNS, FittedCurve, PassResult
 from pipeline.model import Machine, linear_response, modal_state_space, natural_modes
 from pipeline.model.response import steady_response
-from pipeline.outputs.file_result import FileResult, Issue, PassAnalysis
 from pipeline.outputs.viewer_data import channel_trace, speed_trace
 from pipeline.recording import Channel, PassWindow, SpeedSeries
-from pipeline.spectral.types import Indicators, ResponseCurve, Spectrogram
-from pipeline.tracking.types import ORDERS, ChassisMotion, Excitation, OrderAmplitudes
+from pipeline.results.file import FileResult, Issue, PassAnalysis
+from pipeline.results.fit import CONTRACT_COLUMNS, FittedCurve, PassResult
+from pipeline.results.spectral import Indicators, ResponseCurve, Spectrogram
+from pipeline.results.tracking import ORDERS, ChassisMotion, Excitation, OrderAmplitudes
 
 RATE_HZ = 500.0
 K1 = 2.0e7

@@ -10,9 +10,9 @@ import pandas as pd
 import pyarrow.parquet as pq
 
 from pipeline.fit.passfit import EXTRA_COLUMNS
-from pipeline.fit.types import CONTRACT_COLUMNS
 from pipeline.outputs import columns
 from pipeline.outputs.tables import pass_row, utc_text, write_tables
+from pipeline.results.fit import CONTRACT_COLUMNS
 
 REPO = Path(__file__).resolve().parents[2]
 T0_NS = 1_781_690_000_000_000_000  # 2026-06-17T10:33:20Z

@@ -11,7 +11,6 @@ import re
 import numpy as np
 import pytest
 
-from pipeline.outputs.file_result import FileResult
 from pipeline.outputs.report import (
     file_section,
     report_html,
@@ -21,6 +20,7 @@ from pipeline.outputs.report import (
 )
 from pipeline.outputs.summary import input_entry
 from pipeline.outputs.tables import pass_row
+from pipeline.results.file import FileResult
 from tests.outputs import synthetic
 
 
@@ -299,7 +299,7 @@ def test_blitted_pass_figure_shows_what_a_full_draw_shows(file_result):
 def _with_track(fr: FileResult, k1_n_per_m: float) -> FileResult:
     """``fr`` with a stiffness track on each pass: k1 rising by half along the pass
     (up to the axes' upper right corner), a ±5 % band, some weak points."""
-    from pipeline.fit.types import StiffnessTrack
+    from pipeline.results.fit import StiffnessTrack
 
     passes = []
     for p in fr.passes:

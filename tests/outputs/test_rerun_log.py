@@ -15,9 +15,9 @@ import pytest
 import rerun as rr
 
 from pipeline.outputs import rerun_log
-from pipeline.outputs.file_result import FileResult
 from pipeline.outputs.rerun_log import stream_rrd, write_rrd
 from pipeline.outputs.viewer_data import CHASSIS_HEIGHT_M, DRUM_RADIUS_M
+from pipeline.results.file import FileResult
 from tests.outputs import synthetic
 
 RERUN = Path(sys.executable).with_name("rerun")

@@ -4,8 +4,8 @@ import dataclasses
 
 import numpy as np
 
-from pipeline.fit.types import StiffnessTrack
 from pipeline.outputs import rerun_log
+from pipeline.results.fit import StiffnessTrack
 from tests.outputs.test_rerun_log import _seconds, read_entity
 
 

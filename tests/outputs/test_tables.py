@@ -9,8 +9,8 @@ import math
 import numpy as np
 import pyarrow.parquet as pq
 
-from pipeline.fit.types import CONTRACT_COLUMNS
 from pipeline.outputs.tables import columns_of, csv_text, pass_row, write_tables
+from pipeline.results.fit import CONTRACT_COLUMNS
 
 
 def _rows(fr):

@@ -5,8 +5,8 @@ from __future__ import annotations
 import io
 
 from pipeline.outputs import terminal
-from pipeline.outputs.file_result import FileResult
 from pipeline.outputs.summary import input_entry, summary_doc
+from pipeline.results.file import FileResult
 
 
 def _entries(file_result):

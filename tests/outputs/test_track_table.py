@@ -11,7 +11,6 @@ import pyarrow as pa
 import pyarrow.csv as pa_csv
 import pytest
 
-from pipeline.fit.types import StiffnessTrack
 from pipeline.outputs import track_table
 from pipeline.outputs.track_table import (
     load_track_columns,
@@ -19,6 +18,7 @@ from pipeline.outputs.track_table import (
     track_columns,
     write_track_csv,
 )
+from pipeline.results.fit import StiffnessTrack
 
 
 def _track(t0: float, n: int, flags: tuple[str, ...], evidence: str, basis: str,

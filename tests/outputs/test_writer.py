@@ -12,7 +12,7 @@ import pytest
 
 from pipeline.io import atomic
 from pipeline.outputs import writer
-from pipeline.outputs.file_result import FileResult
+from pipeline.results.file import FileResult
 from tests.outputs.test_rerun_log import run_bounded
 
 

@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from pipeline.model import natural_modes
-from pipeline.spectral import ResponseCurve, find_peaks, response_curves
+from pipeline.results.spectral import ResponseCurve
+from pipeline.spectral import find_peaks, response_curves
 
 
 def curves_of(tr):

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from pipeline.recording import PassWindow
+from pipeline.results.tracking import ORDERS, Excitation, OrderAmplitudes
 from pipeline.spectral import indicators
-from pipeline.tracking import Excitation, OrderAmplitudes, order_amplitudes, track_excitation
-from pipeline.tracking.types import ORDERS
+from pipeline.tracking import order_amplitudes, track_excitation
 from tests.tracking.fixtures import paper_machine
 from tests.tracking.sample_truth import LINEAR_SAMPLES, available, load
 

@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from pipeline.recording import FLAG_CLIPPED, Channel
+from pipeline.results.tracking import ORDERS
 from pipeline.spectral.indicators import (
     MAX_CLIPPED_WEIGHT,
     clean_orders,
@@ -13,7 +14,6 @@ from pipeline.spectral.indicators import (
     resolution_note,
 )
 from pipeline.tracking.orders import NOISE_ORDERS, below_nyquist, folded_onto, order_sigma_s
-from pipeline.tracking.types import ORDERS
 
 EVERY = tuple(ORDERS) + NOISE_ORDERS
 

@@ -6,18 +6,17 @@ process or on a Dask worker and ship its result back to the writer.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from dataclasses import dataclass
 
 import numpy as np
 
-from ..fit.types import PassResult
 from ..recording import PassWindow
-from ..spectral.types import Indicators, ResonancePeak, ResponseCurve, Spectrogram
-from ..tracking.types import ChassisMotion, Excitation, OrderAmplitudes
-
-if TYPE_CHECKING:  # pass_view imports this module
-    from .pass_view import PassView
+from .diagnostic import Diagnostic
+from .fit import CompactionCurve, PassResult
+from .segment import PassQuality
+from .spectral import Indicators, ResonancePeak, ResponseCurve, Spectrogram
+from .tracking import ChassisMotion, Excitation, OrderAmplitudes
+from .view import PassView
 
 STATUS_READ = "read"
 STATUS_FAILED = "failed"
@@ -49,15 +48,6 @@ class Trace:
 
 
 @dataclass(frozen=True)
-class Issue:
-    """A warning or status line for the text log, at its time (None: file-wide)."""
-
-    t_s: float | None
-    level: str  # "WARN", "INFO" or "ERROR"
-    text: str
-
-
-@dataclass(frozen=True)
 class PassAnalysis:
     """One pass through every stage; stage results are None where a stage failed.
 
@@ -69,7 +59,7 @@ class PassAnalysis:
 
     window: PassWindow
     result: PassResult
-    quality: object | None = None  # pipeline.segment.PassQuality
+    quality: PassQuality | None = None
     excitation: Excitation | None = None
     orders: OrderAmplitudes | None = None
     chassis: ChassisMotion | None = None
@@ -83,8 +73,9 @@ class FileResult:
     """The analysis of one input file.
 
     ``status`` is ``read`` (the file was read; its passes may still be bad) or
-    ``failed`` (nothing could be analyzed; ``reason`` says why). ``warnings``
-    holds the recording's warnings then the passes' warnings, as text.
+    ``failed`` (nothing could be analyzed; ``reason`` says why).
+    ``diagnostics`` holds the recording's warnings, then the stages' and the
+    passes' in the order the chain met them; ``warnings`` is their text.
     ``machine`` maps the contract keys to the values used. ``views`` holds
     what the recording and the report draw of each pass, made as the pass was
     analysed (:mod:`.pass_view`; empty when the passes themselves still hold
@@ -110,13 +101,11 @@ class FileResult:
     pickup_lag_s: float | None = None
     pickup_lag_std_s: float | None = None
     passes: tuple[PassAnalysis, ...] = ()
-    warnings: tuple[str, ...] = ()
-    issues: tuple[Issue, ...] = ()
+    diagnostics: tuple[Diagnostic, ...] = ()
     traces: tuple[Trace, ...] = ()
     spectrograms: tuple[Spectrogram, ...] = ()
-    compaction: object | None = None  # pipeline.fit.CompactionCurve
+    compaction: CompactionCurve | None = None
     processing: tuple[str, ...] = ()
-    extra: dict[str, object] = field(default_factory=dict)
     lot_map: object | None = None  # pipeline.maps.LotMap, for logs with position
     views: tuple[PassView, ...] = ()
     files: tuple[dict[str, object], ...] = ()
@@ -125,6 +114,11 @@ class FileResult:
     @property
     def ok(self) -> bool:
         return self.status == STATUS_READ
+
+    @property
+    def warnings(self) -> tuple[str, ...]:
+        """The diagnostics' texts, in full, in order."""
+        return tuple(d.text for d in self.diagnostics)
 
     @property
     def pass_results(self) -> list[PassResult]:
