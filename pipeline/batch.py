@@ -2,7 +2,7 @@
 
 :func:`run_analyze` finds the inputs, groups them into recordings (a file,
 or a logger's rotated files: :mod:`pipeline.rotation`), runs the per-recording
-task (:func:`pipeline.batch_file.analyze_file`, here, in local processes or on
+task (:func:`pipeline.chain.analyze_file`, the declared chain, here, in local processes or on
 a Dask cluster) and writes every output from this process
 (:mod:`pipeline.outputs.writer`). With ``--workers N`` and one recording, the
 workers share its passes instead.
@@ -24,14 +24,8 @@ from pathlib import Path
 import lazy_loader as lazy
 
 from . import batch_site, discovery, pass_pool, rotation
-from .batch_file import (  # noqa: F401 (the per-file task, re-exported)
-    ANALYSIS_FAILED,
-    _failed,
-    _sha_or_empty,
-    analyze_file,
-    failed_pass,
-    single_threaded_blas,
-)
+from .chain.runner import analyze_file
+from .chain.steps_file import failed_file, sha_or_empty
 from .outlock import LockedError, out_dir_lock
 
 # Loaded on first use, so that reading the first input does not wait for them:
@@ -65,7 +59,7 @@ def find_inputs(paths: list[str]) -> list[str]:
 
 def _unit_failed(unit: rotation.Unit, reason: str):
     """The result of a unit of work whose worker failed."""
-    return dataclasses.replace(_failed(unit.path, unit.sha256, reason), apart=unit.apart)
+    return dataclasses.replace(failed_file(unit.path, unit.sha256, reason), apart=unit.apart)
 
 
 def _run_serial(tasks, machine, input_file=None, map_options=None, pass_workers: int = 1):
@@ -232,7 +226,7 @@ def run_analyze(args) -> int:
 
 def _skipped_record(path: str, why: str) -> dict:
     """The summary and report record of a path skipped without being opened."""
-    fr = _failed(path, "", f"{Path(path).name}: {why}")
+    fr = failed_file(path, "", f"{Path(path).name}: {why}")
     return {"entry": summary.input_entry(fr, None), "rows": [], "rrd": None,
             "section": report.file_section(fr, [])}
 
@@ -261,7 +255,7 @@ def _run_analyze(args, found: discovery.Inputs, quiet: bool) -> int:
         return _write_failed(err, 0, len(found.files), quiet)
     machine = getattr(args, "machine", None)
     # the unit of work is a recording: a file, or a logger's rotated files
-    units = rotation.group_inputs(found.files, [_sha_or_empty(p) for p in found.files], machine)
+    units = rotation.group_inputs(found.files, [sha_or_empty(p) for p in found.files], machine)
     units, duplicates, joined = batch_site.site_units(args, out_dir, units, machine)
     inputs = [u.path for u in units]  # each recording by its first file
     stems = files.output_stems(inputs, [u.sha256 for u in units])

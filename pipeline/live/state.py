@@ -5,10 +5,10 @@ so far (:func:`pipeline.io.read` keeps every complete message before the end
 of a file still being written). It finds the passes with the same stage as
 ``analyze`` (:func:`pipeline.segment.split_passes`), takes those that have
 closed, and runs each new one through the same per-pass work unit
-(:func:`pipeline.batch_pass.pass_job`), with the file-level steps on the
-passes seen so far: the pickup lag from their readings, the stiffness tracks
-on the file's basis (:func:`pipeline.fit.complete_tracks`) and the
-compaction curve. What it hands the outputs is a
+(:func:`pipeline.chain.analyze_pass`), with the chain's reduce steps on the
+passes seen so far (:data:`pipeline.chain.REDUCE_STAGES`: the stiffness
+tracks on the file's basis, the compaction curve, the map) and the pickup
+lag from their readings. What it hands the outputs is a
 :class:`~pipeline.results.file.FileResult`, as ``analyze`` makes.
 
 These rows are provisional: when ``live`` ends, the offline analysis of the
@@ -17,19 +17,18 @@ final files replaces them (:mod:`pipeline.live.runner`).
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import lazy_loader as lazy
 
-from .. import fit, segment, tracking
-from ..batch_file import machine_mapping
-from ..batch_pass import pass_job, readings_and_spectrograms
+from .. import segment, tracking
+from ..chain import declared, runner
+from ..chain.steps_pass import readings_and_spectrograms
+from ..chain.told import Told
 from ..numeric import numeric_warnings
+from ..results.file import STATUS_READ, FileResult
 from . import open_pass
 
-batch_map = lazy.load("pipeline.batch_map", suppress_warning=True)
-file_result = lazy.load("pipeline.results.file", suppress_warning=True)
 pass_view = lazy.load("pipeline.outputs.pass_view", suppress_warning=True)
 
 #: Data needed past a pass's window before it counts as closed (s): the
@@ -75,7 +74,7 @@ class LiveFile:
     path : str
         The log file (as given: the tables name it by its file name).
     map_options : dict or None
-        As for :func:`pipeline.batch_file.analyze_file`.
+        As for :func:`pipeline.chain.analyze_file`.
     done : set of int
         Pass indices already reported by an earlier run on the same output
         folder (resume): analysed again for the file-level steps, but not
@@ -116,43 +115,41 @@ class LiveFile:
         shared = (tracking.file_lag([self.readings[k] for k in sorted(self.readings)])
                   if self.readings else None)
         self.shared = shared
-        machine = machine_mapping(rec.machine)
+        machine = runner.machine_mapping(rec.machine)
         drawing = {"columns": (), "machine": machine, "samples": None,
                    "rate_hz": pass_view.ANIMATION_RATE_HZ}
         for w in new:
-            pa, _view, notes = pass_job(rec, w, self.readings[w.index], shared, False, drawing)
+            pa, _view, notes = runner.analyze_pass(rec, w, self.readings[w.index], shared, False,
+                                                  drawing)
             self.notes.extend(notes)
             self.passes[w.index] = pa
         self.fr = self._file_result(rec, shared, machine)
         return [w.index for w in new]
 
     def _file_result(self, rec, shared, machine):
-        """The FileResult of the passes analysed so far, the file-level steps run."""
-        raw = [self.passes[k] for k in sorted(self.passes)]
-        told: list[str] = []
-        passes = _tracks_completed(raw, rec, told)
-        compaction = None
-        if passes:
-            try:
-                with numeric_warnings(told.append, f"{rec.source}: compaction curve"):
-                    compaction = fit.compaction_curve([p.result for p in passes])
-            except Exception as err:  # noqa: BLE001 - a figure beside the passes
-                told.append(f"{rec.source}: compaction curve failed: {err}")
-        lot_map = None
-        if rec.gnss is not None and passes:
-            lot_map = batch_map.lot_map(rec, passes, self.map_options,
-                                        lambda _t: told.append)
-        warnings = [str(w) for w in rec.warnings
-                    if not w.message.startswith(GROWING_FILE_WARNINGS)]
-        warnings += self.notes + [w for p in passes for w in p.result.warnings] + told
-        return file_result.FileResult(
-            source=rec.source, path=self.path, sha256=rec.sha256,
-            status=file_result.STATUS_READ, format=rec.format, t0_ns=int(rec.t0_ns),
-            duration_s=float(self.end_s), machine=machine, machine_source=rec.machine_source,
+        """The FileResult of the passes analysed so far, the chain's reduce steps run."""
+        told = Told(rec.source, [w for w in rec.warnings
+                                 if not w.message.startswith(GROWING_FILE_WARNINGS)])
+        for text in self.notes:
+            told.note(text)
+        values = {"passes": [self.passes[k] for k in sorted(self.passes)],
+                  "machine": rec.machine, "source": rec.source, "recording": rec,
+                  "map_options": self.map_options, "noted": told.at, "spectra": [],
+                  "compaction": None, "lot_map": None}
+        for p in values["passes"]:
+            told.of_pass(p.window, p.result.warnings)
+        if values["passes"]:
+            for stage in declared.REDUCE_STAGES:
+                runner.reduce(stage, values, told)
+        return FileResult(
+            source=rec.source, path=self.path, sha256=rec.sha256, status=STATUS_READ,
+            format=rec.format, t0_ns=int(rec.t0_ns), duration_s=float(self.end_s),
+            machine=machine, machine_source=rec.machine_source,
             pickup_lag_s=None if shared is None else _finite(shared.lag_s),
             pickup_lag_std_s=None if shared is None else _finite(shared.lag_std_s),
-            passes=tuple(passes), warnings=tuple(warnings), compaction=compaction,
-            processing=tuple(rec.processing), lot_map=lot_map)
+            passes=tuple(values["passes"]), diagnostics=tuple(told.diagnostics),
+            compaction=values["compaction"], processing=tuple(rec.processing),
+            lot_map=values["lot_map"])
 
     def open_track(self, rec, earlier: list | None = None):
         """The provisional track of the pass still being driven
@@ -179,22 +176,5 @@ def _readings(rec, windows) -> list:
     """The excitation tracker's readings of ``windows`` (no spectrograms)."""
     if not windows:
         return []
-    readings, _ = readings_and_spectrograms(rec, windows, [], 1)
+    readings, _ = readings_and_spectrograms(rec, windows, 1, names=())
     return readings
-
-
-def _tracks_completed(raw, rec, told: list[str]) -> list:
-    """The passes with their stiffness tracks on the file's basis
-    (:func:`pipeline.fit.complete_tracks`), from their uncompleted results."""
-    if not raw:
-        return []
-    try:
-        with numeric_warnings(told.append, f"{rec.source}: stiffness tracks"):
-            done, notes = fit.complete_tracks(
-                [p.result for p in raw], rec.machine,
-                [p.window.run_up is None and p.window.run_down is None for p in raw])
-    except Exception as err:  # noqa: BLE001 - the tracks are not worth the pass table
-        told.append(f"{rec.source}: stiffness tracks failed: {type(err).__name__}: {err}")
-        return list(raw)
-    told.extend(notes)
-    return [dataclasses.replace(p, result=r) for p, r in zip(raw, done, strict=True)]

@@ -245,7 +245,7 @@ def _log_roller_labels(rec: rr.RecordingStream, style: dict, a_m: float, b_m: fl
 
 
 def _log_text(rec: rr.RecordingStream, fr: FileResult) -> None:
-    items = [(0.0 if i.t_s is None else float(i.t_s), i.level, i.text) for i in fr.issues]
+    items = [(d.log_time_s, d.severity, d.headline) for d in fr.diagnostics]
     for p in fr.passes:
         r = p.result
         text = f"pass {r.pass_no}: {r.status}" + (f" — {r.message}" if r.message else "")

@@ -7,6 +7,7 @@ process or on a Dask worker and ship its result back to the writer.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -15,8 +16,10 @@ from .diagnostic import Diagnostic
 from .fit import CompactionCurve, PassResult
 from .segment import PassQuality
 from .spectral import Indicators, ResonancePeak, ResponseCurve, Spectrogram
-from .tracking import ChassisMotion, Excitation, OrderAmplitudes
 from .view import PassView
+
+if TYPE_CHECKING:  # annotations only: the tracked phase's interpolant needs scipy
+    from .tracking import ChassisMotion, Excitation, OrderAmplitudes
 
 STATUS_READ = "read"
 STATUS_FAILED = "failed"

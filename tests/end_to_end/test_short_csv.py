@@ -9,7 +9,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from pipeline.batch import analyze_file
+from pipeline.chain import analyze_file
 from pipeline.recording import Channel
 from pipeline.segment.energy import rms_envelope
 

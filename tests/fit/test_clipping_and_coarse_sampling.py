@@ -22,7 +22,7 @@ import numpy as np
 import pytest
 
 import tests.physics.honesty_batch as hb
-from pipeline.batch import analyze_file, single_threaded_blas
+from pipeline.chain import analyze_file, single_threaded_blas
 from pipeline.io.mcap_writer import write_mcap
 
 K1_LINEAR = 3.0e7

@@ -17,7 +17,8 @@ from pipeline.model import Machine, linear_response, modal_state_space, natural_
 from pipeline.model.response import steady_response
 from pipeline.outputs.viewer_data import channel_trace, speed_trace
 from pipeline.recording import Channel, PassWindow, SpeedSeries
-from pipeline.results.file import FileResult, Issue, PassAnalysis
+from pipeline.results.diagnostic import Diagnostic
+from pipeline.results.file import FileResult, PassAnalysis
 from pipeline.results.fit import CONTRACT_COLUMNS, FittedCurve, PassResult
 from pipeline.results.spectral import Indicators, ResponseCurve, Spectrogram
 from pipeline.results.tracking import ORDERS, ChassisMotion, Excitation, OrderAmplitudes
@@ -105,10 +106,11 @@ def build(source: str = "synthetic.mcap", n_passes: int = 2, fail_pass: int | No
     f, ts, sxx = scipy.signal.spectrogram(channels["drum_accel"].values, RATE_HZ, nperseg=256)
     spec = Spectrogram("drum_accel", ts, f, (10 * np.log10(sxx.T + 1e-12)).astype(np.float32))
     traces = tuple(channel_trace(c) for c in channels.values()) + (speed_trace(speed),)
-    warnings = tuple(w for p in passes for w in p.result.warnings)
+    said = (Diagnostic("drum_accel: 3 samples clipped", source, "drum_accel", t_start_s=2.0),)
+    said += tuple(Diagnostic(w, source, pass_no=p.window.index, t_start_s=p.window.t_start_s)
+                  for p in passes for w in p.result.warnings)
     return FileResult(
         source=source, path=f"logs/{source}", sha256="ab" * 32, status="read", format="mcap",
         duration_s=t_end, machine=dataclasses.asdict(m), machine_source="test",
-        pickup_lag_s=0.03, pickup_lag_std_s=0.002, passes=tuple(passes), warnings=warnings,
-        issues=(Issue(2.0, "WARN", "drum_accel: 3 samples clipped"),), traces=traces,
+        pickup_lag_s=0.03, pickup_lag_std_s=0.002, passes=tuple(passes), diagnostics=said, traces=traces,
         spectrograms=(spec,), processing=("read", "tracked"))

@@ -22,6 +22,7 @@ from pipeline.outputs.report_story import advice_lines, story_lanes
 from pipeline.outputs.report_track import track_title
 from pipeline.outputs.summary import input_entry
 from pipeline.outputs.warning_lines import warning_lines
+from pipeline.results.diagnostic import Diagnostic
 from tests.outputs.test_rerun_log import read_entity
 
 SAMPLES = Path(__file__).resolve().parents[2] / "data_samples"
@@ -35,8 +36,9 @@ def _noisy(fr):
               "short-lag noise (0.31 %) where even soil stays below 1.15: the soil varies "
               "along the lane (see k1_track)"
               for p in fr.passes]
-    return dataclasses.replace(fr, warnings=(*fr.warnings, *varies,
-                                             f"{fr.source}: drum_accel: 2 samples masked"))
+    said = [Diagnostic(text, fr.source) for text in
+            (*varies, f"{fr.source}: drum_accel: 2 samples masked")]
+    return dataclasses.replace(fr, diagnostics=(*fr.diagnostics, *said))
 
 
 def test_warning_counts_are_the_same_everywhere(file_result, tmp_path):
@@ -126,7 +128,7 @@ def test_a_lane_change_is_not_read_as_softening(file_result):
 
 @pytest.mark.slow
 def test_the_soft_spot_is_located_within_its_true_span():
-    from pipeline.batch_file import analyze_file
+    from pipeline.chain import analyze_file
 
     truth = json.loads((SAMPLES / "soft_spot.truth.json").read_text())["passes"][0]
     tr = truth["k1_track"]

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pipeline.batch import analyze_file, single_threaded_blas
+from pipeline.chain import analyze_file, single_threaded_blas
 
 
 def covered(row: dict, truth: dict) -> tuple[bool, float]:

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from pipeline import fit, io, segment, spectral, tracking
-from pipeline.batch import single_threaded_blas
+from pipeline.chain import single_threaded_blas
 from pipeline.simulate.samples import SAMPLE_NAMES, generate
 
 

@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from pipeline.batch import analyze_file, single_threaded_blas
+from pipeline.chain import analyze_file, single_threaded_blas
 from pipeline.io.mcap_writer import write_mcap
 from pipeline.model import Machine
 from pipeline.recording import Channel, PassMarker, Recording, SpeedSeries

@@ -23,7 +23,7 @@ import numpy as np
 import pytest
 
 from pipeline import fit, segment, spectral, tracking
-from pipeline.batch import single_threaded_blas
+from pipeline.chain import single_threaded_blas
 from pipeline.fit.baseline import fit_k1_quasi_static
 from pipeline.fit.timefit import fit_k1
 from pipeline.model import omega_n3

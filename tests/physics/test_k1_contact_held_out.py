@@ -22,7 +22,7 @@ import math
 import numpy as np
 import pytest
 
-from pipeline.batch import analyze_file
+from pipeline.chain import analyze_file
 from pipeline.fit.soil_amplitude import amplitude_dependence
 from pipeline.model import omega_n3
 

@@ -13,7 +13,7 @@ import math
 import numpy as np
 import pytest
 
-from pipeline.batch import analyze_file, single_threaded_blas
+from pipeline.chain import analyze_file, single_threaded_blas
 from pipeline.io.csv_writer import write_csv
 
 from .honesty_batch import LogPlan, PassPlan, cache_folder, covered, simulate_logs, write_logs

@@ -4,7 +4,7 @@ but unlike the project's sample logs.
 Each case varies one factor from a nominal pass (paper machine with light
 mount damping, k1 = 2e7 N/m, zeta 0.15, 264 rad/s, 2 s idle, 3 s run-up, 6 s
 steady, 3 s run-down, 1 kHz accelerometers, 50 Hz pickup 30 ms late), is
-written as an MCAP log and analyzed by :func:`pipeline.batch.analyze_file`,
+written as an MCAP log and analyzed by :func:`pipeline.chain.analyze_file`,
 the reader included. A case is acceptable when its pass is ``ok`` with
 ``|k1 error| < 1 %`` and an interval covering the true ``k1``, or when it is
 not ``ok`` (where an honest answer may be: no speed pickup, clipping), carries
@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pytest
 
-from pipeline.batch import analyze_file, single_threaded_blas
+from pipeline.chain import analyze_file, single_threaded_blas
 from pipeline.io.mcap_writer import write_mcap
 from pipeline.model import Machine, omega_n3
 from pipeline.recording import FLAG_NAN, Recording

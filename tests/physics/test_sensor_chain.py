@@ -57,7 +57,7 @@ def test_independent_chain_reads_the_closed_form(system, closed):
 
 
 def _analyze(path, truth):
-    from pipeline.batch import analyze_file, single_threaded_blas
+    from pipeline.chain import analyze_file, single_threaded_blas
 
     single_threaded_blas()
     fr = analyze_file(str(path))
@@ -66,7 +66,7 @@ def _analyze(path, truth):
 
 
 def _file_warnings(path) -> tuple[str, ...]:
-    from pipeline.batch import analyze_file
+    from pipeline.chain import analyze_file
 
     return analyze_file(str(path)).warnings
 

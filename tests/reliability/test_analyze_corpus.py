@@ -1,4 +1,4 @@
-"""The corpus through the per-file task :func:`pipeline.batch.analyze_file`.
+"""The corpus through the per-file task :func:`pipeline.chain.analyze_file`.
 
 A log that cannot be read gives status ``failed`` with a reason naming the file;
 a readable damaged log is analyzed. The channel cases use a short simulated
@@ -16,7 +16,7 @@ import struct
 import numpy as np
 import pytest
 
-from pipeline.batch import analyze_file
+from pipeline.chain import analyze_file
 from pipeline.io.csv_writer import write_csv
 from pipeline.io.mcap_writer import write_mcap
 from pipeline.recording import ACCEL_CHANNELS

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 import pipeline.io as pio
-from pipeline.batch import analyze_file
+from pipeline.chain import analyze_file
 from pipeline.recording import FLAG_ABSURD, FLAG_CONFLICT
 
 from . import corpus as cp

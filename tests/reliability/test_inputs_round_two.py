@@ -14,7 +14,7 @@ import pytest
 
 import pipeline.io as pio
 from pipeline import discovery
-from pipeline.batch import analyze_file
+from pipeline.chain import analyze_file
 from pipeline.errors import InputError
 from pipeline.io import mcap_reader
 from pipeline.outlock import out_dir_lock

@@ -12,8 +12,8 @@ from __future__ import annotations
 from collections.abc import Callable
 from pathlib import Path
 
-from .io.join import join_recordings
-from .rotation import Unit
+from ..io.join import join_recordings
+from ..rotation import Unit
 
 
 def _file(path: str, sha256: str, status: str, **more: object) -> dict[str, object]:
@@ -41,7 +41,7 @@ def read_unit(unit: Unit, machine_file, input_file, notes: list[str], read_one: 
         The numeric warnings met while reading.
     read_one : callable
         ``read_one(path, machine_file, input_file, notes, t_zero_ns) ->
-        (recording, failed result)`` (:func:`pipeline.batch_file._read_log`).
+        (recording, failed result)`` (:func:`pipeline.chain.steps_file.read_log`).
         The files after the first are read with the first's time zero, so
         their times, in their warnings' words too, count from the
         recording's start.

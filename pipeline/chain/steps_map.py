@@ -1,15 +1,15 @@
-"""The per-file task's map step, for a log with GNSS position.
+"""The chain's map step, for a log with GNSS position.
 
-Imported by :mod:`pipeline.batch` only when a log has position, so the map
-stage (pyproj, shapely) loads only then.
+Loaded by the chain's file steps (:mod:`.steps_file`) only when a log has
+position, so the map stage (pyproj, shapely) loads only then.
 """
 
 from __future__ import annotations
 
-from .errors import PipelineError
-from .io.spot_tests import read_spot_tests
-from .maps import build_lot_map
-from .numeric import numeric_warnings
+from ..errors import PipelineError
+from ..io.spot_tests import read_spot_tests
+from ..maps import build_lot_map
+from ..numeric import numeric_warnings
 
 
 def lot_map(rec, passes, map_options: dict | None, noted) -> object | None:
