@@ -1,17 +1,19 @@
 """Each stage's share of ``analyze``, timed inside the real run.
 
-The stage functions ``pipeline.batch`` calls are wrapped with timers for the
-length of one in-process ``run_analyze`` call, so the chain, its order and its
-arguments are exactly those of ``python -m pipeline analyze``. A stage called
-from inside another timed stage counts for the outer one only. The arguments
-of every call are kept so that the slowest stage can be run again under
-cProfile, alone.
+One in-process ``run_analyze`` call runs with a listener on the chain's
+timing hooks (:mod:`pipeline.hooks`): the runner opens a hook around
+every declared stage, and the writer around the Rerun recording, the report
+and the tables. Nothing is patched, so the chain, its order and its arguments
+are exactly those of ``python -m pipeline analyze``. Stages nest (the
+spectrograms inside the readings' pool, the Rerun recording and the report
+inside the tables): each is charged its own time, without the stages inside
+it. The arguments of every chain stage's calls are kept so that the slowest
+stage can be run again under cProfile, alone.
 """
 
 from __future__ import annotations
 
 import argparse
-import contextlib
 import cProfile
 import io
 import json
@@ -20,103 +22,63 @@ import resource
 import sys
 import time
 from collections import defaultdict
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 
-#: (stage, module, attribute) of every timed function.
-STAGE_FUNCTIONS = (
-    ("ingest", "pipeline.io", "read"),
-    ("segment", "pipeline.segment", "split_passes"),
-    ("segment", "pipeline.segment", "pass_quality"),
-    ("tracking", "pipeline.tracking", "pass_readings"),
-    ("tracking", "pipeline.tracking", "file_lag"),
-    ("tracking", "pipeline.tracking", "track_pass"),
-    ("orders", "pipeline.tracking", "order_amplitudes"),
-    ("orders", "pipeline.tracking", "chassis_motion"),
-    ("spectral", "pipeline.spectral", "response_curves"),
-    ("spectral", "pipeline.spectral", "find_peaks"),
-    ("spectral", "pipeline.spectral", "indicators"),
-    ("spectrogram", "pipeline.spectral", "spectrogram"),
-    ("fit", "pipeline.fit", "fit_pass"),
-    ("fit", "pipeline.fit", "compaction_curve"),
-    ("viewer data", "pipeline.outputs.viewer_data", "channel_trace"),
-    ("viewer data", "pipeline.outputs.viewer_data", "speed_trace"),
-    ("Rerun", "pipeline.outputs.rerun_log", "write_rrd"),
-    ("report", "pipeline.outputs.writer", "write_section"),  # the input's report section
-    ("tables", "pipeline.outputs.writer", "finish_input"),
-    ("tables", "pipeline.outputs.writer", "finish_run"),  # tables, summary, report
-)
-STAGES = ("ingest", "segment", "tracking", "orders", "spectral", "spectrogram", "fit",
+from pipeline import hooks
+
+#: The benchmark's group of every hooked stage (chain stages by their
+#: declared names, the outputs by the writer's).
+STAGE_GROUPS = {
+    "read": "ingest",
+    "passes": "segment", "quality": "segment",
+    "readings": "tracking", "pickup_lag": "tracking", "excitation": "tracking",
+    "orders": "orders", "chassis": "orders",
+    "curves": "spectral", "peaks": "spectral", "indicators": "spectral",
+    "spectrogram": "spectrogram", "spectrograms": "spectrogram",
+    "fit": "fit", "track_basis": "fit", "compaction": "fit", "amplitude_dependence": "fit",
+    "lot_map": "map",
+    "viewer_traces": "viewer data", "view": "viewer data",
+    "rerun": "Rerun", "report_section": "report",
+    "tables": "tables",
+}
+STAGES = ("ingest", "segment", "tracking", "orders", "spectral", "spectrogram", "fit", "map",
           "viewer data", "Rerun", "report", "tables")
-#: Stages timed inside ``tables`` (``finish_input``) and charged to themselves.
-NESTED_IN_TABLES = ("Rerun", "report")
 
 
 class _Timers:
+    """A listener on the stage hooks: wall and CPU seconds, calls and peak
+    memory rise per group, each stage without the stages inside it."""
+
     def __init__(self) -> None:
         self.seconds: dict[str, float] = defaultdict(float)
         self.cpu_s: dict[str, float] = defaultdict(float)
         self.calls: dict[str, int] = defaultdict(int)
         self.saved: dict[str, list[tuple[Callable, tuple, dict]]] = defaultdict(list)
         self.peak_rise_mb: dict[str, float] = defaultdict(float)
-        self.active: str | None = None
         self.keep_args = True
+        self._open: list[list] = []  # [group, peak at start, wall of inner stages, cpu of inner]
 
-    def wrap(self, stage: str, fn: Callable) -> Callable:
-        def timed(*args, **kwargs):
-            if self.active is not None:
-                if self.active == "tables" and stage in NESTED_IN_TABLES:
-                    # write_rrd and the report section run inside finish_input:
-                    # charge them to themselves, not to tables
-                    t, c = time.perf_counter(), time.process_time()
-                    try:
-                        return fn(*args, **kwargs)
-                    finally:
-                        dt = time.perf_counter() - t
-                        dc = time.process_time() - c
-                        self.seconds[stage] += dt
-                        self.seconds["tables"] -= dt
-                        self.cpu_s[stage] += dc
-                        self.cpu_s["tables"] -= dc
-                        self.calls[stage] += 1
-                        if self.keep_args:
-                            self.saved[stage].append((fn, args, kwargs))
-                return fn(*args, **kwargs)
-            self.active = stage
-            peak0 = _peak_mb()
-            t, c = time.perf_counter(), time.process_time()
-            try:
-                return fn(*args, **kwargs)
-            finally:
-                self.seconds[stage] += time.perf_counter() - t
-                self.cpu_s[stage] += time.process_time() - c
-                self.peak_rise_mb[stage] += _peak_mb() - peak0
-                self.calls[stage] += 1
-                self.active = None
-                if self.keep_args and stage not in ("tables", "Rerun"):
-                    self.saved[stage].append((fn, args, kwargs))
-        return timed
+    def __call__(self, event: hooks.StageEvent) -> None:
+        group = STAGE_GROUPS.get(event.name, event.name)
+        if event.phase == "start":
+            self._open.append([group, _peak_mb(), 0.0, 0.0])
+            if self.keep_args and event.fn is not None:
+                self.saved[group].append((event.fn, (), dict(event.kwargs or {})))
+            return
+        group, peak0, inner_wall, inner_cpu = self._open.pop()
+        self.seconds[group] += event.wall_s - inner_wall
+        self.cpu_s[group] += event.cpu_s - inner_cpu
+        self.calls[group] += 1
+        if not self._open:  # the outermost stage's rise (an inner one's is in it)
+            self.peak_rise_mb[group] += _peak_mb() - peak0
+        else:
+            self._open[-1][2] += event.wall_s
+            self._open[-1][3] += event.cpu_s
 
 
 def _peak_mb() -> float:
     """This process's peak resident memory so far (MB)."""
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
-
-
-@contextlib.contextmanager
-def _patched(timers: _Timers) -> Iterator[None]:
-    import importlib
-
-    undo = []
-    try:
-        for stage, mod_name, attr in STAGE_FUNCTIONS:
-            mod = importlib.import_module(mod_name)
-            orig = getattr(mod, attr)
-            setattr(mod, attr, timers.wrap(stage, orig))
-            undo.append((mod, attr, orig))
-        yield
-    finally:
-        for mod, attr, orig in reversed(undo):
-            setattr(mod, attr, orig)
 
 
 def staged_run(path: str, out_dir: str, keep_args: bool = True) -> dict:
@@ -139,7 +101,7 @@ def staged_run(path: str, out_dir: str, keep_args: bool = True) -> dict:
     timers.keep_args = keep_args
     args = argparse.Namespace(paths=[path], out=out_dir, machine=None, workers=1,
                               scheduler=None, quiet=True, resume=False)
-    with _patched(timers):
+    with hooks.listening(timers):
         t, c = time.perf_counter(), time.process_time()
         rc = run_analyze(args)
         total, total_cpu = time.perf_counter() - t, time.process_time() - c

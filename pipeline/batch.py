@@ -23,7 +23,7 @@ from pathlib import Path
 
 import lazy_loader as lazy
 
-from . import batch_site, discovery, pass_pool, rotation
+from . import batch_site, discovery, hooks, pass_pool, rotation
 from .chain.runner import analyze_file
 from .chain.steps_file import failed_file, sha_or_empty
 from .outlock import LockedError, out_dir_lock
@@ -352,7 +352,7 @@ def _finish_inputs(results, records: dict[int, dict], say, out_dir, stems: list[
                 raise KeyboardInterrupt
             try:
                 # Ctrl-C waits for the input's files: its .rrd and record exist together
-                with ctrl_c.held():
+                with ctrl_c.held(), hooks.stage("tables"):
                     # the writer loads here, with the first finished input
                     records[i] = writer.finish_input(out_dir, fr, stems[i], options,
                                                      rrd_beside=spare_core)
@@ -382,7 +382,7 @@ def _finish_run(out_dir, records: dict[int, dict], found: discovery.Inputs, inpu
                                                        for p, why in found.skipped]
     not_run = [Path(p).name for i, p in enumerate(inputs) if i not in records]
     try:
-        with ctrl_c.held():
+        with ctrl_c.held(), hooks.stage("tables"):
             doc = writer.finish_run(out_dir, ordered, run_time_s=time.monotonic() - t_start,
                                     interrupted=interrupted, not_run=not_run, site=site)
     except outdir.OutputError as err:

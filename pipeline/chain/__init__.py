@@ -3,7 +3,7 @@
 ``analyze``, ``live``, the notebook, the benchmarks and the tests run the
 same definition through :func:`analyze_file` (a whole recording) or
 :func:`analyze_pass` (one pass, as ``live`` does when it closes); the
-benchmarks time its stages through :mod:`.hooks`.
+benchmarks time its stages through :mod:`pipeline.hooks`.
 """
 
 # the names load from their modules on first use (lazy_loader): importing the
@@ -12,7 +12,7 @@ import lazy_loader as lazy
 
 __getattr__, __dir__, __all__ = lazy.attach(
     __name__,
-    submodules=["declared", "hooks", "runner", "steps_file", "steps_pass"],
+    submodules=["declared", "runner", "steps_file", "steps_pass"],
     submod_attrs={
         "declared": ["FILE_STAGES", "PASS_STAGES", "REDUCE_STAGES", "Stage"],
         "runner": ["ANALYSIS_FAILED", "analyze_file", "analyze_pass", "failed_pass",

@@ -5,7 +5,7 @@ or with its passes shared among local processes (:mod:`pipeline.pass_pool`).
 It owns what is not any stage's business: failure isolation (a stage failing
 on one pass never sinks the file, and a bad input becomes a ``failed``
 result with the reason, never an exception), the numeric warnings turned into
-diagnostics, the timing hooks (:mod:`.hooks`), single-threaded BLAS and the
+diagnostics, the timing hooks (:mod:`pipeline.hooks`), single-threaded BLAS and the
 C heap's trimming. :func:`analyze_pass` is the per-pass part, which ``live``
 runs as each pass closes.
 """
@@ -19,11 +19,11 @@ import traceback
 
 import lazy_loader as lazy
 
-from .. import pass_pool, rotation
+from .. import hooks, pass_pool, rotation
 from ..numeric import numeric_warnings
 from ..results.file import STATUS_READ, FileResult, PassAnalysis
 from ..results.fit import CONTRACT_COLUMNS, PassResult
-from . import declared, hooks, steps_file
+from . import declared, steps_file
 from .told import Told
 
 ctypes = lazy.load("ctypes")

@@ -13,7 +13,7 @@ import warnings
 
 import lazy_loader as lazy
 
-from .. import fit, pass_pool, segment, spectral, tracking
+from .. import fit, hooks, pass_pool, segment, spectral, tracking
 from ..numeric import numeric_warnings
 
 # the outputs' drawing helpers load when a pass first reaches them
@@ -77,7 +77,8 @@ def _spectrogram(recording, name: str):
     notes: list[str] = []
     try:
         # no more frames than the viewer's image has columns: bounded memory
-        with numeric_warnings(notes.append, f"{recording.source}: {name}: spectrogram"):
+        with (numeric_warnings(notes.append, f"{recording.source}: {name}: spectrogram"),
+              hooks.stage("spectrogram")):
             spec = spectral.spectrogram(recording.channels[name],
                                         max_frames=viewer_data.MAX_IMAGE_COLUMNS)
     except Exception as err:  # noqa: BLE001 - the viewer picture is not worth the file

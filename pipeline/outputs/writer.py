@@ -28,7 +28,7 @@ from pathlib import Path
 import lazy_loader as lazy
 import numpy as np
 
-from .. import __version__
+from .. import __version__, hooks
 from ..results.file import FileResult
 from ..site import build as site_build
 from . import report_site
@@ -101,7 +101,8 @@ def _write_rrd(path: Path, fr: FileResult, sweeps=None) -> None:
     try:
         with atomic_path(path) as stage:
             try:
-                rerun_log.write_rrd(stage, fr, sweeps)
+                with hooks.stage("rerun"):
+                    rerun_log.write_rrd(stage, fr, sweeps)
             except RuntimeError as err:  # Rerun failing to open its sink
                 raise OutputError(path, str(err)) from None
             if not _rrd_complete(stage):
@@ -224,7 +225,8 @@ def _parts(out_dir: str | os.PathLike, fr: FileResult, rows, sweeps) -> dict[str
     section = done_part(out_dir, fr.sha256, SECTION_SUFFIX)
     track = done_part(out_dir, fr.sha256, TRACK_SUFFIX)
     try:
-        with atomic_open(section, "w", encoding="utf-8", newline="") as fh:
+        with (atomic_open(section, "w", encoding="utf-8", newline="") as fh,
+              hooks.stage("report_section")):
             write_section(fh, fr, rows, sweeps)
         save_track_columns(track, track_columns(fr))
     except OSError as err:

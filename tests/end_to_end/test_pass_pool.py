@@ -54,7 +54,7 @@ def test_workers_on_one_log_give_the_serial_results(samples_dir):
         assert a.speed.keys() == b.speed.keys() and a.overlay.keys() == b.overlay.keys()
         for key in a.speed:
             np.testing.assert_array_equal(a.speed[key][1], b.speed[key][1])
-    assert [i.text for i in serial.issues] == [i.text for i in pooled.issues]
+    assert serial.diagnostics == pooled.diagnostics
 
 
 def _echo(i: int) -> int:

@@ -30,7 +30,8 @@ def test_summary_entries_and_totals(tmp_path, file_result):
     assert first["pass_status"] == {"not_identifiable": 1, "ok": 1}
     assert first["parameters"]["machine"]["m1_kg"] == 2000.0
     assert first["parameters"]["pickup_lag_s"] == pytest.approx(0.03)
-    assert first["warnings"] == ["synthetic.mcap: pass 2: no k1"]
+    assert first["warnings"] == ["synthetic.mcap: drum_accel: 3 samples clipped",
+                                 "synthetic.mcap: pass 2: no k1"]
     assert second["status"] == "failed" and "not an MCAP" in second["reason"]
     # one file each: none left out of a recording that was read
     assert doc["totals"] == {"inputs": 2, "read": 1, "failed": 1, "files": 2, "files_failed": 0,

@@ -20,7 +20,7 @@ def test_input_line_counts_statuses_and_names_the_worst_warning(file_result):
     line = terminal.input_line(1, 2, read)
     # synthetic: pass 1 ok, pass 2 not identifiable with a warning on it
     assert line.startswith("[1/2] synthetic.mcap: 2 passes: 1 ok, 1 not_identifiable; ")
-    assert "1 warning, worst: pass 2: no k1" in line
+    assert "2 warnings, worst: pass 2: no k1" in line  # the clipping, and the pass
     assert terminal.input_line(2, 2, failed) == (
         "[2/2] bad.mcap: cannot be read: bad.mcap: not an MCAP file")
 

@@ -1,5 +1,8 @@
 """Timing hooks: what a benchmark or a progress display learns of each stage.
 
+Beside :mod:`pipeline.numeric`, a helper of the runner that the stages and
+the outputs may call too; it imports nothing of the package.
+
 The runner (and the writer, for the outputs) opens :func:`stage` around every
 stage it runs; a listener added with :func:`listening` hears each stage start
 (with the function and the arguments it is called with) and end (with the wall
