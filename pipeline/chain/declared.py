@@ -12,7 +12,8 @@ pass closes):
   lag;
 - :data:`PASS_STAGES`, once per pass (a map: any worker, any order; results
   taken in pass order): excitation, quality, orders, chassis, curves, peaks,
-  indicators, the ``k1`` fit, the view the outputs draw;
+  indicators, the ``k1`` fit and the envelopes it compared, the view the
+  outputs draw;
 - :data:`REDUCE_STAGES`, once per recording over its analysed passes (re-run
   when more passes arrive): the track basis that makes the final pass results,
   the spectrograms, the compaction curve, the amplitude dependence, the map.
@@ -102,6 +103,8 @@ PASS_STAGES: tuple[Stage, ...] = (
           ("indicators",), "pass"),
     Stage("fit", steps_pass.k1_fit, ("recording", "window", "quality", "excitation", "orders",
                                      "chassis", "indicators", "curves"), ("result",), "pass"),
+    Stage("envelopes", steps_pass.envelopes, ("recording", "window", "excitation", "curves",
+                                              "result"), ("sweeps",), "pass"),
 )
 
 #: The pass's last stage, run whether or not the others failed.

@@ -31,7 +31,6 @@ scipy = lazy.load("scipy")
 threadpoolctl = lazy.load("threadpoolctl")
 # the outputs' drawing helpers, once a file reaches its passes
 pass_view = lazy.load("pipeline.outputs.pass_view", suppress_warning=True)
-response_envelopes = lazy.load("pipeline.outputs.response_envelopes", suppress_warning=True)
 
 ANALYSIS_FAILED = "analysis failed"
 _BLAS_PINNED = False
@@ -127,7 +126,8 @@ def analyze_pass(recording, window, readings, pickup_lag, keep_orders: bool, dra
                 values.update(_run(stage, values))
         pa = PassAnalysis(window, values["result"], values["quality"], values["excitation"],
                           values["orders"] if keep_orders else None, values["chassis"],
-                          values["curves"], values["peaks"], values["indicators"])
+                          values["curves"], values["peaks"], values["indicators"],
+                          values["sweeps"])
     except Exception as err:  # noqa: BLE001 - one pass must not sink the file
         result, _ = failed_pass(recording.source, window, err)
         pa = PassAnalysis(window, result, excitation=values.get("excitation"))
@@ -183,17 +183,13 @@ def reduce(stage: declared.Stage, values: dict, told: Told) -> None:
 
 
 def _drawing(values: dict) -> dict:
-    """What each pass's view is drawn with: the animation's rate, the
-    spectrograms' columns, the machine and the raw drum samples."""
+    """What each pass's view is drawn with: the animation's rate and the
+    spectrograms' columns."""
     total_s = sum(w.duration_s for w in values["windows"])
-    traces = values["traces"]
     return {"rate_hz": (pass_view.animation_rate(total_s) if total_s > 0
                         else pass_view.ANIMATION_RATE_HZ),
             "columns": pass_view.overlay_columns([s for s, _, _ in values["spectra"]
-                                                  if s is not None]),
-            "machine": machine_mapping(values["recording"].machine),
-            "samples": response_envelopes.drum_samples(
-                next((t for t in traces if t.name == "drum_accel"), None))}
+                                                  if s is not None])}
 
 
 def analyze_file(path: str | rotation.Unit, machine_file: str | None = None,
@@ -270,7 +266,7 @@ def _analysed(path: str, values: dict, notes: list[str], workers: int) -> FileRe
     return FileResult(
         source=rec.source, path=path, sha256=rec.sha256, status=STATUS_READ,
         format=rec.format, t0_ns=int(rec.t0_ns), duration_s=float(rec.t_end_s),
-        machine=values["drawing"]["machine"], machine_source=rec.machine_source,
+        machine=machine_mapping(rec.machine), machine_source=rec.machine_source,
         pickup_lag_s=None if lag is None else _finite(lag.lag_s),
         pickup_lag_std_s=None if lag is None else _finite(lag.lag_std_s),
         passes=tuple(values["passes"]), diagnostics=tuple(told.diagnostics),

@@ -71,6 +71,12 @@ def view(analysis, keep_orders, drawing):
     return pass_view.slim_pass(analysis, keep=keep_orders, **drawing)
 
 
+def envelopes(recording, window, excitation, curves, result):
+    """The fit's measured and simulated sweep envelopes, at its parameters
+    (:func:`pipeline.fit.compared_envelopes`), for the outputs to draw."""
+    return fit.compared_envelopes(recording, window, excitation, curves, result)
+
+
 def _spectrogram(recording, name: str):
     """A channel's spectrogram for the viewer, the numeric warnings met, and
     the failure in words (None when it was made)."""

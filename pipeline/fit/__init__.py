@@ -11,6 +11,7 @@ __getattr__, __dir__, __all__ = lazy.attach(
         "compaction": ["compaction_curve"],
         "passfit": ["fit_pass"],
         "soil_amplitude": ["amplitude_dependence"],
+        "sweep_envelopes": ["compared_envelopes"],
         "timefit": ["fit_k1"],
         "track_file": ["complete_tracks"],
     },

@@ -17,7 +17,6 @@ from dataclasses import replace
 import numpy as np
 
 from ..results.view import PassView
-from .response_envelopes import drum_samples, pass_sweeps
 from .viewer_data import column_s, image_widths, order1_motion, overlay_step, thin_minmax
 
 #: Frame rate of the roller animation, and the most frames per file (a lower
@@ -83,8 +82,7 @@ def _excitation_parts(e, columns: tuple[float, ...]) -> dict:
             "omega_max_rad_s": float(np.nanmax(e.omega_rad_s, initial=0.0))}
 
 
-def pass_view(pa, rate_hz: float, columns: tuple[float, ...] = (),
-              machine: dict | None = None, samples=None) -> PassView:
+def pass_view(pa, rate_hz: float, columns: tuple[float, ...] = ()) -> PassView:
     """The :class:`PassView` of an analysed pass (a ``PassAnalysis``).
 
     Parameters
@@ -96,10 +94,6 @@ def pass_view(pa, rate_hz: float, columns: tuple[float, ...] = (),
         passes' total duration, Hz); only used for an animated pass.
     columns : tuple of float
         :func:`overlay_columns` of the file's spectrograms (s).
-    machine : dict or None
-        The file's machine mapping (``FileResult.machine``), for the sweeps.
-    samples : tuple of ndarray or None
-        The raw drum samples (:func:`.response_envelopes.drum_samples`).
     """
     c, ind = pa.chassis, pa.indicators
     amplitudes = {} if c is None else {
@@ -111,12 +105,11 @@ def pass_view(pa, rate_hz: float, columns: tuple[float, ...] = (),
     peak = float(np.nanmax(np.abs(c.x1_m), initial=0.0)) if animated else 0.0
     return PassView(pa.window.index, amplitudes, indicators, animated, peak,
                     _motion(pa, rate_hz) if animated else None, rate_hz,
-                    sweeps=pass_sweeps(pa, machine, samples),
+                    sweeps=pa.sweeps,
                     **_excitation_parts(pa.excitation, columns))
 
 
-def slim_pass(pa, rate_hz: float, keep: bool = False, columns: tuple[float, ...] = (),
-              machine: dict | None = None, samples=None):
+def slim_pass(pa, rate_hz: float, keep: bool = False, columns: tuple[float, ...] = ()):
     """``(pass, view)``: the pass's :class:`PassView` (arguments as for
     :func:`pass_view`), and the pass without its frame-rate excitation,
     chassis motion and indicators (kept when ``keep``).
@@ -125,7 +118,7 @@ def slim_pass(pa, rate_hz: float, keep: bool = False, columns: tuple[float, ...]
     read only the view, so a long log's passes hold a fraction of their
     analysis to the end.
     """
-    view = pass_view(pa, rate_hz, columns, machine, samples)
+    view = pass_view(pa, rate_hz, columns)
     return (pa if keep else replace(pa, excitation=None, chassis=None, indicators=None)), view
 
 
@@ -140,8 +133,7 @@ def file_views(fr) -> list[PassView]:
                   if p.chassis is not None and p.excitation is not None)
     rate = animation_rate(total_s) if total_s > 0 else ANIMATION_RATE_HZ
     columns = overlay_columns(fr.spectrograms)
-    samples = drum_samples(fr.trace("drum_accel"))
-    return [pass_view(p, rate, columns, fr.machine, samples) for p in fr.passes]
+    return [pass_view(p, rate, columns) for p in fr.passes]
 
 
 def file_sweeps(fr) -> list[tuple]:

@@ -2,7 +2,7 @@
 
 Points are the measured order-1 drum envelope of the run-up and the run-down;
 solid lines the model's envelope at the fitted ``k1`` under the same tracked
-excitation (:mod:`.response_envelopes`), which is what the fit compares. The
+excitation (:mod:`pipeline.fit.sweep_envelopes`), which is what the fit compares. The
 dashed grey line is the steady-state response at the fitted ``k1``: drawn for
 reference and labelled as such, since a sweep lasting about a second never
 reaches it. A pass without a reported ``k1`` shows its measured curves only.
@@ -16,9 +16,9 @@ from collections.abc import Sequence
 import numpy as np
 
 from ..results.file import PassAnalysis
+from ..results.fit import SweepEnvelopes
 from .report_canvas import Stamp, encode, new_figure
 from .report_units import TWO_PI, mn_per_m, number
-from .response_envelopes import SweepEnvelopes
 
 #: Axes margins (figure fractions): fixed, so a figure is drawn once (a tight
 #: bounding box draws it twice).

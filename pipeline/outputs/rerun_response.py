@@ -2,7 +2,7 @@
 
 Each pass's static 2D plot shows the measured order-1 drum envelope of its
 sweeps and, where the pass reports a ``k1``, the model's envelope under the
-same tracked excitation (:mod:`.response_envelopes`) and the steady-state
+same tracked excitation (:mod:`pipeline.fit.sweep_envelopes`) and the steady-state
 curve, labelled as not what the fit compares. Labels stand in a legend column
 at the plot's right and in one row per natural frequency above the plot, so
 none sits on a curve or on another label. Rerun's 2D views draw y downwards,
@@ -18,9 +18,9 @@ import numpy as np
 import rerun as rr
 
 from ..results.file import PassAnalysis
+from ..results.fit import SweepEnvelopes
 from .report_units import TWO_PI, number
 from .rerun_layout import plot_axes, ticks
-from .response_envelopes import SweepEnvelopes
 from .warning_lines import in_mn_per_m
 
 #: Height of a response plot relative to its omega span (plot units).

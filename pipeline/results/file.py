@@ -13,7 +13,7 @@ import numpy as np
 
 from ..recording import PassWindow
 from .diagnostic import Diagnostic
-from .fit import CompactionCurve, PassResult
+from .fit import CompactionCurve, PassResult, SweepEnvelopes
 from .segment import PassQuality
 from .spectral import Indicators, ResonancePeak, ResponseCurve, Spectrogram
 from .view import PassView
@@ -69,6 +69,7 @@ class PassAnalysis:
     curves: tuple[ResponseCurve, ...] = ()
     peaks: tuple[ResonancePeak, ...] = ()
     indicators: Indicators | None = None
+    sweeps: tuple[SweepEnvelopes, ...] = ()
 
 
 @dataclass(frozen=True)

@@ -249,3 +249,27 @@ class CompactionCurve:
     def advice(self) -> str:
         """The plateau call, for the report's operating advice."""
         return self.message
+
+
+@dataclass(frozen=True)
+class SweepEnvelopes:
+    """Measured and simulated order-1 drum envelopes of one sweep, at the fit's
+    parameters (:func:`pipeline.fit.compared_envelopes`).
+
+    Attributes
+    ----------
+    direction : str
+        ``run_up`` or ``run_down``.
+    t_s, omega_rad_s : ndarray
+        Frame times (s from the log's first sample) and excitation speed (rad/s).
+    measured_a1_m : ndarray or None
+        Measured drum envelope as displacement (m); None without a drum channel.
+    simulated_a1_m : ndarray
+        The model's drum envelope at the fitted ``k1``, ``c1`` (m).
+    """
+
+    direction: str
+    t_s: np.ndarray
+    omega_rad_s: np.ndarray
+    measured_a1_m: np.ndarray | None
+    simulated_a1_m: np.ndarray

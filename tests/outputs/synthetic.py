@@ -9,10 +9,12 @@ steady-state values, so the outputs can be checked against known numbers.
 from __future__ import annotations
 
 import dataclasses
+from types import SimpleNamespace
 
 import numpy as np
 import scipy.signal
 
+from pipeline.fit.sweep_envelopes import compared_envelopes
 from pipeline.model import Machine, linear_response, modal_state_space, natural_modes
 from pipeline.model.response import steady_response
 from pipeline.outputs.viewer_data import channel_trace, speed_trace
@@ -103,6 +105,11 @@ def build(source: str = "synthetic.mcap", n_passes: int = 2, fail_pass: int | No
         pr = PassResult(source, j + 1, str(row["status"]), str(row["message"]), row,
                         fitted if ok else None, () if ok else (f"{source}: pass {j + 1}: no k1",))
         passes.append(PassAnalysis(win, pr, None, ex, oa, ch, curves, (), ind))
+    # the fit's sweep envelopes, as the chain's envelopes stage gives each pass
+    rec = SimpleNamespace(machine=m, channels=channels)
+    passes = [dataclasses.replace(pa, sweeps=compared_envelopes(rec, pa.window, pa.excitation,
+                                                                pa.curves, pa.result))
+              for pa in passes]
     f, ts, sxx = scipy.signal.spectrogram(channels["drum_accel"].values, RATE_HZ, nperseg=256)
     spec = Spectrogram("drum_accel", ts, f, (10 * np.log10(sxx.T + 1e-12)).astype(np.float32))
     traces = tuple(channel_trace(c) for c in channels.values()) + (speed_trace(speed),)
@@ -114,3 +121,16 @@ def build(source: str = "synthetic.mcap", n_passes: int = 2, fail_pass: int | No
         duration_s=t_end, machine=dataclasses.asdict(m), machine_source="test",
         pickup_lag_s=0.03, pickup_lag_std_s=0.002, passes=tuple(passes), diagnostics=said, traces=traces,
         spectrograms=(spec,), processing=("read", "tracked"))
+
+
+def compared(fr: FileResult, p: PassAnalysis):
+    """The fit's sweep envelopes of pass ``p`` of a synthetic file result at the
+    parameters of its row (:func:`pipeline.fit.compared_envelopes`), from the
+    file's raw drum trace."""
+    tr = fr.trace("drum_accel")
+    valid = np.isfinite(tr.values)
+    drum = Channel("drum_accel", float(tr.t_s[0]), RATE_HZ,
+                   np.where(valid, tr.values, 0.0).astype(np.float32),
+                   np.where(valid, 0, 1).astype(np.uint8))
+    rec = SimpleNamespace(machine=machine(), channels={"drum_accel": drum})
+    return compared_envelopes(rec, p.window, p.excitation, p.curves, p.result)

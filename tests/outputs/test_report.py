@@ -216,14 +216,13 @@ def test_compaction_figure_of_many_passes(file_result):
 def test_model_envelope_matches_the_measured_one_at_the_true_k1(file_result):
     """The synthetic log is the exact model at K1, C1: rebuilt like the fit's, the
     model's envelope follows the measured one there, and not at a wrong k1."""
-    from pipeline.outputs.response_envelopes import sweep_envelopes
 
     p = file_result.passes[0]
     assert p.result.row["k1_n_per_m"] == synthetic.K1
-    sweeps = sweep_envelopes(file_result, p)
+    sweeps = synthetic.compared(file_result, p)
     assert [s.direction for s in sweeps] == ["run_up", "run_down"]
     wrong = _with_rows(file_result, p1={"k1_n_per_m": 1.5 * synthetic.K1})
-    for s, w in zip(sweeps, sweep_envelopes(wrong, wrong.passes[0]), strict=True):
+    for s, w in zip(sweeps, synthetic.compared(wrong, wrong.passes[0]), strict=True):
         near = s.omega_rad_s > 60  # clear of the low-pass corner at the sweep's start
         err = np.abs(s.simulated_a1_m - s.measured_a1_m)[near] / np.nanmax(s.measured_a1_m)
         err_wrong = np.abs(w.simulated_a1_m - w.measured_a1_m)[near] / np.nanmax(w.measured_a1_m)
@@ -235,12 +234,11 @@ def test_no_model_is_drawn_where_no_k1_is_reported(file_result):
     """A loss_of_contact pass keeps the fit's steady-state curve as an extra, but
     reports no k1: its figure shows the measured envelope only."""
     from pipeline.outputs.report_response import ResponseCanvas, response_title
-    from pipeline.outputs.response_envelopes import sweep_envelopes
 
     fr = _with_rows(file_result, p1={"status": "loss_of_contact", "k1_n_per_m": np.nan,
                                      "k1_linear_n_per_m": synthetic.K1})
     p = fr.passes[0]
-    assert p.result.fitted_curve is not None and sweep_envelopes(fr, p) == ()
+    assert p.result.fitted_curve is not None and synthetic.compared(fr, p) == ()
     canvas = ResponseCanvas(fr.passes)
     drawn = canvas._lines(p, ())
     assert drawn and all(line.get_linestyle() == "None" for line in drawn)  # points only
@@ -254,9 +252,8 @@ def test_a_reused_response_canvas_leaves_no_trace_of_the_previous_pass(file_resu
     """Each pass's figure drawn on the file's shared canvas is the figure a fresh
     canvas draws for it alone."""
     from pipeline.outputs.report import ResponseCanvas
-    from pipeline.outputs.response_envelopes import sweep_envelopes
 
-    sweeps = [sweep_envelopes(file_result, p) for p in file_result.passes]
+    sweeps = [synthetic.compared(file_result, p) for p in file_result.passes]
     passes = list(zip(file_result.passes, sweeps, strict=True))
     shared = ResponseCanvas(file_result.passes, sweeps)
     for order in (passes, passes[::-1]):
@@ -285,10 +282,9 @@ def test_blitted_pass_figure_shows_what_a_full_draw_shows(file_result):
     draws whole with the same artists (pixels, up to antialiasing at overlaps)."""
 
     from pipeline.outputs.report import ResponseCanvas
-    from pipeline.outputs.response_envelopes import sweep_envelopes
 
     p = file_result.passes[0]
-    sweeps = sweep_envelopes(file_result, p)
+    sweeps = synthetic.compared(file_result, p)
     canvas = ResponseCanvas([p], [sweeps])
     blit = _against_a_full_draw(canvas, canvas.draw(p, sweeps))
     # and the pass's data are in it: the run-up model line's dark blue pixels

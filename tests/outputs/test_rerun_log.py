@@ -356,12 +356,6 @@ def _columns(fr):
     return overlay_columns(fr.spectrograms)
 
 
-def _samples(fr):
-    from pipeline.outputs.response_envelopes import drum_samples
-
-    return drum_samples(fr.trace("drum_accel"))
-
-
 def test_passes_slimmed_during_the_analysis_draw_the_same(tmp_path, file_result):
     """The analysis keeps each pass's view and drops its excitation, chassis
     motion and indicators (:func:`pipeline.outputs.pass_view.slim_pass`): the
@@ -372,8 +366,7 @@ def test_passes_slimmed_during_the_analysis_draw_the_same(tmp_path, file_result)
     from pipeline.outputs.pass_view import animation_rate, slim_pass
 
     rate = animation_rate(sum(p.window.duration_s for p in file_result.passes))
-    drawing = {"columns": _columns(file_result), "machine": file_result.machine,
-               "samples": _samples(file_result)}
+    drawing = {"columns": _columns(file_result)}
     slim, views = zip(*(slim_pass(p, rate, **drawing) for p in file_result.passes), strict=True)
     assert all(p.excitation is None and p.chassis is None and p.indicators is None
                for p in slim)
