@@ -10,6 +10,7 @@ import scipy.optimize
 
 from pipeline.model import Machine, omega_n3, steady_response
 
+from ..model.priors import Z95
 from ..results.fit import K1Fit
 from .envelope import SIGMA_S, edge_s, envelope
 from .timefit import MIN_OMEGA_FRACTION, MIN_OMEGA_RAD_S
@@ -75,8 +76,8 @@ def fit_k1_quasi_static(
     k1, c1 = float(np.exp(sol.x[0])), float(np.exp(sol.x[1]))
     return K1Fit(
         k1_n_per_m=k1, c1_ns_per_m=c1,
-        k1_low_n_per_m=float(np.exp(sol.x[0] - 1.96 * std)),
-        k1_high_n_per_m=float(np.exp(sol.x[0] + 1.96 * std)),
+        k1_low_n_per_m=float(np.exp(sol.x[0] - Z95 * std)),
+        k1_high_n_per_m=float(np.exp(sol.x[0] + Z95 * std)),
         k1_rel_std=std, lag_correction_s=0.0,
         zeta1=float(c1 / (2.0 * np.sqrt(k1 * machine.m1_kg))),
         n_frames_used=int(n), n_effective=float(n),

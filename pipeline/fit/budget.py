@@ -43,9 +43,6 @@ class MachineSensitivity:
         Variance of ``log k1`` from all propagated tolerances.
     per_key : dict
         ``key -> 1-sigma of log k1`` from that key alone.
-    expected_misfit : float
-        Expected extra sum of squared (weighted) residuals the tolerances leave
-        after the parameters have absorbed what they can.
     d_theta : dict
         ``key -> (sigma_j, dr/dtheta_j)`` over the data rows, kept for the
         per-segment refits.
@@ -57,7 +54,6 @@ class MachineSensitivity:
 
     var_log_k1: float
     per_key: dict
-    expected_misfit: float
     d_theta: dict
     dp: dict
 
@@ -85,7 +81,6 @@ def machine_sensitivity(prob: EnvelopeProblem, p: np.ndarray, J: np.ndarray,
     base = [prob.scale(p) * prob.unscaled(p, j) for j in prob.active]
     var = 0.0
     per_key: dict[str, float] = {}
-    misfit = 0.0
     d_theta: dict[str, tuple[float, np.ndarray]] = {}
     shifts: dict[str, np.ndarray] = {}
     for key in PROPAGATED_KEYS:
@@ -103,11 +98,9 @@ def machine_sensitivity(prob: EnvelopeProblem, p: np.ndarray, J: np.ndarray,
         dp = -cov @ (J.T @ dr)
         per_key[key] = abs(float(dp[0])) * sigma
         var += per_key[key] ** 2
-        left = dr + J @ dp
-        misfit += float(np.dot(left, left)) * sigma**2
         d_theta[key] = (sigma, dr[:n])
         shifts[key] = dp * sigma
-    return MachineSensitivity(var, per_key, misfit, d_theta, shifts)
+    return MachineSensitivity(var, per_key, d_theta, shifts)
 
 
 def row_contributions(J: np.ndarray, cov: np.ndarray, n: int) -> tuple[float, np.ndarray]:

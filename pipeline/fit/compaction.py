@@ -7,12 +7,12 @@ import math
 
 import numpy as np
 
+from ..model.priors import Z95
 from ..results.fit import CompactionCurve, PassResult
 
 #: A pass adding less than this (with its 95 % upper bound) means compaction has
 #: levelled off (%).
 PLATEAU_THRESHOLD_PCT = 2.0
-Z95 = 1.959963984540054
 
 
 def _log_sigma(k1: float, lo: float, hi: float) -> float:

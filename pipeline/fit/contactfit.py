@@ -26,6 +26,7 @@ from scipy.interpolate import CubicHermiteSpline
 from pipeline.model import Machine, modal_state_space
 from pipeline.model.contact import unilateral_drum_accel
 
+from ..model.priors import Z95
 from .drum_model import drum_force_n, steady_state0
 from .envelope import SIGMA_S, FrameEnvelope, edge_s, variance_inflation
 from .problem import FRAME_S
@@ -207,7 +208,7 @@ def _fine(w: _Window, machine, k_c, z_c, scale, scale_std, machine_log_std, load
     tq = float(scipy.stats.t.ppf(0.975, max(n / infl - 2, 1.0)))
     budget = {"noise": noise_std, "machine": machine_log_std, "scale": scale_part,
               "static_load": load_part, "model": CONTACT_MODEL_STD}
-    half = float(np.sqrt((tq * noise_std) ** 2 + 1.96**2 * sum(
+    half = float(np.sqrt((tq * noise_std) ** 2 + Z95**2 * sum(
         b**2 for key, b in budget.items() if key != "noise")))
     k1 = float(np.exp(x0))
     return ContactFit(k1, k1 * np.exp(-half), k1 * np.exp(half), float(zf[i, j]), window,

@@ -15,6 +15,7 @@ from pipeline.model.tolerances import scale_tolerance
 from pipeline.spectral import find_peaks
 from pipeline.spectral.indicators import judged_indicators
 
+from ..model.priors import Z95
 from ..results.fit import PassResult
 from .advice import operating_advice
 from .amplitude import PassSetting, setting_track_points
@@ -65,15 +66,16 @@ def _sensors(quality) -> str:
     and pitch are not resolved) or ``drum_only`` (no chassis motion, no isolation)."""
     if quality is None:
         return "full"
-    if getattr(quality, "drum_only", False):
+    if quality.drum_only:
         return "drum_only"
-    return "reduced" if getattr(quality, "reduced", False) else "full"
+    return "reduced" if quality.reduced else "full"
 
 
 def _sensors_warning(sensors: str, quality) -> str:
     """One sentence (no ``;``: readers split on it) on the frame sensors a
     reduced analysis goes without."""
-    gone = [n.split(":", 1)[0] for n in getattr(quality, "notes", ()) if "accel" in n]
+    gone = [n.split(":", 1)[0] for n in (quality.notes if quality is not None else ())
+            if "accel" in n]
     names = " and ".join(dict.fromkeys(gone)) or "a frame accelerometer"
     if sensors == "drum_only":
         return (f"drum-only analysis: no usable frame accelerometer ({names}), so the "
@@ -160,7 +162,7 @@ def _prepare(r: _Row, recording, window, quality, excitation, chassis, indicator
                    ccv=float(indicators.ccv_steady))
     row["pickup_lag_s"] = float(excitation.pickup_lag_s) if excitation is not None else math.nan
     row["sensors"] = _sensors(quality)
-    if quality is not None and getattr(quality, "reduced", False):
+    if quality is not None and quality.reduced:
         r.warn(_sensors_warning(row["sensors"], quality))
     op = operating_point(excitation, chassis, window.steady) if excitation is not None else None
     if op is not None:
@@ -197,7 +199,7 @@ def fit_pass(recording, window, quality, excitation, orders, chassis, indicators
     PassResult
     """
     r = _Row(recording, window)
-    for w in getattr(quality, "warnings", ()):  # samples the pass found clipped
+    for w in quality.warnings if quality is not None else ():  # samples found clipped
         r.warn(w)
     if indicators is not None and orders is not None and excitation is not None:
         # contact judged only where the data allow: no clipped frames, no folded orders
@@ -241,10 +243,10 @@ def _fit_pass(r: _Row, recording, window, quality, excitation, chassis, indicato
     if window.incomplete:
         return r.done("incomplete", f"the log ends inside the pass (at t={window.t_end_s:.3f} s, "
                                     f"{recording.iso(window.t_end_s)})")
-    if quality is not None and getattr(quality, "bad_data", False):
+    if quality is not None and quality.bad_data:
         for key in ("a1_op_mm", "ax_op_mm", "aphi_op_rad", "isolation_pct"):
             r.row[key] = math.nan  # amplitudes of unusable data are no reading
-        return r.done("bad_data", getattr(quality, "reason", "") or
+        return r.done("bad_data", quality.reason or
                       "too much of the pass is unusable")
     if machine is None:
         return r.done("bad_data", "no machine parameters: the model cannot be fitted")
@@ -273,7 +275,7 @@ def _fit_and_judge(r: _Row, recording, window, excitation, indicators, arrays, o
                    omega_peak) -> PassResult:
     machine = r.machine
     t, acc, valid, theta, omega, domega = arrays
-    drum_only = bool(getattr(excitation, "drum_referenced", False))
+    drum_only = excitation is not None and bool(excitation.drum_referenced)
     segments, names = _segments(window, drum_only)
     k1_init = _k1_init(machine, omega_peak)
     w_min = RINGING_FRACTION * omega_n3(machine, k1_init) if k1_init is not None else 0.0
@@ -344,7 +346,7 @@ def _status_after_fit(r: _Row, machine, fit, t, omega, segments, drum_only, op, 
                       > MAX_K1_REL_STD_DRUM_ONLY):
         return r.done("not_identifiable", (
             "no speed pickup in the pass: the excitation comes from the drum alone and k1 "
-            f"is determined only to +-{100 * 1.96 * fit.budget.get('pass', math.nan):.1f} %"))
+            f"is determined only to +-{100 * Z95 * fit.budget.get('pass', math.nan):.1f} %"))
     near = _time_near(t, omega, wn[2], segments)
     verdict = judge_fit(fit, scale_std, near, MIN_TIME_NEAR_RESONANCE_S)
     for w in verdict.warnings:

@@ -19,7 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .compaction import Z95, _log_sigma
+from ..model.priors import Z95
+from .compaction import _log_sigma
 
 #: Settings closer than this in log are one setting.
 SAME_SETTING_LOG = 1e-6

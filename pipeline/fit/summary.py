@@ -18,12 +18,12 @@ from scipy.ndimage import gaussian_filter1d
 
 from pipeline.model import omega_n3
 
+from ..model.priors import Z95
 from ..results.fit import K1Fit
 from .adequacy import goodness_of_fit
 from .budget import machine_sensitivity, row_contributions
 from .problem import EnvelopeProblem
 
-Z95 = 1.959963984540054
 #: Correlation time assumed for the tracker's frequency error (s): a crossing
 #: of the resonance band longer than this averages part of it out. Set against
 #: the end-to-end calibration batch (errors over stated sigma: rms 0.85 at

@@ -26,6 +26,7 @@ import scipy.optimize
 from pipeline.model import Machine, omega_n3
 from pipeline.model.tolerances import scale_tolerance
 
+from ..model.priors import Z95
 from ..results.fit import K1Fit
 from .adequacy import ends_agreement, envelope_noise_var, segment_fit
 from .drum_model import simulate_drum_accel
@@ -274,7 +275,7 @@ def _with_ends(prob: EnvelopeProblem, sol, bounds, fit: K1Fit) -> K1Fit:
     ends: dict[str, object] = {}
     shared = fit.budget.get("shared", 0.0)
     for name, f in fits.items():
-        half = 1.96 * float(np.hypot(f.log_std, shared))
+        half = Z95 * float(np.hypot(f.log_std, shared))
         ends[name] = (f.k1_n_per_m, f.k1_n_per_m * np.exp(-half), f.k1_n_per_m * np.exp(half))
     if "up" in fits and "down" in fits:
         ends["z"] = ends_agreement(fits["up"], fits["down"])

@@ -48,6 +48,7 @@ from pipeline.model import drum_dynamic_stiffness
 from pipeline.model.priors import pulse_delay_prior, widened_high
 from pipeline.model.tolerances import LOG, perturbed_value, tolerance_kind
 
+from ..model.priors import Z95
 from ..results.fit import StiffnessTrack
 from .adequacy import MODEL_FLOOR
 from .budget import PROPAGATED_KEYS
@@ -63,7 +64,6 @@ TRACK_STEP_S = 0.1
 WEAK_HALF_WIDTH = 0.25
 #: Relative finite-difference step of the sensitivities.
 FD = 1e-5
-Z95 = 1.959963984540054
 
 
 @dataclass(frozen=True)

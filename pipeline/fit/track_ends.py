@@ -36,8 +36,9 @@ import numpy as np
 
 from pipeline.model.priors import widened_high
 
+from ..model.priors import Z95
 from ..results.fit import StiffnessTrack
-from .track import Z95, weak_flags
+from .track import weak_flags
 
 #: Points of the track's end compared with the sweep's end (0.1 s apart: the
 #: first and last second of the track, about three independent points).

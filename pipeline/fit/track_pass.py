@@ -12,10 +12,11 @@ import numpy as np
 from pipeline.model import natural_modes
 from pipeline.model.priors import widened_high
 
+from ..model.priors import Z95
 from ..results.fit import PassResult, StiffnessTrack
 from .columns import TRACK_COLUMNS
 from .heterogeneity import Heterogeneity, heterogeneity_test
-from .track import TRACK_STEP_S, Z95, TrackBasis, stiffness_track
+from .track import TRACK_STEP_S, TrackBasis, stiffness_track
 from .track_ends import ends_disagreement, ends_warning, with_systematic
 from .track_zones import pass_level, soft_zones, track_disagreement, zone_warning
 from .verdict import MAX_K1_REL_STD

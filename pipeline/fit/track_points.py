@@ -62,13 +62,13 @@ def track_points(orders, excitation, steady, indicators=None,
         omega_std_rad_s=np.nan_to_num(np.asarray(excitation.omega_std_rad_s, float)[idx]),
         usable=usable, lifted=_lifted(indicators, t[idx]), noise_m=noise,
         resolution_s=float(FWHM_PER_SIGMA * sigma_t),
-        phase_absolute=bool(getattr(excitation, "phase_absolute", False)),
-        phase_std_rad=float(getattr(excitation, "phase_std_rad", np.nan)))
+        phase_absolute=bool(excitation.phase_absolute),
+        phase_std_rad=float(excitation.phase_std_rad))
 
 
 def _lifted(indicators, t_s: np.ndarray) -> np.ndarray:
     """Lift-off at the points: the indicator's nearest frame."""
-    if indicators is None or getattr(indicators, "liftoff", None) is None:
+    if indicators is None or indicators.liftoff is None:
         return np.zeros(t_s.size, bool)
     ti = np.asarray(indicators.t_s, float)
     lift = np.asarray(indicators.liftoff, bool)

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..model.priors import Z95
 from ..results.fit import K1Fit
 
 #: A scale beyond this factor either way is a unit or a machine-file mistake.
@@ -79,7 +80,7 @@ def judge_fit(fit: K1Fit, scale_std: float, near_s: float, min_near_s: float) ->
                        else None)
     if pass_std > MAX_K1_REL_STD:
         return Verdict("not_identifiable", f"the data determine k1 only to "
-                                           f"+-{100 * 1.96 * pass_std:.0f} %",
+                                           f"+-{100 * Z95 * pass_std:.0f} %",
                        full if np.all(np.isfinite(full)) else None)
     warnings = []
     if scale_std > 0 and abs(math.log(s)) > SCALE_SIGMAS * scale_std:

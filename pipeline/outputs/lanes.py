@@ -74,10 +74,10 @@ def lanes_of(paths: Sequence[np.ndarray], drum_width_m: float) -> list[int | Non
 
 def pass_lanes(fr) -> list[int | None] | None:
     """The lane of each pass of ``fr`` (a ``FileResult``), or None without position."""
-    lot = getattr(fr, "lot_map", None)
+    lot = fr.lot_map
     if lot is None or not fr.passes:
         return None
-    width = float(getattr(lot, "drum_width_m", np.nan))
+    width = float(lot.drum_width_m)
     if not width > 0:
         return None
     paths = [pass_path(lot.track, p.window.t_start_s, p.window.t_end_s) for p in fr.passes]

@@ -34,6 +34,8 @@ import math
 
 import numpy as np
 
+from ..model.priors import Z95
+
 #: Lundberg's constants beside ln(L/b): secant and tangent stiffness.
 C_SECANT = 1.8864
 C_TANGENT = 1.3864
@@ -44,7 +46,6 @@ DEFAULT_POISSON = 0.3
 #: Relative standard uncertainty of the formula itself (log SD): contact models
 #: differ by about 1 in the constant beside ln(L/b), about 25 % in E (docs/map_method.md).
 FORMULA_TOL = 0.12
-Z95 = 1.959963984540054
 _ITERATIONS = 30
 
 
