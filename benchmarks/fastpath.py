@@ -1,6 +1,6 @@
 """The batched protobuf fast path inside the MCAP reader, against the generic path.
 
-The reader asks :class:`pipeline.io.fast_protobuf_mcap.FastProtobufDecoderFactory`
+The reader asks :class:`pipeline.io.mcap.fast_protobuf_factory.FastProtobufDecoderFactory`
 first; :func:`generic_reader` swaps in a factory that declines every schema, so
 the same ``read`` runs through the ``mcap_protobuf`` decoders alone. The
 benchmark times both and checks that the recordings are identical.
@@ -25,14 +25,14 @@ class _Declining:
 @contextlib.contextmanager
 def generic_reader() -> Iterator[None]:
     """The MCAP reader without its fast path while inside."""
-    from pipeline.io import mcap_collect
+    from pipeline.io.mcap import collect
 
-    orig = mcap_collect.FastProtobufDecoderFactory
-    mcap_collect.FastProtobufDecoderFactory = _Declining
+    orig = collect.FastProtobufDecoderFactory
+    collect.FastProtobufDecoderFactory = _Declining
     try:
         yield
     finally:
-        mcap_collect.FastProtobufDecoderFactory = orig
+        collect.FastProtobufDecoderFactory = orig
 
 
 def recordings_equal(a, b) -> bool:
@@ -56,11 +56,11 @@ def recordings_equal(a, b) -> bool:
 
 def measure(path: str, repeats: int = 3) -> dict:
     """``read`` of ``path`` with the generic and the fast path: medians and equality."""
-    from pipeline.io import mcap_reader
+    from pipeline.io.mcap.reader import read
 
     def timed() -> tuple[float, object]:
         t = time.perf_counter()
-        rec = mcap_reader.read(path)
+        rec = read(path)
         return time.perf_counter() - t, rec
 
     generic_t, fast_t = [], []

@@ -25,8 +25,8 @@ from pathlib import Path
 
 import numpy as np
 
-from pipeline.io.csv_writer import write_csv
-from pipeline.io.mcap_writer import write_mcap
+from pipeline.io.csv.writer import write_csv
+from pipeline.io.mcap.writer import write_mcap
 from pipeline.recording import PassMarker, Recording, SpeedSeries
 from pipeline.simulate import PassSpec, SensorSpec, simulate_run
 from pipeline.simulate.lot import LotSpec

@@ -201,7 +201,7 @@ def render(r: dict) -> str:
     lines += ["", f"- end to end / floor (protobuf hour): {_f(ra['end_to_end_over_floor'])}x "
               f"(`analyze` command), {_f(ra['in_process_over_floor'])}x (in process)",
               f"- pipeline reading (`pipeline.io.read`) / floor: {_f(ra['read_over_floor'])}x",
-              "", "## Protobuf fast path (`pipeline.io.fast_protobuf`)", ""]
+              "", "## Protobuf fast path (`pipeline.io.mcap.fast_protobuf`)", ""]
     fpth = r["fast_path"]
     if fpth.get("applied"):
         lines += [f"`pipeline.io.read` of the protobuf hour: generic {fpth['generic_read_s']:.2f} s, "

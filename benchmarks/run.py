@@ -139,8 +139,8 @@ def main(argv: list[str] | None = None) -> int:
         f"{inputs.N_PASSES} passes of {sum(inputs.PASS_TIMING.values()):g} s, k1 from 1e7 to 6e7 N/m, omega_op "
         f"{inputs.OMEGA_OP_RAD_S:g} rad/s, 3 accelerometers at 1 kHz, speed at "
         f"{inputs.SPEED_RATE_HZ:g} Hz, seed {inputs.SEED}) and written with "
-        "`pipeline.io.mcap_writer.write_mcap` (100-sample blocks) and "
-        "`pipeline.io.csv_writer.write_csv`. The 10-hour log is the simulated hour repeated "
+        "`pipeline.io.mcap.writer.write_mcap` (100-sample blocks) and "
+        "`pipeline.io.csv.writer.write_csv`. The 10-hour log is the simulated hour repeated "
         "ten times end to end (samples, speed and pass markers shifted by the hour's length, "
         "blocks renumbered by the writer), not ten simulated hours. Inputs are cached in "
         "`benchmarks/inputs/` (git-ignored) and regenerated only when missing.")

@@ -3,7 +3,7 @@
 A logger rotates its files while it records; the files of one recording may
 reach the site in two runs (the evening's copy takes the files the logger
 has closed, the next morning's the last one). With ``--resume``, a new
-recording whose header (:mod:`pipeline.io.probe`: the machine, the span of
+recording whose header (:mod:`pipeline.io.mcap.probe`: the machine, the span of
 its log times) continues a stored one, or is continued by it, within the
 rotation's gap (:data:`pipeline.rotation.JOIN_GAP_S`), is joined with the
 stored recording's files, read again at their stored paths: the joined
@@ -26,7 +26,7 @@ from pathlib import Path
 
 from . import discovery, rotation
 from .io.atomic import file_sha256
-from .io.probe import Header, probe
+from .io.mcap.probe import Header, probe
 
 
 def recording_header(paths, machine_file=None) -> dict | None:

@@ -6,7 +6,7 @@ Loggers rotate their files by size or time (``ros2 bag record
 ``JOIN_GAP_S`` of the last one's, are one recording; so are the files of a
 ROS 2 bag folder (``metadata.yaml`` beside ``*_0.mcap``, ``*_1.mcap``, ...),
 in the bag's order (its ``relative_file_paths``, else the files' index).
-The grouping reads only the files' headers (:mod:`pipeline.io.probe`); the
+The grouping reads only the files' headers (:mod:`pipeline.io.mcap.probe`); the
 recording is then read file by file and joined before its passes are found
 (:func:`pipeline.io.join.join_recordings`).
 
@@ -26,7 +26,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-from .io.probe import Header, probe
+from .io.mcap.probe import Header, probe
 
 #: Largest gap between one file's last message and the next file's first
 #: that is still a rotation of one recording (s, contract v3 section 1).

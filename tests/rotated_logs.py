@@ -4,7 +4,7 @@
 sample, speed reading, marker, pulse, setting and fix before it goes to the
 first part, the rest to the second, whose time zero is its first sample (as
 the reader gives it). :func:`write_parts` writes the parts with the project's
-own writer (:func:`pipeline.io.mcap_writer.write_mcap`).
+own writer (:func:`pipeline.io.mcap.writer.write_mcap`).
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pipeline.io.mcap_writer import write_mcap
+from pipeline.io.mcap.writer import write_mcap
 from pipeline.recording import AmplitudeSeries, GnssSeries, PassMarker, Recording, SpeedSeries
 
 

@@ -24,9 +24,10 @@ from types import ModuleType
 
 from ..errors import InputError, UnknownFormatError
 from ..recording import Recording
-from . import csv_layout, mcap_reader
-from .csv_dialect import sniff
+from .csv import layout as csv_format
+from .csv.dialect import sniff
 from .input_map import resolve_input
+from .mcap import reader as mcap_format
 
 
 @dataclass(frozen=True)
@@ -45,8 +46,8 @@ class Format:
 
 #: Formats in the order they are tried.
 FORMATS: tuple[Format, ...] = (
-    Format(mcap_reader.NAME, mcap_reader.SUFFIXES, mcap_reader.detect, "pipeline.io.mcap_reader"),
-    Format(csv_layout.NAME, csv_layout.SUFFIXES, csv_layout.detect, "pipeline.io.csv_reader"),
+    Format(mcap_format.NAME, mcap_format.SUFFIXES, mcap_format.detect, "pipeline.io.mcap.reader"),
+    Format(csv_format.NAME, csv_format.SUFFIXES, csv_format.detect, "pipeline.io.csv.reader"),
 )
 _CSV = FORMATS[1]
 

@@ -66,7 +66,7 @@ def preload() -> None:
                           (fit, ("fit_pass", "complete_tracks", "compaction_curve"))):
         for name in names:
             getattr(module, name)
-    for name in ("pipeline.io.mcap_reader", "pipeline.outputs.pass_view",
+    for name in ("pipeline.io.mcap.reader", "pipeline.outputs.pass_view",
                  "pipeline.outputs.file_result", "pipeline.fit.track_file",
                  "pipeline.fit.track_points", "pipeline.fit.amplitude",
                  "pipeline.spectral.indicators"):

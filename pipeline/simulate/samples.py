@@ -23,9 +23,9 @@ from mcap.exceptions import EndOfFile
 from mcap.reader import NonSeekingReader, make_reader
 
 from ..io.atomic import atomic_open
-from ..io.csv_writer import write_csv
+from ..io.csv.writer import write_csv
 from ..io.machine_file import write_machine_toml
-from ..io.mcap_writer import DEFAULT_CHUNK_SIZE, write_mcap
+from ..io.mcap.writer import DEFAULT_CHUNK_SIZE, write_mcap
 from ..io.truth import truth_path, write_truth
 from ..maps.projection import to_wgs84
 from ..model import Machine

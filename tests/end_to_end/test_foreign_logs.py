@@ -10,7 +10,7 @@ import csv
 import pytest
 
 from pipeline.io.machine_file import write_machine_toml
-from pipeline.io.mcap_writer import write_mcap
+from pipeline.io.mcap.writer import write_mcap
 from pipeline.simulate.profiles import PassSpec
 from pipeline.simulate.run import simulate_run
 from pipeline.simulate.samples import paper_damped

@@ -19,7 +19,7 @@ from pathlib import Path
 import pytest
 
 from pipeline.io.atomic import file_sha256
-from pipeline.io.mcap_writer import write_mcap
+from pipeline.io.mcap.writer import write_mcap
 from pipeline.simulate.profiles import PassSpec
 from pipeline.simulate.run import simulate_run
 from pipeline.simulate.samples import EPOCH_NS, HOUR_NS, paper_damped

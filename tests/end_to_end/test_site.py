@@ -20,7 +20,7 @@ import pyarrow.parquet as pq
 import pytest
 import shapely
 
-from pipeline.io.mcap_writer import write_mcap
+from pipeline.io.mcap.writer import write_mcap
 from pipeline.maps.projection import to_wgs84
 from pipeline.simulate.lot import LotSpec, lot_outline, to_lot
 from pipeline.simulate.lot_run import lot_machine

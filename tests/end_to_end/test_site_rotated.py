@@ -26,7 +26,7 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
-from pipeline.io.mcap_writer import write_mcap
+from pipeline.io.mcap.writer import write_mcap
 from pipeline.simulate.lot_run import lot_machine
 from pipeline.simulate.lot_site import SiteRun, simulate_site
 from pipeline.simulate.samples import EPOCH_NS, HOUR_NS, heavy_roller, paper_damped

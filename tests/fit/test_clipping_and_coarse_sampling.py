@@ -23,7 +23,7 @@ import pytest
 
 import tests.physics.honesty_batch as hb
 from pipeline.batch import analyze_file, single_threaded_blas
-from pipeline.io.mcap_writer import write_mcap
+from pipeline.io.mcap.writer import write_mcap
 
 K1_LINEAR = 3.0e7
 K1_UPLIFT = 4.2e7  # under the paper's machine at 264 rad/s: 28 % of steady time in the air

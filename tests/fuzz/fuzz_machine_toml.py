@@ -18,7 +18,7 @@ import atheris
 import fuzz_common
 import seeds
 
-from pipeline.io.csv_writer import write_csv
+from pipeline.io.csv.writer import write_csv
 from pipeline.io.machine_file import read_machine_toml
 from pipeline.model import Machine
 from pipeline.model.machine_checks import PLAUSIBLE

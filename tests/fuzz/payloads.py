@@ -13,8 +13,8 @@ from pathlib import Path
 
 from mcap.writer import CompressionType, Writer
 
-from pipeline.io import schemas
-from pipeline.io.mcap_reader import EXPECTED_SCHEMA
+from pipeline.io.mcap import schemas
+from pipeline.io.mcap.reader import EXPECTED_SCHEMA
 from pipeline.model import Machine
 
 T0_NS = 1_750_000_000_000_000_000

@@ -7,9 +7,9 @@ from pathlib import Path
 
 import numpy as np
 
-from pipeline.io.csv_writer import write_csv
+from pipeline.io.csv.writer import write_csv
 from pipeline.io.machine_file import machine_toml_text
-from pipeline.io.mcap_writer import write_mcap
+from pipeline.io.mcap.writer import write_mcap
 from pipeline.model import Machine
 from pipeline.recording import ACCEL_CHANNELS, Channel, PassMarker, Recording, SpeedSeries
 

@@ -13,14 +13,16 @@ from google.protobuf import descriptor_pb2
 from mcap.records import Message
 from mcap.writer import CompressionType, Writer
 
-from pipeline.io import csv_reader, mcap_reader, schemas
-from pipeline.io import fast_protobuf_mcap as fpm
 from pipeline.io.amplitude import checked_amplitude
-from pipeline.io.csv_writer import write_csv
+from pipeline.io.csv.reader import read as read_csv
+from pipeline.io.csv.writer import write_csv
 from pipeline.io.input_map import parse_input_table
 from pipeline.io.machine_file import write_machine_toml
-from pipeline.io.mcap_collect import Collector
-from pipeline.io.mcap_writer import write_mcap
+from pipeline.io.mcap import fast_protobuf_factory as fpm
+from pipeline.io.mcap import schemas
+from pipeline.io.mcap.collect import Collector
+from pipeline.io.mcap.reader import read as read_mcap
+from pipeline.io.mcap.writer import write_mcap
 from pipeline.model import Machine
 from pipeline.recording import AMPLITUDE_TOPIC, AmplitudeSeries
 
@@ -42,7 +44,7 @@ def test_mcap_gives_back_every_setting_to_the_nanosecond(tmp_path, encoding):
     rec = _with(SETTINGS)
     path = tmp_path / f"amp_{encoding}.mcap"
     write_mcap(path, rec, encoding=encoding)
-    got = mcap_reader.read(path)
+    got = read_mcap(path)
     assert got.t0_ns == rec.t0_ns
     assert np.max(np.abs(got.amplitude.t_s - SETTINGS.t_s)) <= 1e-9
     assert np.array_equal(got.amplitude.m0r_kgm, SETTINGS.m0r_kgm)  # repeats kept, silently
@@ -53,7 +55,7 @@ def test_mcap_gives_back_every_setting_to_the_nanosecond(tmp_path, encoding):
 def test_a_log_without_the_setting_reads_none_and_keeps_its_schema(tmp_path):
     path = tmp_path / "none.mcap"
     write_mcap(path, _with(None), encoding="protobuf")
-    assert mcap_reader.read(path).amplitude is None
+    assert read_mcap(path).amplitude is None
     fds = descriptor_pb2.FileDescriptorSet.FromString(schemas.file_descriptor_set_bytes())
     assert "AmplitudeSetting" not in [m.name for m in fds.file[0].message_type]
     assert b"AmplitudeSetting" not in path.read_bytes()
@@ -65,7 +67,7 @@ def test_a_bad_moment_is_left_out_naming_topic_and_time(tmp_path, encoding, bad)
     settings = AmplitudeSeries(np.array([0.25, 1.5, 2.0]), np.array([2.0, bad, 1.0]))
     path = tmp_path / "bad.mcap"
     write_mcap(path, _with(settings), encoding=encoding)
-    got = mcap_reader.read(path)
+    got = read_mcap(path)
     assert got.amplitude.t_s.tolist() == pytest.approx([0.25, 2.0], abs=1e-9)
     assert got.amplitude.m0r_kgm.tolist() == [2.0, 1.0]
     (w,) = _own(got)
@@ -80,7 +82,7 @@ def test_settings_far_outside_the_data_are_left_out(tmp_path):
                                np.array([1.5, 2.0, 1.0, 1.5]))
     path = tmp_path / "stray.mcap"
     write_mcap(path, _with(settings), encoding="json")
-    got = mcap_reader.read(path)
+    got = read_mcap(path)
     assert got.amplitude.t_s.tolist() == pytest.approx([0.5, 2.0], abs=1e-9)
     assert got.amplitude.m0r_kgm.tolist() == [2.0, 1.0]
     (w,) = _own(got)
@@ -136,7 +138,7 @@ def test_a_clock_step_is_taken_out_of_the_settings(tmp_path):
             msgs.append((AMPLITUDE_TOPIC, {"t_ns": back(t), "m0r_kgm": 2.0 if k == 10 else 1.0}))
     path = tmp_path / "jump.mcap"
     _raw_log(path, msgs, Machine.paper().to_mapping())
-    got = mcap_reader.read(path)
+    got = read_mcap(path)
     assert got.amplitude.t_s.tolist() == pytest.approx([1.0, 10.0], abs=1e-9)
     assert got.amplitude.m0r_kgm.tolist() == [2.0, 1.0]
     (w,) = _own(got)
@@ -165,7 +167,7 @@ def test_a_vendor_topic_mapped_to_the_amplitude(tmp_path):
     _raw_log(path, msgs, Machine.paper().to_mapping(), vendor=(vendor,))
     table = {"amplitude": {"topic": vendor, "field": "moment", "time": "ts_us",
                            "time_unit": "us"}}
-    got = mcap_reader.read(path, input_map=parse_input_table(table, "profile.toml"))
+    got = read_mcap(path, input_map=parse_input_table(table, "profile.toml"))
     assert got.amplitude.t_s.tolist() == pytest.approx([0.0, 2.0], abs=1e-9)
     assert got.amplitude.m0r_kgm.tolist() == [2.0, 1.0]
     (w,) = _own(got, vendor)
@@ -228,7 +230,7 @@ def test_csv_gives_back_each_setting_on_its_row(tmp_path):
     assert header[-1] == "m0r_kgm"
     column = [line.split(",")[-1] for line in lines[1:]]
     assert sum(1 for v in column if v) == 4  # two on one row: the later holds; 9 s: past the end
-    got = csv_reader.read(path)
+    got = read_csv(path)
     # on the row at or after each change, to the float64
     assert got.amplitude.t_s.tolist() == pytest.approx([0.0, 0.25, 1.001, 1.5], abs=1e-9)
     assert got.amplitude.m0r_kgm.tolist() == [2.0, 1.0 / 3.0, 1.0, 1.5]
@@ -239,7 +241,7 @@ def test_a_csv_without_the_column_has_none(tmp_path):
     path = tmp_path / "none.csv"
     write_csv(path, _with(None))
     assert "m0r_kgm" not in path.read_text().splitlines()[0]
-    assert csv_reader.read(path).amplitude is None
+    assert read_csv(path).amplitude is None
 
 
 def test_a_bad_csv_moment_is_left_out_naming_column_and_time(tmp_path):
@@ -247,7 +249,7 @@ def test_a_bad_csv_moment_is_left_out_naming_column_and_time(tmp_path):
     write_csv(path, _with(AmplitudeSeries(np.array([0.0, 1.0, 2.0]), np.array([2.0, 5.0, 1.0]))))
     text = path.read_text().replace(",5.0\n", ",-5.0\n").replace(",1.0\n", ",abc\n", 1)
     path.write_text(text)
-    got = csv_reader.read(path)
+    got = read_csv(path)
     assert got.amplitude.t_s.tolist() == [0.0]  # the good one beside the bad kept
     assert got.amplitude.m0r_kgm.tolist() == [2.0]
     texts = [(w.t_s, str(w)) for w in _own(got, "m0r_kgm")]
@@ -275,7 +277,7 @@ def test_a_daq_export_with_the_moment_in_kg_cm(tmp_path, mapped):
     table = {"csv": {"time_column": "Zeit [s]"}, "drum_accel": {"column": "Bandage"}}
     if mapped:
         table["amplitude"] = {"column": "Unwucht"}
-    got = csv_reader.read(path, input_map=parse_input_table(table, "profile.toml"))
+    got = read_csv(path, input_map=parse_input_table(table, "profile.toml"))
     assert got.amplitude.t_s.tolist() == pytest.approx([0.0, 1.25])
     assert got.amplitude.m0r_kgm.tolist() == pytest.approx([2.0, 1.005])
     assert any(f"amplitude <- column {column!r} (unit kg cm" in p and "x0.01" in p
@@ -286,7 +288,7 @@ def test_a_mapping_scale_wins_over_the_header_unit(tmp_path):
     path = _daq_export(tmp_path, "Unwucht [kg cm]")
     table = {"csv": {"time_column": "Zeit [s]"}, "drum_accel": {"column": "Bandage"},
              "amplitude": {"column": "Unwucht [kg cm]", "scale": "g cm"}}
-    got = csv_reader.read(path, input_map=parse_input_table(table, "profile.toml"))
+    got = read_csv(path, input_map=parse_input_table(table, "profile.toml"))
     assert got.amplitude.m0r_kgm.tolist() == pytest.approx([2e-3, 1.005e-3])
 
 

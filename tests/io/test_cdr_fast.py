@@ -7,7 +7,7 @@ import pytest
 from mcap_ros2._dynamic import generate_dynamic, serialize_dynamic
 
 import pipeline.io as pio
-from pipeline.io.cdr_fast import FastCdr, Unsupported
+from pipeline.io.mcap.cdr_fast import FastCdr, Unsupported
 
 from ..foreign_logs import IMU_SCHEMA, PROFILES, _imu, write_ros2
 from .conftest import make_recording

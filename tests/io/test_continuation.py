@@ -9,7 +9,7 @@ import numpy as np
 
 from pipeline.continuation import join_stored, recording_header
 from pipeline.io.atomic import file_sha256
-from pipeline.io.mcap_writer import write_mcap
+from pipeline.io.mcap.writer import write_mcap
 from pipeline.model import Machine
 from pipeline.recording import Channel, Recording, SpeedSeries
 from pipeline.rotation import Unit

@@ -7,8 +7,8 @@ import pytest
 
 import pipeline.io as pio
 from pipeline.errors import InputError
-from pipeline.io import csv_reader
-from pipeline.io.csv_writer import HEADER, write_csv
+from pipeline.io.csv.reader import read as read_csv
+from pipeline.io.csv.writer import HEADER, write_csv
 from pipeline.io.input_map import parse_input_table
 from pipeline.io.machine_file import write_machine_toml
 from pipeline.model import Machine
@@ -192,7 +192,7 @@ def _daq(tmp_path, header: str, scale_s: float = 1.0):
 @pytest.mark.parametrize(("time_header", "scale_s"), [("Zeit [s]", 1.0), ("Temps [ms]", 1e-3)])
 def test_the_first_column_in_a_time_unit_is_the_time_unnamed(tmp_path, time_header, scale_s):
     p = _daq(tmp_path, f"{time_header};drum_accel [m/s^2];vibrator_rpm [rpm]", scale_s)
-    rec = csv_reader.read(p)  # no mapping names the time column
+    rec = read_csv(p)  # no mapping names the time column
     assert rec.channels["drum_accel"].rate_hz == pytest.approx(500.0)
     assert len(rec.channels["drum_accel"]) == 300
     assert rec.speed.t_s[:2].tolist() == pytest.approx([0.0, 0.02])
@@ -204,7 +204,7 @@ def test_the_first_column_is_the_time_with_a_mapping_of_the_channels_only(tmp_pa
     p = _daq(tmp_path, "Zeit [s];Bandage [m/s^2];Drehzahl [1/min]")
     mapping = parse_input_table({"drum_accel": {"column": "Bandage"},
                                  "vibrator_rpm": {"column": "Drehzahl"}}, "p.toml")
-    rec = csv_reader.read(p, input_map=mapping)
+    rec = read_csv(p, input_map=mapping)
     assert rec.channels["drum_accel"].rate_hz == pytest.approx(500.0)
 
 
@@ -212,4 +212,4 @@ def test_a_later_column_in_seconds_is_not_taken_for_the_time(tmp_path):
     from pipeline.errors import InputError
     p = _daq(tmp_path, "drum_accel [m/s^2];Dauer [s];vibrator_rpm")
     with pytest.raises(InputError, match="no 'time_s' column"):
-        csv_reader.read(p)
+        read_csv(p)

@@ -2,7 +2,7 @@
 
 The reference is the library path the reader uses: ``mcap_protobuf``'s decoder
 built from the file's schema, then the fields read as the reader's collector
-reads them (``pipeline.io.mcap_collect.Collector.add``).
+reads them (``pipeline.io.mcap.collect.Collector.add``).
 """
 
 from __future__ import annotations
@@ -17,11 +17,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from mcap.records import Message, Schema
 
-from pipeline.io import fast_protobuf as fp
-from pipeline.io import fast_protobuf_mcap as fpm
-from pipeline.io import schemas
-from pipeline.io.mcap_collect import Collector
-from pipeline.io.mcap_writer import write_mcap
+from pipeline.io.mcap import fast_protobuf as fp
+from pipeline.io.mcap import fast_protobuf_factory as fpm
+from pipeline.io.mcap import schemas
+from pipeline.io.mcap.collect import Collector
+from pipeline.io.mcap.writer import write_mcap
 from pipeline.recording import ACCEL_TOPICS, SPEED_TOPIC
 
 from .conftest import make_recording

@@ -188,7 +188,7 @@ def test_iso_time_column_gives_absolute_time(tmp_path):
 
 
 def test_per_sample_rate_and_gaps_come_from_the_stamps():
-    from pipeline.io.per_sample import assemble_samples
+    from pipeline.io.mcap.per_sample import assemble_samples
     from pipeline.recording import FLAG_DROPPED
 
     t0 = 1_781_690_000_000_000_000
@@ -213,7 +213,7 @@ def test_per_sample_rate_and_gaps_come_from_the_stamps():
 
 
 def test_a_mapped_pass_number_gives_markers(tmp_path):
-    from pipeline.io.mcap_mapped import pass_events
+    from pipeline.io.mcap.mapped import pass_events
 
     t = np.arange(6, dtype=np.int64) * 10
     assert pass_events(t, np.array([0, 1, 1, 0, 2, 2.0])) == [
@@ -249,7 +249,7 @@ def test_a_mapped_topic_not_in_the_file_gets_the_closest(tmp_path, rec):
 def test_stamp_structs_of_other_loggers():
     from types import SimpleNamespace
 
-    from pipeline.io.per_sample import stamp_ns
+    from pipeline.io.mcap.per_sample import stamp_ns
 
     ns = 1_781_690_000_123_456_789
     sec, frac = divmod(ns, 10**9)
@@ -286,7 +286,7 @@ def test_a_mapped_export_under_another_suffix(tmp_path, rec):
 
 
 def test_a_csv_mapping_leaves_a_contract_mcap_as_it_is(tmp_path, rec):
-    from pipeline.io.mcap_writer import write_mcap
+    from pipeline.io.mcap.writer import write_mcap
 
     p = tmp_path / "contract.mcap"
     write_mcap(p, rec)
@@ -295,7 +295,7 @@ def test_a_csv_mapping_leaves_a_contract_mcap_as_it_is(tmp_path, rec):
 
 
 def test_an_mcap_mapping_leaves_a_contract_csv_as_it_is(tmp_path, rec):
-    from pipeline.io.csv_writer import write_csv
+    from pipeline.io.csv.writer import write_csv
 
     p = tmp_path / "contract.csv"
     write_csv(p, rec, machine_file=False)

@@ -10,10 +10,11 @@ import pytest
 from google.protobuf import descriptor_pb2
 from mcap.reader import make_reader
 
-from pipeline.io import csv_reader, mcap_reader
-from pipeline.io.csv_writer import write_csv
+from pipeline.io.csv.reader import read as read_csv
+from pipeline.io.csv.writer import write_csv
 from pipeline.io.gnss import GNSS_TOPIC
-from pipeline.io.mcap_writer import write_mcap
+from pipeline.io.mcap.reader import read as read_mcap
+from pipeline.io.mcap.writer import write_mcap
 from pipeline.recording import GnssSeries
 
 from .conftest import make_recording
@@ -46,7 +47,7 @@ def test_mcap_fixes_read_back_with_float_and_lost_masked(tmp_path, encoding):
     rec = _with_fixes()
     path = tmp_path / f"g_{encoding}.mcap"
     write_mcap(path, rec, encoding=encoding)
-    got = mcap_reader.read(path, machine_file="paper")
+    got = read_mcap(path, machine_file="paper")
     truth = rec.gnss
     written = np.isfinite(truth.latitude_deg)  # a lost fix is not published
     g = got.gnss
@@ -102,7 +103,7 @@ def test_csv_columns_round_trip_with_gga_codes(tmp_path):
     write_csv(path, rec)
     header = path.read_text().splitlines()[0].split(",")
     assert header[-3:] == ["latitude_deg", "longitude_deg", "gnss_quality"]
-    got = csv_reader.read(path)
+    got = read_csv(path)
     g = got.gnss
     assert g is not None and g.t_s.size == rec.gnss.t_s.size
     np.testing.assert_array_equal(g.latitude_deg, rec.gnss.latitude_deg)
@@ -115,4 +116,4 @@ def test_csv_columns_round_trip_with_gga_codes(tmp_path):
 def test_log_without_position_has_no_gnss(tmp_path):
     path = tmp_path / "plain.mcap"
     write_mcap(path, make_recording())
-    assert mcap_reader.read(path, machine_file="paper").gnss is None
+    assert read_mcap(path, machine_file="paper").gnss is None

@@ -1,5 +1,5 @@
 """Joining a logger's rotated files (pipeline.io.join), their headers
-(pipeline.io.probe) and their grouping into recordings (pipeline.rotation)."""
+(pipeline.io.mcap.probe) and their grouping into recordings (pipeline.rotation)."""
 
 from __future__ import annotations
 
@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 from pipeline.io.join import join_recordings
-from pipeline.io.mcap_writer import write_mcap
-from pipeline.io.probe import probe
+from pipeline.io.mcap.probe import probe
+from pipeline.io.mcap.writer import write_mcap
 from pipeline.model import Machine
 from pipeline.recording import (
     FLAG_DROPPED,

@@ -10,8 +10,8 @@ from mcap.records import Message
 
 import pipeline.io as pio
 from pipeline.errors import InputError, PipelineError, UnknownFormatError
-from pipeline.io.mcap_scan import _chunk_records
-from pipeline.io.mcap_writer import write_mcap
+from pipeline.io.mcap.scan import _chunk_records
+from pipeline.io.mcap.writer import write_mcap
 from pipeline.model import MachineError
 from pipeline.recording import FLAG_CLIPPED, FLAG_DROPPED, FLAG_TRUNCATED
 

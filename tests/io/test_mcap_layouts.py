@@ -12,7 +12,7 @@ from mcap.writer import CompressionType, IndexType, Writer
 
 import pipeline.io as pio
 from pipeline.errors import InputError
-from pipeline.io import schemas
+from pipeline.io.mcap import schemas
 from pipeline.model import Machine
 from pipeline.recording import FLAG_DROPPED, FLAG_NAN
 

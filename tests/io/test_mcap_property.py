@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 
 import pipeline.io as pio
 from pipeline.errors import PipelineError
-from pipeline.io.mcap_writer import write_mcap
+from pipeline.io.mcap.writer import write_mcap
 from pipeline.model import MachineError
 
 from .conftest import make_recording

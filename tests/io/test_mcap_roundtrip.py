@@ -12,8 +12,8 @@ from mcap.reader import NonSeekingReader, make_reader
 from mcap_protobuf.decoder import DecoderFactory
 
 import pipeline.io as pio
-from pipeline.io.mcap_reader import JsonDecoderFactory
-from pipeline.io.mcap_writer import write_mcap
+from pipeline.io.mcap.reader import JsonDecoderFactory
+from pipeline.io.mcap.writer import write_mcap
 from pipeline.recording import FLAG_DROPPED, FLAG_NAN
 
 from .conftest import T0_NS, make_recording, same_values

@@ -10,9 +10,10 @@ import numpy as np
 import pytest
 
 import pipeline.io as pio
-from pipeline.io import csv_reader, mcap_reader
-from pipeline.io.csv_writer import write_csv
-from pipeline.io.mcap_writer import write_mcap
+from pipeline.io.csv.reader import read as read_csv
+from pipeline.io.csv.writer import write_csv
+from pipeline.io.mcap.reader import read as read_mcap
+from pipeline.io.mcap.writer import write_mcap
 from pipeline.model import Machine
 from pipeline.recording import PHASE_TOPIC
 from pipeline.simulate import PassSpec, SensorSpec, simulate_run
@@ -39,7 +40,7 @@ def _logged(rec, truth) -> np.ndarray:
 
 
 def _read_mcap(path, rec_written):
-    got = mcap_reader.read(path)
+    got = read_mcap(path)
     # the reader's time zero is its first sample; the simulator's is t0_ns
     return got, got.phase_pulse_t_s + (got.t0_ns - rec_written.t0_ns) / 1e9
 
@@ -64,7 +65,7 @@ def test_a_log_without_the_pulse_reads_none(tmp_path, sim):
     rec, _ = sim
     path = tmp_path / "no_pulse.mcap"
     write_mcap(path, dataclasses.replace(rec, phase_pulse_t_s=None))
-    assert mcap_reader.read(path).phase_pulse_t_s is None
+    assert read_mcap(path).phase_pulse_t_s is None
 
 
 def test_csv_pulse_is_good_to_half_a_sample(tmp_path, sim):
@@ -74,7 +75,7 @@ def test_csv_pulse_is_good_to_half_a_sample(tmp_path, sim):
     write_csv(path, rec)
     header = path.read_text().splitlines()[0].split(",")
     assert header[-1] == "phase_pulse"
-    got = csv_reader.read(path)
+    got = read_csv(path)
     rate = rec.channels["drum_accel"].rate_hz
     assert got.phase_pulse_t_s.size == want.size
     err = got.phase_pulse_t_s - want
@@ -132,7 +133,7 @@ def test_csv_bad_pulse_values_are_named(tmp_path, sim):
     row = next(i for i, ln in enumerate(lines) if ln.endswith(",1") and i > 1500)
     lines[row] = lines[row][:-1] + "2"
     path.write_text("\n".join(lines) + "\n")
-    got = csv_reader.read(path)
+    got = read_csv(path)
     w = next(w for w in got.warnings if w.channel == "phase_pulse")
     assert "neither 0 nor 1" in w.message and w.file == "odd.csv"
     assert w.t_s == pytest.approx(float(lines[row].split(",")[0]) - 0.0, abs=1e-9)
@@ -161,7 +162,7 @@ def test_a_foreign_pulse_column_maps_onto_the_phase_pulse(tmp_path, sim):
     write_csv(path, rec)
     text = path.read_text().replace(",phase_pulse\n", ",Nullimpuls\n", 1)
     path.write_text(text)
-    assert csv_reader.read(path).phase_pulse_t_s is None  # an unknown column is ignored
+    assert read_csv(path).phase_pulse_t_s is None  # an unknown column is ignored
     machine = tmp_path / "daq.machine.toml"
     machine.write_text(machine.read_text() + '\n[input.phase_pulse]\ncolumn = "Nullimpuls"\n')
     got = pio.read(path)

@@ -13,8 +13,8 @@ import pytest
 from mcap.writer import Writer
 
 import pipeline.io as pio
-from pipeline.io import schemas
-from pipeline.io.csv_writer import HEADER
+from pipeline.io.csv.writer import HEADER
+from pipeline.io.mcap import schemas
 from pipeline.model import Machine
 from pipeline.recording import Recording
 from tests.reliability import corpus as cp

@@ -5,10 +5,11 @@ from pathlib import Path
 import pytest
 
 import pipeline.io as pio
+import pipeline.io.csv.reader
+import pipeline.io.mcap.reader
 from pipeline.errors import InputError, UnknownFormatError
-from pipeline.io import csv_reader, mcap_reader
-from pipeline.io.csv_writer import write_csv
-from pipeline.io.mcap_writer import write_mcap
+from pipeline.io.csv.writer import write_csv
+from pipeline.io.mcap.writer import write_mcap
 
 from .conftest import make_recording
 
@@ -19,8 +20,8 @@ def test_dispatch_on_content_not_extension(tmp_path):
     write_mcap(m, rec)
     c = tmp_path / "export.txt"
     write_csv(c, rec, machine_file=False)
-    assert pio.detect_format(m) is mcap_reader
-    assert pio.detect_format(c) is csv_reader
+    assert pio.detect_format(m) is pipeline.io.mcap.reader
+    assert pio.detect_format(c) is pipeline.io.csv.reader
     assert pio.read(m).format == "mcap"
     assert pio.read(c, machine_file="paper").format == "csv"
     # A CSV named .mcap is still a CSV.
@@ -51,7 +52,7 @@ def test_an_mcap_log_is_read_without_the_csv_readers_imports(tmp_path):
     write_mcap(m, rec)
     write_csv(c, rec, machine_file=False)
     probe = ("import sys, pipeline.io as pio; pio.read(sys.argv[1], machine_file='paper'); "
-             "print('pandas' in sys.modules, 'pipeline.io.csv_reader' in sys.modules)")
+             "print('pandas' in sys.modules, 'pipeline.io.csv.reader' in sys.modules)")
     for path, loaded in ((m, "False False"), (c, "True True")):
         out = subprocess.run([sys.executable, "-c", probe, str(path)], capture_output=True,
                              text=True, check=True, cwd=Path(__file__).resolve().parents[2])

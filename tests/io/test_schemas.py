@@ -2,7 +2,7 @@ import json
 
 from google.protobuf import descriptor_pb2
 
-from pipeline.io import schemas
+from pipeline.io.mcap import schemas
 
 
 def test_descriptor_set_matches_contract_field_table():

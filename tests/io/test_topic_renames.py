@@ -8,9 +8,9 @@ import pytest
 from mcap.reader import make_reader
 from mcap.writer import CompressionType, Writer
 
-from pipeline.io import mcap_reader
 from pipeline.io.input_map import parse_input_table
-from pipeline.io.mcap_writer import write_mcap
+from pipeline.io.mcap.reader import read as read_mcap
+from pipeline.io.mcap.writer import write_mcap
 from pipeline.recording import AmplitudeSeries
 
 from .conftest import make_recording
@@ -52,8 +52,8 @@ def test_renamed_topics_read_as_the_contract_log(tmp_path, encoding):
     src, dst = tmp_path / "contract.mcap", tmp_path / "renamed.mcap"
     write_mcap(src, rec, encoding=encoding)
     _renamed_copy(src, dst, RENAMES)
-    want = mcap_reader.read(src)
-    got = mcap_reader.read(dst, input_map=parse_input_table(MAPPING, "renames.toml"))
+    want = read_mcap(src)
+    got = read_mcap(dst, input_map=parse_input_table(MAPPING, "renames.toml"))
     assert set(got.channels) == set(want.channels)
     for name, ch in want.channels.items():
         assert np.array_equal(got.channels[name].values, ch.values, equal_nan=True)
@@ -72,7 +72,7 @@ def test_a_renamed_topic_without_the_contract_schema_is_named(tmp_path):
     src, dst = tmp_path / "contract.mcap", tmp_path / "renamed.mcap"
     write_mcap(src, make_recording(), encoding="json")
     _renamed_copy(src, dst, RENAMES, schema_names={"roller.AccelBlock": "vendor.Imu"})
-    got = mcap_reader.read(dst, input_map=parse_input_table(
+    got = read_mcap(dst, input_map=parse_input_table(
         {"drum_accel": {"topic": "/imu/drum"}, "vibrator_rpm": {"topic": "/engine/vib_rpm"}},
         "renames.toml"))
     (w,) = [w for w in got.warnings if w.channel == "/imu/drum" and "not decodable" in str(w)]

@@ -24,8 +24,9 @@ from pathlib import Path
 
 import numpy as np
 
-from pipeline.io import mcap_writer, schemas
-from pipeline.io.mcap_writer import write_mcap
+from pipeline.io.mcap import schemas
+from pipeline.io.mcap import writer as writer_module
+from pipeline.io.mcap.writer import write_mcap
 from pipeline.model import machine as machine_module
 from pipeline.model.tolerances import calibrated
 from pipeline.recording import AmplitudeSeries, Channel, PassMarker, Recording, SpeedSeries
@@ -157,7 +158,7 @@ def generator_hash() -> str:
     writer with the machine record it writes (a log cached before the writer
     learnt a topic or key would lack it)."""
     h = hashlib.sha256()
-    for f in (Path(__file__), Path(ind.__file__), Path(mcap_writer.__file__),
+    for f in (Path(__file__), Path(ind.__file__), Path(writer_module.__file__),
               Path(schemas.__file__), Path(machine_module.__file__)):
         h.update(f.read_bytes())
     return h.hexdigest()[:16]

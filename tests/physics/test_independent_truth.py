@@ -21,7 +21,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from pipeline.batch import analyze_file, single_threaded_blas
-from pipeline.io.mcap_writer import write_mcap
+from pipeline.io.mcap.writer import write_mcap
 from pipeline.model import Machine
 from pipeline.recording import Channel, PassMarker, Recording, SpeedSeries
 from pipeline.simulate.samples import heavy_roller, paper_damped

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from pipeline.batch import analyze_file, single_threaded_blas
-from pipeline.io.csv_writer import write_csv
+from pipeline.io.csv.writer import write_csv
 
 from .honesty_batch import LogPlan, PassPlan, cache_folder, covered, simulate_logs, write_logs
 

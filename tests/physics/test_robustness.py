@@ -26,7 +26,7 @@ import numpy as np
 import pytest
 
 from pipeline.batch import analyze_file, single_threaded_blas
-from pipeline.io.mcap_writer import write_mcap
+from pipeline.io.mcap.writer import write_mcap
 from pipeline.model import Machine, omega_n3
 from pipeline.recording import FLAG_NAN, Recording
 from pipeline.simulate.profiles import PassSpec

@@ -16,8 +16,8 @@ from pathlib import Path
 import numpy as np
 from mcap.writer import CompressionType, IndexType, Writer
 
-from pipeline.io import schemas
-from pipeline.io.mcap_writer import write_mcap
+from pipeline.io.mcap import schemas
+from pipeline.io.mcap.writer import write_mcap
 from pipeline.model import Machine
 from pipeline.recording import (
     ACCEL_CHANNELS,
@@ -110,7 +110,7 @@ def write_raw(path: Path, messages: list[list], *, metadata: dict | None = None,
     all, or per topic with ``jsonschema`` for the rest) and ``schema_names``
     override the schema per topic.
     """
-    from pipeline.io.mcap_reader import EXPECTED_SCHEMA
+    from pipeline.io.mcap.reader import EXPECTED_SCHEMA
 
     names = {**EXPECTED_SCHEMA, **(schema_names or {})}
     with open(path, "wb") as fh:

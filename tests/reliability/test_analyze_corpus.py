@@ -17,8 +17,8 @@ import numpy as np
 import pytest
 
 from pipeline.batch import analyze_file
-from pipeline.io.csv_writer import write_csv
-from pipeline.io.mcap_writer import write_mcap
+from pipeline.io.csv.writer import write_csv
+from pipeline.io.mcap.writer import write_mcap
 from pipeline.recording import ACCEL_CHANNELS
 from pipeline.simulate.profiles import PassSpec
 from pipeline.simulate.run import simulate_run

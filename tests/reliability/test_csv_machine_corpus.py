@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import pipeline.io as pio
-from pipeline.io.csv_writer import HEADER, write_csv
+from pipeline.io.csv.writer import HEADER, write_csv
 from pipeline.io.machine_file import machine_toml_text
 from pipeline.model import Machine
 from pipeline.recording import ACCEL_CHANNELS, CSV_COLUMNS, FLAG_NAN

@@ -16,7 +16,7 @@ import pipeline.io as pio
 from pipeline import discovery
 from pipeline.batch import analyze_file
 from pipeline.errors import InputError
-from pipeline.io import mcap_reader
+from pipeline.io.mcap import reader as mcap_reading
 from pipeline.outlock import out_dir_lock
 
 from . import corpus as cp
@@ -61,7 +61,7 @@ def test_paths_that_are_not_regular_files_are_named_not_opened(odd_folder):
     assert fr.status == "failed" and "pipe.mcap: not a regular file (a named pipe)" in fr.reason
     # nor by the reader itself, should one take the place of a log after it was found
     with pytest.raises(InputError, match="pipe.mcap: not a regular file"):
-        mcap_reader.read(odd_folder / "pipe.mcap")
+        mcap_reading.read(odd_folder / "pipe.mcap")
 
 
 def test_summary_names_every_skipped_path_with_its_reason(odd_folder, tmp_path):
@@ -118,14 +118,14 @@ def test_log_appended_while_it_is_read(bounded, tmp_path, monkeypatch):
     cut = chunks[len(chunks) // 2] + 40  # inside a chunk: the logger is writing it
     path = tmp_path / "live.mcap"
     path.write_bytes(full[:cut])
-    real = mcap_reader.collect
+    real = mcap_reading.collect
 
     def appended_meanwhile(fh, state, *rest):
         with open(path, "ab") as out:  # the logger writes on while the file is read
             out.write(full[cut:chunks[-1]])
         return real(fh, state, *rest)
 
-    monkeypatch.setattr(mcap_reader, "collect", appended_meanwhile)
+    monkeypatch.setattr(mcap_reading, "collect", appended_meanwhile)
     rec = pio.read(path)
     monkeypatch.undo()
     w = warning(rec, None, "the file grew by", f"its first {cut} bytes are analyzed")

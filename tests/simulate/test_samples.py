@@ -12,7 +12,7 @@ import pytest
 from mcap.exceptions import EndOfFile
 from mcap.reader import NonSeekingReader, make_reader
 
-from pipeline.io.mcap_reader import decoder_factories
+from pipeline.io.mcap.reader import decoder_factories
 from pipeline.io.truth import read_truth
 from pipeline.simulate.samples import SAMPLE_NAMES, generate, sample_files
 

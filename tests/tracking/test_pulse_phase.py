@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from pipeline import io, segment
-from pipeline.io.csv_writer import write_csv
-from pipeline.io.mcap_writer import write_mcap
+from pipeline.io.csv.writer import write_csv
+from pipeline.io.mcap.writer import write_mcap
 from pipeline.model import Machine
 from pipeline.simulate import PassSpec, SensorSpec, simulate_run
 from pipeline.tracking import track_excitation

@@ -32,7 +32,7 @@ import os
 
 import numpy as np
 
-from ..recording import (
+from ...recording import (
     ACCEL_CHANNELS,
     AMPLITUDE_COLUMN,
     CSV_COLUMNS,
@@ -43,9 +43,9 @@ from ..recording import (
     Channel,
     Recording,
 )
-from .atomic import atomic_open
-from .gnss import GNSS_COLUMNS, gga_code
-from .machine_file import beside_log_path, write_machine_toml
+from ..atomic import atomic_open
+from ..gnss import GNSS_COLUMNS, gga_code
+from ..machine_file import beside_log_path, write_machine_toml
 
 HEADER = ("time_s", *(CSV_COLUMNS[c] for c in ACCEL_CHANNELS), "vibrator_rpm")
 PASS_COLUMN = "pass"

@@ -1,7 +1,7 @@
 """Which CSV column is which contract channel, in which unit.
 
 The contract's header (``time_s,drum_accel_mps2,...``) reads as it is; any
-other export through its sniffed dialect (:mod:`pipeline.io.csv_dialect`)
+other export through its sniffed dialect (:mod:`pipeline.io.csv.dialect`)
 and the input mapping's ``column`` names, matched as written or without
 their unit (``Bandage [g]`` matches ``Bandage``). A unit in brackets is
 converted (``[g]`` -> m/s^2, ``[ms]`` -> s, ``[Hz]`` -> rpm, ``[kg cm]`` -> kg m); a mapping's
@@ -14,11 +14,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..errors import InputError
-from ..recording import ACCEL_CHANNELS, AMPLITUDE_COLUMN, CSV_COLUMNS
-from .csv_dialect import DELIMITERS, Sniffed, first_line_fields, is_iso_time, sniff, split_unit
-from .gnss import GNSS_COLUMNS
-from .input_map import (
+from ...errors import InputError
+from ...recording import ACCEL_CHANNELS, AMPLITUDE_COLUMN, CSV_COLUMNS
+from ..gnss import GNSS_COLUMNS
+from ..input_map import (
     AMPLITUDE_NAME,
     PASS_NAME,
     PHASE_NAME,
@@ -28,7 +27,8 @@ from .input_map import (
     unit_factor,
     units_of,
 )
-from .refusals import csv_refusal
+from ..refusals import csv_refusal
+from .dialect import DELIMITERS, Sniffed, first_line_fields, is_iso_time, sniff, split_unit
 
 TIME_COLUMN = "time_s"
 RPM_COLUMN = "vibrator_rpm"

@@ -21,8 +21,8 @@ from collections.abc import Iterator
 import numpy as np
 from mcap.writer import CompressionType, IndexType, Writer
 
-from .. import __version__
-from ..recording import (
+from ... import __version__
+from ...recording import (
     ACCEL_TOPICS,
     AMPLITUDE_TOPIC,
     FLAG_DROPPED,
@@ -33,9 +33,9 @@ from ..recording import (
     SPEED_TOPIC,
     Recording,
 )
+from ..atomic import atomic_open
+from ..gnss import GNSS_TOPIC, fix_json, fix_protobuf
 from . import gnss_schema, schemas
-from .atomic import atomic_open
-from .gnss import GNSS_TOPIC, fix_json, fix_protobuf
 
 ENCODINGS = ("json", "protobuf")
 COMPRESSIONS = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4,

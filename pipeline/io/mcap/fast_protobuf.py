@@ -16,7 +16,7 @@ layout get layouts of their own.
 Used only when the file's schema is exactly the contract's (the message
 defined once, proto3, with the contract's field names, numbers, types and
 labels and nothing else) and the generic factory accepts the schema too; for
-anything else the factory (:mod:`.fast_protobuf_mcap`) returns None and the
+anything else the factory (:mod:`.fast_protobuf_factory`) returns None and the
 generic factory decides. A batch holding any payload this reader is not
 sure of (a contract field with another wire type, groups, a malformed varint or
 length, invalid UTF-8, too many layouts) goes to the generic decoder whole, so

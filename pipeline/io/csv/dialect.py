@@ -13,7 +13,7 @@ import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .input_map import ACCEL_UNITS, MOMENT_UNITS, RPM_UNITS, TIME_UNITS, CsvDialect
+from ..input_map import ACCEL_UNITS, MOMENT_UNITS, RPM_UNITS, TIME_UNITS, CsvDialect
 
 #: Delimiters tried, in order of preference on a tie.
 DELIMITERS = (",", ";", "\t", "|")

@@ -2,15 +2,15 @@
 
 Messages are decoded with the schema found in the file, through the ``mcap``
 library's decoder factories, and collected per topic by
-:mod:`pipeline.io.mcap_collect`. No compiled-in message class is used, so
+:mod:`pipeline.io.mcap.collect`. No compiled-in message class is used, so
 both encodings read through one path.
 
 Topics an input mapping names (per-sample messages such as ROS 2
 ``sensor_msgs/msg/Imu`` in CDR, or a vendor's JSON) are read through
-:mod:`pipeline.io.mcap_mapped`; a file with no usable data is refused naming
+:mod:`pipeline.io.mcap.mapped`; a file with no usable data is refused naming
 its topics with their schemas and encodings (:mod:`pipeline.io.refusals`).
 
-Records come from :mod:`pipeline.io.mcap_scan`, which survives files cut
+Records come from :mod:`pipeline.io.mcap.scan`, which survives files cut
 short and damaged chunks; blocks become uniform channels in
 :mod:`pipeline.io.assemble`. Messages stream through: per channel only compact
 arrays are kept.
@@ -22,14 +22,16 @@ import os
 from collections.abc import Callable
 from pathlib import Path
 
-from ..errors import InputError
-from ..model.machine import MachineError
-from ..recording import ACCEL_TOPICS, AMPLITUDE_TOPIC, PHASE_TOPIC, SPEED_TOPIC, Recording
-from .gnss import mcap_series
-from .input_map import InputMap
-from .limits import mask_absurd
-from .machine_file import METADATA_SOURCE, resolve_machine, unknown_metadata_keys
-from .mcap_channels import (
+from ...errors import InputError
+from ...model.machine import MachineError
+from ...recording import ACCEL_TOPICS, AMPLITUDE_TOPIC, PHASE_TOPIC, SPEED_TOPIC, Recording
+from ..gnss import mcap_series
+from ..input_map import InputMap
+from ..limits import mask_absurd
+from ..machine_file import METADATA_SOURCE, resolve_machine, unknown_metadata_keys
+from ..refusals import mcap_refusal
+from ..regular import open_regular, sha256_of
+from .channels import (
     accel_channels,
     amplitude_series,
     correct_clock,
@@ -40,17 +42,15 @@ from .mcap_channels import (
     phase_pulses,
     speed_series,
 )
-from .mcap_collect import (  # noqa: F401 (EXPECTED_SCHEMA and the decoders, named from here too)
+from .collect import (  # noqa: F401 (EXPECTED_SCHEMA and the decoders, named from here too)
     EXPECTED_SCHEMA,
     Collector,
     JsonDecoderFactory,
     collect,
     decoder_factories,
 )
-from .mcap_mapped import Mapped
-from .mcap_scan import MAGIC, ScanState
-from .refusals import mcap_refusal
-from .regular import open_regular, sha256_of
+from .mapped import Mapped
+from .scan import MAGIC, ScanState
 
 NAME = "mcap"
 SUFFIXES = (".mcap",)
@@ -140,7 +140,7 @@ def _recording(p: Path, sha: str, size: int, col: Collector, state: ScanState,
     t0_ns = int(min(t_first) if t_zero_ns is None else t_zero_ns)
     rec = Recording(source=p.name, path=str(p), sha256=sha, format=NAME, t0_ns=t0_ns,
                     machine=None, machine_source="", channels={}, speed=None)
-    rec.record(f"read {p.name} ({size} bytes) with pipeline.io.mcap_reader: "
+    rec.record(f"read {p.name} ({size} bytes) with pipeline.io.mcap.reader: "
                + ", ".join(info["layout"]))
     if mapped.map is not None:
         rec.record(mapped.describe())

@@ -28,12 +28,12 @@ from mcap.data_stream import ReadDataStream
 from mcap.opcode import Opcode
 from mcap.records import Metadata, MetadataIndex, Statistics
 
-from ..errors import PipelineError
-from ..model.machine import MachineError
-from .machine_file import resolve_machine
-from .mcap_collect import METADATA_NAME
-from .mcap_scan import MAGIC, PARSE_ERRORS, summary_records
-from .regular import open_regular
+from ...errors import PipelineError
+from ...model.machine import MachineError
+from ..machine_file import resolve_machine
+from ..regular import open_regular
+from .collect import METADATA_NAME
+from .scan import MAGIC, PARSE_ERRORS, summary_records
 
 _PREFIX = struct.Struct("<BQ")
 _SPAN = struct.Struct("<QQ")  # a chunk's message_start_time, message_end_time

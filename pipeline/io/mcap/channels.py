@@ -1,9 +1,9 @@
 """The recording's channels from what the MCAP reader collected.
 
 Accelerometer blocks are assembled into uniform channels
-(:mod:`.assemble`), joined by those an input mapping reads from per-sample
-topics (:mod:`.mcap_mapped`); a channel whose clock reads far from the others is placed
-by its counter (:mod:`.clock`); the clock steps the counted channels show are
+(:mod:`pipeline.io.assemble`), joined by those an input mapping reads from per-sample
+topics (:mod:`.mapped`); a channel whose clock reads far from the others is placed
+by its counter (:mod:`pipeline.io.clock`); the clock steps the counted channels show are
 taken out of the speed samples, phase pulses, amplitude settings and pass
 events; speed samples still timed far
 outside the accelerometer data are left out; after a cut, the channels cut
@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from ..recording import (
+from ...recording import (
     ACCEL_TOPICS,
     AMPLITUDE_TOPIC,
     FLAG_TRUNCATED,
@@ -31,10 +31,10 @@ from ..recording import (
     Recording,
     SpeedSeries,
 )
-from .amplitude import checked_amplitude
-from .assemble import Assembled, BlockLog, assemble_channel
-from .clock import clock_steps, correct_uncounted, describe, place_far_channels
-from .pulses import checked_pulses
+from ..amplitude import checked_amplitude
+from ..assemble import Assembled, BlockLog, assemble_channel
+from ..clock import clock_steps, correct_uncounted, describe, place_far_channels
+from ..pulses import checked_pulses
 
 #: Speed samples timed this far outside the accelerometer data are not believed (s).
 STRAY_S = 60.0
@@ -47,7 +47,7 @@ def accel_channels(col: Any, pending: Pending,
                    ) -> dict[str, Assembled | None]:
     """Assemble each accelerometer topic's blocks (freed as they are placed),
     let ``add_more`` add the channels of other sources (an input mapping's
-    per-sample topics, :mod:`.mcap_mapped`), then re-time a channel with a
+    per-sample topics, :mod:`.mapped`), then re-time a channel with a
     clock of its own."""
     built: dict[str, Assembled | None] = {}
     for topic, name in ACCEL_TOPICS.items():
@@ -111,7 +111,7 @@ def missing(rec: Recording, topic: str) -> None:
 
 def speed_series(col: Any, t0_ns: int, rec: Recording) -> SpeedSeries | None:
     """The pickup's samples in time order; NaN/null ones NaN (values beyond the
-    pickup's reach are masked later, by :mod:`.limits`, once the machine is known)."""
+    pickup's reach are masked later, by :mod:`pipeline.io.limits`, once the machine is known)."""
     if not len(col.speed_t_ns):
         missing(rec, SPEED_TOPIC)
         return None
@@ -132,7 +132,7 @@ def speed_series(col: Any, t0_ns: int, rec: Recording) -> SpeedSeries | None:
 
 
 def phase_pulses(col: Any, t0_ns: int, rec: Recording, topic: str) -> np.ndarray | None:
-    """The phase pulse instants (s from ``t0_ns``), checked (:mod:`.pulses`); None
+    """The phase pulse instants (s from ``t0_ns``), checked (:mod:`pipeline.io.pulses`); None
     when the log has no pulse channel."""
     if not len(col.phase_t_ns):
         if col.phase_seen:
@@ -145,7 +145,7 @@ def phase_pulses(col: Any, t0_ns: int, rec: Recording, topic: str) -> np.ndarray
 
 def amplitude_series(col: Any, t0_ns: int, rec: Recording, topic: str
                      ) -> AmplitudeSeries | None:
-    """The amplitude settings (s from ``t0_ns``), checked (:mod:`.amplitude`):
+    """The amplitude settings (s from ``t0_ns``), checked (:mod:`pipeline.io.amplitude`):
     bad moments and entries timed far outside the file's data left out; None
     when the log has none."""
     if not len(col.amplitude_t_ns):

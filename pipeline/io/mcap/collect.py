@@ -5,9 +5,9 @@ library's decoder factories: ``json`` (schema encoding ``jsonschema``) by a
 small factory returning ``json.loads``, ``protobuf`` by
 ``mcap_protobuf.decoder.DecoderFactory`` from the file's ``FileDescriptorSet``
 (the contract's own schemas by the batched numpy decoder,
-:mod:`pipeline.io.fast_protobuf`). Topics an input mapping names go to
-:mod:`pipeline.io.mcap_mapped`. Messages stream through: per channel only
-compact arrays are kept, for :mod:`pipeline.io.mcap_reader` to assemble.
+:mod:`pipeline.io.mcap.fast_protobuf`). Topics an input mapping names go to
+:mod:`pipeline.io.mcap.mapped`. Messages stream through: per channel only
+compact arrays are kept, for :mod:`pipeline.io.mcap.reader` to assemble.
 """
 
 from __future__ import annotations
@@ -25,12 +25,12 @@ from mcap.records import Channel as McapChannel
 from mcap.records import Message, Metadata, Schema
 from mcap_protobuf.decoder import DecoderFactory as ProtobufDecoderFactory
 
-from ..recording import ACCEL_TOPICS, AMPLITUDE_TOPIC, PASS_TOPIC, PHASE_TOPIC, SPEED_TOPIC
-from .assemble import BlockLog
-from .fast_protobuf_mcap import BatchCollector, FastProtobufDecoderFactory
-from .gnss import GNSS_TOPIC, LOCATION_FIX, GnssCollector
-from .mcap_mapped import Mapped, find_decoder
-from .mcap_scan import PARSE_ERRORS, ScanState, scan_records, summary_definitions
+from ...recording import ACCEL_TOPICS, AMPLITUDE_TOPIC, PASS_TOPIC, PHASE_TOPIC, SPEED_TOPIC
+from ..assemble import BlockLog
+from ..gnss import GNSS_TOPIC, LOCATION_FIX, GnssCollector
+from .fast_protobuf_factory import BatchCollector, FastProtobufDecoderFactory
+from .mapped import Mapped, find_decoder
+from .scan import PARSE_ERRORS, ScanState, scan_records, summary_definitions
 from .schemas import ACCEL_BLOCK, AMPLITUDE_SETTING, PASS_EVENT, PHASE_PULSE, SPEED_SAMPLE
 
 EXPECTED_SCHEMA = {**dict.fromkeys(ACCEL_TOPICS, ACCEL_BLOCK), SPEED_TOPIC: SPEED_SAMPLE,

@@ -5,7 +5,7 @@
 
 Other exports (another delimiter, decimal commas, a preamble, units in
 brackets, other column names, ISO times) are laid out by
-:mod:`pipeline.io.csv_layout` from the sniffed dialect and the input mapping;
+:mod:`pipeline.io.csv.layout` from the sniffed dialect and the input mapping;
 what was assumed goes into the processing record.
 
 - Read in chunks (pandas, C engine), so memory holds only the numeric arrays.
@@ -40,9 +40,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ..errors import InputError
-from ..model.machine import MachineError
-from ..recording import (
+from ...errors import InputError
+from ...model.machine import MachineError
+from ...recording import (
     ACCEL_CHANNELS,
     AMPLITUDE_COLUMN,
     CSV_COLUMNS,
@@ -54,9 +54,15 @@ from ..recording import (
     Recording,
     SpeedSeries,
 )
-from .amplitude import checked_amplitude
-from .assemble import clip_runs
-from .csv_layout import (  # noqa: F401 (NAME, SUFFIXES, detect: this format's, with read)
+from ..amplitude import checked_amplitude
+from ..assemble import clip_runs
+from ..gnss import GNSS_COLUMNS, csv_series
+from ..grid import MAX_GRID_FACTOR, GridError, first_of_each, fit_grid
+from ..input_map import InputMap
+from ..limits import mask_absurd
+from ..machine_file import resolve_machine
+from ..pulses import checked_pulses, pulses_from_column
+from .layout import (  # noqa: F401 (NAME, SUFFIXES, detect: this format's, with read)
     NAME,
     PASS_COLUMN,
     PHASE_COLUMN,
@@ -67,12 +73,6 @@ from .csv_layout import (  # noqa: F401 (NAME, SUFFIXES, detect: this format's, 
     detect,
     resolve_layout,
 )
-from .gnss import GNSS_COLUMNS, csv_series
-from .grid import MAX_GRID_FACTOR, GridError, first_of_each, fit_grid
-from .input_map import InputMap
-from .limits import mask_absurd
-from .machine_file import resolve_machine
-from .pulses import checked_pulses, pulses_from_column
 
 CHUNK_ROWS = 200_000
 
@@ -216,7 +216,7 @@ def read(path: str | os.PathLike, machine_file: str | os.PathLike | None = None,
     rec = Recording(source=source, path=str(p), sha256=sha, format=NAME,
                     t0_ns=round(t_first * 1e9), machine=None, machine_source="",
                     channels={}, speed=None)
-    rec.record(f"read {source} ({t.size} rows) with pipeline.io.csv_reader")
+    rec.record(f"read {source} ({t.size} rows) with pipeline.io.csv.reader")
     if input_map is not None:
         rec.record(f"input mapping from {input_map.source}")
     if layout.notes:

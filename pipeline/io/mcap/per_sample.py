@@ -16,10 +16,10 @@ from typing import Any
 
 import numpy as np
 
-from ..recording import FLAG_CLIPPED, FLAG_DROPPED, FLAG_NAN
-from .assemble import Assembled, clip_runs
-from .grid import GridError, first_of_each, fit_grid
-from .input_map import EVENT_NAMES, LOG_TIME, TIME_UNITS, ChannelMap
+from ...recording import FLAG_CLIPPED, FLAG_DROPPED, FLAG_NAN
+from ..assemble import Assembled, clip_runs
+from ..grid import GridError, first_of_each, fit_grid
+from ..input_map import EVENT_NAMES, LOG_TIME, TIME_UNITS, ChannelMap
 
 Warn = Callable[[str, int | None], None]  # (message, epoch ns or None)
 

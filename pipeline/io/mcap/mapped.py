@@ -19,9 +19,9 @@ from mcap.records import Schema
 from mcap_protobuf.decoder import DecoderFactory as ProtobufDecoderFactory
 from mcap_ros2.decoder import DecoderFactory as Ros2DecoderFactory
 
-from ..recording import ACCEL_TOPICS, AMPLITUDE_TOPIC, PASS_TOPIC, PHASE_TOPIC, SPEED_TOPIC
+from ...recording import ACCEL_TOPICS, AMPLITUDE_TOPIC, PASS_TOPIC, PHASE_TOPIC, SPEED_TOPIC
+from ..input_map import AMPLITUDE_NAME, LOG_TIME, PASS_NAME, PHASE_NAME, RPM_NAME, InputMap
 from .cdr_fast import FastCdr, Unsupported
-from .input_map import AMPLITUDE_NAME, LOG_TIME, PASS_NAME, PHASE_NAME, RPM_NAME, InputMap
 from .per_sample import SampleCollector, assemble_samples
 
 #: The contract topic of each channel a mapping may name.
