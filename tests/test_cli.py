@@ -172,8 +172,9 @@ def test_help_and_usage_errors_load_no_stage(argv):
     code = ("import sys\nfrom pipeline.cli import main\n"
             f"try:\n    main({argv!r})\nexcept SystemExit:\n    pass\n"
             "heavy = [m for m in ('numpy', 'scipy', 'pipeline.model', 'pipeline.io.registry', "
-            "'pipeline.io.machine_file', 'pipeline.fit', 'pipeline.batch', 'matplotlib', "
-            "'rerun') if m in sys.modules and type(sys.modules[m]).__name__ != '_LazyModule']\n"
+            "'pipeline.io.machine_file', 'pipeline.io.mcap.reader', 'pipeline.io.csv.reader', "
+            "'pipeline.fit', 'pipeline.batch', 'matplotlib', 'rerun') "
+            "if m in sys.modules and type(sys.modules[m]).__name__ != '_LazyModule']\n"
             "print(heavy)\n")
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                        cwd=ROOT, timeout=120)

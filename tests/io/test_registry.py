@@ -46,14 +46,16 @@ def test_missing_file(tmp_path):
 
 def test_an_mcap_log_is_read_without_the_csv_readers_imports(tmp_path):
     # the registry loads a format's reader when a file of it is read: an MCAP
-    # log must not wait for pandas (the CSV reader's); a CSV export loads it
+    # log must not wait for pandas (the CSV reader's); a CSV export loads it.
+    # The registered writers load only when a file is written.
     rec = make_recording(duration_s=0.5)
     m, c = tmp_path / "log.mcap", tmp_path / "log.csv"
     write_mcap(m, rec)
     write_csv(c, rec, machine_file=False)
     probe = ("import sys, pipeline.io as pio; pio.read(sys.argv[1], machine_file='paper'); "
-             "print('pandas' in sys.modules, 'pipeline.io.csv.reader' in sys.modules)")
-    for path, loaded in ((m, "False False"), (c, "True True")):
+             "print('pandas' in sys.modules, 'pipeline.io.csv.reader' in sys.modules, "
+             "any(w in sys.modules for w in ('pipeline.io.mcap.writer', 'pipeline.io.csv.writer')))")
+    for path, loaded in ((m, "False False False"), (c, "True True False")):
         out = subprocess.run([sys.executable, "-c", probe, str(path)], capture_output=True,
                              text=True, check=True, cwd=Path(__file__).resolve().parents[2])
         assert out.stdout.split("\n")[-2] == loaded, out.stdout
