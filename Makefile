@@ -48,8 +48,8 @@ notebooks: $(STAMP) ## Execute every notebook in place-free mode (nbclient)
 samples: $(STAMP) ## Regenerate data_samples/ bit for bit from fixed seeds
 	$(PY) -m pipeline.simulate.samples $(DATA)
 
-docs: $(STAMP) ## Regenerate docs/outputs.md from the column table (pipeline/outputs/columns.py)
-	$(PY) -m pipeline.outputs.columns --write docs/outputs.md
+docs: $(STAMP) ## Regenerate docs/outputs.md from the column table (pipeline/outputs/tables/columns.py)
+	$(PY) -m pipeline.outputs.tables.columns --write docs/outputs.md
 
 analyze: $(STAMP) ## Analyze DATA (default data_samples) into OUT (default results)
 	$(PY) -m pipeline analyze $(DATA) --out $(OUT) --workers $(WORKERS)

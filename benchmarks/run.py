@@ -175,7 +175,7 @@ def main(argv: list[str] | None = None) -> int:
             e2e[key] = e
             results["commands"].append(shown)
         startup_cmd = [sys.executable, "-c", "import pipeline.batch, pipeline.outputs.writer, "
-                       "pipeline.outputs.rerun_log, pipeline.fit, pipeline.tracking, "
+                       "pipeline.outputs.rerun.log, pipeline.fit, pipeline.tracking, "
                        "pipeline.spectral, pandas, pyarrow"]
         import_s = [_child(startup_cmd, "imports")["wall_s"] for _ in range(2)]
         results["end_to_end"] = e2e

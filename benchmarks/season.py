@@ -1,7 +1,7 @@
 """``python -m benchmarks.season`` (``make bench-season``): a season's site store, queried.
 
 A season of 1000 one-hour logs: their cell passes (simulated rows, in the
-store's own schema, :func:`pipeline.outputs.map_tables.cell_pass_table`) are
+store's own schema, :func:`pipeline.outputs.map.tables.cell_pass_table`) are
 written as the site's store writes them (``DIR/site/cell_passes/day=/machine=/
 SHA.parquet``, 50 days of 20 hours, two machines). Each hour rolls one of 20
 lots (120 m x 40 m of 0.5 m cells) with 4 passes over a strip of about 8,500

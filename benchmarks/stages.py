@@ -40,7 +40,7 @@ STAGE_FUNCTIONS = (
     ("fit", "pipeline.fit", "compaction_curve"),
     ("viewer data", "pipeline.outputs.viewer_data", "channel_trace"),
     ("viewer data", "pipeline.outputs.viewer_data", "speed_trace"),
-    ("Rerun", "pipeline.outputs.rerun_log", "write_rrd"),
+    ("Rerun", "pipeline.outputs.rerun.log", "write_rrd"),
     ("report", "pipeline.outputs.writer", "write_section"),  # the input's report section
     ("tables", "pipeline.outputs.writer", "finish_input"),
     ("tables", "pipeline.outputs.writer", "finish_run"),  # tables, summary, report

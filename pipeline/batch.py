@@ -41,8 +41,8 @@ from .outlock import LockedError, out_dir_lock
 # spares importing ``dask`` to find it) only for ``--scheduler``.
 files = lazy.load("pipeline.outputs.files", suppress_warning=True)
 outdir = lazy.load("pipeline.outputs.outdir", suppress_warning=True)
-report = lazy.load("pipeline.outputs.report", suppress_warning=True)
-summary = lazy.load("pipeline.outputs.summary", suppress_warning=True)
+report = lazy.load("pipeline.outputs.report.page", suppress_warning=True)
+summary = lazy.load("pipeline.outputs.tables.summary", suppress_warning=True)
 terminal = lazy.load("pipeline.outputs.terminal", suppress_warning=True)
 writer = lazy.load("pipeline.outputs.writer", suppress_warning=True)
 distributed = lazy.load("distributed")

@@ -3,9 +3,9 @@
 After each analysed pass, the output folder's tables are rewritten over every
 file of the source so far, each atomically (temporary file, then rename:
 :mod:`pipeline.io.atomic`), through the writers ``analyze`` uses:
-``passes.csv`` and ``.parquet`` (:func:`~pipeline.outputs.tables.write_tables`),
-``k1_track.*`` (:func:`~pipeline.outputs.track_table.write_track_tables`),
-``summary.json`` (:func:`~pipeline.outputs.summary.write_summary`, with a
+``passes.csv`` and ``.parquet`` (:func:`~pipeline.outputs.tables.passes.write_tables`),
+``k1_track.*`` (:func:`~pipeline.outputs.tables.track.write_track_tables`),
+``summary.json`` (:func:`~pipeline.outputs.tables.summary.write_summary`, with a
 ``live`` section saying the tables are provisional). Between passes, the
 provisional track of the pass being driven goes to ``k1_track_open.csv`` and
 ``.parquet`` (:func:`write_open_track`), removed when ``live`` ends. The map of a log with
@@ -33,9 +33,9 @@ import pyarrow.parquet as pq
 
 from .. import __version__
 from ..io.atomic import atomic_open, atomic_path, atomic_write_text
-from ..outputs.summary import input_entry, summary_doc, write_summary
-from ..outputs.tables import pass_row, write_tables
-from ..outputs.track_table import (
+from ..outputs.tables.passes import pass_row, write_tables
+from ..outputs.tables.summary import input_entry, summary_doc, write_summary
+from ..outputs.tables.track import (
     load_track_columns,
     save_track_columns,
     track_columns,

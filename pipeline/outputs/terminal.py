@@ -18,7 +18,7 @@ from collections.abc import Mapping, Sequence
 
 import lazy_loader as lazy
 
-from .report_units import STATUS_COLORS, STATUS_WORDS, plural, status_counts_text, without_source
+from .units import STATUS_COLORS, STATUS_WORDS, plural, status_counts_text, without_source
 
 # the progress bar loads only on a terminal
 tqdm = lazy.load("tqdm")

@@ -1,6 +1,6 @@
 """Arrays for the viewer, numpy only: envelopes, spectrogram images, the roller drawing.
 
-Kept apart from :mod:`pipeline.outputs.rerun_log` so it can be tested without
+Kept apart from :mod:`pipeline.outputs.rerun.log` so it can be tested without
 Rerun and run on a worker (the decimated traces travel back instead of the
 full recording).
 """

@@ -8,7 +8,7 @@ differ only in their numbers and their pass are one line, naming the passes
 (``passes 1-4, 6``) and the range of each number that differs. These lines
 are what the terminal, the report, ``summary.json`` and the recording show
 and count, so each says the same number. Stiffnesses in N/m are shown in
-MN/m. Standard library only, like :mod:`.report_units`.
+MN/m. Standard library only, like :mod:`.units`.
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ import re
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
-from .report_units import without_source
+from .units import without_source
 
 #: A warning's pass prefix: ``pass 3: `` or ``pass 3 (t=1.5..14.5 s, ...): ``.
 _PASS = re.compile(r"^pass (\d+)(?: \([^)]*\))?: ")

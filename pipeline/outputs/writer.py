@@ -6,7 +6,7 @@ rather than in memory until the end of the run) and ``DIR/.done/<sha256>.json``
 (its summary entry, table rows and the names of those two files). At the end of the run (or when
 it is interrupted): ``passes.csv``, ``passes.parquet``, ``summary.json`` and
 ``report.html`` over every input finished so far, in input order, and for
-inputs with position the map files (:mod:`.map_files`).
+inputs with position the map files (:mod:`.map.files`).
 
 Every file is written atomically, so a failed write (full disk, no permission)
 or a killed run leaves each output either complete or as it was; a failure is
@@ -30,16 +30,16 @@ import numpy as np
 
 from .. import __version__
 from ..site import build as site_build
-from . import report_site
 from .file_result import FileResult
 from .files import DONE_DIR, PART_KEYS, atomic_open, atomic_path, done_part, write_done
-from .map_files import write_map_files
+from .map.files import write_map_files
 from .outdir import OutputError, prepare_out_dir, resumed
 from .pass_view import file_views
-from .report import Section, file_section, write_report, write_section
-from .summary import _json_safe, input_entry, summary_doc, write_summary
-from .tables import pass_row, write_tables
-from .track_table import (
+from .report import site as report_site
+from .report.page import Section, file_section, write_report, write_section
+from .tables.passes import pass_row, write_tables
+from .tables.summary import _json_safe, input_entry, summary_doc, write_summary
+from .tables.track import (
     load_track_columns,
     save_track_columns,
     track_columns,
@@ -48,7 +48,7 @@ from .track_table import (
 
 # rerun loads only where a recording is written (not to resume, nor for a
 # Dask client that only collects)
-rerun_log = lazy.load("pipeline.outputs.rerun_log", suppress_warning=True)
+rerun_log = lazy.load("pipeline.outputs.rerun.log", suppress_warning=True)
 
 __all__ = ["OutputError", "finish_input", "finish_run", "prepare_out_dir", "resumed"]
 
@@ -69,7 +69,7 @@ def _rrd_complete(path: Path) -> bool:
     """Whether the recording at ``path`` is whole: Rerun's header at the start,
     the end of its footer at the end.
 
-    Every byte is written by :mod:`.rerun_log` itself, so a failed write is an
+    Every byte is written by :mod:`.rerun.log` itself, so a failed write is an
     ``OSError`` before this check; the check guards against a stream Rerun did
     not finish (a cut file has no footer, which Rerun writes last, on
     ``disconnect``). Only those bytes are read: opening the recording with

@@ -21,8 +21,8 @@ from .modulus import DEFAULT_POISSON, MODULUS_COLUMNS, pass_modulus
 merge = lazy.load("pipeline.site.merge", suppress_warning=True)
 lots_mod = lazy.load("pipeline.site.lots", suppress_warning=True)
 lot_stats = lazy.load("pipeline.site.lot_stats", suppress_warning=True)
-map_tables = lazy.load("pipeline.outputs.map_tables", suppress_warning=True)
-tables = lazy.load("pipeline.outputs.tables", suppress_warning=True)
+map_tables = lazy.load("pipeline.outputs.map.tables", suppress_warning=True)
+tables = lazy.load("pipeline.outputs.tables.passes", suppress_warning=True)
 
 
 def site_row(row: dict, machine: dict | None) -> dict:

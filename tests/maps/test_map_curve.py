@@ -5,8 +5,8 @@ never one line of nine whose lane changes read as softening."""
 from __future__ import annotations
 
 from pipeline.outputs.lanes import pass_lanes
-from pipeline.outputs.report_map import map_section
-from pipeline.outputs.report_map_curve import curve_plot, lane_curves
+from pipeline.outputs.report.map import map_section
+from pipeline.outputs.report.map_curve import curve_plot, lane_curves
 
 
 def test_the_curve_groups_the_passes_by_lane(small_lot_result):

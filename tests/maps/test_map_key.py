@@ -7,9 +7,9 @@ import numpy as np
 import rerun as rr
 from matplotlib.collections import PatchCollection
 
-from pipeline.outputs import rerun_log
-from pipeline.outputs.map_cells import NO_K1_HATCH, NO_K1_RGB, from_lot_map, legend_entries
-from pipeline.outputs.report_map import map_plot, map_section
+from pipeline.outputs.map.cells import NO_K1_HATCH, NO_K1_RGB, from_lot_map, legend_entries
+from pipeline.outputs.report.map import map_plot, map_section
+from pipeline.outputs.rerun import log as rerun_log
 from tests.outputs.test_rerun_log import read_entity
 
 

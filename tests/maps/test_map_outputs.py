@@ -12,8 +12,8 @@ import shapely
 from pyproj import CRS, Transformer
 
 from pipeline.maps import build_lot_map
-from pipeline.outputs.map_files import MAP_FILES, write_map_files
-from pipeline.outputs.map_tables import cell_pass_table
+from pipeline.outputs.map.files import MAP_FILES, write_map_files
+from pipeline.outputs.map.tables import cell_pass_table
 from pipeline.site import merge, store
 
 T0_NS = 1_780_300_800_000_000_000
@@ -102,8 +102,8 @@ def test_no_position_no_map_files_and_stale_ones_removed(tmp_path):
 
 
 def test_every_map_column_is_documented():
-    from pipeline.outputs.map_columns import CELL_DOCS, IC_DOCS
-    from pipeline.outputs.map_tables import CELL_COLUMNS, IC_COLUMNS
+    from pipeline.outputs.map.columns import CELL_DOCS, IC_DOCS
+    from pipeline.outputs.map.tables import CELL_COLUMNS, IC_COLUMNS
 
     assert [c.name for c in CELL_DOCS] == [*CELL_COLUMNS, "geometry"]
     assert [c.name for c in IC_DOCS] == list(IC_COLUMNS)

@@ -11,8 +11,8 @@ import pyarrow.parquet as pq
 
 from pipeline.fit.passfit import EXTRA_COLUMNS
 from pipeline.fit.types import CONTRACT_COLUMNS
-from pipeline.outputs import columns
-from pipeline.outputs.tables import pass_row, utc_text, write_tables
+from pipeline.outputs.tables import columns
+from pipeline.outputs.tables.passes import pass_row, utc_text, write_tables
 
 REPO = Path(__file__).resolve().parents[2]
 T0_NS = 1_781_690_000_000_000_000  # 2026-06-17T10:33:20Z
@@ -27,7 +27,7 @@ def test_every_column_written_is_documented():
 
 def test_docs_outputs_md_is_generated_from_the_table():
     assert (REPO / "docs" / "outputs.md").read_text() == columns.markdown(), (
-        "docs/outputs.md is stale: run python -m pipeline.outputs.columns --write docs/outputs.md")
+        "docs/outputs.md is stale: run python -m pipeline.outputs.tables.columns --write docs/outputs.md")
 
 
 def test_parquet_fields_carry_unit_and_description(tmp_path, file_result):

@@ -12,15 +12,15 @@ import numpy as np
 import pytest
 
 from pipeline.outputs.file_result import FileResult
-from pipeline.outputs.report import (
+from pipeline.outputs.report.page import (
     file_section,
     report_html,
     section_data,
     write_report,
     write_section,
 )
-from pipeline.outputs.summary import input_entry
-from pipeline.outputs.tables import pass_row
+from pipeline.outputs.tables.passes import pass_row
+from pipeline.outputs.tables.summary import input_entry
 from tests.outputs import synthetic
 
 
@@ -159,7 +159,7 @@ def _drawn_points(fig):
 
 
 def test_compaction_curve_marks_gaps_and_shows_intervals(file_result):
-    from pipeline.outputs.report import compaction_plot
+    from pipeline.outputs.report.page import compaction_plot
 
     fig = compaction_plot(file_result)
     fig.canvas.draw()
@@ -179,7 +179,7 @@ def test_compaction_curve_marks_gaps_and_shows_intervals(file_result):
 
 
 def test_no_compaction_figure_without_any_k1(file_result):
-    from pipeline.outputs.report import compaction_plot
+    from pipeline.outputs.report.page import compaction_plot
 
     fr = _with_rows(file_result, p1={"status": "not_identifiable", "k1_n_per_m": np.nan,
                                      "k1_low_n_per_m": np.nan, "k1_high_n_per_m": np.nan})
@@ -189,7 +189,7 @@ def test_no_compaction_figure_without_any_k1(file_result):
 
 def test_compaction_figure_of_many_passes(file_result):
     """Sixty passes: one image, the pass axis thinned to readable integer ticks."""
-    from pipeline.outputs.report import MAX_PASS_TICKS, compaction_figure, compaction_plot
+    from pipeline.outputs.report.page import MAX_PASS_TICKS, compaction_figure, compaction_plot
 
     many = []
     for n in range(1, 61):
@@ -234,7 +234,7 @@ def test_model_envelope_matches_the_measured_one_at_the_true_k1(file_result):
 def test_no_model_is_drawn_where_no_k1_is_reported(file_result):
     """A loss_of_contact pass keeps the fit's steady-state curve as an extra, but
     reports no k1: its figure shows the measured envelope only."""
-    from pipeline.outputs.report_response import ResponseCanvas, response_title
+    from pipeline.outputs.report.response import ResponseCanvas, response_title
     from pipeline.outputs.response_envelopes import sweep_envelopes
 
     fr = _with_rows(file_result, p1={"status": "loss_of_contact", "k1_n_per_m": np.nan,
@@ -253,7 +253,7 @@ def test_no_model_is_drawn_where_no_k1_is_reported(file_result):
 def test_a_reused_response_canvas_leaves_no_trace_of_the_previous_pass(file_result):
     """Each pass's figure drawn on the file's shared canvas is the figure a fresh
     canvas draws for it alone."""
-    from pipeline.outputs.report import ResponseCanvas
+    from pipeline.outputs.report.page import ResponseCanvas
     from pipeline.outputs.response_envelopes import sweep_envelopes
 
     sweeps = [sweep_envelopes(file_result, p) for p in file_result.passes]
@@ -284,7 +284,7 @@ def test_blitted_pass_figure_shows_what_a_full_draw_shows(file_result):
     """The kept background plus the pass's own artists is the figure matplotlib
     draws whole with the same artists (pixels, up to antialiasing at overlaps)."""
 
-    from pipeline.outputs.report import ResponseCanvas
+    from pipeline.outputs.report.page import ResponseCanvas
     from pipeline.outputs.response_envelopes import sweep_envelopes
 
     p = file_result.passes[0]
@@ -321,7 +321,7 @@ def test_track_figure_is_the_passes_own_whatever_was_drawn_before(file_result):
 
     from PIL import Image
 
-    from pipeline.outputs.report_track import TrackCanvas, track_title
+    from pipeline.outputs.report.track import TrackCanvas, track_title
 
     fr = _with_track(file_result, synthetic.K1)
     first = TrackCanvas(fr.passes).draw(fr.passes[0])

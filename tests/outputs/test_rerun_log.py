@@ -14,9 +14,9 @@ import numpy as np
 import pytest
 import rerun as rr
 
-from pipeline.outputs import rerun_log
 from pipeline.outputs.file_result import FileResult
-from pipeline.outputs.rerun_log import stream_rrd, write_rrd
+from pipeline.outputs.rerun import log as rerun_log
+from pipeline.outputs.rerun.log import stream_rrd, write_rrd
 from pipeline.outputs.viewer_data import CHASSIS_HEIGHT_M, DRUM_RADIUS_M
 from tests.outputs import synthetic
 
@@ -283,7 +283,7 @@ def test_a_failed_write_leaves_the_file_as_it_was(tmp_path, file_result, monkeyp
 
 
 def test_thinned_series_keep_extremes_events_and_gaps():
-    from pipeline.outputs.rerun_log import thin_minmax
+    from pipeline.outputs.rerun.log import thin_minmax
 
     t = np.arange(0.0, 60.0, 0.01)  # 100 Hz frames
     v = 264.0 * np.clip(t / 3.0, 0.0, 1.0)  # a 3 s run-up, then steady
@@ -330,7 +330,7 @@ def test_time_series_views_open_on_their_own_recording():
     """No view's time range is fixed in seconds: with every recording of a run in
     one viewer (one blueprint per application), a fixed range of one file would
     open every other file on it; unbounded, each opens on its own data."""
-    from pipeline.outputs.rerun_layout import _series
+    from pipeline.outputs.rerun.layout import _series
 
     axis = _series("/accel", "accelerations").properties["TimeAxis"]
     assert axis.view_range.as_arrow_array().to_pylist() == [{"start": None, "end": None}]

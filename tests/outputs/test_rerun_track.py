@@ -5,7 +5,7 @@ import dataclasses
 import numpy as np
 
 from pipeline.fit.types import StiffnessTrack
-from pipeline.outputs import rerun_log
+from pipeline.outputs.rerun import log as rerun_log
 from tests.outputs.test_rerun_log import _seconds, read_entity
 
 

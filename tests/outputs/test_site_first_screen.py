@@ -8,8 +8,8 @@ from types import SimpleNamespace
 import numpy as np
 import rerun as rr
 
-from pipeline.outputs.report import report_html
-from pipeline.outputs.report_site import lot_verdict, shows_site, site_outputs
+from pipeline.outputs.report.page import report_html
+from pipeline.outputs.report.site import lot_verdict, shows_site, site_outputs
 from tests.outputs.test_rerun_log import read_entity
 
 ROW = 10**8

@@ -15,12 +15,13 @@ import pytest
 import rerun as rr
 
 from pipeline.numeric import numeric_warnings
-from pipeline.outputs import rerun_log, terminal
+from pipeline.outputs import terminal
 from pipeline.outputs.lanes import pass_lanes
-from pipeline.outputs.report import _section_pieces, section_data
-from pipeline.outputs.report_story import advice_lines, story_lanes
-from pipeline.outputs.report_track import track_title
-from pipeline.outputs.summary import input_entry
+from pipeline.outputs.report.page import _section_pieces, section_data
+from pipeline.outputs.report.story import advice_lines, story_lanes
+from pipeline.outputs.report.track import track_title
+from pipeline.outputs.rerun import log as rerun_log
+from pipeline.outputs.tables.summary import input_entry
 from pipeline.outputs.warning_lines import warning_lines
 from tests.outputs.test_rerun_log import read_entity
 

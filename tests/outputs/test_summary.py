@@ -8,7 +8,7 @@ import pytest
 
 from pipeline import __version__
 from pipeline.outputs.file_result import FileResult
-from pipeline.outputs.summary import input_entry, summary_doc, write_summary
+from pipeline.outputs.tables.summary import input_entry, summary_doc, write_summary
 
 
 def _strict(text: str):

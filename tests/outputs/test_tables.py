@@ -10,7 +10,7 @@ import numpy as np
 import pyarrow.parquet as pq
 
 from pipeline.fit.types import CONTRACT_COLUMNS
-from pipeline.outputs.tables import columns_of, csv_text, pass_row, write_tables
+from pipeline.outputs.tables.passes import columns_of, csv_text, pass_row, write_tables
 
 
 def _rows(fr):

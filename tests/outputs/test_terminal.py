@@ -6,7 +6,7 @@ import io
 
 from pipeline.outputs import terminal
 from pipeline.outputs.file_result import FileResult
-from pipeline.outputs.summary import input_entry, summary_doc
+from pipeline.outputs.tables.summary import input_entry, summary_doc
 
 
 def _entries(file_result):

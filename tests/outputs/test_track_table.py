@@ -12,8 +12,8 @@ import pyarrow.csv as pa_csv
 import pytest
 
 from pipeline.fit.types import StiffnessTrack
-from pipeline.outputs import track_table
-from pipeline.outputs.track_table import (
+from pipeline.outputs.tables import track
+from pipeline.outputs.tables.track import (
     load_track_columns,
     save_track_columns,
     track_columns,
@@ -58,7 +58,7 @@ def test_columns_are_arrays_with_text_as_a_few_codes(tracked):
 
 
 def test_table_is_the_points_as_the_passes_hold_them(tracked):
-    rows = _rows(track_table.track_table([track_columns(tracked)]))
+    rows = _rows(track.track_table([track_columns(tracked)]))
     want = [(p.result.pass_no, float(t), str(f), p.result.track.evidence, p.result.track.basis)
             for p in tracked.passes for t, f in zip(p.result.track.t_s, p.result.track.flag,
                                                     strict=True)]
@@ -77,29 +77,29 @@ def test_saved_columns_come_back_the_same(tmp_path, tracked):
     for k in cols:
         np.testing.assert_array_equal(back[k], cols[k])
         assert back[k].dtype == cols[k].dtype
-    assert track_table.track_table([back]).equals(track_table.track_table([cols]))
+    assert track.track_table([back]).equals(track.track_table([cols]))
 
 
 def test_inputs_without_points_add_no_rows(tracked, file_result):
-    one = track_table.track_table([track_columns(tracked)])
-    both = track_table.track_table([{}, track_columns(file_result), track_columns(tracked)])
+    one = track.track_table([track_columns(tracked)])
+    both = track.track_table([{}, track_columns(file_result), track_columns(tracked)])
     assert both.equals(one)
-    assert track_table.track_table([]).num_rows == 0
+    assert track.track_table([]).num_rows == 0
 
 
 @pytest.mark.parametrize("rows_per_piece", [1, 7, 1 << 16])
 def test_csv_in_pieces_is_the_csv_of_the_whole_table(tracked, monkeypatch, rows_per_piece):
-    table = track_table.track_table([track_columns(tracked), track_columns(tracked)])
+    table = track.track_table([track_columns(tracked), track_columns(tracked)])
     whole = io.BytesIO()
-    pa_csv.write_csv(track_table._csv_piece(table), whole,
+    pa_csv.write_csv(track._csv_piece(table), whole,
                      pa_csv.WriteOptions(quoting_style="needed"))
-    monkeypatch.setattr(track_table, "CSV_ROWS", rows_per_piece)
+    monkeypatch.setattr(track, "CSV_ROWS", rows_per_piece)
     pieces = io.BytesIO()
     write_track_csv(pieces, table)
     assert pieces.getvalue() == whole.getvalue()
 
 
 def test_csv_of_no_points_is_the_header(tmp_path):
-    track_table.write_track_tables(tmp_path, [])
+    track.write_track_tables(tmp_path, [])
     header = (tmp_path / "k1_track.csv").read_text().splitlines()
-    assert header == [",".join(f'"{c.name}"' for c in track_table.TRACK_TABLE)]
+    assert header == [",".join(f'"{c.name}"' for c in track.TRACK_TABLE)]

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 import rerun as rr
 
-from pipeline.outputs import rerun_log
-from pipeline.outputs.rerun_layout import SHOWN_PASS_COLUMNS, blueprint, compaction_plot
+from pipeline.outputs.rerun import log as rerun_log
+from pipeline.outputs.rerun.layout import SHOWN_PASS_COLUMNS, blueprint, compaction_plot
 from tests.outputs.test_rerun_log import read_entity
 from tests.outputs.test_site_reading import _lot
 
@@ -68,7 +68,7 @@ def test_the_passes_table_shows_the_reports_units(rrd, file_result):
 
 def test_the_speed_view_opens_above_the_operating_speed(file_result):
     from pipeline.outputs.pass_view import file_views
-    from pipeline.outputs.rerun_layout import speed_top_rad_s
+    from pipeline.outputs.rerun.layout import speed_top_rad_s
 
     fr = file_result if file_result.views else type(file_result)(
         **{**file_result.__dict__, "views": tuple(file_views(file_result))})

@@ -146,7 +146,7 @@ def test_rrd_rewrite_failure_keeps_the_earlier_files(tmp_path, file_result, monk
 
 def test_a_recording_cut_short_is_not_complete(tmp_path, file_result):
     """The completeness check reads Rerun's header and the end of its footer."""
-    from pipeline.outputs.rerun_log import write_rrd
+    from pipeline.outputs.rerun.log import write_rrd
     from pipeline.outputs.writer import _rrd_complete
 
     whole = tmp_path / "whole.rrd"

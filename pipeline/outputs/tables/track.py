@@ -21,9 +21,9 @@ import pyarrow.parquet as pq
 
 from pipeline.io.atomic import atomic_open, atomic_path
 
+from ..file_result import FileResult
 from .columns import TRACK_TABLE
-from .file_result import FileResult
-from .tables import ABSOLUTE_AFTER_NS
+from .passes import ABSOLUTE_AFTER_NS
 
 #: Text columns, kept as ``NAME.codes`` (int32 per point) into ``NAME.values``.
 TEXT_COLUMNS = tuple(c.name for c in TRACK_TABLE if c.pandas == "str")

@@ -3,7 +3,7 @@
 Rerun's own file sink, given a file on a full disk, only logs the failure on
 its writer thread and leaves a cut file; here a failed write (no space, file
 too large, read-only) is an ``OSError`` raised by :meth:`_PipeCopy.close`
-(see :func:`pipeline.outputs.rerun_log.stream_rrd`).
+(see :func:`pipeline.outputs.rerun.log.stream_rrd`).
 """
 
 from __future__ import annotations

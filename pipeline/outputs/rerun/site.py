@@ -4,7 +4,7 @@ Each log's recording is written as that log finishes, before the site's map
 exists; the site's map (every input, day and machine, rebuilt from the store)
 and its lots' verdicts go into one more recording at the end of the run. It
 opens on its map: the geographic view, the top view with its key
-(:func:`.rerun_map.log_cells`) and a document with the verdicts.
+(:func:`.rerun.map.log_cells`) and a document with the verdicts.
 """
 
 from __future__ import annotations
@@ -14,9 +14,9 @@ import os
 import rerun as rr
 import rerun.blueprint as rrb
 
-from ..io.atomic import atomic_path
-from .map_cells import MapCells
-from .rerun_map import log_cells
+from ...io.atomic import atomic_path
+from ..map.cells import MapCells
+from .map import log_cells
 
 SITE_RRD = "site.rrd"
 
@@ -39,7 +39,7 @@ def site_blueprint() -> rrb.Blueprint:
 
 def write_site_rrd(path: str | os.PathLike, cells: MapCells, verdicts: list[str]) -> None:
     """Write the site's recording to ``path`` atomically (``verdicts``: one
-    sentence per lot, :func:`.report_site.lot_verdict`)."""
+    sentence per lot, :func:`.report.site.lot_verdict`)."""
     about = (f"**The site's map**, over {cells.inputs} logs of every day and machine.\n\n"
              + ("\n".join(f"- {v}" for v in verdicts) if verdicts else
                 "No lot file (`--lot`): no verdict of targets."))

@@ -17,11 +17,11 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from ..fit.track_zones import SoftZone, pass_level, soft_zones, track_disagreement
-from .file_result import PassAnalysis
-from .report_canvas import encode, new_figure
-from .report_story import no_k1_words
-from .report_units import number
+from ...fit.track_zones import SoftZone, pass_level, soft_zones, track_disagreement
+from ..file_result import PassAnalysis
+from ..units import number
+from .canvas import encode, new_figure
+from .story import no_k1_words
 
 TRACK_MARGINS = {"left": 0.11, "right": 0.98, "bottom": 0.17, "top": 0.8}
 K1_COLOR, BAND_COLOR, WEAK_COLOR = "#146e3c", "#8cc8a0", "#d08020"

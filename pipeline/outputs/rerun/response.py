@@ -17,11 +17,11 @@ from collections.abc import Sequence
 import numpy as np
 import rerun as rr
 
-from .file_result import PassAnalysis
-from .report_units import TWO_PI, number
-from .rerun_layout import plot_axes, ticks
-from .response_envelopes import SweepEnvelopes
-from .warning_lines import in_mn_per_m
+from ..file_result import PassAnalysis
+from ..response_envelopes import SweepEnvelopes
+from ..units import TWO_PI, number
+from ..warning_lines import in_mn_per_m
+from .layout import plot_axes, ticks
 
 #: Height of a response plot relative to its omega span (plot units).
 PLOT_ASPECT = 0.6

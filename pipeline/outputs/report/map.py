@@ -11,18 +11,18 @@ from matplotlib.collections import PatchCollection
 from matplotlib.colors import BoundaryNorm, ListedColormap
 from matplotlib.patches import Patch, Rectangle
 
-from .lanes import pass_lanes
-from .map_cells import NO_K1_HATCH, MapCells, from_lot_map, legend_entries, raster
-from .report_canvas import new_figure, png
-from .report_map_curve import curve_html, lane_curves
-from .report_units import fmt
+from ..lanes import pass_lanes
+from ..map.cells import NO_K1_HATCH, MapCells, from_lot_map, legend_entries, raster
+from ..units import fmt
+from .canvas import new_figure, png
+from .map_curve import curve_html, lane_curves
 
 # the map stage (pyproj, shapely) loads only for a log with spot tests
 spots = lazy.load("pipeline.maps.spots", suppress_warning=True)
 
 #: Width of the map figure (inches); its height follows the lot's shape.
 MAP_WIDTH_IN = 10.0
-#: Face and hatch colours of a rolled cell without k1 (:data:`.map_cells.NO_K1_RGB`).
+#: Face and hatch colours of a rolled cell without k1 (:data:`.map.cells.NO_K1_RGB`).
 NO_K1_FACE, NO_K1_EDGE = "#c8c8c8", "#7a7a7a"
 
 
@@ -74,7 +74,7 @@ def map_figure(cells: MapCells, title: str = "") -> str:
 
 def map_plot(cells: MapCells, title: str = ""):
     """Two panels side by side, north up: last k1 (MN/m) and passes per cell,
-    with the key (:func:`.map_cells.legend_entries`) under them (a matplotlib
+    with the key (:func:`.map.cells.legend_entries`) under them (a matplotlib
     Figure, not yet drawn)."""
     k1, extent = raster(cells, cells.k1_last_n_per_m / 1e6)
     passes, _ = raster(cells, cells.pass_count.astype(float))

@@ -6,7 +6,7 @@ site grid. The site's map (:mod:`pipeline.site.merge`) is rebuilt from every
 input's rows: ``cells.parquet`` / ``cells.geojson`` (:data:`CELL_COLUMNS`, one
 row per cell) and ``cells_ic.csv`` (:data:`IC_COLUMNS`, one row per cell and
 pass, in the intelligent-compaction data style). Column meanings:
-:mod:`.map_columns`.
+:mod:`.map.columns`.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ import lazy_loader as lazy
 import numpy as np
 import pyarrow as pa
 
-from ..recording import iso_time
+from ...recording import iso_time
 
 # loaded with the first map: a log without position does without them
 modulus = lazy.load("pipeline.site.modulus", suppress_warning=True)

@@ -7,8 +7,8 @@ from __future__ import annotations
 import numpy as np
 import rerun as rr
 
-from .file_result import FileResult
-from .rerun_layout import TIMELINE
+from ..file_result import FileResult
+from .layout import TIMELINE
 
 #: k1, and the band's edges in a lighter tone.
 K1_COLOR, BAND_COLOR = (20, 110, 60), (140, 200, 160)

@@ -16,12 +16,12 @@ from collections.abc import Mapping, Sequence
 
 import lazy_loader as lazy
 
-from .map_cells import MapCells, from_site
-from .report_map import key_caption, map_figure
-from .report_units import fmt, plural
+from ..map.cells import MapCells, from_site
+from ..units import fmt, plural
+from .map import key_caption, map_figure
 
 # rerun loads only for a site with a map
-rerun_site = lazy.load("pipeline.outputs.rerun_site", suppress_warning=True)
+rerun_site = lazy.load("pipeline.outputs.rerun.site", suppress_warning=True)
 
 
 def _targets(t: Mapping) -> str:

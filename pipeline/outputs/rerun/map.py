@@ -2,7 +2,7 @@
 
 - ``/map/geo/last``: a GeoPoint per rolled cell at its centre (WGS84),
   coloured by its last ``k1``, light grey when rolled without a ``k1``
-  (:data:`.map_cells.NO_K1_RGB`); ground not rolled has no point.
+  (:data:`.map.cells.NO_K1_RGB`); ground not rolled has no point.
   ``/map/geo/pass``: at the end of each drive, the cells it covered, coloured
   by the ``k1`` it measured there, so the timeline steps through the passes.
 - ``/map/top``: a top view in metres from the grid's south-west corner (north
@@ -13,7 +13,7 @@
 
 The colour scale runs over the 2nd to 98th percentile of the lot's ``k1``;
 ``/map/caption`` states it, and what the values stand on
-(:func:`.map_cells.legend_entries`). :func:`log_cells` draws any map's cells:
+(:func:`.map.cells.legend_entries`). :func:`log_cells` draws any map's cells:
 the site's recording (``site.rrd``) uses it for the site's map.
 """
 
@@ -24,7 +24,7 @@ import numpy as np
 import rerun as rr
 from matplotlib import colormaps
 
-from .map_cells import NO_K1_RGB, MapCells, from_lot_map, legend_entries
+from ..map.cells import NO_K1_RGB, MapCells, from_lot_map, legend_entries
 
 # pyproj loads with the first map logged: a log without position does without it
 projection = lazy.load("pipeline.maps.projection", suppress_warning=True)

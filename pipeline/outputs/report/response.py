@@ -15,10 +15,10 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .file_result import PassAnalysis
-from .report_canvas import Stamp, encode, new_figure
-from .report_units import TWO_PI, mn_per_m, number
-from .response_envelopes import SweepEnvelopes
+from ..file_result import PassAnalysis
+from ..response_envelopes import SweepEnvelopes
+from ..units import TWO_PI, mn_per_m, number
+from .canvas import Stamp, encode, new_figure
 
 #: Axes margins (figure fractions): fixed, so a figure is drawn once (a tight
 #: bounding box draws it twice).
@@ -74,7 +74,7 @@ class ResponseCanvas:
     the passes compare at a glance. The axes, ticks, labels, grid and legend
     are drawn once and kept as a background; each pass restores it and draws
     only its own lines and natural-frequency markers (matplotlib blitting).
-    No text is laid out per pass (see :mod:`.report_canvas`): the legend sits
+    No text is laid out per pass (see :mod:`.report.canvas`): the legend sits
     below the axes in the background, the ``f_n`` labels are stamps, and the
     pass's title is its caption (:func:`response_title`).
 

@@ -17,11 +17,11 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from ..fit.compaction import compaction_curve
-from .file_result import FileResult, PassAnalysis
-from .lanes import lane_groups
-from .report_units import number
-from .warning_lines import pass_ranges
+from ...fit.compaction import compaction_curve
+from ..file_result import FileResult, PassAnalysis
+from ..lanes import lane_groups
+from ..units import number
+from ..warning_lines import pass_ranges
 
 Row = Mapping[str, object]
 

@@ -7,7 +7,7 @@ Parquet. Floats are printed with 10 significant digits, so a rerun over the
 same inputs gives the same bytes.
 
 Each Parquet field carries its ``unit`` and ``description`` from
-:mod:`pipeline.outputs.columns` as field metadata, and the schema carries
+:mod:`pipeline.outputs.tables.columns` as field metadata, and the schema carries
 pandas metadata so that ``pd.read_parquet`` gives yes/no columns as the
 nullable ``boolean`` dtype (not ``object`` when a value is empty) and
 whole-number columns that may be empty as ``Int64``. ``t_start_utc`` and
@@ -28,9 +28,9 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from ..fit.types import CONTRACT_COLUMNS, PassResult
+from ...fit.types import CONTRACT_COLUMNS, PassResult
+from ..files import atomic_path, atomic_write_text
 from .columns import BY_NAME, UTC_COLUMNS, describe
-from .files import atomic_path, atomic_write_text
 
 FLOAT_FORMAT = "{:.10g}"
 #: Columns whose type is fixed by the contract (others are inferred).

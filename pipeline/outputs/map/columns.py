@@ -1,9 +1,9 @@
 """The map files' columns (``cells.*``, ``cells_ic.csv``): units and descriptions,
-for ``docs/outputs.md``. Names as in :mod:`.map_tables`."""
+for ``docs/outputs.md``. Names as in :mod:`.map.tables`."""
 
 from __future__ import annotations
 
-from .column_doc import Column
+from ..tables.column_doc import Column
 
 _MODULUS = ("soil modulus E from the cell's k1 and the drum's line contact (Lundberg's "
             "formula, k1 the tangent stiffness at the static load plus the pass's dynamic "

@@ -1,6 +1,6 @@
 """The recording's spectrograms: each channel's image with its time and
 frequency labels, the tracked orders and the passes' starts drawn over it, and
-how to read its colours (part of the Rerun output, with :mod:`.rerun_log`)."""
+how to read its colours (part of the Rerun output, with :mod:`.rerun.log`)."""
 
 from __future__ import annotations
 
@@ -8,9 +8,9 @@ import matplotlib
 import numpy as np
 import rerun as rr
 
-from .file_result import FileResult
-from .rerun_layout import ticks
-from .viewer_data import column_s, overlay_step, spectrogram_image, to_pixels
+from ..file_result import FileResult
+from ..viewer_data import column_s, overlay_step, spectrogram_image, to_pixels
+from .layout import ticks
 
 #: Orders drawn over the spectrograms.
 OVERLAY_ORDERS = (0.5, 1.0, 2.0, 3.0)

@@ -1,6 +1,6 @@
 """The report's run summary: files, passes by status, the lot's curve, what needs attention.
 
-Built from the summary data each file's section carries (:mod:`.report`), so
+Built from the summary data each file's section carries (:mod:`.report.page`), so
 it covers exactly the sections of the report, resumed ones included.
 """
 
@@ -12,9 +12,9 @@ from collections import Counter
 from collections.abc import Mapping, Sequence
 from datetime import UTC, datetime
 
-from .report_compaction import figure_src, lot_plot, pass_points
-from .report_tables import row_id
-from .report_units import STATUS_WORDS, number, plural, status_color, status_counts_text
+from ..units import STATUS_WORDS, number, plural, status_color, status_counts_text
+from .compaction import figure_src, lot_plot, pass_points
+from .tables import row_id
 
 Data = Mapping[str, object]
 

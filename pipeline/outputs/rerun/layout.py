@@ -1,6 +1,6 @@
 """The embedded blueprint of a recording, the static compaction plot and the plots' axes.
 
-Part of the Rerun output (with :mod:`pipeline.outputs.rerun_log`); no other
+Part of the Rerun output (with :mod:`pipeline.outputs.rerun.log`); no other
 package imports ``rerun``. Rerun's 2D views draw y downwards, so plots flip y.
 """
 
@@ -11,11 +11,11 @@ import rerun as rr
 import rerun.blueprint as rrb
 import rerun.encodings as rre
 
-from .file_result import FileResult, PassAnalysis
-from .lanes import pass_lanes
-from .report_units import interval_pct
-from .viewer_data import CHASSIS_HEIGHT_M
-from .warning_lines import warning_lines
+from ..file_result import FileResult, PassAnalysis
+from ..lanes import pass_lanes
+from ..units import interval_pct
+from ..viewer_data import CHASSIS_HEIGHT_M
+from ..warning_lines import warning_lines
 
 ACCEL_ENTITIES = {
     "drum_accel": "/accel/drum",

@@ -29,8 +29,8 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from .files import atomic_path, atomic_write_text
-from .map_tables import CELL_COLUMNS
+from ..files import atomic_path, atomic_write_text
+from .tables import CELL_COLUMNS
 
 # loaded by the first map written: a log without position does without them
 projection = lazy.load("pipeline.maps.projection", suppress_warning=True)

@@ -12,7 +12,7 @@ import html
 import math
 from collections.abc import Callable, Mapping, Sequence
 
-from .report_units import (
+from ..units import (
     fmt,
     hz,
     interval_pct,
@@ -22,7 +22,7 @@ from .report_units import (
     status_color,
     vpm,
 )
-from .warning_lines import in_mn_per_m
+from ..warning_lines import in_mn_per_m
 
 Row = Mapping[str, object]
 

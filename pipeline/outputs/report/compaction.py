@@ -20,8 +20,8 @@ from collections.abc import Mapping, Sequence
 from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator
 
-from .report_canvas import new_figure, png
-from .report_units import interval_pct, mn_per_m, number, status_color
+from ..units import interval_pct, mn_per_m, number, status_color
+from .canvas import new_figure, png
 
 #: Above this many passes the pass axis gets integer ticks chosen by the locator
 #: (one per pass would overlap), and the points lose their interval labels.

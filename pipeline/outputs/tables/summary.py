@@ -14,10 +14,10 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from .. import __version__
-from .file_result import FileResult
-from .files import atomic_write_text
-from .warning_lines import warning_lines
+from ... import __version__
+from ..file_result import FileResult
+from ..files import atomic_write_text
+from ..warning_lines import warning_lines
 
 SUMMARY_VERSION = 1
 

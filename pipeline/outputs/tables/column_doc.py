@@ -1,5 +1,5 @@
 """What the docs say of one output column (:class:`Column`): the pass tables'
-(:mod:`.columns`) and the map files' (:mod:`.map_columns`) are made of it."""
+(:mod:`.tables.columns`) and the map files' (:mod:`.map.columns`) are made of it."""
 
 from __future__ import annotations
 

@@ -27,23 +27,23 @@ from collections.abc import Iterator, Mapping, Sequence
 from datetime import UTC, datetime
 from typing import TextIO
 
-from .. import __version__
-from .file_result import FileResult, PassAnalysis
-from .files import atomic_open
-from .lanes import distance_along, pass_lanes
-from .pass_view import file_sweeps
-from .report_compaction import MAX_PASS_TICKS, figure_src, pass_points
-from .report_compaction import compaction_plot as _points_plot
-from .report_glossary import glossary
-from .report_map import map_section
-from .report_response import ResponseCanvas, response_title
-from .report_story import advice_lines as _pass_advice
-from .report_story import story_lanes
-from .report_summary import run_summary
-from .report_tables import all_columns_table, pass_table, row_warnings
-from .report_track import TrackCanvas, has_track, track_title
-from .report_units import plural, status_counts_text, without_source
-from .warning_lines import first_pass, warning_lines
+from ... import __version__
+from ..file_result import FileResult, PassAnalysis
+from ..files import atomic_open
+from ..lanes import distance_along, pass_lanes
+from ..pass_view import file_sweeps
+from ..units import plural, status_counts_text, without_source
+from ..warning_lines import first_pass, warning_lines
+from .compaction import MAX_PASS_TICKS, figure_src, pass_points
+from .compaction import compaction_plot as _points_plot
+from .glossary import glossary
+from .map import map_section
+from .response import ResponseCanvas, response_title
+from .story import advice_lines as _pass_advice
+from .story import story_lanes
+from .summary import run_summary
+from .tables import all_columns_table, pass_table, row_warnings
+from .track import TrackCanvas, has_track, track_title
 
 __all__ = ["MAX_PASS_TICKS", "ResponseCanvas", "Section", "advice_lines", "compaction_figure",
            "compaction_plot", "file_section", "report_html", "response_figure", "write_report",
@@ -114,7 +114,7 @@ def _row(p: PassAnalysis) -> dict[str, object]:
 
 def advice_lines(fr: FileResult, lanes=None) -> list[str]:
     """The operating advice: one recommendation per pass, lane by lane
-    (:func:`.report_story.advice_lines`)."""
+    (:func:`.report.story.advice_lines`)."""
     return _pass_advice(fr, lanes)
 
 
@@ -294,7 +294,7 @@ def _recorded_order(sections: Sequence[Section]) -> list[tuple[Section, dict | N
 
 def _write_page(fh: TextIO, sections: Sequence[Section], first: str = "") -> None:
     """The report page into ``fh``: the head, ``first`` (the site's lots and map,
-    :mod:`.report_site`), the run summary, then each section (a file's copied
+    :mod:`.report.site`), the run summary, then each section (a file's copied
     piece by piece), one newline between pieces."""
     ordered = _recorded_order(sections)
     parts = ["<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',

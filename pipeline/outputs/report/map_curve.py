@@ -18,8 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .report_canvas import new_figure, png
-from .report_units import fmt
+from ..units import fmt
+from .canvas import new_figure, png
 
 
 @dataclass(frozen=True)

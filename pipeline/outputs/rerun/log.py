@@ -1,16 +1,16 @@
 """One Rerun recording per input: signals, spectrograms, orders, fits, roller animation.
 
-With :mod:`.rerun_layout` and :mod:`.rerun_response`, the only modules that
+With :mod:`.rerun.layout` and :mod:`.rerun.response`, the only modules that
 import ``rerun``. The recording is named after the input file. Everything is
 logged column-wise (``send_columns``) on one timeline,
 ``time_since_first_sample`` (seconds from the file's first sample), except the
 static pictures (spectrogram images, response-curve plots). Each pass's table
 values are queryable at ``/passes`` (N/m, s, rad/s, as in the table). The file
-is saved with an embedded blueprint (:mod:`.rerun_layout`) so it opens on the
+is saved with an embedded blueprint (:mod:`.rerun.layout`) so it opens on the
 overview, and written atomically.
 
 Every byte of the file is written here, not by Rerun: Rerun's file sink
-streams into a pipe and a thread (:mod:`.rerun_sink`) copies it into the file.
+streams into a pipe and a thread (:mod:`.rerun.sink`) copies it into the file.
 Rerun's own sink, given a file on a full disk, only logs the failure on its
 writer thread and leaves a cut file; here a failed write (no space, file too
 large, read-only) is an ``OSError`` from :func:`stream_rrd`. The stream stays
@@ -27,23 +27,17 @@ from typing import BinaryIO
 import numpy as np
 import rerun as rr
 
-from ..io.atomic import atomic_open
-from .file_result import FileResult
-from .pass_view import (
+from ...io.atomic import atomic_open
+from ..file_result import FileResult
+from ..pass_view import (
     AMPLITUDES,
     ANIMATION_RATE_HZ,  # noqa: F401 - re-exported: where the recording's constants were
     MAX_ANIMATION_FRAMES,  # noqa: F401
     SPEED_SERIES,
     file_views,
 )
-from .report_units import without_source
-from .rerun_layout import ACCEL_ENTITIES, TIMELINE, blueprint, compaction_plot
-from .rerun_map import log_map
-from .rerun_response import pass_columns, response_plot_strips, response_series
-from .rerun_sink import _fd_dir, _PipeCopy
-from .rerun_spectrogram import log_spectrograms
-from .rerun_track import log_track
-from .viewer_data import (
+from ..units import without_source
+from ..viewer_data import (
     CHASSIS_HEIGHT_M,
     DRUM_RADIUS_M,
     SERIES_BUCKETS_HZ,  # noqa: F401
@@ -51,7 +45,13 @@ from .viewer_data import (
     roller_drawing,
     thin_minmax,
 )
-from .warning_lines import in_mn_per_m, warning_lines
+from ..warning_lines import in_mn_per_m, warning_lines
+from .layout import ACCEL_ENTITIES, TIMELINE, blueprint, compaction_plot
+from .map import log_map
+from .response import pass_columns, response_plot_strips, response_series
+from .sink import _fd_dir, _PipeCopy
+from .spectrogram import log_spectrograms
+from .track import log_track
 
 #: Rows per ``send_columns`` call of a scalar series.
 SEND_ROWS = 1 << 16
