@@ -10,7 +10,7 @@ from matplotlib.collections import PatchCollection
 from pipeline.outputs.map.cells import NO_K1_HATCH, NO_K1_RGB, from_lot_map, legend_entries
 from pipeline.outputs.report.map import map_plot, map_section
 from pipeline.outputs.rerun import log as rerun_log
-from tests.outputs.test_rerun_log import read_entity
+from tests.outputs.rerun.test_rerun_log import read_entity
 
 
 def test_the_key_names_rolled_without_k1_apart_from_not_rolled(small_lot_result):

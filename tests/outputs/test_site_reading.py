@@ -23,7 +23,7 @@ from pipeline.outputs.report.track import track_title
 from pipeline.outputs.rerun import log as rerun_log
 from pipeline.outputs.tables.summary import input_entry
 from pipeline.outputs.warning_lines import warning_lines
-from tests.outputs.test_rerun_log import read_entity
+from tests.outputs.rerun.test_rerun_log import read_entity
 
 SAMPLES = Path(__file__).resolve().parents[2] / "data_samples"
 

@@ -13,7 +13,7 @@ import pytest
 from pipeline.io import atomic
 from pipeline.outputs import writer
 from pipeline.outputs.file_result import FileResult
-from tests.outputs.test_rerun_log import run_bounded
+from tests.outputs.rerun.test_rerun_log import run_bounded
 
 
 def test_finish_input_and_run(tmp_path, file_result):

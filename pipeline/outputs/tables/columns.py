@@ -4,7 +4,7 @@ The one table behind the Parquet field metadata (``unit``, ``description``)
 and ``docs/outputs.md`` (``python -m pipeline.outputs.tables.columns --write
 docs/outputs.md``, or ``make docs``). Adding a column is one line in
 ``COLUMNS``; a column a row carries that is not here is still written, with
-an empty description, and ``tests/outputs/test_columns.py`` lists it.
+an empty description, and ``tests/outputs/tables/test_columns.py`` lists it.
 """
 
 from __future__ import annotations

@@ -9,7 +9,7 @@ import rerun as rr
 
 from pipeline.outputs.rerun import log as rerun_log
 from pipeline.outputs.rerun.layout import SHOWN_PASS_COLUMNS, blueprint, compaction_plot
-from tests.outputs.test_rerun_log import read_entity
+from tests.outputs.rerun.test_rerun_log import read_entity
 from tests.outputs.test_site_reading import _lot
 
 

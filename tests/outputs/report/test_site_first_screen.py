@@ -10,7 +10,7 @@ import rerun as rr
 
 from pipeline.outputs.report.page import report_html
 from pipeline.outputs.report.site import lot_verdict, shows_site, site_outputs
-from tests.outputs.test_rerun_log import read_entity
+from tests.outputs.rerun.test_rerun_log import read_entity
 
 ROW = 10**8
 

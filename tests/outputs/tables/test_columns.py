@@ -14,7 +14,7 @@ from pipeline.fit.types import CONTRACT_COLUMNS
 from pipeline.outputs.tables import columns
 from pipeline.outputs.tables.passes import pass_row, utc_text, write_tables
 
-REPO = Path(__file__).resolve().parents[2]
+REPO = Path(__file__).resolve().parents[3]
 T0_NS = 1_781_690_000_000_000_000  # 2026-06-17T10:33:20Z
 
 

@@ -6,7 +6,7 @@ import numpy as np
 
 from pipeline.fit.types import StiffnessTrack
 from pipeline.outputs.rerun import log as rerun_log
-from tests.outputs.test_rerun_log import _seconds, read_entity
+from tests.outputs.rerun.test_rerun_log import _seconds, read_entity
 
 
 def test_track_series_on_the_signals_timeline(tmp_path, file_result):
