@@ -5,7 +5,7 @@ from __future__ import annotations
 import io
 
 from pipeline.outputs import terminal
-from pipeline.outputs.summary import input_entry, summary_doc
+from pipeline.outputs.tables.summary import input_entry, summary_doc
 from pipeline.results.file import FileResult
 
 

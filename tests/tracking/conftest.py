@@ -6,10 +6,8 @@ from dataclasses import dataclass
 
 import pytest
 
+from pipeline.results.tracking import ChassisMotion, Excitation, OrderAmplitudes
 from pipeline.tracking import (
-    ChassisMotion,
-    Excitation,
-    OrderAmplitudes,
     chassis_motion,
     order_amplitudes,
     track_excitation,
