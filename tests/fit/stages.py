@@ -3,11 +3,11 @@ fit's inputs without the tracking and spectral stages)."""
 
 from __future__ import annotations
 
-from types import SimpleNamespace
 
 import numpy as np
 
 from pipeline.recording import Channel, PassWindow, Recording
+from pipeline.results.segment import PassQuality
 from pipeline.results.spectral import Indicators, ResponseCurve
 from pipeline.results.tracking import ChassisMotion
 from pipeline.tracking import chassis_motion, order_amplitudes
@@ -37,8 +37,11 @@ def window(sp: SimPass, **kw) -> PassWindow:
     return PassWindow(**args)
 
 
-def quality(bad: bool = False, reason: str = ""):
-    return SimpleNamespace(bad_data=bad, reason=reason)
+def quality(bad: bool = False, reason: str = "") -> PassQuality:
+    """A pass's data quality: all three accelerometers, the speed pickup throughout."""
+    return PassQuality(pass_index=1, channels=(), missing_channels=(), speed_coverage=1.0,
+                       speed_longest_gap_s=0.0, bad_data=bad, reason=reason, reduced=False,
+                       drum_only=False)
 
 
 def chassis(sp: SimPass, excitation, rec: Recording, win: PassWindow) -> ChassisMotion:
