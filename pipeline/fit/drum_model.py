@@ -9,6 +9,8 @@ internal grid, since the first-order hold's amplitude error grows as
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from scipy.interpolate import CubicHermiteSpline
 
@@ -62,21 +64,57 @@ def oversampling(omega_max_rad_s: float, dt_s: float) -> int:
     return max(1, int(np.ceil(omega_max_rad_s * dt_s / MAX_OMEGA_H - 1e-9)))
 
 
-def drive_force(machine: Machine, theta_rad: np.ndarray, omega_rad_s: np.ndarray,
-                domega_rad_s2: np.ndarray, dt_s: float) -> DriveForce:
-    """The drum force (N) on the model's internal time grid, the internal steps
-    per sample, and the force the hold integrates (see :func:`simulate_drum_accel`)."""
+class DriveBasis(NamedTuple):
+    """The tracked drive on the model's internal grid, split by its
+    dependence on a time-base correction ``tau`` (s): there
+    ``theta = theta0 + tau omega1 + tau^2 domega2 / 2`` and
+    ``omega = omega1 + tau domega2`` (rad, rad/s), ``domega`` (rad/s^2) is
+    unchanged; ``sub`` internal steps per log sample."""
+
+    theta0: np.ndarray
+    omega1: np.ndarray
+    domega2: np.ndarray
+    domega: np.ndarray
+    sub: int
+
+
+def drive_basis(theta_rad: np.ndarray, omega_rad_s: np.ndarray, domega_rad_s2: np.ndarray,
+                dt_s: float) -> DriveBasis:
+    """The drive of :func:`drive_force` for every time-base correction at once.
+
+    A cubic Hermite interpolant is linear in its values and slopes, so the
+    interpolant of the shifted drive ``(theta + omega tau + domega tau^2 / 2,
+    omega + domega tau)`` is the sum of three interpolants taken once: a
+    fit moves ``tau`` at every step and would otherwise build two splines per
+    step (the largest share of a coarsely sampled log's fit). Without
+    interpolation (``sub == 1``) the parts are the samples themselves.
+    """
     sub = oversampling(float(np.max(omega_rad_s)) if omega_rad_s.size else 0.0, dt_s)
     if sub > 1 and theta_rad.size > 1:
         t = np.arange(theta_rad.size) * dt_s
         tf = np.arange((theta_rad.size - 1) * sub + 1) * (dt_s / sub)
-        th = CubicHermiteSpline(t, theta_rad, omega_rad_s)(tf)
-        w = CubicHermiteSpline(t, omega_rad_s, domega_rad_s2)(tf)
-        dw = np.interp(tf, t, domega_rad_s2)
-        f = drum_force_n(machine, th, w, dw)
-    else:
-        f, sub = drum_force_n(machine, theta_rad, omega_rad_s, domega_rad_s2), 1
-    return DriveForce(f, sub, held_force(f))
+        return DriveBasis(CubicHermiteSpline(t, theta_rad, omega_rad_s)(tf),
+                          CubicHermiteSpline(t, omega_rad_s, domega_rad_s2)(tf),
+                          CubicHermiteSpline(t, domega_rad_s2, np.zeros(t.size))(tf),
+                          np.interp(tf, t, domega_rad_s2), sub)
+    return DriveBasis(theta_rad, omega_rad_s, domega_rad_s2, domega_rad_s2, 1)
+
+
+def lagged_force(machine: Machine, basis: DriveBasis, tau_s: float) -> DriveForce:
+    """:func:`drive_force` of the drive shifted by the time-base correction
+    ``tau_s`` (s), from its :func:`drive_basis`."""
+    th = basis.theta0 + basis.omega1 * tau_s + 0.5 * basis.domega2 * tau_s**2 if tau_s \
+        else basis.theta0
+    w = basis.omega1 + basis.domega2 * tau_s if tau_s else basis.omega1
+    f = drum_force_n(machine, th, w, basis.domega)
+    return DriveForce(f, basis.sub, held_force(f))
+
+
+def drive_force(machine: Machine, theta_rad: np.ndarray, omega_rad_s: np.ndarray,
+                domega_rad_s2: np.ndarray, dt_s: float) -> DriveForce:
+    """The drum force (N) on the model's internal time grid, the internal steps
+    per sample, and the force the hold integrates (see :func:`simulate_drum_accel`)."""
+    return lagged_force(machine, drive_basis(theta_rad, omega_rad_s, domega_rad_s2, dt_s), 0.0)
 
 
 def simulate_drum_accel(machine: Machine, k1: float, c1: float, theta_rad: np.ndarray,

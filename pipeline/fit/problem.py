@@ -38,7 +38,7 @@ from pipeline.model import Machine, drum_dynamic_stiffness, omega_n3
 from pipeline.model.drum_filter import DriveForce, drum_poles
 from pipeline.model.sensor_response import drum_sample_filter
 
-from .drum_model import drive_force, simulate_drum_accel
+from .drum_model import DriveBasis, drive_basis, lagged_force, simulate_drum_accel
 from .envelope import FrameEnvelope, edge_s
 
 #: Simulation lead before each segment (s), started from the steady state:
@@ -132,6 +132,7 @@ class EnvelopeProblem:
         self.active = list(range(len(segs)))
         self._pole_cache: dict[tuple, object] = {}
         self._force: dict[tuple[int, float], DriveForce] = {}
+        self._basis: dict[int, DriveBasis] = {}
         self._env_cache: dict[tuple, np.ndarray] = {}
         #: the damping law's exponent (:mod:`.damping_law`); 0: viscous
         self.law_n = 0.0
@@ -206,12 +207,7 @@ class EnvelopeProblem:
         elif machine is None or machine.m0r_kgm == self.machine.m0r_kgm:
             # the force is the unbalance's alone (m0r and the drive): a machine
             # file perturbed in any other value shares it
-            fkey = (j, tau)
-            if fkey not in self._force:
-                if len(self._force) > 16:
-                    self._force.clear()
-                self._force[fkey] = drive_force(m, th, w, dw, self.dt)
-            force = self._force[fkey]
+            force = self._lagged_force(j, tau)
         acc = simulate_drum_accel(m, k1, c1, th, w, dw, self.dt, self._poles(m, k1, c1), force)
         z = self.env[j].magnitude(self.as_measured(acc))
         if self.force_factors[j] != 1.0:
@@ -223,6 +219,18 @@ class EnvelopeProblem:
                 self._env_cache.clear()
             self._env_cache[key] = z
         return z
+
+    def _lagged_force(self, j: int, tau: float) -> DriveForce:
+        """Segment ``j``'s drum force under the time-base correction ``tau``
+        (s), from the segment's :func:`drive_basis` (built once per drive)."""
+        fkey = (j, tau)
+        if fkey not in self._force:
+            if j not in self._basis:
+                self._basis[j] = drive_basis(*self.drive[j], self.dt)
+            if len(self._force) > 16:
+                self._force.clear()
+            self._force[fkey] = lagged_force(self.machine, self._basis[j], tau)
+        return self._force[fkey]
 
     def _law_ratio(self, machine: Machine, j: int, k1: float, c1: float) -> np.ndarray:
         """The law's steady drum receptance over the viscous one at segment

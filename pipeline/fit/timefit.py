@@ -294,6 +294,7 @@ def _rebuild_drive(prob: EnvelopeProblem, p) -> None:
         c = phase_correction(prob.meas[sl], sim, prob.valid[sl], th, 1.0 / dt, prob.sigma_s)
         prob.drive[j] = corrected_drive(th, w, dw, c, dt)
     prob._force.clear()
+    prob._basis.clear()
     prob._env_cache.clear()
 
 
