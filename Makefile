@@ -8,7 +8,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 DATA ?= data_samples
 OUT ?= results
-WORKERS ?= 1
+WORKERS ?=
 # Ports of `make view-web`: the web viewer's page and the viewer's data (gRPC)
 # port, Rerun's default 9876; change them when another viewer holds them.
 VIEWER_WEB_PORT ?= 9090
@@ -52,7 +52,7 @@ docs: $(STAMP) ## Regenerate docs/outputs.md from the column table (pipeline/out
 	$(PY) -m pipeline.outputs.tables.columns --write docs/outputs.md
 
 analyze: $(STAMP) ## Analyze DATA (default data_samples) into OUT (default results)
-	$(PY) -m pipeline analyze $(DATA) --out $(OUT) --workers $(WORKERS)
+	$(PY) -m pipeline analyze $(DATA) --out $(OUT) $(if $(WORKERS),--workers $(WORKERS))
 
 # The `rerun` command is a Python wrapper that starts the real viewer as its
 # child: each viewer runs in its own process group (set -m), and leaving the

@@ -43,6 +43,15 @@ distributed = lazy.load("distributed")
 lots = lazy.load("pipeline.site.lots", suppress_warning=True)
 
 
+def usable_cores() -> int:
+    """The cores this process may run on (its CPU affinity where the platform
+    tells it, else the machine's count): ``analyze``'s default workers."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # no affinity on this platform
+        return max(1, os.cpu_count() or 1)
+
+
 def find_inputs(paths: list[str]) -> list[str]:
     """The input files named by ``paths``: files as given, folders searched recursively.
 
@@ -269,7 +278,7 @@ def _run_analyze(args, found: discovery.Inputs, quiet: bool) -> int:
     site = batch_site.site_options(args, map_options, inputs, records,
                                    [(i, u.path) for i, u in todo], stale, duplicates, joined)
     n_resumed = len(records)
-    workers = int(getattr(args, "workers", 1) or 1)
+    workers = int(getattr(args, "workers", None) or usable_cores())
     scheduler = getattr(args, "scheduler", None)
     results = _results(todo, machine, input_file, map_options, workers, scheduler)
     say = terminal.Progress(len(inputs), out_dir, quiet, None if scheduler else workers)

@@ -268,9 +268,9 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument("--input", default=None, metavar="FILE",
                    help="input mapping (TOML, [input] table) for logs not written to the "
                         "contract; wins over an [input] table in the machine file")
-    a.add_argument("--workers", type=_positive_int, default=1, metavar="N",
+    a.add_argument("--workers", type=_positive_int, default=None, metavar="N",
                    help="local worker processes: several inputs in parallel, or the passes of a "
-                        "single input (default 1)")
+                        "single input (default: every core this process may use)")
     a.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="Dask scheduler address; runs on that cluster instead")
     a.add_argument("--cell", type=_positive_float("--cell"), default=None, metavar="M",
