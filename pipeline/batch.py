@@ -277,6 +277,7 @@ def _run_analyze(args, found: discovery.Inputs, quiet: bool) -> int:
             sys.stderr.write(f"warning: {Path(path).name}: {why}\n")
     site = batch_site.site_options(args, map_options, inputs, records,
                                    [(i, u.path) for i, u in todo], stale, duplicates, joined)
+    site["places"] = [u.sha256 for u in units]  # the run's order, kept if interrupted
     n_resumed = len(records)
     workers = int(getattr(args, "workers", None) or usable_cores())
     scheduler = getattr(args, "scheduler", None)
@@ -390,6 +391,9 @@ def _finish_run(out_dir, records: dict[int, dict], found: discovery.Inputs, inpu
     ordered = [records[i] for i in sorted(records)] + [_skipped_record(p, why)
                                                        for p, why in found.skipped]
     not_run = [Path(p).name for i, p in enumerate(inputs) if i not in records]
+    if interrupted:  # their places in the site, for --resume to keep this run's order
+        site = {**site, "pending": [(i, site["places"][i], p) for i, p in enumerate(inputs)
+                                    if i not in records and site["places"][i]]}
     try:
         with ctrl_c.held(), hooks.stage("tables"):
             doc = writer.finish_run(out_dir, ordered, run_time_s=time.monotonic() - t_start,

@@ -36,6 +36,8 @@ def site_inputs(args, out_dir, inputs: list[str], shas: list[str]):
     paths, digests = [], []
     for item in old:  # a file given again keeps its place, under its new path
         sha = str(item.get("sha256") or "")
+        if item.get("pending") and sha not in given:
+            continue  # an interrupted run's place for an input not given again
         if sha and sha not in digests:
             paths.append(given.pop(sha, str(item.get("path") or item.get("source") or sha)))
             digests.append(sha)
@@ -99,7 +101,7 @@ def site_units(args, out_dir, units: list[rotation.Unit], machine_file=None):
         args, out_dir, [u.path for u in units], [u.sha256 for u in units])
     by_sha = {u.sha256: u for u in units if u.sha256}
     stored = {str(i.get("sha256")): i for i in outdir.site_inputs(out_dir)
-              if i.get("sha256")} if getattr(args, "resume", False) else {}
+              if i.get("sha256") and not i.get("pending")} if getattr(args, "resume", False) else {}
     out = []
     for path, sha in zip(paths, digests, strict=True):
         unit = by_sha.get(sha) if sha else None

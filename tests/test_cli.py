@@ -159,7 +159,7 @@ def test_analyze_is_registered_with_its_options(monkeypatch):
     assert seen["machine"] == "paper" and seen["workers"] == 3
     assert seen["scheduler"] == "tcp://127.0.0.1:8786" and seen["quiet"] and seen["resume"]
     main(["analyze", "x.csv", "--out", "r"])
-    assert seen["machine"] is None and seen["workers"] == 1
+    assert seen["machine"] is None and seen["workers"] is None  # every core (batch.usable_cores)
     assert not seen["quiet"] and not seen["resume"] and seen["scheduler"] is None
 
 

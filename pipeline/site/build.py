@@ -99,6 +99,30 @@ def _manifest_inputs(records, headers: dict) -> list[dict]:
     return out
 
 
+def _with_pending(inputs: list[dict], pending: list[tuple[int, str, str]],
+                  places: list[str]) -> list[dict]:
+    """The manifest's inputs with the recordings an interrupted run did not get
+    to (``pending``: their (place, sha256, path) in the run) in their places
+    among this run's (``places``: the run's recordings' sha256 in order), as
+    ``pending`` entries: resumed, the site keeps the order of the run that was
+    interrupted, whichever of its inputs finished first with several workers."""
+    if not pending:
+        return inputs
+    place = {sha: i for i, sha in enumerate(places)}
+    waiting = sorted(pending)
+    out = []
+    for item in inputs:
+        at = place.get(item["sha256"])
+        while at is not None and waiting and waiting[0][0] < at:
+            _, sha, path = waiting.pop(0)
+            out.append({"sha256": sha, "source": os.path.basename(path), "path": path,
+                        "pending": True})
+        out.append(item)
+    out += [{"sha256": sha, "source": os.path.basename(path), "path": path, "pending": True}
+            for _, sha, path in waiting]
+    return out
+
+
 def finish_site(out_dir, records, options: dict | None = None) -> SiteOutcome:
     """The site's manifest written, its store pruned to its inputs, and its map
     rebuilt from the store (with ``options``: ``lot``, ``target_k1_n_per_m``,
@@ -112,7 +136,8 @@ def finish_site(out_dir, records, options: dict | None = None) -> SiteOutcome:
     if mapped:
         first = min(mapped, key=lambda r: (r["map"]["t0_ns"], r["entry"]["sha256"]))
         grid = {"epsg": int(first["map"]["epsg"]), "cell_m": float(first["map"]["cell_m"])}
-    store.write_manifest(out_dir, inputs, grid)
+    store.write_manifest(out_dir, _with_pending(inputs, options.get("pending") or [],
+                                                options.get("places") or []), grid)
     doc: dict[str, object] = {"store": os.fspath(store.SITE_DIR), "inputs": len(inputs),
                               "grid": grid, **({"run": options["run"]} if "run" in options
                                                else {})}

@@ -3,7 +3,6 @@ fit's inputs without the tracking and spectral stages)."""
 
 from __future__ import annotations
 
-
 import numpy as np
 
 from pipeline.recording import Channel, PassWindow, Recording
