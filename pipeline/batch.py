@@ -23,24 +23,20 @@ from pathlib import Path
 
 import lazy_loader as lazy
 
-from . import batch_site, discovery, hooks, pass_pool, rotation
+# the writer (pyarrow, matplotlib, rerun), the progress line and the lot file
+# load through their packages on first use (``outputs.writer``, ``site.lots``),
+# so that reading the first input does not wait for them; the output folder's
+# light helpers are needed first
+from . import batch_site, discovery, hooks, outputs, pass_pool, rotation, site
 from .chain.runner import analyze_file
 from .chain.steps_file import failed_file, sha_or_empty
 from .outlock import LockedError, out_dir_lock
+from .outputs import files, outdir
 
-# Loaded on first use, so that reading the first input does not wait for them:
-# the output folder's helpers load as the run starts, the writer (pyarrow,
-# matplotlib, rerun) once the first input has been read, and Dask
-# (``distributed``, which ``dask.distributed`` re-exports; naming it directly
-# spares importing ``dask`` to find it) only for ``--scheduler``.
-files = lazy.load("pipeline.outputs.files", suppress_warning=True)
-outdir = lazy.load("pipeline.outputs.outdir", suppress_warning=True)
-report = lazy.load("pipeline.outputs.report.page", suppress_warning=True)
-summary = lazy.load("pipeline.outputs.tables.summary", suppress_warning=True)
-terminal = lazy.load("pipeline.outputs.terminal", suppress_warning=True)
-writer = lazy.load("pipeline.outputs.writer", suppress_warning=True)
+# a proxy: this module is imported before the first input is read, and Dask
+# (half a second of imports) is needed only for --scheduler; ``distributed``,
+# which ``dask.distributed`` re-exports, spares importing ``dask`` to find it
 distributed = lazy.load("distributed")
-lots = lazy.load("pipeline.site.lots", suppress_warning=True)
 
 
 def find_inputs(paths: list[str]) -> list[str]:
@@ -216,7 +212,7 @@ def run_analyze(args) -> int:
     found = discovery.find_inputs(list(args.paths))
     quiet = bool(args.quiet)
     if getattr(args, "lot", None):  # a bad lot file stops the run before any analysis
-        lots.read_lots(args.lot)
+        site.lots.read_lots(args.lot)
     try:
         with out_dir_lock(args.out):
             return _run_analyze(args, found, quiet)
@@ -227,8 +223,8 @@ def run_analyze(args) -> int:
 def _skipped_record(path: str, why: str) -> dict:
     """The summary and report record of a path skipped without being opened."""
     fr = failed_file(path, "", f"{Path(path).name}: {why}")
-    return {"entry": summary.input_entry(fr, None), "rows": [], "rrd": None,
-            "section": report.file_section(fr, [])}
+    return {"entry": outputs.tables.summary.input_entry(fr, None), "rows": [], "rrd": None,
+            "section": outputs.report.page.file_section(fr, [])}
 
 
 def _map_options(args) -> dict:
@@ -266,13 +262,14 @@ def _run_analyze(args, found: discovery.Inputs, quiet: bool) -> int:
     for path, why in [*duplicates, *stale, *joined.warnings]:
         if not quiet:
             sys.stderr.write(f"warning: {Path(path).name}: {why}\n")
-    site = batch_site.site_options(args, map_options, inputs, records,
-                                   [(i, u.path) for i, u in todo], stale, duplicates, joined)
+    site_options = batch_site.site_options(args, map_options, inputs, records,
+                                           [(i, u.path) for i, u in todo], stale,
+                                           duplicates, joined)
     n_resumed = len(records)
     workers = int(getattr(args, "workers", 1) or 1)
     scheduler = getattr(args, "scheduler", None)
     results = _results(todo, machine, input_file, map_options, workers, scheduler)
-    say = terminal.Progress(len(inputs), out_dir, quiet, None if scheduler else workers)
+    say = outputs.terminal.Progress(len(inputs), out_dir, quiet, None if scheduler else workers)
     # one input and workers to spare: its .rrd is written beside its report
     spare_core = not scheduler and workers > 1 and len(todo) == 1
     say.start([Path(u.path).name for _, u in todo], n_resumed)
@@ -286,7 +283,7 @@ def _run_analyze(args, found: discovery.Inputs, quiet: bool) -> int:
             # --resume finishes the batch once the output folder takes files again
             return _write_failed(write_error, n_done, len(inputs), quiet)
         return _finish_run(out_dir, records, found, inputs, t_start, interrupted, say,
-                           n_resumed, n_done, quiet, ctrl_c, site)
+                           n_resumed, n_done, quiet, ctrl_c, site_options)
 
 
 def _run_options(machine, input_file, map_options: dict) -> dict:
@@ -354,8 +351,8 @@ def _finish_inputs(results, records: dict[int, dict], say, out_dir, stems: list[
                 # Ctrl-C waits for the input's files: its .rrd and record exist together
                 with ctrl_c.held(), hooks.stage("tables"):
                     # the writer loads here, with the first finished input
-                    records[i] = writer.finish_input(out_dir, fr, stems[i], options,
-                                                     rrd_beside=spare_core)
+                    records[i] = outputs.writer.finish_input(out_dir, fr, stems[i], options,
+                                                             rrd_beside=spare_core)
             except outdir.OutputError as err:
                 write_error = err  # a full disk fails every input after it: stop here
                 break
@@ -376,15 +373,17 @@ def _finish_inputs(results, records: dict[int, dict], say, out_dir, stems: list[
 
 def _finish_run(out_dir, records: dict[int, dict], found: discovery.Inputs, inputs: list[str],
                 t_start: float, interrupted: bool, say, n_resumed: int, n_done: int,
-                quiet: bool, ctrl_c: _CtrlC, site: dict) -> int:
+                quiet: bool, ctrl_c: _CtrlC, site_options: dict) -> int:
     """Write the end-of-run tables, summary and report; the exit code."""
     ordered = [records[i] for i in sorted(records)] + [_skipped_record(p, why)
                                                        for p, why in found.skipped]
     not_run = [Path(p).name for i, p in enumerate(inputs) if i not in records]
     try:
         with ctrl_c.held(), hooks.stage("tables"):
-            doc = writer.finish_run(out_dir, ordered, run_time_s=time.monotonic() - t_start,
-                                    interrupted=interrupted, not_run=not_run, site=site)
+            doc = outputs.writer.finish_run(out_dir, ordered,
+                                            run_time_s=time.monotonic() - t_start,
+                                            interrupted=interrupted, not_run=not_run,
+                                            site=site_options)
     except outdir.OutputError as err:
         return _write_failed(err, n_done, len(inputs), quiet)
     except KeyboardInterrupt:  # the deferred Ctrl-C, delivered once the files are whole

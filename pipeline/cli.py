@@ -10,7 +10,6 @@ loads only what it runs, when it runs it, so ``--help`` answers at once.
 from __future__ import annotations
 
 import argparse
-import importlib
 import io
 import json
 import math
@@ -20,17 +19,18 @@ from typing import TYPE_CHECKING
 
 import lazy_loader as lazy
 
+# the package: the model, the machine file and the commands load through it on
+# a command's first use of them, so --help and a usage error load none of them
+import pipeline
+
 from .errors import PipelineError
 
 if TYPE_CHECKING:
     from .model import Machine
 
-# numpy, the model (scipy) and the machine file load on a command's first use
-# of them: --help and a usage error answer without loading any of them
+# a proxy: this module loads first, and an import here would load numpy before
+# any log is read, for --help and a usage error too (they answer without it)
 np = lazy.load("numpy")
-model = lazy.load("pipeline.model", suppress_warning=True)
-atomic = lazy.load("pipeline.io.atomic", suppress_warning=True)
-machine_file = lazy.load("pipeline.io.machine_file", suppress_warning=True)
 
 EXIT_USAGE = 2
 #: Upper bound on ``--omega`` grid points (10^7 rows is already ~1 GB of CSV).
@@ -114,7 +114,7 @@ def parse_omega_grid(text: str) -> np.ndarray:
 
 
 def _load_machine(value: str) -> tuple[Machine, str]:
-    return machine_file.machine_from_cli(value)
+    return pipeline.io.machine_file.machine_from_cli(value)
 
 
 def _shape_table(shapes: np.ndarray) -> np.ndarray:
@@ -125,7 +125,7 @@ def _shape_table(shapes: np.ndarray) -> np.ndarray:
 
 def cmd_modes(args: argparse.Namespace) -> int:
     machine, source = _load_machine(args.machine)
-    modes = model.natural_modes(machine, args.k1)
+    modes = pipeline.model.natural_modes(machine, args.k1)
     shapes = _shape_table(modes.shapes)
     if args.json:
         doc = {
@@ -169,7 +169,7 @@ def frf_table(machine: Machine, k1_n_per_m: float, omega_rad_s: np.ndarray,
     ``m0r omega^2 sin(omega t)``; undamped amplitudes are 0 or 180 deg.
     """
     try:
-        r = model.steady_response(machine, k1_n_per_m, omega_rad_s, c1_ns_per_m)
+        r = pipeline.model.steady_response(machine, k1_n_per_m, omega_rad_s, c1_ns_per_m)
     except np.linalg.LinAlgError:
         raise CliError(
             "--omega grid hits an undamped natural frequency exactly; shift the grid "
@@ -190,7 +190,7 @@ def cmd_frf(args: argparse.Namespace) -> int:
     buf.write(",".join(FRF_COLUMNS) + "\n")
     np.savetxt(buf, table, delimiter=",", fmt="%.10g")
     try:
-        with atomic.atomic_open(args.out, "w", encoding="utf-8", newline="") as fh:
+        with pipeline.io.atomic.atomic_open(args.out, "w", encoding="utf-8", newline="") as fh:
             fh.write(buf.getvalue())
     except OSError as err:
         raise CliError(f"{args.out}: cannot write: {err.strerror or err}") from None
@@ -201,8 +201,8 @@ def cmd_frf(args: argparse.Namespace) -> int:
 
 def cmd_analyze(args: argparse.Namespace) -> int:
     try:
-        # lazy: pulls in the whole pipeline, which modes/frf do not need
-        batch = importlib.import_module("pipeline.batch")
+        # on first use: pulls in the whole pipeline, which modes/frf do not need
+        batch = pipeline.batch
     except ModuleNotFoundError as err:
         if err.name == "pipeline.batch":
             raise CliError("analyze is not available: the pipeline.batch module is missing") from None
@@ -211,9 +211,8 @@ def cmd_analyze(args: argparse.Namespace) -> int:
 
 
 def cmd_live(args: argparse.Namespace) -> int:
-    # lazy: the stages and writers load only for this command
-    runner = importlib.import_module("pipeline.live.runner")
-    return int(runner.run_live(args))
+    # on first use: the stages and writers load only for this command
+    return int(pipeline.live.run_live(args))
 
 
 def _add_live(sub, machine_help: str) -> None:

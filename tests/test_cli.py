@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import pipeline
 from pipeline.cli import main, parse_omega_grid
 from pipeline.io.machine_file import write_machine_toml
 from pipeline.model import Machine, cramer_amplitudes, natural_modes
@@ -151,7 +152,8 @@ def test_analyze_is_registered_with_its_options(monkeypatch):
         return 7
 
     fake.run_analyze = run_analyze
-    monkeypatch.setitem(sys.modules, "pipeline.batch", fake)
+    # the command reaches the module through the package (pipeline.batch)
+    monkeypatch.setattr(pipeline, "batch", fake)
     code = main(["analyze", "a.mcap", "logs", "--out", "res", "--machine", "paper",
                  "--workers", "3", "--scheduler", "tcp://127.0.0.1:8786", "--quiet", "--resume"])
     assert code == 7

@@ -6,16 +6,8 @@ same definition through :func:`analyze_file` (a whole recording) or
 benchmarks time its stages through :mod:`pipeline.hooks`.
 """
 
-# the names load from their modules on first use (lazy_loader): importing the
-# package costs nothing until a recording reaches it
+# the names load on first use, as the stub beside this file lists them:
+# importing the package costs nothing until a recording reaches it
 import lazy_loader as lazy
 
-__getattr__, __dir__, __all__ = lazy.attach(
-    __name__,
-    submodules=["declared", "runner", "steps_file", "steps_pass"],
-    submod_attrs={
-        "declared": ["FILE_STAGES", "PASS_STAGES", "REDUCE_STAGES", "Stage"],
-        "runner": ["ANALYSIS_FAILED", "analyze_file", "analyze_pass", "failed_pass",
-                   "single_threaded_blas"],
-    },
-)
+__getattr__, __dir__, __all__ = lazy.attach_stub(__name__, __file__)

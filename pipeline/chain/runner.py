@@ -13,24 +13,26 @@ runs as each pass closes.
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import dataclasses
 import math
 import traceback
 
 import lazy_loader as lazy
 
-from .. import hooks, pass_pool, rotation
+# the outputs' drawing helpers load once a file reaches its passes
+# (``outputs.pass_view`` at the call)
+from .. import hooks, outputs, pass_pool, rotation
 from ..numeric import numeric_warnings
 from ..results.file import STATUS_READ, FileResult, PassAnalysis
 from ..results.fit import CONTRACT_COLUMNS, PassResult
 from . import declared, steps_file
 from .told import Told
 
-ctypes = lazy.load("ctypes")
+# proxies: ``analyze`` imports this module before it reads the first input, and
+# these are needed only once a file's analysis starts (BLAS pinning)
 scipy = lazy.load("scipy")
 threadpoolctl = lazy.load("threadpoolctl")
-# the outputs' drawing helpers, once a file reaches its passes
-pass_view = lazy.load("pipeline.outputs.pass_view", suppress_warning=True)
 
 ANALYSIS_FAILED = "analysis failed"
 _BLAS_PINNED = False
@@ -186,10 +188,10 @@ def _drawing(values: dict) -> dict:
     """What each pass's view is drawn with: the animation's rate and the
     spectrograms' columns."""
     total_s = sum(w.duration_s for w in values["windows"])
-    return {"rate_hz": (pass_view.animation_rate(total_s) if total_s > 0
-                        else pass_view.ANIMATION_RATE_HZ),
-            "columns": pass_view.overlay_columns([s for s, _, _ in values["spectra"]
-                                                  if s is not None])}
+    view = outputs.pass_view
+    return {"rate_hz": view.animation_rate(total_s) if total_s > 0 else view.ANIMATION_RATE_HZ,
+            "columns": view.overlay_columns([s for s, _, _ in values["spectra"]
+                                             if s is not None])}
 
 
 def analyze_file(path: str | rotation.Unit, machine_file: str | None = None,

@@ -13,20 +13,16 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
-import lazy_loader as lazy
-
-from .. import discovery, fit, io, segment, tracking
+# the map stage (pyproj, shapely) loads only for a log with position
+# (``chain.steps_map`` at the call), and the viewer's helpers when a recording
+# first reaches them (``outputs.viewer_data``)
+from .. import chain, discovery, fit, io, outputs, segment, tracking
 from ..errors import PipelineError
 from ..io.atomic import file_sha256
 from ..model import MachineError
 from ..numeric import numeric_warnings
 from ..results.file import STATUS_FAILED, FileResult
 from . import read_unit
-
-# the map stage (pyproj, shapely) loads only for a log with position, and the
-# viewer's helpers when a recording first reaches them
-steps_map = lazy.load("pipeline.chain.steps_map", suppress_warning=True)
-viewer_data = lazy.load("pipeline.outputs.viewer_data", suppress_warning=True)
 
 
 def failed_file(path: str, sha256: str, reason: str) -> FileResult:
@@ -75,9 +71,10 @@ def recording(unit, machine_file, input_file, notes: list[str]):
 def viewer_traces(recording) -> tuple:
     """The viewer's traces of the recording's channels (by name) and its speed
     pickup, thinned while the recording is all that is held."""
-    traces = [viewer_data.channel_trace(recording.channels[n]) for n in sorted(recording.channels)]
+    viewer = outputs.viewer_data
+    traces = [viewer.channel_trace(recording.channels[n]) for n in sorted(recording.channels)]
     if recording.speed is not None:
-        traces.append(viewer_data.speed_trace(recording.speed))
+        traces.append(viewer.speed_trace(recording.speed))
     return tuple(traces)
 
 
@@ -147,4 +144,4 @@ def lot_map(recording, passes, map_options, noted):
     """The map of a log with position (None without)."""
     if recording.gnss is None:
         return None
-    return steps_map.lot_map(recording, passes, map_options, noted)
+    return chain.steps_map.lot_map(recording, passes, map_options, noted)

@@ -4,21 +4,17 @@ Each is a pure function of named values of one pass (the recording, its
 window, the tracker's readings and the file's pickup lag, then what the
 earlier stages made), returning the stage's result. They are module-level,
 so that a forked worker (:mod:`pipeline.pass_pool`) finds them. The stage
-packages load their names on first use (``lazy_loader.attach`` in each).
+packages load their names on first use (``lazy_loader.attach_stub`` in each).
 """
 
 from __future__ import annotations
 
 import warnings
 
-import lazy_loader as lazy
-
-from .. import fit, hooks, pass_pool, segment, spectral, tracking
-from ..numeric import numeric_warnings
-
 # the outputs' drawing helpers load when a pass first reaches them
-pass_view = lazy.load("pipeline.outputs.pass_view", suppress_warning=True)
-viewer_data = lazy.load("pipeline.outputs.viewer_data", suppress_warning=True)
+# (``outputs.pass_view`` at the call)
+from .. import fit, hooks, outputs, pass_pool, segment, spectral, tracking
+from ..numeric import numeric_warnings
 
 
 def excitation(recording, window, readings, pickup_lag):
@@ -68,7 +64,7 @@ def view(analysis, keep_orders, drawing):
     (:func:`pipeline.outputs.pass_view.slim_pass`, with ``drawing``: the
     animation's rate, the spectrograms' columns, the machine and the raw drum
     samples)."""
-    return pass_view.slim_pass(analysis, keep=keep_orders, **drawing)
+    return outputs.pass_view.slim_pass(analysis, keep=keep_orders, **drawing)
 
 
 def envelopes(recording, window, excitation, curves, result):
@@ -86,7 +82,7 @@ def _spectrogram(recording, name: str):
         with (numeric_warnings(notes.append, f"{recording.source}: {name}: spectrogram"),
               hooks.stage("spectrogram")):
             spec = spectral.spectrogram(recording.channels[name],
-                                        max_frames=viewer_data.MAX_IMAGE_COLUMNS)
+                                        max_frames=outputs.viewer_data.MAX_IMAGE_COLUMNS)
     except Exception as err:  # noqa: BLE001 - the viewer picture is not worth the file
         return None, notes, (f"{recording.source}: {name}: spectrogram failed: "
                              f"{type(err).__name__}: {err}")

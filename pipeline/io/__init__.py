@@ -19,6 +19,4 @@ names, so that a submodule such as :mod:`pipeline.io.machine_file` or
 
 import lazy_loader as lazy
 
-__getattr__, __dir__, __all__ = lazy.attach(
-    __name__, submod_attrs={"registry": ["FORMATS", "Format", "detect_format", "read", "register",
-                                         "register_writer", "supported", "write"]})
+__getattr__, __dir__, __all__ = lazy.attach_stub(__name__, __file__)

@@ -51,6 +51,8 @@ class Format:
     module: str
 
     def reader(self) -> ModuleType:
+        # by name, the plugin contract: a format registered from outside the
+        # package names its module as the built-in ones do (below)
         return importlib.import_module(self.module)
 
 
@@ -204,12 +206,16 @@ def write(path: str | os.PathLike, recording: Recording, format: str | None = No
     if fn is None:
         what = f"no writer for format {format!r}" if format else f"no writer for {p.suffix!r} files"
         raise UnknownFormatError(p.name, f"{what}; writers: {', '.join(WRITERS)}")
-    if isinstance(fn, str):
+    if isinstance(fn, str):  # "module:function", the plugin contract (register_writer)
         module, _, name = fn.partition(":")
         fn = getattr(importlib.import_module(module), name)
     fn(p, recording, **options)
 
 
+# The built-in formats register as a plugin would, by module name, so that the
+# contract a format from outside the package relies on is the one every read
+# goes through; the modules are .mcap.reader, .csv.reader, .mcap.writer and
+# .csv.writer beside this file.
 register(Format(mcap_format.NAME, mcap_format.SUFFIXES, mcap_format.detect,
                 "pipeline.io.mcap.reader"))
 register(Format(csv_format.NAME, csv_format.SUFFIXES, csv_format.detect,

@@ -12,6 +12,4 @@ wait for the stages.
 
 import lazy_loader as lazy
 
-__getattr__, __dir__, __all__ = lazy.attach(
-    __name__, submodules=["runner", "say", "source", "state", "store", "stream"],
-    submod_attrs={"runner": ["run_live"]})
+__getattr__, __dir__, __all__ = lazy.attach_stub(__name__, __file__)

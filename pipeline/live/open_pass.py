@@ -24,16 +24,10 @@ from __future__ import annotations
 
 import dataclasses
 
-import lazy_loader as lazy
-
-from .. import tracking
+# the fit's and the indicators' modules load with the first open pass tracked
+# (``fit.track``, ``spectral.judged_indicators`` at the call)
+from .. import fit, spectral, tracking
 from ..numeric import numeric_warnings
-
-amplitude = lazy.load("pipeline.fit.amplitude", suppress_warning=True)
-track = lazy.load("pipeline.fit.track", suppress_warning=True)
-track_file = lazy.load("pipeline.fit.track_file", suppress_warning=True)
-track_points = lazy.load("pipeline.fit.track_points", suppress_warning=True)
-indicators_mod = lazy.load("pipeline.spectral.indicators", suppress_warning=True)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -62,11 +56,11 @@ def basis_results(finished: list, earlier: list) -> list:
 
 def _setting(rec, window, pts, machine):
     """The pass's machine and points at its logged or declared amplitude setting."""
-    setting = amplitude.pass_setting(machine, rec.amplitude, window)
+    setting = fit.amplitude.pass_setting(machine, rec.amplitude, window)
     if setting is None:
         return machine, pts
-    return (amplitude.pass_machine(machine, setting),
-            amplitude.setting_track_points(pts, setting, machine))
+    return (fit.amplitude.pass_machine(machine, setting),
+            fit.amplitude.setting_track_points(pts, setting, machine))
 
 
 def _points(rec, window, readings, shared, machine):
@@ -76,9 +70,9 @@ def _points(rec, window, readings, shared, machine):
                                        excitation, machine)
     indic = None
     if orders is not None:
-        orders, indic = indicators_mod.judged_indicators(
+        orders, indic = spectral.judged_indicators(
             orders, excitation, window, machine, rec.channels.get("drum_accel"))
-    return track_points.track_points(orders, excitation, window.steady, indic)
+    return fit.track_points.track_points(orders, excitation, window.steady, indic)
 
 
 def open_track(rec, window, readings_seen: list, shared, results: list,
@@ -117,6 +111,6 @@ def open_track(rec, window, readings_seen: list, shared, results: list,
         if pts is None or not pts.usable.any():
             return None
         m, pts = _setting(rec, window, pts, machine)
-        basis = track_file.open_pass_basis(results, machine, m, pts)
-        tr = track.stiffness_track(m, pts, basis)
+        basis = fit.track_file.open_pass_basis(results, machine, m, pts)
+        tr = fit.track.stiffness_track(m, pts, basis)
     return OpenTrack(int(window.index), tr)

@@ -27,16 +27,17 @@ Ctrl-C stops at once (exit 130) and leaves the resume state.
 from __future__ import annotations
 
 import argparse
-import importlib
 import os
 import signal
 import threading
 import time
 from pathlib import Path
 
-import lazy_loader as lazy
+# the package: the offline analysis at the end (``pipeline.batch``) loads when
+# the loop ends, and the stream only with --serve (``live.stream``)
+import pipeline
 
-from .. import fit, io, segment, spectral, tracking
+from .. import fit, io, live, outputs, results, segment, spectral, tracking
 from ..errors import PipelineError
 from ..model import MachineError
 from ..outlock import LockedError, out_dir_lock
@@ -45,9 +46,6 @@ from .say import Terminal, current_line, pass_line
 from .source import LogSource, copy_beside, csv_snapshot
 from .state import LiveFile
 from .store import LIVE_DIR, LiveStore, open_columns, record_of, write_open_track
-
-batch = lazy.load("pipeline.batch", suppress_warning=True)
-stream = lazy.load("pipeline.live.stream", suppress_warning=True)
 
 EXIT_OK, EXIT_WRITE_FAILED, EXIT_INTERRUPTED = 0, 3, 130
 #: Share of the time a growing file's reading may take (see the module doc).
@@ -60,17 +58,15 @@ SNAPSHOT_DIR = "snap"
 def preload() -> None:
     """Load the stages before the first pass closes, not when it does (a few
     seconds of imports would add to its latency)."""
-    for module, names in ((io, ("read",)), (segment, ("split_passes", "pass_quality")),
-                          (tracking, ("file_lag", "track_pass", "order_amplitudes")),
-                          (spectral, ("response_curves", "indicators")),
-                          (fit, ("fit_pass", "complete_tracks", "compaction_curve"))):
+    for package, names in ((io, ("read",)), (io.mcap, ("reader",)),
+                           (segment, ("split_passes", "pass_quality")),
+                           (tracking, ("file_lag", "track_pass", "order_amplitudes")),
+                           (spectral, ("response_curves", "indicators", "judged_indicators")),
+                           (fit, ("fit_pass", "complete_tracks", "compaction_curve",
+                                  "track_file", "track_points", "amplitude")),
+                           (outputs, ("pass_view",)), (results, ("file",))):
         for name in names:
-            getattr(module, name)
-    for name in ("pipeline.io.mcap.reader", "pipeline.outputs.pass_view",
-                 "pipeline.results.file", "pipeline.fit.track_file",
-                 "pipeline.fit.track_points", "pipeline.fit.amplitude",
-                 "pipeline.spectral.indicators"):
-        importlib.import_module(name)
+            getattr(package, name)
 
 
 class _Stop:
@@ -279,9 +275,9 @@ def _serve(args, say: Terminal):
     """The proxy and the stream of ``--serve`` (None, None without)."""
     if not getattr(args, "serve", False):
         return None, None
-    proxy = stream.Proxy(args.bind, args.port)
+    proxy = live.stream.Proxy(args.bind, args.port)
     try:
-        view = stream.LiveView(proxy.url)
+        view = live.stream.LiveView(proxy.url)
     except BaseException:
         proxy.stop()
         raise
@@ -332,7 +328,7 @@ def run_live(args) -> int:
             say.line(f"no log appeared in {args.source}; nothing to analyse")
             return 1
         say.line("source idle or stopped: the final analysis of the whole log")
-        code = int(batch.run_analyze(_final_args(args)))
+        code = int(pipeline.batch.run_analyze(_final_args(args)))
         if code in (EXIT_OK, 1):  # the final analysis is in DIR (1: an input unreadable)
             store.clear()
         return code

@@ -19,17 +19,15 @@ from __future__ import annotations
 
 import math
 
-import lazy_loader as lazy
-
-from .. import segment, tracking
+# the outputs' drawing helpers load with the first pass closed
+# (``outputs.pass_view`` at the call)
+from .. import outputs, segment, tracking
 from ..chain import declared, runner
 from ..chain.steps_pass import readings_and_spectrograms
 from ..chain.told import Told
 from ..numeric import numeric_warnings
 from ..results.file import STATUS_READ, FileResult
 from . import open_pass
-
-pass_view = lazy.load("pipeline.outputs.pass_view", suppress_warning=True)
 
 #: Data needed past a pass's window before it counts as closed (s): the
 #: window's end (an end marker, or the vibration's stop plus the segmenter's
@@ -117,7 +115,7 @@ class LiveFile:
         self.shared = shared
         machine = runner.machine_mapping(rec.machine)
         drawing = {"columns": (), "machine": machine, "samples": None,
-                   "rate_hz": pass_view.ANIMATION_RATE_HZ}
+                   "rate_hz": outputs.pass_view.ANIMATION_RATE_HZ}
         for w in new:
             pa, _view, notes = runner.analyze_pass(rec, w, self.readings[w.index], shared, False,
                                                   drawing)

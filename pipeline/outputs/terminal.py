@@ -4,7 +4,9 @@ Per input, as it finishes: its pass counts by status and its worst warning.
 At the end: passes by status, the number of warnings and where to read them,
 and the path of ``report.html``. The lines are the same whether stderr is a
 terminal or a log file (under ``make`` or CI), so progress stays visible.
-Standard library only: the terminal costs no start-up time.
+Standard library and tqdm: the run reaches this module through its package
+(``outputs.terminal``) once the inputs have been found and hashed, so it costs
+no start-up time.
 """
 
 from __future__ import annotations
@@ -16,12 +18,9 @@ import sys
 from collections import Counter
 from collections.abc import Mapping, Sequence
 
-import lazy_loader as lazy
+import tqdm
 
 from .units import STATUS_COLORS, STATUS_WORDS, plural, status_counts_text, without_source
-
-# the progress bar loads only on a terminal
-tqdm = lazy.load("tqdm")
 
 #: A warning line naming its passes (:mod:`.warning_lines`).
 _PASS = re.compile(r"(?:pass \d+|\d+ passes \([^)]*\)): ")

@@ -1,4 +1,4 @@
-"""Arrays for the viewer, numpy only: envelopes, spectrogram images, the roller drawing.
+"""Arrays for the viewer, numpy only: envelopes, spectrogram image sizes, the roller drawing.
 
 Kept apart from :mod:`pipeline.outputs.rerun.log` so it can be tested without
 Rerun and run on a worker (the decimated traces travel back instead of the
@@ -10,15 +10,10 @@ from __future__ import annotations
 import math
 import warnings
 
-import lazy_loader as lazy
 import numpy as np
 
 from ..recording import Channel, SpeedSeries
 from ..results.file import Trace
-
-# the colour map loads with the first spectrogram image: the pass jobs, which
-# import this module, draw none
-matplotlib = lazy.load("matplotlib")
 
 #: Above this many samples a channel is drawn as a min/max envelope.
 MAX_RAW_POINTS = 400_000
@@ -90,50 +85,9 @@ def speed_trace(speed: SpeedSeries) -> Trace:
     return Trace("vibrator_rpm", np.asarray(speed.t_s, float), np.asarray(speed.rpm, float), "rpm")
 
 
-def spectrogram_image(psd_db: np.ndarray, f_hz: np.ndarray, f_max_hz: float | None = None,
-                      dynamic_range_db: float = 80.0, max_columns: int = MAX_IMAGE_COLUMNS,
-                      min_aspect: float = 2.5) -> tuple[np.ndarray, np.ndarray]:
-    """RGB image (rows = frequency, highest at the top; columns = time).
-
-    Frequencies above ``f_max_hz`` are cut off (the orders of interest sit
-    low in a wide band); columns are max-pooled in time to at most
-    ``max_columns``, or repeated until the image is ``min_aspect`` times as
-    wide as high; colours are matplotlib's viridis over the top
-    ``dynamic_range_db`` of the data.
-
-    Returns
-    -------
-    image : ndarray (n_f, n_cols, 3), uint8
-    f_rows_hz : ndarray (n_f,)
-        The frequencies of the image rows, ascending (row ``n_f - 1 - i`` is ``f_rows_hz[i]``).
-    """
-    p = np.asarray(psd_db)  # cut and pooled in its own precision, then widened
-    f = np.asarray(f_hz, dtype=np.float64)
-    if f_max_hz is not None:
-        keep = f <= f_max_hz
-        if np.count_nonzero(keep) >= 2:
-            p, f = p[:, keep], f[keep]
-    pool = max(1, math.ceil(p.shape[0] / max_columns))
-    if pool > 1:
-        n = p.shape[0] // pool
-        p = p[: n * pool].reshape(n, pool, p.shape[1]).max(axis=1)
-    p = p.astype(np.float64)
-    finite = p[np.isfinite(p)]
-    top = float(finite.max()) if finite.size else 0.0
-    scaled = np.clip((p - (top - dynamic_range_db)) / dynamic_range_db, 0.0, 1.0)
-    scaled = np.where(np.isfinite(scaled), scaled, 0.0)
-    lut = (matplotlib.colormaps["viridis"](np.linspace(0, 1, 256))[:, :3] * 255).astype(np.uint8)
-    img = lut[np.round(scaled * 255).astype(np.intp)].transpose(1, 0, 2)[::-1]  # (n_f, n_t, 3)
-    rep = min(math.ceil(min_aspect * img.shape[0] / max(img.shape[1], 1)),
-              max(1, max_columns // max(img.shape[1], 1)))
-    if rep > 1:
-        img = np.repeat(img, rep, axis=1)
-    return np.ascontiguousarray(img), f
-
-
 def image_widths(n_frames: int, max_columns: int = MAX_IMAGE_COLUMNS) -> tuple[int, ...]:
-    """Every width (columns) :func:`spectrogram_image` may give ``n_frames``
-    time frames, whatever the frequency cut: the frames max-pooled to at most
+    """Every width (columns) :func:`.rerun.spectrogram.spectrogram_image` may give
+    ``n_frames`` time frames, whatever the frequency cut: the frames max-pooled to at most
     ``max_columns``, then repeated a whole number of times (how many depends
     on the rows the cut leaves), never past ``max_columns``."""
     if n_frames < 1:
@@ -158,7 +112,8 @@ def overlay_step(col_s: float, frame_s: float | None) -> int:
 
 def to_pixels(t_s: np.ndarray, f_hz: np.ndarray, t_grid_s: np.ndarray, f_grid_hz: np.ndarray,
               n_cols: int) -> np.ndarray:
-    """(t, f) to image pixel coordinates of :func:`spectrogram_image` ((x, y) per point)."""
+    """(t, f) to image pixel coordinates of :func:`.rerun.spectrogram.spectrogram_image`
+    ((x, y) per point)."""
     t_lo, t_hi = float(t_grid_s[0]), float(t_grid_s[-1])
     f_lo, f_hi = float(f_grid_hz[0]), float(f_grid_hz[-1])
     n_rows = f_grid_hz.size

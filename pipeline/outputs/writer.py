@@ -25,12 +25,16 @@ import signal
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-import lazy_loader as lazy
 import numpy as np
 
 from .. import __version__, hooks
 from ..results.file import FileResult
 from ..site import build as site_build
+
+# the outputs' Rerun package (not the SDK): the SDK loads only where a recording
+# is written (``rerun.log`` at the call), not to resume, nor for a Dask client
+# that only collects
+from . import rerun
 from .files import DONE_DIR, PART_KEYS, atomic_open, atomic_path, done_part, write_done
 from .map.files import write_map_files
 from .outdir import OutputError, prepare_out_dir, resumed
@@ -45,10 +49,6 @@ from .tables.track import (
     track_columns,
     write_track_tables,
 )
-
-# rerun loads only where a recording is written (not to resume, nor for a
-# Dask client that only collects)
-rerun_log = lazy.load("pipeline.outputs.rerun.log", suppress_warning=True)
 
 __all__ = ["OutputError", "finish_input", "finish_run", "prepare_out_dir", "resumed"]
 
@@ -102,7 +102,7 @@ def _write_rrd(path: Path, fr: FileResult, sweeps=None) -> None:
         with atomic_path(path) as stage:
             try:
                 with hooks.stage("rerun"):
-                    rerun_log.write_rrd(stage, fr, sweeps)
+                    rerun.log.write_rrd(stage, fr, sweeps)
             except RuntimeError as err:  # Rerun failing to open its sink
                 raise OutputError(path, str(err)) from None
             if not _rrd_complete(stage):

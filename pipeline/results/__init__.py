@@ -7,3 +7,8 @@ each stage's result type (:mod:`.segment`, :mod:`.tracking`, :mod:`.spectral`,
 (:mod:`.diagnostic`). Stages and outputs import these modules; these import
 neither (numpy, and scipy's interpolation for the tracked phase).
 """
+
+# each module loads on first use, as the stub beside this file lists them
+import lazy_loader as lazy
+
+__getattr__, __dir__, __all__ = lazy.attach_stub(__name__, __file__)

@@ -14,9 +14,4 @@ without position loads neither duckdb, pyproj nor shapely.
 
 import lazy_loader as lazy
 
-__getattr__, __dir__, __all__ = lazy.attach(
-    __name__,
-    submod_attrs={
-        "modulus": ["DEFAULT_POISSON", "pass_modulus", "plane_modulus_pa"],
-    },
-)
+__getattr__, __dir__, __all__ = lazy.attach_stub(__name__, __file__)

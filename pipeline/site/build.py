@@ -12,17 +12,14 @@ import math
 import os
 from dataclasses import dataclass, field
 
-import lazy_loader as lazy
 import numpy as np
 
+# through the packages at the call: the merge (duckdb), the lots (shapely) and
+# the map's table load only for a site with position (``site.merge``), and the
+# outputs' tables once an input is written (``outputs.tables.passes``)
+from .. import outputs, site
 from . import store
 from .modulus import DEFAULT_POISSON, MODULUS_COLUMNS, pass_modulus
-
-merge = lazy.load("pipeline.site.merge", suppress_warning=True)
-lots_mod = lazy.load("pipeline.site.lots", suppress_warning=True)
-lot_stats = lazy.load("pipeline.site.lot_stats", suppress_warning=True)
-map_tables = lazy.load("pipeline.outputs.map.tables", suppress_warning=True)
-tables = lazy.load("pipeline.outputs.tables.passes", suppress_warning=True)
 
 
 def site_row(row: dict, machine: dict | None) -> dict:
@@ -49,13 +46,13 @@ def input_parts(out_dir, fr, rows: list[dict]) -> dict:
     machine_id = (fr.machine or {}).get("machine_id")
     day = store.day_of(fr.t0_ns)
     rel = store.part_path("passes", day, machine_id, fr.sha256)
-    table = tables.arrow_table([{**r, "sha256": fr.sha256} for r in rows])
+    table = outputs.tables.passes.arrow_table([{**r, "sha256": fr.sha256} for r in rows])
     store.write_part(out_dir, rel, table)
     out: dict[str, object] = {"store": [rel]}
     if fr.lot_map is not None:
         c1 = {int(r.get("pass", 0)): _num(r.get("c1_ns_per_m")) for r in rows}
-        cells = map_tables.cell_pass_table(fr.lot_map, fr.source, fr.sha256, fr.t0_ns,
-                                           fr.machine, c1)
+        cells = outputs.map.tables.cell_pass_table(fr.lot_map, fr.source, fr.sha256,
+                                                   fr.t0_ns, fr.machine, c1)
         rel_c = store.part_path("cell_passes", day, machine_id, fr.sha256)
         store.write_part(out_dir, rel_c, cells)
         out["store"].append(rel_c)
@@ -118,38 +115,40 @@ def finish_site(out_dir, records, options: dict | None = None) -> SiteOutcome:
                                                else {})}
     if grid is None or not store.has_table(out_dir, "cell_passes"):
         return SiteOutcome(None, doc)
-    lots = lots_mod.read_lots(options["lot"]) if options.get("lot") else []
+    lots = site.lots.read_lots(options["lot"]) if options.get("lot") else []
     epsg, cell_m = grid["epsg"], grid["cell_m"]
-    assign, polys, lot_ids = (lots_mod.assigner(lots, epsg, cell_m) if lots
+    assign, polys, lot_ids = (site.lots.assigner(lots, epsg, cell_m) if lots
                               else (None, [], []))
-    site = merge.site_map(out_dir, epsg, cell_m, assign)
-    curves = merge.compaction_curves(site, "lot" if lots else "")
-    doc["map"] = _site_stats(site, merge.compaction_curves(site, "") if lots else curves,
+    site_map = site.merge.site_map(out_dir, epsg, cell_m, assign)
+    curves = site.merge.compaction_curves(site_map, "lot" if lots else "")
+    doc["map"] = _site_stats(site_map,
+                             site.merge.compaction_curves(site_map, "") if lots else curves,
                              options)
     doc["map"]["crs"] = f"EPSG:{epsg}"
     doc["lots"] = []
     layer: list = []
     for lot, poly, ids in zip(lots, polys, lot_ids, strict=True):
-        st = lot_stats.lot_statistics(lot, ids, site.cells, epsg, cell_m,
-                                      curves.get(lot.name, []),
-                                      options.get("target_passes"),
-                                      options.get("target_k1_n_per_m"))
+        st = site.lot_stats.lot_statistics(lot, ids, site_map.cells, epsg, cell_m,
+                                           curves.get(lot.name, []),
+                                           options.get("target_passes"),
+                                           options.get("target_k1_n_per_m"))
         st["polygon_area_m2"] = float(poly.area)
         layer += [(lot.name, a.pop("_cells"), a) for a in st["roll_again"]]
         doc["lots"].append(st)
-    return SiteOutcome(site, doc, merge.pass_poisson(site) if lots else {}, layer)
+    return SiteOutcome(site_map, doc, site.merge.pass_poisson(site_map) if lots else {}, layer)
 
 
-def _site_stats(site, curves: dict, options: dict) -> dict:
+def _site_stats(site_map, curves: dict, options: dict) -> dict:
     """Statistics over every mapped cell of the site (no lot file needed)."""
-    c = site.cells
+    c = site_map.cells
     count = np.asarray(c["pass_count"], np.int64)
     k1 = np.asarray([np.nan if v is None else v for v in c["k1_last_n_per_m"]], float)
     mod = np.asarray([np.nan if v is None else v for v in c["modulus_last_mn_per_m2"]], float)
     n = int(count.size)
-    out = {"cell_m": site.cell_m, "cells": n, "area_m2": n * site.cell_m ** 2,
+    out = {"cell_m": site_map.cell_m, "cells": n, "area_m2": n * site_map.cell_m ** 2,
            "machines": sorted({m for m in c["machine_id"] if m is not None}),
-           "k1": lots_mod._spread(k1, "n_per_m"), "modulus": lots_mod._spread(mod, "mn_per_m2"),
+           "k1": site.lots._spread(k1, "n_per_m"),
+           "modulus": site.lots._spread(mod, "mn_per_m2"),
            "pass_count_max": int(count.max(initial=0)),
            "area_pct_by_min_passes": {str(p): 100.0 * float((count >= p).mean())
                                       for p in range(1, int(count.max(initial=0)) + 1)},

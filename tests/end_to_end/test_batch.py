@@ -9,7 +9,7 @@ import types
 
 import pytest
 
-from pipeline import batch
+from pipeline import batch, outputs
 from pipeline.errors import PipelineError
 from tests.end_to_end.conftest import log_files
 
@@ -94,7 +94,7 @@ def test_ctrl_c_dropped_in_a_gc_callback_still_stops_the_run(tmp_path, capfd, mo
                 Finalizer()  # collected at once: the Ctrl-C lands in its __del__
             yield i, types.SimpleNamespace(passes=())
 
-    monkeypatch.setattr(batch, "writer", Writer)
+    monkeypatch.setattr(outputs, "writer", Writer)  # batch reaches it through the package
     # Ctrl-C raising, as in a command started from a shell (another test may have
     # left a handler of its own)
     previous = signal.signal(signal.SIGINT, signal.default_int_handler)

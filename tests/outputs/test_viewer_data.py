@@ -1,10 +1,11 @@
-"""Envelopes, spectrogram images and the roller sketch (numpy only)."""
+"""Envelopes, spectrogram images and the roller sketch."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
+from pipeline.outputs.rerun.spectrogram import spectrogram_image
 from pipeline.outputs.viewer_data import (
     CHASSIS_HEIGHT_M,
     envelope,
@@ -12,7 +13,6 @@ from pipeline.outputs.viewer_data import (
     nice_factor,
     order1_motion,
     roller_drawing,
-    spectrogram_image,
     to_pixels,
     zigzag,
 )

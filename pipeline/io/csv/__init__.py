@@ -7,5 +7,4 @@ pandas loads only when a CSV is read.
 
 import lazy_loader as lazy
 
-__getattr__, __dir__, __all__ = lazy.attach(
-    __name__, submod_attrs={"reader": ["read"], "writer": ["write_csv"]})
+__getattr__, __dir__, __all__ = lazy.attach_stub(__name__, __file__)

@@ -8,5 +8,4 @@ importing one submodule does not load the others.
 
 import lazy_loader as lazy
 
-__getattr__, __dir__, __all__ = lazy.attach(
-    __name__, submod_attrs={"reader": ["read"], "writer": ["write_mcap"]})
+__getattr__, __dir__, __all__ = lazy.attach_stub(__name__, __file__)

@@ -8,7 +8,8 @@
   m^2 East-North-Up row-major, ``position_covariance_type`` 0-3).
 
 Readers never use these: they decode with the schema found in the file.
-Writers and tests do.
+Writers and tests do (the registry loads the MCAP writer, and with it this
+module's protobuf classes, only when a file is written).
 """
 
 from __future__ import annotations
@@ -16,12 +17,8 @@ from __future__ import annotations
 import json
 from functools import cache
 
-import lazy_loader as lazy
+from foxglove_schemas_protobuf import LocationFix_pb2 as location_fix_pb2
 from google.protobuf import descriptor_pb2
-
-# loaded by the first protobuf GNSS message written: a JSON log, and every
-# reader, do without the protobuf class
-location_fix_pb2 = lazy.load("foxglove_schemas_protobuf.LocationFix_pb2", suppress_warning=True)
 
 LOCATION_FIX = "foxglove.LocationFix"
 #: ``position_covariance_type`` values (Foxglove's ``PositionCovarianceType``).

@@ -11,14 +11,13 @@ pass, in the intelligent-compaction data style). Column meanings:
 
 from __future__ import annotations
 
-import lazy_loader as lazy
 import numpy as np
 import pyarrow as pa
 
+# the site's modulus loads with the first map (``site.modulus`` at the call): a
+# log without position does without it
+from ... import site
 from ...recording import iso_time
-
-# loaded with the first map: a log without position does without them
-modulus = lazy.load("pipeline.site.modulus", suppress_warning=True)
 
 #: GGA-style GNSS quality of a cell pass: 4 (RTK fixed) when the fixes there had
 #: a horizontal 1-sigma at or below this (m), 5 (float) above, 0 unknown.
@@ -56,14 +55,14 @@ def _plane_modulus(cp, machine: dict | None, c1_of: dict[int, float]):
     """The plane-strain modulus ``E / (1 - nu^2)`` (Pa) of each cell pass and its
     95 % interval (NaN without ``k1`` or the drum's geometry)."""
     nan = np.full(cp.cell.size, np.nan)
-    geo = modulus.machine_geometry(machine)
+    geo = site.modulus.machine_geometry(machine)
     if geo is None:
         return nan, nan, nan
     width, radius, static = geo
     c1 = np.array([c1_of.get(int(p), np.nan) for p in cp.pass_no]) if cp.cell.size else nan
-    force = modulus.contact_force_n(static, cp.k1_n_per_m, c1, cp.omega_rad_s, cp.a1_mm)
-    return modulus.modulus_interval(cp.k1_n_per_m, cp.k1_low_n_per_m, cp.k1_high_n_per_m,
-                                    force, width, radius, 0.0)
+    force = site.modulus.contact_force_n(static, cp.k1_n_per_m, c1, cp.omega_rad_s, cp.a1_mm)
+    return site.modulus.modulus_interval(cp.k1_n_per_m, cp.k1_low_n_per_m,
+                                         cp.k1_high_n_per_m, force, width, radius, 0.0)
 
 
 def cell_pass_table(lot_map, source: str, sha256: str, t0_ns: int, machine: dict | None,

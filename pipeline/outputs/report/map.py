@@ -5,20 +5,19 @@ from __future__ import annotations
 
 import html
 
-import lazy_loader as lazy
 import numpy as np
 from matplotlib.collections import PatchCollection
 from matplotlib.colors import BoundaryNorm, ListedColormap
 from matplotlib.patches import Patch, Rectangle
 
+# the map's spot tests (scipy.stats, pyproj) load only for a log with spot
+# tests (``maps.spots`` at the call)
+from ... import maps
 from ..lanes import pass_lanes
 from ..map.cells import NO_K1_HATCH, MapCells, from_lot_map, legend_entries, raster
 from ..units import fmt
 from .canvas import new_figure, png
 from .map_curve import curve_html, lane_curves
-
-# the map stage (pyproj, shapely) loads only for a log with spot tests
-spots = lazy.load("pipeline.maps.spots", suppress_warning=True)
 
 #: Width of the map figure (inches); its height follows the lot's shape.
 MAP_WIDTH_IN = 10.0
@@ -141,7 +140,7 @@ def spot_figure(reg: dict) -> str | None:
         ax.plot([p["k1_n_per_m"] / 1e6 for p in sel], [p["modulus_pa"] / 1e6 for p in sel],
                 "o", color=f"C{i}", label=kind)
     k = np.linspace(min(p["k1_n_per_m"] for p in pts), max(p["k1_n_per_m"] for p in pts), 50)
-    mid, lo, hi = spots.prediction_interval(fit, k)
+    mid, lo, hi = maps.spots.prediction_interval(fit, k)
     ax.plot(k / 1e6, mid / 1e6, "k-", lw=1, label=f"fit, R² {fit['r2']:.2f}")
     ax.fill_between(k / 1e6, lo / 1e6, hi / 1e6, color="0.8", alpha=0.6,
                     label="95 % prediction interval")

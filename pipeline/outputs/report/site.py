@@ -14,14 +14,12 @@ import html
 import os
 from collections.abc import Mapping, Sequence
 
-import lazy_loader as lazy
-
+# the outputs' Rerun package (not the SDK): its site recording, and with it
+# the SDK, loads only for a site with a map (``rerun.site`` at the call)
+from .. import rerun
 from ..map.cells import MapCells, from_site
 from ..units import fmt, plural
 from .map import key_caption, map_figure
-
-# rerun loads only for a site with a map
-rerun_site = lazy.load("pipeline.outputs.rerun.site", suppress_warning=True)
 
 
 def _targets(t: Mapping) -> str:
@@ -131,5 +129,5 @@ def site_outputs(out_dir: str | os.PathLike, records: Sequence[Mapping], outcome
     ids = [int(i) for _, cells, _ in outcome.roll_again for i in cells]
     cells = from_site(site.cells, site.epsg, site.cell_m, int(doc.get("inputs") or 0), ids)
     verdicts = [lot_verdict(lot)[1] for lot in doc.get("lots") or []]
-    rerun_site.write_site_rrd(path, cells, verdicts)
+    rerun.site.write_site_rrd(path, cells, verdicts)
     return site_block(doc, cells)

@@ -19,15 +19,14 @@ the site's recording (``site.rrd``) uses it for the site's map.
 
 from __future__ import annotations
 
-import lazy_loader as lazy
 import numpy as np
 import rerun as rr
 from matplotlib import colormaps
 
+# pyproj loads with the first map logged (``maps.projection`` at the call): a
+# log without position does without it
+from ... import maps
 from ..map.cells import NO_K1_RGB, MapCells, from_lot_map, legend_entries
-
-# pyproj loads with the first map logged: a log without position does without it
-projection = lazy.load("pipeline.maps.projection", suppress_warning=True)
 
 #: Rerun's 2D views draw y downwards; the top view is drawn north up.
 FLIP_Y = np.array([1.0, -1.0])
@@ -81,7 +80,7 @@ def log_cells(rec: rr.RecordingStream, cells: MapCells, about: str = "") -> tupl
     legend and caption (``about``: what the map covers, first). Returns the
     colour scale's ends (N/m)."""
     lo, hi = _scale(cells.k1_last_n_per_m)
-    lat, lon = projection.to_wgs84(cells.epsg, cells.easting_m, cells.northing_m)
+    lat, lon = maps.projection.to_wgs84(cells.epsg, cells.easting_m, cells.northing_m)
     colors = k1_colors(cells.k1_last_n_per_m, lo, hi)
     rec.log("/map/geo/last", rr.GeoPoints(lat_lon=np.column_stack([lat, lon]),
                                           radii=cells.cell_m / 2, colors=colors), static=True)
@@ -115,7 +114,7 @@ def _log_passes(rec: rr.RecordingStream, lot_map, timeline: str, lo: float,
     for k in np.unique(cp.drive):
         at = cp.drive == k
         e, n = g.centres(cp.cell[at])
-        lat, lon = projection.to_wgs84(g.epsg, e, n)
+        lat, lon = maps.projection.to_wgs84(g.epsg, e, n)
         rec.set_time(timeline, duration=float(cp.t_s[at].max()))
         rec.log("/map/geo/pass", rr.GeoPoints(lat_lon=np.column_stack([lat, lon]),
                                               radii=g.cell_m / 2,

@@ -4,19 +4,21 @@ how to read its colours (part of the Rerun output, with :mod:`.rerun.log`)."""
 
 from __future__ import annotations
 
+import math
+
 import matplotlib
 import numpy as np
 import rerun as rr
 
 from ...results.file import FileResult
-from ..viewer_data import column_s, overlay_step, spectrogram_image, to_pixels
+from ..viewer_data import MAX_IMAGE_COLUMNS, column_s, overlay_step, to_pixels
 from .layout import ticks
 
 #: Orders drawn over the spectrograms.
 OVERLAY_ORDERS = (0.5, 1.0, 2.0, 3.0)
 
 
-#: The spectrograms' colour scale, in words (:func:`.viewer_data.spectrogram_image`).
+#: The spectrograms' colour scale, in words (:func:`spectrogram_image`).
 SPECTROGRAM_CAPTION = (
     "Time runs to the right (s from the log's first sample, labels under the image), "
     "frequency upwards (Hz, labels at the left). Colour: power spectral density in dB, "
@@ -30,8 +32,49 @@ SPECTROGRAM_CAPTION = (
 LABEL_RGB = (40, 40, 40)
 PASS_LABEL_RGB = (170, 20, 20)
 #: Decibels the spectrogram's colours span below the channel's strongest
-#: (:func:`.viewer_data.spectrogram_image`).
+#: (:func:`spectrogram_image`).
 DYNAMIC_RANGE_DB = 80.0
+
+
+def spectrogram_image(psd_db: np.ndarray, f_hz: np.ndarray, f_max_hz: float | None = None,
+                      dynamic_range_db: float = 80.0, max_columns: int = MAX_IMAGE_COLUMNS,
+                      min_aspect: float = 2.5) -> tuple[np.ndarray, np.ndarray]:
+    """RGB image (rows = frequency, highest at the top; columns = time).
+
+    Frequencies above ``f_max_hz`` are cut off (the orders of interest sit
+    low in a wide band); columns are max-pooled in time to at most
+    ``max_columns``, or repeated until the image is ``min_aspect`` times as
+    wide as high; colours are matplotlib's viridis over the top
+    ``dynamic_range_db`` of the data.
+
+    Returns
+    -------
+    image : ndarray (n_f, n_cols, 3), uint8
+    f_rows_hz : ndarray (n_f,)
+        The frequencies of the image rows, ascending (row ``n_f - 1 - i`` is ``f_rows_hz[i]``).
+    """
+    p = np.asarray(psd_db)  # cut and pooled in its own precision, then widened
+    f = np.asarray(f_hz, dtype=np.float64)
+    if f_max_hz is not None:
+        keep = f <= f_max_hz
+        if np.count_nonzero(keep) >= 2:
+            p, f = p[:, keep], f[keep]
+    pool = max(1, math.ceil(p.shape[0] / max_columns))
+    if pool > 1:
+        n = p.shape[0] // pool
+        p = p[: n * pool].reshape(n, pool, p.shape[1]).max(axis=1)
+    p = p.astype(np.float64)
+    finite = p[np.isfinite(p)]
+    top = float(finite.max()) if finite.size else 0.0
+    scaled = np.clip((p - (top - dynamic_range_db)) / dynamic_range_db, 0.0, 1.0)
+    scaled = np.where(np.isfinite(scaled), scaled, 0.0)
+    lut = (matplotlib.colormaps["viridis"](np.linspace(0, 1, 256))[:, :3] * 255).astype(np.uint8)
+    img = lut[np.round(scaled * 255).astype(np.intp)].transpose(1, 0, 2)[::-1]  # (n_f, n_t, 3)
+    rep = min(math.ceil(min_aspect * img.shape[0] / max(img.shape[1], 1)),
+              max(1, max_columns // max(img.shape[1], 1)))
+    if rep > 1:
+        img = np.repeat(img, rep, axis=1)
+    return np.ascontiguousarray(img), f
 
 
 def _log_spectrogram_axes(rec: rr.RecordingStream, base: str, t_s: np.ndarray,

@@ -1,0 +1,42 @@
+"""What ``pipeline.fit`` exposes, each loaded on first use: its ``__init__``
+(``lazy_loader.attach_stub``) reads this file, as type checkers do."""
+
+from . import adequacy as adequacy
+from . import advice as advice
+from . import amplitude as amplitude
+from . import baseline as baseline
+from . import budget as budget
+from . import columns as columns
+from . import compaction as compaction
+from . import contact as contact
+from . import contactfit as contactfit
+from . import damping_law as damping_law
+from . import drum_model as drum_model
+from . import envelope as envelope
+from . import heterogeneity as heterogeneity
+from . import law_pass as law_pass
+from . import pass_contact as pass_contact
+from . import pass_setting as pass_setting
+from . import passfit as passfit
+from . import phase as phase
+from . import problem as problem
+from . import pulse_delay as pulse_delay
+from . import readings as readings
+from . import search as search
+from . import soil_amplitude as soil_amplitude
+from . import summary as summary
+from . import sweep_envelopes as sweep_envelopes
+from . import timefit as timefit
+from . import track as track
+from . import track_ends as track_ends
+from . import track_file as track_file
+from . import track_pass as track_pass
+from . import track_points as track_points
+from . import track_zones as track_zones
+from . import verdict as verdict
+from .compaction import compaction_curve as compaction_curve
+from .passfit import fit_pass as fit_pass
+from .soil_amplitude import amplitude_dependence as amplitude_dependence
+from .sweep_envelopes import compared_envelopes as compared_envelopes
+from .timefit import fit_k1 as fit_k1
+from .track_file import complete_tracks as complete_tracks
