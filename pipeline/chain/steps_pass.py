@@ -62,8 +62,7 @@ def k1_fit(recording, window, quality, excitation, orders, chassis, indicators, 
 def view(analysis, keep_orders, drawing):
     """The pass reduced to what the outputs draw beside its view, and its view
     (:func:`pipeline.outputs.pass_view.slim_pass`, with ``drawing``: the
-    animation's rate, the spectrograms' columns, the machine and the raw drum
-    samples)."""
+    animation's rate and the spectrograms' columns)."""
     return outputs.pass_view.slim_pass(analysis, keep=keep_orders, **drawing)
 
 

@@ -114,8 +114,7 @@ class LiveFile:
                   if self.readings else None)
         self.shared = shared
         machine = runner.machine_mapping(rec.machine)
-        drawing = {"columns": (), "machine": machine, "samples": None,
-                   "rate_hz": outputs.pass_view.ANIMATION_RATE_HZ}
+        drawing = {"columns": (), "rate_hz": outputs.pass_view.ANIMATION_RATE_HZ}
         for w in new:
             pa, _view, notes = runner.analyze_pass(rec, w, self.readings[w.index], shared, False,
                                                   drawing)

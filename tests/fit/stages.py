@@ -38,7 +38,9 @@ def window(sp: SimPass, **kw) -> PassWindow:
 
 
 def quality(bad: bool = False, reason: str = ""):
-    return SimpleNamespace(bad_data=bad, reason=reason)
+    # the fields of PassQuality the fit reads: every frame sensor usable, no clipping
+    return SimpleNamespace(bad_data=bad, reason=reason, reduced=False, drum_only=False,
+                           notes=(), warnings=())
 
 
 def chassis(sp: SimPass, excitation, rec: Recording, win: PassWindow) -> ChassisMotion:
