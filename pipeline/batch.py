@@ -11,32 +11,23 @@ workers share its passes instead.
 from __future__ import annotations
 
 import contextlib
-import dataclasses
-import multiprocessing
 import os
 import signal
 import sys
 import threading
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
-
-import lazy_loader as lazy
 
 # the writer (pyarrow, matplotlib, rerun), the progress line and the lot file
 # load through their packages on first use (``outputs.writer``, ``site.lots``),
 # so that reading the first input does not wait for them; the output folder's
 # light helpers are needed first
-from . import batch_site, discovery, hooks, outputs, pass_pool, rotation, site
-from .chain.runner import analyze_file
+from . import batch_site, discovery, hooks, outputs, rotation, site
+from .chain import run_units
+from .chain.runner import analyze_file  # noqa: F401 - the per-recording task, as tests call it
 from .chain.steps_file import failed_file, sha_or_empty
 from .outlock import LockedError, out_dir_lock
 from .outputs import files, outdir
-
-# a proxy: this module is imported before the first input is read, and Dask
-# (half a second of imports) is needed only for --scheduler; ``distributed``,
-# which ``dask.distributed`` re-exports, spares importing ``dask`` to find it
-distributed = lazy.load("distributed")
 
 
 def usable_cores() -> int:
@@ -60,67 +51,6 @@ def find_inputs(paths: list[str]) -> list[str]:
         A path that does not exist.
     """
     return discovery.find_inputs(paths).files
-
-
-def _unit_failed(unit: rotation.Unit, reason: str):
-    """The result of a unit of work whose worker failed."""
-    return dataclasses.replace(failed_file(unit.path, unit.sha256, reason), apart=unit.apart)
-
-
-def _run_serial(tasks, machine, input_file=None, map_options=None, pass_workers: int = 1):
-    for i, unit in tasks:
-        yield i, analyze_file(unit, machine, input_file=input_file, map_options=map_options,
-                              pass_workers=pass_workers)
-
-
-def _run_local(tasks, machine, workers: int, input_file=None, map_options=None):
-    """Recordings in ``workers`` local processes; yields (index, result) as they finish."""
-    # fork: cheap start, the children need nothing but this module
-    ctx = multiprocessing.get_context("fork")
-    ex = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=pass_pool.ignore_sigint)
-    done = False
-    try:
-        futs = {ex.submit(analyze_file, unit, machine, input_file=input_file,
-                          map_options=map_options): (i, unit) for i, unit in tasks}
-        for fut in as_completed(futs):
-            i, unit = futs.pop(fut)  # the future holds its result: let it go
-            try:
-                yield i, fut.result()
-            except Exception as err:  # noqa: BLE001 - a dead worker fails its input only
-                yield i, _unit_failed(unit, f"worker failed: {type(err).__name__}: {err}")
-        done = True
-    finally:
-        if not done:  # interrupted: stop the workers this run started
-            for proc in list(getattr(ex, "_processes", {}).values()):
-                proc.terminate()
-        ex.shutdown(wait=done, cancel_futures=True)
-
-
-def _run_dask(tasks, machine, address: str, input_file=None, map_options=None):
-    """Recordings as tasks on the Dask cluster at ``address``; the results come back here."""
-    if machine and os.path.exists(machine):  # a file, not the word "paper"
-        machine = os.path.abspath(machine)
-    if input_file:
-        input_file = os.path.abspath(input_file)
-    client = distributed.Client(address, timeout="30s")
-    try:
-        futs = {}
-        pending = []
-        for i, unit in tasks:
-            # workers may run elsewhere: absolute paths (the inputs must be visible there)
-            fut = client.submit(analyze_file, unit.absolute(), machine,
-                                input_file=input_file, map_options=map_options, pure=False)
-            futs[fut.key] = (i, unit)
-            pending.append(fut)
-        for fut in distributed.as_completed(pending):
-            i, unit = futs[fut.key]
-            try:
-                yield i, dataclasses.replace(fut.result(), path=unit.path)
-            except Exception as err:  # noqa: BLE001 - a lost worker fails its input only
-                yield i, _unit_failed(unit, f"cluster task failed: {type(err).__name__}: {err}")
-            fut.release()
-    finally:
-        client.close()
 
 
 #: ``analyze`` exit codes (contract section on exit codes; 2 is a usage error).
@@ -278,7 +208,7 @@ def _run_analyze(args, found: discovery.Inputs, quiet: bool) -> int:
     n_resumed = len(records)
     workers = int(getattr(args, "workers", None) or usable_cores())
     scheduler = getattr(args, "scheduler", None)
-    results = _results(todo, machine, input_file, map_options, workers, scheduler)
+    results = run_units.results(todo, machine, input_file, map_options, workers, scheduler)
     say = outputs.terminal.Progress(len(inputs), out_dir, quiet, None if scheduler else workers)
     # one input and workers to spare: its .rrd is written beside its report
     spare_core = not scheduler and workers > 1 and len(todo) == 1
@@ -325,18 +255,6 @@ def _resumed(args, out_dir, units: list[rotation.Unit], options: dict):
             if why is not None:
                 stale.append((unit.path, f"analysed again: its earlier result was {why}"))
     return records, todo, stale
-
-
-def _results(todo, machine, input_file, map_options: dict, workers: int, scheduler):
-    """The (index, result) of each input in ``todo`` as it finishes: on the Dask
-    cluster, in local processes, or here."""
-    if scheduler:
-        return _run_dask(todo, machine, scheduler, input_file, map_options)
-    if workers > 1 and len(todo) > 1:
-        return _run_local(todo, machine, workers, input_file, map_options)
-    # one input: the workers share its passes (pipeline.pass_pool)
-    return _run_serial(todo, machine, input_file, map_options,
-                       pass_workers=workers if len(todo) == 1 else 1)
 
 
 def _finish_inputs(results, records: dict[int, dict], say, out_dir, stems: list[str],

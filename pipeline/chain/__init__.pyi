@@ -3,6 +3,7 @@
 
 from . import declared as declared
 from . import read_unit as read_unit
+from . import run_units as run_units
 from . import runner as runner
 from . import steps_file as steps_file
 from . import steps_map as steps_map

@@ -284,9 +284,11 @@ def finish_run(out_dir: str | os.PathLike, records: Sequence[dict[str, object]],
     try:
         outcome = site_build.finish_site(out_dir, records, site)
         doc["site"] = _json_safe(outcome.doc)
+        # the summary first, so that no table is newer than the summary beside it
+        # (a run stopped between them leaves no table without its summary)
+        write_summary(out_dir, doc)
         write_tables(out_dir, site_build.rows_in_lots(records, outcome.pass_lots))
         write_track_tables(out_dir, [_track_of(out_dir, rec) for rec in records])
-        write_summary(out_dir, doc)
         first = report_site.site_outputs(out_dir, records, outcome)
         write_report(out_dir, [_section_of(out_dir, rec) for rec in records], first)
         write_map_files(out_dir, outcome.site, outcome.roll_again)
