@@ -102,7 +102,8 @@ PASS_STAGES: tuple[Stage, ...] = (
     Stage("indicators", steps_pass.indicators, ("orders", "excitation", "window", "machine"),
           ("indicators",), "pass"),
     Stage("fit", steps_pass.k1_fit, ("recording", "window", "quality", "excitation", "orders",
-                                     "chassis", "indicators", "curves"), ("result",), "pass"),
+                                     "chassis", "indicators", "curves", "peaks"), ("result",),
+          "pass"),
     Stage("envelopes", steps_pass.envelopes, ("recording", "window", "excitation", "curves",
                                               "result"), ("sweeps",), "pass"),
 )

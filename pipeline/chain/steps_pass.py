@@ -53,10 +53,11 @@ def indicators(orders, excitation, window, machine):
     return spectral.indicators(orders, excitation, window, machine)
 
 
-def k1_fit(recording, window, quality, excitation, orders, chassis, indicators, curves):
-    """The pass's ``k1``, its interval and status (:func:`pipeline.fit.fit_pass`)."""
+def k1_fit(recording, window, quality, excitation, orders, chassis, indicators, curves, peaks):
+    """The pass's ``k1``, its interval and status (:func:`pipeline.fit.fit_pass`),
+    its first guess from the peaks stage's resonance peaks."""
     return fit.fit_pass(recording, window, quality, excitation, orders, chassis, indicators,
-                        list(curves))
+                        list(curves), peaks)
 
 
 def view(analysis, keep_orders, drawing):

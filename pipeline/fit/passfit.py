@@ -84,16 +84,20 @@ def _sensors_warning(sensors: str, quality) -> str:
             "pitch are not told apart")
 
 
-def peak_omega_rad_s(curves) -> float:
+def peak_omega_rad_s(curves, peaks=None) -> float:
     """Frequency of the measured drum-displacement resonance peak, averaged over
     run-up and run-down (their sweep lags shift it opposite ways): per curve the
     largest of the spectral stage's peaks above the chassis modes. NaN without
-    one (a fast sweep seen through the order tracker's low-pass may show none)."""
+    one (a fast sweep seen through the order tracker's low-pass may show none).
+    ``peaks``: the spectral stage's peaks of ``curves`` (by their direction),
+    found here when not given."""
     found = []
     for c in curves or ():
-        peaks = [p for p in find_peaks(c) if p.omega_rad_s >= MIN_PEAK_OMEGA_RAD_S]
-        if peaks:
-            found.append(max(peaks, key=lambda p: p.amplitude_m).omega_rad_s)
+        of_c = find_peaks(c) if peaks is None else [p for p in peaks
+                                                      if p.direction == c.direction]
+        peaks_c = [p for p in of_c if p.omega_rad_s >= MIN_PEAK_OMEGA_RAD_S]
+        if peaks_c:
+            found.append(max(peaks_c, key=lambda p: p.amplitude_m).omega_rad_s)
     return float(np.mean(found)) if found else float("nan")
 
 
@@ -173,7 +177,7 @@ def _prepare(r: _Row, recording, window, quality, excitation, chassis, indicator
 
 
 def fit_pass(recording, window, quality, excitation, orders, chassis, indicators,
-             curves) -> PassResult:
+             curves, peaks=None) -> PassResult:
     """Status, ``k1`` and everything else of one pass's row.
 
     Parameters
@@ -193,6 +197,8 @@ def fit_pass(recording, window, quality, excitation, orders, chassis, indicators
         CMV, RMV, CCV and the lift-off frames.
     curves : list of pipeline.results.spectral.ResponseCurve
         Measured response curves: the resonance peak (first guess, 1-DOF reading).
+    peaks : sequence of pipeline.results.spectral.ResonancePeak, optional
+        The spectral stage's peaks of ``curves`` (found again when not given).
 
     Returns
     -------
@@ -209,7 +215,7 @@ def fit_pass(recording, window, quality, excitation, orders, chassis, indicators
             r.warn(indicators.resolution)
     pts = track_points(orders, excitation, window.steady, indicators)
     result = _fit_pass(r, recording, window, quality, excitation, chassis, indicators, curves,
-                       pts)
+                       pts, peaks)
     return _tracked(result, r, pts)
 
 
@@ -235,7 +241,7 @@ def _tracked(result: PassResult, r: _Row, pts) -> PassResult:
 
 
 def _fit_pass(r: _Row, recording, window, quality, excitation, chassis, indicators,
-              curves, pts) -> PassResult:
+              curves, pts, peaks=None) -> PassResult:
     machine = recording.machine
     if machine is not None:
         settle_setting(r, recording, window, pts)
@@ -255,7 +261,7 @@ def _fit_pass(r: _Row, recording, window, quality, excitation, chassis, indicato
     arrays = _sample_arrays(recording, window, excitation)
     if arrays is None:
         return r.done("bad_data", "no drum accelerometer samples in the pass")
-    omega_peak = peak_omega_rad_s(curves)
+    omega_peak = peak_omega_rad_s(curves, peaks)
     r.row["omega_peak_rad_s"] = omega_peak
     return _fit_and_judge(r, recording, window, excitation, indicators, arrays, op, omega_peak)
 

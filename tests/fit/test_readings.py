@@ -16,6 +16,7 @@ from pipeline.fit.readings import (
 from pipeline.model import Machine, steady_response
 from pipeline.results.spectral import ResponseCurve
 from pipeline.results.tracking import ChassisMotion, Excitation
+from pipeline.spectral import find_peaks
 
 from .simpass import paper_damped_machine
 
@@ -80,3 +81,8 @@ def test_peak_omega_averages_run_up_and_run_down_and_skips_chassis_modes():
     # the displacement peak of zeta = 0.1 lies at sqrt(1 - 2 zeta^2) of each omega_n
     assert got == pytest.approx(105.0 * np.sqrt(1 - 2 * 0.1**2), abs=0.6)
     assert np.isnan(peak_omega_rad_s([]))
+    # from the peaks stage's peaks (the chain's way): the same, without finding them again
+    curves = [curve("run_up", 110.0), curve("run_down", 100.0)]
+    peaks = [pk for c in curves for pk in find_peaks(c)]
+    assert peak_omega_rad_s(curves, peaks) == got
+    assert np.isnan(peak_omega_rad_s(curves, []))
