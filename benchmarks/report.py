@@ -163,7 +163,7 @@ def render(r: dict) -> str:
     lines += ["", f"## Stage shares (protobuf hour, in process: {st['total_s']:.2f} s, "
               f"{st['rtf']:.0f}x real time, load {st['load']})", "",
               "Stage functions timed inside one `run_analyze` call "
-              "(the outermost timed stage gets the time).", "",
+              "(each stage without the stages inside it, through the chain's hooks).", "",
               "| stage | seconds | share | CPU seconds | calls | peak memory rise (MB) |",
               "|---|---|---|---|---|---|"]
     cpu = st.get("stages_cpu_s", {})

@@ -187,14 +187,16 @@ def main(argv: list[str] | None = None) -> int:
         timers = staged.pop("_timers")
         staged["rtf"] = hour_s / staged["total_s"]
         staged["load"] = machine.load_average()
-        slowest = max(staged["stages_s"], key=staged["stages_s"].get)
+        # the slowest of the chain's stages (the writer's hooks keep no calls to run again)
+        kept = {s: t for s, t in staged["stages_s"].items() if timers.saved.get(s)}
+        slowest = max(kept or staged["stages_s"], key=(kept or staged["stages_s"]).get)
         _log(f"profiling the slowest stage: {slowest}")
         staged["profile"] = stages.profile_stage(timers, slowest)
         del timers
         results["stages"] = staged
         results["commands"].append("in process: pipeline.batch.run_analyze(paths=["
                                    f"'{_rel(paths['hour_protobuf'])}'], workers=1) with the "
-                                   "stage functions wrapped by timers (benchmarks/stages.py)")
+                                   "stages timed through the chain's hooks (benchmarks/stages.py)")
 
         # 3. decode floor
         fl = {}
