@@ -24,7 +24,6 @@ from pathlib import Path
 # light helpers are needed first
 from . import batch_site, discovery, hooks, outputs, rotation, site
 from .chain import run_units
-from .chain.runner import analyze_file  # noqa: F401 - the per-recording task, as tests call it
 from .chain.steps_file import failed_file, sha_or_empty
 from .outlock import LockedError, out_dir_lock
 from .outputs import files, outdir

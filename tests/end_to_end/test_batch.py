@@ -9,7 +9,7 @@ import types
 
 import pytest
 
-from pipeline import batch, outputs
+from pipeline import batch, chain, outputs
 from pipeline.errors import PipelineError
 from tests.end_to_end.conftest import log_files
 
@@ -32,10 +32,10 @@ def test_find_inputs_sorted_recursive_and_filtered(tmp_path):
 def test_unreadable_input_is_a_failed_result_not_an_exception(tmp_path):
     p = tmp_path / "empty.mcap"
     p.write_bytes(b"")
-    fr = batch.analyze_file(str(p))
+    fr = chain.analyze_file(str(p))
     assert fr.status == "failed" and fr.reason and "empty.mcap" in fr.reason
     assert fr.sha256 == "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855"
-    missing = batch.analyze_file(str(tmp_path / "gone.mcap"))
+    missing = chain.analyze_file(str(tmp_path / "gone.mcap"))
     assert missing.status == "failed" and missing.sha256 == ""
 
 
@@ -53,7 +53,7 @@ def test_a_stage_failing_on_one_pass_does_not_sink_the_file(monkeypatch, samples
         return real(window, excitation, chassis)
 
     monkeypatch.setattr(spectral, "response_curves", flaky)
-    fr = batch.analyze_file(str(log))
+    fr = chain.analyze_file(str(log))
     assert fr.status == "read" and calls
     first = fr.passes[0].result
     assert first.status == "not_identifiable"

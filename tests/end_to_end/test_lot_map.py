@@ -19,7 +19,7 @@ import pyarrow.parquet as pq
 import pytest
 import shapely
 
-from pipeline import batch
+from pipeline import chain
 from pipeline.io.spot_tests import write_spot_tests
 from pipeline.io.truth import read_truth
 from pipeline.maps import SpotTests, build_lot_map
@@ -130,7 +130,7 @@ def test_mapping_time_is_printed_beside_the_run():
     # on an hour-long lot, RESULTS.md): printed here, not asserted, since a test
     # must not hang on wall-clock time; the map itself must be there
     t0 = time.perf_counter()
-    fr = batch.analyze_file(str(LOT))
+    fr = chain.analyze_file(str(LOT))
     run_s = time.perf_counter() - t0
     from pipeline import io
 

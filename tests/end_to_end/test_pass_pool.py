@@ -8,7 +8,7 @@ import os
 
 import numpy as np
 
-from pipeline import batch
+from pipeline import chain
 from pipeline.pass_pool import map_passes
 
 _PARENT = os.getpid()
@@ -37,8 +37,8 @@ def _same(a, b) -> bool:
 
 def test_workers_on_one_log_give_the_serial_results(samples_dir):
     log = samples_dir / "paper_compaction_run.mcap"
-    serial = batch.analyze_file(str(log))
-    pooled = batch.analyze_file(str(log), pass_workers=2)
+    serial = chain.analyze_file(str(log))
+    pooled = chain.analyze_file(str(log), pass_workers=2)
     assert len(serial.passes) >= 3 and len(pooled.passes) == len(serial.passes)
     for a, b in zip(serial.passes, pooled.passes, strict=True):
         assert a.result.status == b.result.status

@@ -65,7 +65,7 @@ def lot_case() -> LotCase:
 @pytest.fixture(scope="session")
 def small_lot_result():
     """``data_samples/small_lot.mcap`` analysed (three lanes rolled three times each)."""
-    from pipeline import batch
+    from pipeline import chain
 
     path = Path(__file__).resolve().parents[2] / "data_samples" / "small_lot.mcap"
-    return batch.analyze_file(str(path))
+    return chain.analyze_file(str(path))
